@@ -1,0 +1,14 @@
+# mrnav_module(NAME SOURCES ... LINKS ...): one library per module, named
+# mrnav_<NAME> with the alias mrnav::<NAME>, including from the repository root.
+function(mrnav_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+endfunction()
+
+function(mrnav_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINKS" ${ARGN})
+  add_library(mrnav_${name} STATIC ${ARG_SOURCES})
+  add_library(mrnav::${name} ALIAS mrnav_${name})
+  target_include_directories(mrnav_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(mrnav_${name} ${ARG_LINKS})
+  mrnav_warnings(mrnav_${name})
+endfunction()

@@ -1,0 +1,1 @@
+mrnav_test(core_volume_test LABEL unit SOURCES volume_test.cpp)

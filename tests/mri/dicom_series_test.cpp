@@ -1,0 +1,5 @@
+#include "mri/dicom_series.hpp"
+
+#include <gtest/gtest.h>
+
+TEST(DicomSeries, Placeholder) { SUCCEED(); }

@@ -1,0 +1,12 @@
+#pragma once
+// Each tools/cmd_<name>.cpp adds one `mrnav <name>` subcommand: it parses
+// flags into an options struct and calls library functions.
+
+#include <CLI/CLI.hpp>
+
+namespace mrnav::tools {
+
+void add_dicom_command(CLI::App& app);
+void add_demo_command(CLI::App& app);
+
+}  // namespace mrnav::tools

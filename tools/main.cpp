@@ -1,0 +1,37 @@
+// mrnav: one binary, one subcommand per job (ARCHITECTURE.md).
+// Exit status: 0 ok, 1 runtime failure, 2 bad input or usage.
+
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "core/error.hpp"
+#include "core/log.hpp"
+#include "tools/commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"mrnav: MRI closed-loop navigation and simulation for magnetic capsules and particles"};
+  app.require_subcommand(1);
+  int verbosity = 0;
+  app.add_flag("-v,--verbose", verbosity, "more log output on stderr (-v info, -vv debug)");
+  app.parse_complete_callback([&] {
+    if (verbosity >= 2) mrnav::log::set_level(mrnav::log::Level::kDebug);
+    else if (verbosity == 1) mrnav::log::set_level(mrnav::log::Level::kInfo);
+  });
+  mrnav::tools::add_dicom_command(app);
+  mrnav::tools::add_demo_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's own non-zero status, already reported
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // help exits 0; a usage error prints the message and exits 2
+  } catch (const mrnav::Error& e) {
+    std::cerr << "mrnav: error: " << e.what() << "\n";
+    return mrnav::exit_status(e.code());
+  } catch (const std::exception& e) {
+    std::cerr << "mrnav: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
