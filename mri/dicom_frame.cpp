@@ -18,6 +18,7 @@
 #include <dcmtk/dcmdata/dctk.h>
 #include <dcmtk/dcmjpeg/djdecode.h>
 #include <dcmtk/dcmjpls/djdecode.h>
+#include <dcmtk/oflog/oflog.h>
 
 #include "core/error.hpp"
 #include "core/units.hpp"
@@ -27,9 +28,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void register_codecs_once() {
+void init_dcmtk_once() {
   static std::once_flag once;
   std::call_once(once, [] {
+    // mrnav reports bad files itself (naming them); DCMTK's own stderr log would repeat it.
+    OFLog::configure(OFLogger::OFF_LOG_LEVEL);
     DcmRLEDecoderRegistration::registerCodecs();
     DJDecoderRegistration::registerCodecs();
     DJLSDecoderRegistration::registerCodecs();
@@ -264,7 +267,7 @@ void read_geometry(const FrameAttributes& fa, DicomFrame& f) {
 }  // namespace
 
 DicomFileResult read_dicom_header(const fs::path& file) {
-  register_codecs_once();
+  init_dcmtk_once();
   DicomFileResult result;
   DcmFileFormat ff;
   std::string error;
@@ -280,7 +283,8 @@ DicomFileResult read_dicom_header(const fs::path& file) {
       break;
   }
   DcmDataset* ds = ff.getDataset();
-  if (!ds->tagExists(DCM_PixelData)) {
+  const bool has_pixel_data = ds->tagExists(DCM_PixelData);
+  if (!has_pixel_data && !ds->tagExists(DCM_Rows)) {
     // A DICOMDIR, structured report or presentation state: DICOM, but no image.
     result.status = DicomFileResult::Status::kNotDicom;
     return result;
@@ -304,6 +308,7 @@ DicomFileResult read_dicom_header(const fs::path& file) {
     f.transfer_syntax = x.getXferName();
     f.transfer_syntax_uid = x.getXferID();
     f.transfer_syntax_supported = decodable(xfer);
+    f.has_pixel_data = has_pixel_data;
     f.echo_number = integer(ds, DCM_EchoNumbers);
     f.acquisition_number = integer(ds, DCM_AcquisitionNumber);
     f.temporal_position = integer(fa.holder(DCM_FrameContentSequence, DCM_TemporalPositionIndex), DCM_TemporalPositionIndex,
@@ -349,7 +354,7 @@ void decode_frame(const Raw* raw, const DicomFrame& f, float* out) {
 }  // namespace
 
 void read_dicom_pixels(const fs::path& file, std::span<const FrameDestination> frames) {
-  register_codecs_once();
+  init_dcmtk_once();
   DcmFileFormat ff;
   std::string error;
   if (load(file, ff, DCM_MaxReadLength, error) != LoadStatus::kOk) {

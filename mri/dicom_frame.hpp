@@ -49,6 +49,7 @@ struct DicomFrame {
   std::string transfer_syntax_uid;
   bool transfer_syntax_supported = true;
   bool mosaic = false;  // Siemens MOSAIC: several slices tiled in one frame
+  bool has_pixel_data = true;  // false for an image header whose PixelData was stripped
   int echo_number = 0;
   int acquisition_number = 0;
   int temporal_position = 0;

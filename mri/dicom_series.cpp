@@ -119,7 +119,9 @@ std::string orientation_name(const DicomFrame& f) {
   Eigen::Index axis = 0;
   const double largest = n.maxCoeff(&axis);
   const char* names[] = {"sagittal", "coronal", "axial"};
-  return std::string(largest > 0.99 ? "" : "oblique ") + names[axis];
+  std::string name = largest > 0.99 ? "" : "oblique ";
+  name += names[axis];
+  return name;
 }
 
 struct Group {
@@ -255,8 +257,9 @@ std::vector<Group> split_repeated_positions(std::vector<Group> groups) {
 // Checks that do not depend on geometry: codec, mosaic, pixel format, matrix.
 void check_pixels(const std::vector<DicomFrame>& frames, std::vector<std::string>& problems) {
   std::map<std::string, std::vector<const DicomFrame*>> unsupported, sizes, spacings;
-  std::vector<const DicomFrame*> mosaic, colour, depth;
+  std::vector<const DicomFrame*> mosaic, colour, depth, no_pixels;
   for (const DicomFrame& f : frames) {
+    if (!f.has_pixel_data) no_pixels.push_back(&f);
     if (!f.transfer_syntax_supported) unsupported[f.transfer_syntax + " (" + f.transfer_syntax_uid + ")"].push_back(&f);
     if (f.mosaic) mosaic.push_back(&f);
     if (f.samples_per_pixel != 1 || f.photometric.rfind("MONOCHROME", 0) != 0) colour.push_back(&f);
@@ -267,6 +270,7 @@ void check_pixels(const std::vector<DicomFrame>& frames, std::vector<std::string
   for (const auto& [name, fs_] : unsupported) {
     problems.push_back("unsupported transfer syntax " + name + ": no decoder for it in this DCMTK build (" + file_list(fs_) + ")");
   }
+  if (!no_pixels.empty()) problems.push_back("no PixelData: an image header without pixels (" + file_list(no_pixels) + ")");
   if (!mosaic.empty()) {
     problems.push_back("Siemens MOSAIC: several slices are tiled in one frame and ImagePositionPatient refers to the "
                        "mosaic, not to a slice; mosaic unpacking is not supported (" + file_list(mosaic) + ")");
@@ -356,7 +360,18 @@ void build_geometry(DicomSeries& s, const DicomReadOptions& options) {
   std::size_t nz = n;
   if (uneven) {
     std::string gap_list;
-    for (std::size_t k = 0; k < gaps.size(); ++k) gap_list += (k ? ", " : "") + mm(gaps[k]);
+    if (n <= 12) {
+      for (std::size_t k = 0; k < gaps.size(); ++k) gap_list += (k ? ", " : "") + mm(gaps[k]);
+    } else {  // long stacks: name only the gaps that differ from the smallest
+      listed = std::to_string(n) + " slices from " + mm(s.positions_m.front()) + " to " + mm(s.positions_m.back());
+      gap_list = mm(min_gap) + " except";
+      for (std::size_t k = 0; k < gaps.size(); ++k) {
+        if (gaps[k] - min_gap > std::max(kPositionTolerance_m, kRelativeGapTolerance * min_gap)) {
+          gap_list += " " + mm(gaps[k]) + " between " + mm(s.positions_m[k]) + " and " + mm(s.positions_m[k + 1]) + ";";
+        }
+      }
+      gap_list.pop_back();
+    }
     if (!options.allow_gaps) {
       s.problems.push_back("missing slices or uneven gaps: positions along the normal " + listed + " mm (gaps " + gap_list +
                            " mm); --allow-gaps resamples onto a regular grid");

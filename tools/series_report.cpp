@@ -29,7 +29,9 @@ std::string orientation(const mri::DicomSeries& s) {
   Eigen::Index axis = 0;
   const double largest = n.maxCoeff(&axis);
   const char* names[] = {"sag", "cor", "ax"};
-  return std::string(largest > 0.99 ? "" : "obl-") + names[axis];
+  std::string name = largest > 0.99 ? "" : "obl-";
+  name += names[axis];
+  return name;
 }
 
 }  // namespace

@@ -1,1 +1,5 @@
 mrnav_test(core_volume_test LABEL unit SOURCES volume_test.cpp)
+mrnav_test(core_json_test LABEL unit SOURCES json_test.cpp)
+mrnav_test(core_nrrd_test LABEL unit SOURCES nrrd_test.cpp)
+mrnav_test(core_staged_output_test LABEL unit SOURCES staged_output_test.cpp)
+mrnav_test(core_units_test LABEL unit SOURCES units_test.cpp)
