@@ -10,7 +10,7 @@
 #include "tools/commands.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"mrnav: MRI closed-loop navigation and simulation for magnetic capsules and particles"};
+  CLI::App app{"mrnav: MRI closed-loop navigation and simulation for magnetic capsules and particles", "mrnav"};
   app.require_subcommand(1);
   int verbosity = 0;
   app.add_flag("-v,--verbose", verbosity, "more log output on stderr (-v info, -vv debug)");
@@ -20,6 +20,10 @@ int main(int argc, char** argv) {
   });
   mrnav::tools::add_dicom_command(app);
   mrnav::tools::add_demo_command(app);
+  if (argc == 1) {  // no command: show what there is
+    std::cerr << app.help();
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -1,1 +1,2 @@
-
+mrnav_test(e2e_cli_test LABEL e2e SOURCES cli_test.cpp)
+add_dependencies(e2e_cli_test mrnav)
