@@ -266,6 +266,17 @@ void read_geometry(const FrameAttributes& fa, DicomFrame& f) {
 
 }  // namespace
 
+std::string orientation_name(const DicomFrame& f) {
+  if (!f.has_geometry) return "no geometry";
+  const Eigen::Vector3d n = f.normal().cwiseAbs();
+  Eigen::Index axis = 0;
+  const double largest = n.maxCoeff(&axis);
+  const char* names[] = {"sagittal", "coronal", "axial"};
+  std::string name = largest > 0.99 ? "" : "oblique ";
+  name += names[axis];
+  return name;
+}
+
 DicomFileResult read_dicom_header(const fs::path& file) {
   init_dcmtk_once();
   DicomFileResult result;

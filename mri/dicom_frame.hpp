@@ -72,6 +72,10 @@ struct DicomFrame {
   Eigen::Vector3d normal() const { return row_direction.cross(column_direction); }
 };
 
+// "axial", "coronal", "sagittal", prefixed "oblique " when the normal is more
+// than ~8 deg off the nearest patient axis; "no geometry" without IPP/IOP.
+std::string orientation_name(const DicomFrame& frame);
+
 // What reading one file gave: its frames, or why it was skipped.
 struct DicomFileResult {
   enum class Status { kFrames, kNotDicom, kUnreadable };

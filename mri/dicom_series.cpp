@@ -113,17 +113,6 @@ std::vector<const DicomFrame*> pointers(const std::vector<DicomFrame>& frames) {
   return p;
 }
 
-std::string orientation_name(const DicomFrame& f) {
-  if (!f.has_geometry) return "no geometry";
-  const Eigen::Vector3d n = f.normal().cwiseAbs();
-  Eigen::Index axis = 0;
-  const double largest = n.maxCoeff(&axis);
-  const char* names[] = {"sagittal", "coronal", "axial"};
-  std::string name = largest > 0.99 ? "" : "oblique ";
-  name += names[axis];
-  return name;
-}
-
 struct Group {
   std::string label;
   std::vector<DicomFrame> frames;
@@ -480,6 +469,10 @@ DicomScan scan_dicom(std::span<const fs::path> inputs, const DicomReadOptions& o
   return scan;
 }
 
+DicomScan scan_dicom(const fs::path& input, const DicomReadOptions& options) {
+  return scan_dicom(std::span<const fs::path>(&input, 1), options);
+}
+
 Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& options) {
   if (!series.readable()) {
     std::string msg = "series " + series.name() + " refused:";
@@ -526,8 +519,7 @@ Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& opt
 }
 
 Volume<float> read_single_volume(const fs::path& path, const DicomReadOptions& options) {
-  const fs::path inputs[] = {path};
-  const DicomScan scan = scan_dicom(inputs, options);
+  const DicomScan scan = scan_dicom(path, options);
   std::vector<const DicomSeries*> readable;
   std::string found;
   for (const auto& s : scan.series) {

@@ -52,6 +52,7 @@ struct DicomScan {
 // Scans files and folders (recursively). Throws mrnav::Error(kNotFound) for a
 // path that does not exist; bad files are skipped or make series refused.
 DicomScan scan_dicom(std::span<const std::filesystem::path> inputs, const DicomReadOptions& options = {});
+DicomScan scan_dicom(const std::filesystem::path& input, const DicomReadOptions& options = {});
 
 // Reads the voxels of a readable series (rescale applied). Throws
 // mrnav::Error naming the series and its problems when it is not readable.

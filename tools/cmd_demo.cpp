@@ -38,8 +38,7 @@ int run_demo(const DemoOptions& o) {
   const mri::WrittenSeries written = mri::write_dicom_series(phantom, o.out / "dicom", w);
 
   const auto t0 = std::chrono::steady_clock::now();
-  const fs::path inputs[] = {written.folder};
-  const mri::DicomScan scan = mri::scan_dicom(inputs);
+  const mri::DicomScan scan = mri::scan_dicom(written.folder);
   if (scan.series.size() != 1) throw Error(ErrorCode::kInternal, "demo: expected one series back");
   const Volume<float> back = mri::read_volume(scan.series.front());
   const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -23,17 +23,6 @@ std::string triple_mm(const Eigen::Vector3d& v_m, int digits) {
          fixed(units::m_to_mm(v_m[2]), digits);
 }
 
-std::string orientation(const mri::DicomSeries& s) {
-  if (s.frames.empty() || !s.frames.front().has_geometry) return "-";
-  const Eigen::Vector3d n = s.frames.front().normal().cwiseAbs();
-  Eigen::Index axis = 0;
-  const double largest = n.maxCoeff(&axis);
-  const char* names[] = {"sag", "cor", "ax"};
-  std::string name = largest > 0.99 ? "" : "obl-";
-  name += names[axis];
-  return name;
-}
-
 }  // namespace
 
 nlohmann::json series_json(const mri::DicomSeries& s) {
@@ -72,7 +61,7 @@ nlohmann::json series_json(const mri::DicomSeries& s) {
 
 void print_series_table(const mri::DicomScan& scan, std::ostream& out) {
   out << std::left << std::setw(4) << "#" << std::setw(28) << "description" << std::setw(14) << "dims"
-      << std::setw(20) << "spacing mm" << std::setw(26) << "origin mm" << std::setw(8) << "orient" << std::setw(14)
+      << std::setw(20) << "spacing mm" << std::setw(26) << "origin mm" << std::setw(18) << "orientation" << std::setw(14)
       << "TE/TR ms" << std::setw(6) << "files" << "series\n";
   int index = 0;
   for (const auto& s : scan.series) {
@@ -81,8 +70,8 @@ void print_series_table(const mri::DicomScan& scan, std::ostream& out) {
     if (description.empty()) description = "-";
     out << std::left << std::setw(4) << ++index << std::setw(28) << description << std::setw(14)
         << (std::to_string(g.dims[0]) + "x" + std::to_string(g.dims[1]) + "x" + std::to_string(g.dims[2]))
-        << std::setw(20) << triple_mm(g.spacing_m, 3) << std::setw(26) << triple_mm(g.origin_m, 1) << std::setw(8)
-        << orientation(s) << std::setw(14)
+        << std::setw(20) << triple_mm(g.spacing_m, 3) << std::setw(26) << triple_mm(g.origin_m, 1) << std::setw(18)
+        << (s.frames.empty() ? "-" : mri::orientation_name(s.frames.front())) << std::setw(14)
         << (fixed(units::s_to_ms(s.meta.echo_time_s), 1) + "/" + fixed(units::s_to_ms(s.meta.repetition_time_s), 0))
         << std::setw(6) << s.file_count << (s.uid.empty() ? "(no SeriesInstanceUID)" : s.name()) << "\n";
     for (const auto& p : s.problems) out << "      REFUSED: " << p << "\n";

@@ -18,11 +18,6 @@ namespace mrnav::mri {
 namespace {
 namespace fs = std::filesystem;
 
-DicomScan scan(const fs::path& p, const DicomReadOptions& o = {}) {
-  const fs::path inputs[] = {p};
-  return scan_dicom(inputs, o);
-}
-
 bool mentions(const DicomSeries& s, const std::string& word) {
   for (const auto& p : s.problems)
     if (p.find(word) != std::string::npos) return true;
@@ -66,7 +61,7 @@ TEST(DicomSeries, WriteReadRoundTripKeepsGeometryAndVoxels) {
     const Volume<float> phantom = make_phantom_volume(g.grid);
     const auto dir = testing::scratch_dir() / g.name;
     write_dicom_series(phantom, dir);
-    const DicomScan s = scan(dir);
+    const DicomScan s = scan_dicom(dir);
     ASSERT_EQ(s.series.size(), 1u);
     ASSERT_TRUE(s.series[0].readable()) << s.series[0].problems.front();
     expect_same_volume(phantom, read_volume(s.series[0]));
@@ -121,7 +116,7 @@ TEST(DicomSeries, MissingSliceIsRefusedListingPositions) {
   const auto dir = testing::scratch_dir() / "gap";
   const WrittenSeries w = write_dicom_series(phantom, dir);
   fs::remove(w.files[2]);
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 1u);
   EXPECT_FALSE(s.series[0].readable());
   EXPECT_TRUE(mentions(s.series[0], "missing slices or uneven gaps")) << s.series[0].problems.front();
@@ -140,7 +135,7 @@ TEST(DicomSeries, AllowGapsResamplesOntoTheRegularGrid) {
   fs::remove(w.files[2]);
   DicomReadOptions o;
   o.allow_gaps = true;
-  const DicomScan s = scan(dir, o);
+  const DicomScan s = scan_dicom(dir, o);
   ASSERT_TRUE(s.series[0].readable());
   ASSERT_EQ(s.series[0].notes.size(), 1u);
   EXPECT_NE(s.series[0].notes[0].find("resampled 5 slices"), std::string::npos) << s.series[0].notes[0];
@@ -156,14 +151,14 @@ TEST(DicomSeries, SeveralOrientationsInOneSeriesAreRefusedOrSplit) {
   coronal.direction << 1, 0, 0, 0, 0, 1, 0, -1, 0;
   write_dicom_series(make_phantom_volume(coronal), dir / "coronal", w);
 
-  DicomScan s = scan(dir);
+  DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 1u);
   EXPECT_TRUE(mentions(s.series[0], "2 orientations in one series")) << s.series[0].problems.front();
   EXPECT_TRUE(mentions(s.series[0], "coronal/slice_0001.dcm"));
 
   DicomReadOptions split;
   split.split_orientations = true;
-  s = scan(dir, split);
+  s = scan_dicom(dir, split);
   ASSERT_EQ(s.series.size(), 2u);
   for (const auto& part : s.series) EXPECT_TRUE(part.readable());
 }
@@ -177,7 +172,7 @@ TEST(DicomSeries, InconsistentMatrixSizesAreRefused) {
   b.origin_m.z() += 2e-3;
   write_dicom_series(make_phantom_volume(a), dir / "a", w);
   write_dicom_series(make_phantom_volume(b), dir / "b", w);
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 1u);
   EXPECT_TRUE(mentions(s.series[0], "inconsistent matrix sizes: 10x8 in")) << s.series[0].problems.front();
 }
@@ -189,7 +184,7 @@ TEST(DicomSeries, DuplicatePositionsAreRefused) {
   const Volume<float> v = make_phantom_volume(centred_geometry({8, 8, 2}, {1e-3, 1e-3, 2e-3}));
   write_dicom_series(v, dir / "a", w);
   write_dicom_series(v, dir / "b", w);  // same positions, new SOP instances
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 1u);
   EXPECT_TRUE(mentions(s.series[0], "duplicate slice positions")) << s.series[0].problems.front();
 }
@@ -200,7 +195,7 @@ TEST(DicomSeries, CorruptFilesAreSkippedAndNonDicomCounted) {
   std::ofstream(dir / "s" / "README.txt") << "not an image\n";
   // Cut the last slice in the middle of its header.
   fs::resize_file(w.files[2], 300);
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   EXPECT_EQ(s.non_dicom_files, 1u);
   ASSERT_EQ(s.skipped.size(), 1u);
   EXPECT_NE(s.skipped[0].find("slice_0003.dcm"), std::string::npos) << s.skipped[0];
@@ -213,7 +208,7 @@ TEST(DicomSeries, TruncatedPixelDataFailsTheReadNamingTheFile) {
   const auto dir = testing::scratch_dir();
   const WrittenSeries w = write_dicom_series(make_phantom_volume(centred_geometry({64, 64, 3}, {1e-3, 1e-3, 2e-3})), dir / "s");
   fs::resize_file(w.files[1], fs::file_size(w.files[1]) - 1000);  // header intact, pixels cut
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   if (!s.skipped.empty()) {
     EXPECT_NE(s.skipped[0].find("slice_0002.dcm"), std::string::npos);  // caught at the header pass
     return;
@@ -230,7 +225,7 @@ TEST(DicomSeries, TruncatedPixelDataFailsTheReadNamingTheFile) {
 
 TEST(DicomSeries, MissingPathIsNotFound) {
   try {
-    scan("/nonexistent/mrnav/dicom");
+    scan_dicom("/nonexistent/mrnav/dicom");
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kNotFound);
@@ -247,7 +242,7 @@ TEST(DicomSeries, MetadataSurvivesTheRoundTrip) {
   w.meta.field_strength_T = 1.5;
   const auto dir = testing::scratch_dir() / "meta";
   write_dicom_series(make_phantom_volume(centred_geometry({8, 8, 2}, {1e-3, 1e-3, 2e-3})), dir, w);
-  const DicomMetadata m = scan(dir).series.at(0).meta;
+  const DicomMetadata m = scan_dicom(dir).series.at(0).meta;
   EXPECT_EQ(m.series_description, "capsule tracking");
   EXPECT_EQ(m.modality, "MR");
   EXPECT_NEAR(m.echo_time_s, 0.0042, 1e-12);

@@ -19,11 +19,6 @@ namespace mrnav::mri {
 namespace {
 namespace fs = std::filesystem;
 
-DicomScan scan(const fs::path& p, const DicomReadOptions& o = {}) {
-  const fs::path inputs[] = {p};
-  return scan_dicom(inputs, o);
-}
-
 std::string problems(const DicomSeries& s) {
   std::string out;
   for (const auto& p : s.problems) out += p + "\n";
@@ -39,7 +34,7 @@ TEST(SharedDicom, SignedPixelsIdenticalInEveryByteOrderAndVr) {
   MRNAV_REQUIRE_SHARED(dir, "dicom/pydicom");
   std::vector<Volume<float>> volumes;
   for (const char* name : {"MR_small.dcm", "MR_small_implicit.dcm", "MR_small_bigendian.dcm"}) {
-    const DicomScan s = scan(dir / name);
+    const DicomScan s = scan_dicom(dir / name);
     ASSERT_EQ(s.series.size(), 1u) << name;
     const DicomSeries& series = s.series[0];
     ASSERT_TRUE(series.readable()) << name << ": " << problems(series);
@@ -75,7 +70,7 @@ TEST(SharedDicom, TheSameInstanceThreeTimesIsRefused) {
 
 TEST(SharedDicom, TriPlaneLocalizerIsRefusedOrSplitIntoPlanes) {
   MRNAV_REQUIRE_SHARED(dir, "dicom/pydicom/MR2_localizer_triplane");
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 3u);  // two tri-plane series and one single slice
   int refused = 0;
   for (const auto& series : s.series) {
@@ -92,7 +87,7 @@ TEST(SharedDicom, TriPlaneLocalizerIsRefusedOrSplitIntoPlanes) {
 
   DicomReadOptions split;
   split.split_orientations = true;
-  const DicomScan planes = scan(dir, split);
+  const DicomScan planes = scan_dicom(dir, split);
   ASSERT_EQ(planes.series.size(), 7u);
   for (const auto& series : planes.series) {
     EXPECT_TRUE(series.readable()) << problems(series);
@@ -102,14 +97,14 @@ TEST(SharedDicom, TriPlaneLocalizerIsRefusedOrSplitIntoPlanes) {
 
 TEST(SharedDicom, RadialSeriesIsRefused) {
   MRNAV_REQUIRE_SHARED(dir, "dicom/pydicom/MR700_radial");
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 1u);
   EXPECT_NE(problems(s.series[0]).find("7 orientations in one series"), std::string::npos) << problems(s.series[0]);
 }
 
 TEST(SharedDicom, MultiEchoSeriesSplitsByEchoAndRefusesTheMissingSlice) {
   MRNAV_REQUIRE_SHARED(dir, "dicom/dcmstack/2D_16Echo_qT2");
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   ASSERT_EQ(s.series.size(), 3u);
   EXPECT_EQ(s.non_dicom_files, 2u);  // the reference .nii.gz and .npy
   const DicomSeries& te20 = s.series[0];
@@ -126,7 +121,7 @@ TEST(SharedDicom, MultiEchoSeriesSplitsByEchoAndRefusesTheMissingSlice) {
 
   DicomReadOptions gaps;
   gaps.allow_gaps = true;
-  const DicomSeries resampled = scan(dir, gaps).series[0];
+  const DicomSeries resampled = scan_dicom(dir, gaps).series[0];
   ASSERT_TRUE(resampled.readable());
   EXPECT_EQ(resampled.geometry.dims[2], 4u);
   EXPECT_NEAR(resampled.geometry.spacing_m[2], 10.5e-3, kTol_m);
@@ -169,7 +164,7 @@ TEST(SharedDicom, TwoSliceEchoMatchesDcmstackReferenceAffine) {
 
 TEST(SharedDicom, EnhancedMultiFrameUsesPerFrameFunctionalGroups) {
   MRNAV_REQUIRE_SHARED(file, "dicom/nibabel/philips_mprage.dcm.gz");
-  const DicomScan s = scan(file);  // gzip is inflated in memory
+  const DicomScan s = scan_dicom(file);  // gzip is inflated in memory
   ASSERT_EQ(s.series.size(), 1u);
   const DicomSeries& series = s.series[0];
   ASSERT_TRUE(series.readable()) << problems(series);
@@ -195,7 +190,7 @@ TEST(SharedDicom, EnhancedMultiFrameUsesPerFrameFunctionalGroups) {
 
 TEST(SharedDicom, DecimalRescaleIsApplied) {
   MRNAV_REQUIRE_SHARED(file, "dicom/nibabel/decimal_rescale.dcm");
-  const DicomScan s = scan(file);
+  const DicomScan s = scan_dicom(file);
   ASSERT_EQ(s.series.size(), 1u);
   ASSERT_TRUE(s.series[0].readable()) << problems(s.series[0]);
   const Volume<float> v = read_volume(s.series[0]);
@@ -212,21 +207,21 @@ TEST(SharedDicom, DecimalRescaleIsApplied) {
 TEST(SharedDicom, MosaicsAreRefusedWithTheReason) {
   MRNAV_REQUIRE_SHARED(dir, "dicom/nibabel");
   for (const char* name : {"csa_slice_norm.dcm", "siemens_dwi_0.dcm.gz"}) {
-    const DicomScan s = scan(dir / name);
+    const DicomScan s = scan_dicom(dir / name);
     ASSERT_EQ(s.series.size(), 1u) << name;
     EXPECT_NE(problems(s.series[0]).find("Siemens MOSAIC"), std::string::npos) << name;
   }
   // nibabel stripped the pixels of this one: said so too.
-  EXPECT_NE(problems(scan(dir / "csa_slice_norm.dcm").series[0]).find("no PixelData"), std::string::npos);
+  EXPECT_NE(problems(scan_dicom(dir / "csa_slice_norm.dcm").series[0]).find("no PixelData"), std::string::npos);
   // The oblique orientation is still read: row along x, column tilted ~26 deg.
-  const DicomFrame& f = scan(dir / "csa_slice_norm.dcm").series[0].frames[0];
+  const DicomFrame& f = scan_dicom(dir / "csa_slice_norm.dcm").series[0].frames[0];
   EXPECT_TRUE(f.has_geometry);
   EXPECT_GT(std::abs(f.column_direction.z()), 0.3);
 }
 
 TEST(SharedDicom, Jpeg2000IsRefusedNamingTheTransferSyntax) {
   MRNAV_REQUIRE_SHARED(file, "dicom/nibabel/slicethickness_empty_string.dcm");
-  const DicomScan s = scan(file);
+  const DicomScan s = scan_dicom(file);
   ASSERT_EQ(s.series.size(), 1u);
   EXPECT_NE(problems(s.series[0]).find("JPEG 2000"), std::string::npos) << problems(s.series[0]);
   EXPECT_NE(problems(s.series[0]).find("1.2.840.10008.1.2.4.90"), std::string::npos);
@@ -235,7 +230,7 @@ TEST(SharedDicom, Jpeg2000IsRefusedNamingTheTransferSyntax) {
 
 TEST(SharedDicom, WholeFolderListsEverySeries) {
   MRNAV_REQUIRE_SHARED(dir, "dicom");
-  const DicomScan s = scan(dir);
+  const DicomScan s = scan_dicom(dir);
   EXPECT_EQ(s.series.size(), 13u);
   EXPECT_TRUE(s.skipped.empty());
   std::size_t frames_files = 0;
