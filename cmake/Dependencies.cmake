@@ -8,6 +8,9 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(DCMTK REQUIRED NO_MODULE)
+# SUNDIALS (CVODE/ARKODE) integrates the Bloch ODE cross-check and the capsule
+# dynamics of sim/; found here so a missing package fails at configure time.
+find_package(SUNDIALS 6.4 REQUIRED NO_MODULE)
 
 # OpenCV ships variables, not a namespaced target: wrap it once.
 add_library(mrnav_opencv INTERFACE)
