@@ -86,6 +86,7 @@ void write_nrrd(const Volume<float>& volume, const std::filesystem::path& path) 
         << "space origin: " << vector_mm(g.origin_m) << "\n\n";
     out.write(reinterpret_cast<const char*>(volume.voxels().data()),
               static_cast<std::streamsize>(volume.voxels().size() * sizeof(float)));
+    out.close();  // a failure to flush the last block must not be renamed into place
     if (!out) throw Error(ErrorCode::kInvalidInput, staged.staging().string() + ": write failed");
   }
   staged.commit();

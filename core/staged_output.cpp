@@ -26,8 +26,8 @@ StagedPath::StagedPath(fs::path final_path, Kind kind) : final_(std::move(final_
   if (ec) throw Error(ErrorCode::kInvalidInput, final_.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
   staging_ = staging_name(final_);
   if (kind == Kind::kDirectory) {
-    fs::create_directory(staging_, ec);
-    if (ec) throw Error(ErrorCode::kInvalidInput, staging_.string() + ": cannot create folder (" + ec.message() + ")");
+    // A false return without error means a stale folder of that name: never reuse it.
+    if (!fs::create_directory(staging_, ec) || ec) throw Error(ErrorCode::kInvalidInput, staging_.string() + ": cannot create folder (" + ec.message() + ")");
   }
 }
 
@@ -42,10 +42,22 @@ void StagedPath::commit() {
   if (fs::is_directory(final_) && !fs::is_directory(staging_)) {
     throw Error(ErrorCode::kInvalidInput, final_.string() + ": is a folder, expected a file path");
   }
-  if (fs::exists(final_) && fs::is_directory(final_)) fs::remove_all(final_, ec);
-  fs::rename(staging_, final_, ec);
-  if (ec) throw Error(ErrorCode::kInvalidInput, final_.string() + ": cannot move output into place (" + ec.message() + ")");
+  // An old folder output is moved aside first and deleted only once the new
+  // one is in place, so a failure at any step leaves one complete version.
+  fs::path backup;
+  if (fs::is_directory(final_)) {
+    backup = staging_name(final_);
+    fs::rename(final_, backup, ec);
+    if (ec) throw Error(ErrorCode::kInvalidInput, final_.string() + ": cannot move the old output aside (" + ec.message() + ")");
+  }
+  fs::rename(staging_, final_, ec);  // atomic for files, and for folders onto a free name
+  if (ec) {
+    std::error_code restore;
+    if (!backup.empty()) fs::rename(backup, final_, restore);
+    throw Error(ErrorCode::kInvalidInput, final_.string() + ": cannot move output into place (" + ec.message() + ")");
+  }
   committed_ = true;
+  if (!backup.empty()) fs::remove_all(backup, ec);  // best effort: the new output is complete
 }
 
 }  // namespace mrnav

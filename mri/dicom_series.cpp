@@ -67,6 +67,8 @@ std::vector<fs::path> collect_files(std::span<const fs::path> inputs) {
         if (ec) break;
         if (it->is_regular_file(ec)) files.push_back(it->path());
       }
+      // A walk that stopped early would drop slices silently: say so instead.
+      if (ec) throw Error(ErrorCode::kInvalidInput, input.string() + ": cannot list folder (" + ec.message() + ")");
     } else if (fs::exists(input, ec)) {
       files.push_back(input);
     } else {
@@ -368,6 +370,7 @@ void build_geometry(DicomSeries& s, const DicomReadOptions& options) {
     }
     const double span = s.positions_m.back() - s.positions_m.front();
     nz = static_cast<std::size_t>(std::llround(span / min_gap)) + 1;
+    s.resampled = true;  // even when nz == n: the frames do not lie on the grid
     s.notes.push_back("resampled " + std::to_string(n) + " slices at " + listed + " mm (gaps " + gap_list + " mm) onto " +
                       std::to_string(nz) + " slices " + mm(span / static_cast<double>(nz - 1)) +
                       " mm apart, linearly interpolated along the normal");
@@ -482,7 +485,7 @@ Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& opt
   }
   Volume<float> volume(series.geometry);
   const std::size_t slice_voxels = series.geometry.dims[0] * series.geometry.dims[1];
-  const bool regular = series.frames.size() == series.geometry.dims[2];
+  const bool regular = !series.resampled;
   std::vector<std::vector<float>> decoded(regular ? 0 : series.frames.size());
 
   // One load per file, however many of its frames this series uses.

@@ -37,6 +37,7 @@ struct DicomSeries {
   std::vector<std::string> problems;     // why the series is refused; empty when it is readable
   std::vector<std::string> notes;        // what a user should know (resampled, spacing source, ...)
   std::size_t file_count = 0;
+  bool resampled = false;  // --allow-gaps: grid slices are interpolated between the frames
 
   bool readable() const { return problems.empty(); }
   std::string name() const { return label.empty() ? uid : uid + " [" + label + "]"; }

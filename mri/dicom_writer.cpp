@@ -118,7 +118,9 @@ WrittenSeries write_series(const Volume<T>& volume, const std::vector<std::uint1
     set(DCM_SeriesTime, c.time);
     set(DCM_ContentDate, c.date);
     set(DCM_ContentTime, c.time);
-    set(DCM_AcquisitionTime, meta.acquisition_time.empty() ? c.time : meta.acquisition_time);
+    // acquisition_time may hold a DT (YYYYMMDDhhmmss...) from AcquisitionDateTime: TM wants the time part.
+    const std::string& t = meta.acquisition_time;
+    set(DCM_AcquisitionTime, t.empty() ? c.time : (t.size() > 8 && t.find('.') != 6 ? t.substr(8) : t));
     set(DCM_ReferringPhysicianName, "");
     set(DCM_StudyID, "1");
     set(DCM_AccessionNumber, "");

@@ -142,6 +142,40 @@ TEST(DicomSeries, AllowGapsResamplesOntoTheRegularGrid) {
   expect_same_volume(ramp, read_volume(s.series[0], o));
 }
 
+TEST(DicomSeries, AllowGapsInterpolatesEvenWhenTheSliceCountFits) {
+  // Slices at 0, 1 and 2.4 mm: gaps 1 and 1.4 round to a 3-slice grid at 0, 1.2, 2.4 mm,
+  // so the middle frame must be interpolated, not copied.
+  const auto dir = testing::scratch_dir();
+  DicomWriteOptions w;
+  w.meta.series_uid = "1.2.826.0.1.3680043.2.1125.999.4";
+  auto signal_100_per_mm = [](VolumeGeometry g) {
+    Volume<float> v(g);
+    for (std::size_t k = 0; k < g.dims[2]; ++k)
+      for (std::size_t n = 0; n < g.dims[0] * g.dims[1]; ++n)
+        v.slice_data(k)[n] = float(1e5 * g.index_to_patient({0, 0, double(k)}).z());
+    return v;
+  };
+  VolumeGeometry a = centred_geometry({4, 4, 2}, {1e-3, 1e-3, 1e-3});
+  a.origin_m.z() = 0.0;
+  VolumeGeometry b = a;
+  b.dims[2] = 1;
+  b.origin_m.z() = 2.4e-3;
+  write_dicom_series(signal_100_per_mm(a), dir / "a", w);
+  write_dicom_series(signal_100_per_mm(b), dir / "b", w);
+  DicomReadOptions o;
+  o.allow_gaps = true;
+  const DicomScan s = scan_dicom(dir, o);
+  ASSERT_EQ(s.series.size(), 1u);
+  ASSERT_TRUE(s.series[0].readable()) << s.series[0].problems.front();
+  EXPECT_TRUE(s.series[0].resampled);
+  const Volume<float> v = read_volume(s.series[0], o);
+  ASSERT_EQ(v.dims()[2], 3u);
+  EXPECT_NEAR(v.geometry().spacing_m[2], 1.2e-3, 1e-9);
+  // 16-bit storage of 0..240: steps of 240/65535.
+  EXPECT_NEAR(v(1, 1, 1), 120.0, 0.01);
+  EXPECT_NEAR(v(1, 1, 2), 240.0, 0.01);
+}
+
 TEST(DicomSeries, SeveralOrientationsInOneSeriesAreRefusedOrSplit) {
   const auto dir = testing::scratch_dir();
   DicomWriteOptions w;
