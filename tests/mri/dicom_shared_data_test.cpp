@@ -214,7 +214,7 @@ TEST(SharedDicom, MosaicsAreRefusedWithTheReason) {
   // nibabel stripped the pixels of this one: said so too.
   EXPECT_NE(problems(scan_dicom(dir / "csa_slice_norm.dcm").series[0]).find("no PixelData"), std::string::npos);
   // The oblique orientation is still read: row along x, column tilted ~26 deg.
-  const DicomFrame& f = scan_dicom(dir / "csa_slice_norm.dcm").series[0].frames[0];
+  const DicomFrame f = scan_dicom(dir / "csa_slice_norm.dcm").series[0].frames[0];  // a copy: the scan is a temporary
   EXPECT_TRUE(f.has_geometry);
   EXPECT_GT(std::abs(f.column_direction.z()), 0.3);
 }
