@@ -1,7 +1,6 @@
 #include "mri/dicom_writer.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -73,11 +72,10 @@ struct Rescale {
   bool written = false;
 };
 
-template <typename T>
-WrittenSeries write_series(const Volume<T>& volume, const std::vector<std::uint16_t>& stored, const Rescale& rescale,
+// The stored 16-bit voxels of the grid `g`, whatever type they came from.
+WrittenSeries write_series(const VolumeGeometry& g, const std::vector<std::uint16_t>& stored, const Rescale& rescale,
                            double window_low, double window_high, const fs::path& folder,
                            const DicomWriteOptions& options) {
-  const VolumeGeometry& g = volume.geometry();
   if (g.voxel_count() == 0) throw Error(ErrorCode::kInvalidInput, folder.string() + ": cannot write an empty volume");
   if (g.dims[0] > 65535 || g.dims[1] > 65535) throw Error(ErrorCode::kInvalidInput, folder.string() + ": slices larger than 65535 pixels");
   const Eigen::Vector3d row = g.direction.col(0), col = g.direction.col(1);
@@ -194,7 +192,7 @@ WrittenSeries write_dicom_series(const Volume<float>& volume, const fs::path& fo
     const double s = std::round((v[i] - rescale.intercept) / rescale.slope);
     stored[i] = static_cast<std::uint16_t>(std::clamp(s, 0.0, 65535.0));
   }
-  return write_series(volume, stored, rescale, lo, hi, folder, options);
+  return write_series(volume.geometry(), stored, rescale, lo, hi, folder, options);
 }
 
 WrittenSeries write_dicom_series(const Volume<std::uint16_t>& volume, const fs::path& folder,
@@ -202,7 +200,7 @@ WrittenSeries write_dicom_series(const Volume<std::uint16_t>& volume, const fs::
   const auto& v = volume.voxels();
   if (v.empty()) throw Error(ErrorCode::kInvalidInput, folder.string() + ": cannot write an empty volume");
   const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-  return write_series(volume, v, Rescale{}, *lo, *hi, folder, options);
+  return write_series(volume.geometry(), v, Rescale{}, *lo, *hi, folder, options);
 }
 
 }  // namespace mrnav::mri
