@@ -45,3 +45,8 @@ if(MRNAV_BUILD_BENCH)
   # ITK is only the peer of the DICOM read benchmark; nothing in the library uses it.
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM)
 endif()
+
+# FFTW3 (k-space reconstruction, the susceptibility dipole kernel): Debian ships
+# no CMake config for it, only pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)

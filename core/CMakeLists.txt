@@ -1,3 +1,3 @@
 mrnav_module(core
-  SOURCES error.cpp json.cpp log.cpp nrrd.cpp opencv_adapt.cpp progress.cpp staged_output.cpp volume.cpp
-  LINKS PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json mrnav::opencv PRIVATE ZLIB::ZLIB)
+  SOURCES error.cpp fft.cpp json.cpp log.cpp nrrd.cpp opencv_adapt.cpp progress.cpp staged_output.cpp volume.cpp
+  LINKS PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json mrnav::opencv PRIVATE ZLIB::ZLIB PkgConfig::FFTW3)

@@ -1,3 +1,3 @@
 mrnav_module(mri
-  SOURCES dicom_frame.cpp dicom_series.cpp dicom_writer.cpp phantom_volume.cpp sequence.cpp encoding.cpp
+  SOURCES dicom_frame.cpp dicom_series.cpp dicom_writer.cpp phantom_volume.cpp sequence.cpp encoding.cpp raw_data.cpp kspace.cpp cartesian_recon.cpp
   LINKS PUBLIC mrnav::core PRIVATE mrnav::dcmtk DCMTK::dcmjpeg DCMTK::dcmjpls ZLIB::ZLIB Threads::Threads)

@@ -1,0 +1,4 @@
+mrnav_module(sim
+  SOURCES bloch_engine.cpp field_model.cpp magnet_field.cpp material.cpp rf_table.cpp scene.cpp
+          bloch_ode.cpp sequence_program.cpp shape.cpp spin_set.cpp
+  LINKS PUBLIC mrnav::mri mrnav::core PRIVATE Threads::Threads SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared SUNDIALS::sunmatrixdense_shared)

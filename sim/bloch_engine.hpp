@@ -1,0 +1,35 @@
+#pragma once
+// The exact Bloch engine: every spin runs through the compiled sequence
+// program (sequence_program.hpp) with closed-form steps; spins are split
+// over threads, each with its own signal accumulator (no allocation and no
+// locking in the inner loop). The signal is the sum over spins of
+// (Mx + i My) exp(-i phi_ADC), JEMRIS's convention up to its 1/N.
+
+#include <cstddef>
+#include <functional>
+
+#include "mri/raw_data.hpp"
+#include "mri/sequence.hpp"
+#include "sim/sequence_program.hpp"
+#include "sim/spin_set.hpp"
+
+namespace mrnav::sim {
+
+struct EngineOptions {
+  unsigned threads = 0;        // 0: all hardware threads
+  bool mean_over_spins = false;  // divide by the spin count (JEMRIS normalisation)
+};
+
+struct EngineStats {
+  double wall_s = 0.0;
+  double spin_steps = 0.0;  // spins x (closed-form steps + samples): the throughput unit of the benchmark
+  std::size_t ops = 0;
+  std::size_t rf_table_entries = 0;
+};
+
+mri::RawData simulate(const mri::Sequence& sequence, const SpinSet& spins, const EngineOptions& options = {},
+                      EngineStats* stats = nullptr);
+mri::RawData simulate(const SequenceProgram& program, const SpinSet& spins, const EngineOptions& options = {},
+                      EngineStats* stats = nullptr);
+
+}  // namespace mrnav::sim

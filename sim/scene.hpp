@@ -1,0 +1,62 @@
+#pragma once
+// A scene: the scanner's B0, phantom bodies (later bodies are nested inside
+// and replace earlier ones where they overlap; air outside all of them) and
+// the magnetic objects in them. Read from JSON (docs/simulator.md has every key).
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/json.hpp"
+#include "sim/material.hpp"
+#include "sim/shape.hpp"
+
+namespace mrnav::sim {
+
+struct Body {
+  Shape shape;
+  Material material;
+};
+
+struct MagneticObject {
+  enum class Magnetisation { kSaturated, kLinear };
+  std::string name;
+  Shape shape;         // the whole object: spins inside it carry no signal
+  Material material;   // of the magnetic part
+  Magnetisation magnetisation = Magnetisation::kSaturated;
+  // Capsules: the magnetic core (coaxial cylinder) inside a non-magnetic shell (`shape`).
+  std::optional<Shape> core;
+  Material shell_material;
+
+  const Shape& magnetic_shape() const { return core ? *core : shape; }
+  // Magnetisation along B0 [A/m]: Ms when saturated, chi B0 / mu0 when linear (weak chi).
+  double magnetisation_A_per_m(double b0_T) const;
+  double moment_A_m2(double b0_T) const { return magnetisation_A_per_m(b0_T) * magnetic_shape().volume_m3(); }
+};
+
+struct Scene {
+  double b0_T = 3.0;
+  std::vector<Body> bodies;
+  std::vector<MagneticObject> objects;
+  // Field of the bodies' susceptibility (tissue/air interfaces) by the FFT dipole kernel.
+  bool susceptibility_field = true;
+  bool linear_shim = true;  // remove the first-order part of that field over the phantom, as a scanner's shim does
+  double field_grid_mm = 1.0;
+
+  // The material at p: the last body containing p, else air. Objects are not considered.
+  const Material& material_at(const Eigen::Vector3d& p_m) const;
+  bool inside_object(const Eigen::Vector3d& p_m) const;
+  Eigen::Vector3d min_corner_m() const;  // of all bodies
+  Eigen::Vector3d max_corner_m() const;
+};
+
+Scene read_scene(const json::Json& j, const std::string& where);
+Scene read_scene_file(const std::filesystem::path& path);
+json::Json scene_to_json(const Scene& scene);
+
+// Shipped example scenes (names in `example_scene_names()`), as JSON text users can copy.
+std::vector<std::string> example_scene_names();
+json::Json example_scene(const std::string& name);
+
+}  // namespace mrnav::sim

@@ -1,0 +1,6 @@
+mrnav_test(sim_physics_test LABEL physics
+  SOURCES bloch_closed_form_test.cpp field_test.cpp rf_ode_test.cpp
+  LINKS mrnav::sim)
+mrnav_test(sim_unit_test LABEL unit
+  SOURCES scene_test.cpp
+  LINKS mrnav::sim)
