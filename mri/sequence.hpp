@@ -33,6 +33,13 @@ struct RfPulse {
   double phase_offset_rad = 0.0;
   double center_s = -1.0;  // v1.5: time of the effective rotation centre from the pulse start; < 0: unknown
   char use = 'u';          // v1.5: e(xcitation), r(efocusing), i(nversion), s(aturation), p(reparation), u(ndefined)
+  // t_s came from an explicit time shape: B1 is then piecewise linear between the samples (Pulseq
+  // time-shaped RF), shape_duration_s = t_s.back(); otherwise each sample is held over raster_s.
+  bool time_shaped = false;
+  // v1.5: offsets proportional to the scanner field (total = freq_offset_Hz + freq_ppm * 1e-6 * gamma_bar * B0);
+  // kept as read, the engine applies them when it knows B0.
+  double freq_ppm = 0.0;
+  double phase_ppm = 0.0;  // [rad/MHz of the Larmor frequency]
 
   double duration_s() const;  // delay + shape duration
 };
@@ -72,6 +79,7 @@ struct Adc {
   double delay_s = 0.0;
   double freq_offset_Hz = 0.0;
   double phase_offset_rad = 0.0;
+  double freq_ppm = 0.0, phase_ppm = 0.0;  // v1.5, as for RfPulse
 
   // Sample i is taken at delay + (i + 0.5) * dwell from the block start (Pulseq convention).
   double sample_time_s(std::size_t i) const { return delay_s + (static_cast<double>(i) + 0.5) * dwell_s; }
