@@ -36,55 +36,117 @@ inline void rotate_transverse(SpinState& m, double angle) {
   m.mx = x;
 }
 
+// The map M -> A M + c of a constant B1 and off-resonance over dt with relaxation. Strang
+// splitting (half relaxation, exact rotation, half relaxation) errs by ~ dt R a^2 / 12 for a
+// rotation angle a; split into n = 2^k sub-steps the error falls as 1/n^2. The n sub-steps form
+// one affine map composed by k squarings, so the step is exact to ~1e-8 of M0 for k 3x3 products.
+struct AffineStep {
+  Rotation a;
+  double c[3];
+};
+
+AffineStep constant_field_step(double m0, double r1, double r2, std::complex<double> b1_Hz, double df_Hz, double dt) {
+  const double angle = kTwoPi * std::sqrt(std::norm(b1_Hz) + df_Hz * df_Hz) * dt;
+  double split_error = dt * std::max(r1, r2) * angle * angle / 12.0;
+  int k = 0;
+  while (split_error > 1e-8 && k < 20) {
+    split_error *= 0.25;
+    ++k;
+  }
+  const double tau = std::ldexp(dt, -k);
+  const Rotation r = bloch_rotation(b1_Hz, df_Hz, tau);
+  const double e1 = std::exp(-0.5 * tau * r1), e2 = std::exp(-0.5 * tau * r2);
+  // One sub-step: A = D R D, c = D R d + d, D = diag(e2, e2, e1), d = (0, 0, m0 (1 - e1)).
+  const double dg[3] = {e2, e2, e1};
+  const double dz = m0 * (1.0 - e1);
+  AffineStep t;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) t.a[3 * i + j] = dg[i] * r[3 * i + j] * dg[j];
+    t.c[i] = dg[i] * r[3 * i + 2] * dz + (i == 2 ? dz : 0.0);
+  }
+  for (int s = 0; s < k; ++s) {  // T <- T o T
+    double ac[3];
+    for (int i = 0; i < 3; ++i) ac[i] = t.a[3 * i] * t.c[0] + t.a[3 * i + 1] * t.c[1] + t.a[3 * i + 2] * t.c[2] + t.c[i];
+    t.c[0] = ac[0];
+    t.c[1] = ac[1];
+    t.c[2] = ac[2];
+    t.a = compose(t.a, t.a);
+  }
+  return t;
+}
+
+// Per thread and op: the spin-independent parts of the last spin's step, reused while the next
+// spin has the same tissue (and, for RF, the same off-resonance): phantoms have few tissues.
+struct OpCache {
+  double r1 = -1.0, r2 = -1.0, m0 = -1.0, df = 0.0;
+  double e1 = 1.0, e2 = 1.0;
+  AffineStep rf{};
+};
+
 // Runs one spin through the program, adding its transverse magnetisation to `acc` at every sample.
 void run_spin(const SequenceProgram& prog, const std::vector<std::unique_ptr<RfTable>>& tables, const SpinSet& s,
-              std::size_t j, std::complex<double>* acc) {
+              std::size_t j, std::complex<double>* acc, OpCache* cache) {
   const double x = s.x_m[j], y = s.y_m[j], z = s.z_m[j];
   const double m0 = s.m0[j], r1 = s.r1_per_s[j], r2 = s.r2_per_s[j], df = s.off_resonance_Hz[j];
   SpinState m{0.0, 0.0, m0};
-  for (const ProgramOp& op : prog.ops) {
+  for (std::size_t o = 0; o < prog.ops.size(); ++o) {
+    const ProgramOp& op = prog.ops[o];
+    OpCache& c = cache[o];
     switch (op.kind) {
       case ProgramOp::Kind::kPrecess: {
         const double phase = kTwoPi * (op.moment.x() * x + op.moment.y() * y + op.moment.z() * z + df * op.dt_s);
-        relax(m, m0, std::exp(-op.dt_s * r1), std::exp(-op.dt_s * r2));
+        if (c.r1 != r1 || c.r2 != r2) {
+          c.r1 = r1;
+          c.r2 = r2;
+          c.e1 = std::exp(-op.dt_s * r1);
+          c.e2 = std::exp(-op.dt_s * r2);
+        }
+        relax(m, m0, c.e1, c.e2);
         rotate_transverse(m, -phase);
         break;
       }
       case ProgramOp::Kind::kSampleRun: {
-        std::complex<double> mxy(m.mx, m.my);
-        std::complex<double>* out = acc + op.first_sample;
-        out[0] += mxy;
+        // Plain doubles: std::complex's operator* calls __muldc3 (NaN care) without -ffast-math.
+        double* out = reinterpret_cast<double*>(acc + op.first_sample);
+        double re = m.mx, im = m.my;
+        out[0] += re;
+        out[1] += im;
         if (op.count > 1) {
           const double phase = kTwoPi * (op.moment.x() * x + op.moment.y() * y + op.moment.z() * z + df * op.dt_s);
-          const std::complex<double> w = std::polar(std::exp(-op.dt_s * r2), -phase);
-          for (std::size_t k = 1; k < op.count; ++k) {
-            mxy *= w;
-            out[k] += mxy;
+          if (c.r1 != r1 || c.r2 != r2) {
+            c.r1 = r1;
+            c.r2 = r2;
+            c.e1 = std::exp(-op.dt_s * static_cast<double>(op.count - 1) * r1);
+            c.e2 = std::exp(-op.dt_s * r2);
           }
-          m.mx = mxy.real();
-          m.my = mxy.imag();
-          const double t = op.dt_s * static_cast<double>(op.count - 1);
-          m.mz = m0 + (m.mz - m0) * std::exp(-t * r1);
+          const double wr = c.e2 * std::cos(phase), wi = -c.e2 * std::sin(phase);
+          for (std::size_t k = 1; k < op.count; ++k) {
+            const double nr = re * wr - im * wi;
+            im = re * wi + im * wr;
+            re = nr;
+            out[2 * k] += re;
+            out[2 * k + 1] += im;
+          }
+          m.mx = re;
+          m.my = im;
+          m.mz = m0 + (m.mz - m0) * c.e1;
         }
         break;
       }
       case ProgramOp::Kind::kHardRf:
       case ProgramOp::Kind::kRfStep: {
-        // Strang splitting into n sub-steps: relaxation for half a sub-step on either side of its
-        // exact rotation. For a rotation angle a over tau the split errs by ~ tau R2 a^2 / (12 n^2);
-        // n keeps that below 1e-7 (the sub-step rotation is computed once).
         const double dfs = op.gradient.x() * x + op.gradient.y() * y + op.gradient.z() * z + df;
-        const double angle = kTwoPi * std::sqrt(std::norm(op.b1_Hz) + dfs * dfs) * op.dt_s;
-        const double split_error = op.dt_s * std::max(r1, r2) * angle * angle / 12.0;
-        const int n = std::clamp(static_cast<int>(std::ceil(std::sqrt(split_error / 1e-7))), 1, 256);
-        const double tau = op.dt_s / n;
-        const double e1 = std::exp(-0.5 * tau * r1), e2 = std::exp(-0.5 * tau * r2);
-        const Rotation rot = bloch_rotation(op.b1_Hz, dfs, tau);
-        for (int k = 0; k < n; ++k) {
-          relax(m, m0, e1, e2);
-          apply(rot, m.mx, m.my, m.mz);
-          relax(m, m0, e1, e2);
+        if (c.r1 != r1 || c.r2 != r2 || c.m0 != m0 || c.df != dfs) {
+          c.r1 = r1;
+          c.r2 = r2;
+          c.m0 = m0;
+          c.df = dfs;
+          c.rf = constant_field_step(m0, r1, r2, op.b1_Hz, dfs, op.dt_s);
         }
+        apply(c.rf.a, m.mx, m.my, m.mz);
+        m.mx += c.rf.c[0];
+        m.my += c.rf.c[1];
+        m.mz += c.rf.c[2];
         break;
       }
       case ProgramOp::Kind::kShapedRf: {
@@ -153,11 +215,12 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
   constexpr std::size_t kChunk = 64;
   auto worker = [&](unsigned t) {
     std::complex<double>* acc = partial[t].data();
+    std::vector<OpCache> cache(prog.ops.size());
     for (;;) {
       const std::size_t begin = next.fetch_add(kChunk);
       if (begin >= spins.size()) break;
       const std::size_t end = std::min(spins.size(), begin + kChunk);
-      for (std::size_t j = begin; j < end; ++j) run_spin(prog, tables, spins, j, acc);
+      for (std::size_t j = begin; j < end; ++j) run_spin(prog, tables, spins, j, acc, cache.data());
     }
   };
   std::vector<std::thread> pool;

@@ -4,3 +4,6 @@ mrnav_test(sim_physics_test LABEL physics
 mrnav_test(sim_unit_test LABEL unit
   SOURCES scene_test.cpp
   LINKS mrnav::sim)
+mrnav_test(sim_jemris_test LABEL golden
+  SOURCES jemris_reference_test.cpp
+  LINKS mrnav::sim)

@@ -102,8 +102,8 @@ TEST(RfOdeCrossCheck, HardPulsesAndPrecessionAgreeWithCvode) {
   for (int i = 0; i < 5; ++i) spins.push_back(-2e-3 + 1e-3 * i, 0, 0, 1.0, 0.3, 0.05, 0.05, 3e-7 * (i - 2));
   const SequenceProgram prog = compile_program(seq);
   // Precession is exact in both; relaxation during a hard pulse is Strang-split into sub-steps
-  // that bound the split error at 1e-7 (bloch_engine.cpp); CVODE runs at rtol 1e-10.
-  EXPECT_LT(mri::nrmse(simulate(prog, spins), simulate_ode(prog, spins)), 1e-6);
+  // composed by squaring to ~1e-9 of M0 per pulse (bloch_engine.cpp); CVODE runs at rtol 1e-10.
+  EXPECT_LT(mri::nrmse(simulate(prog, spins), simulate_ode(prog, spins)), 1e-7);
 }
 
 }  // namespace
