@@ -149,6 +149,10 @@ void run_spin(const SequenceProgram& prog, const std::vector<std::unique_ptr<RfT
         m.mz += c.rf.c[2];
         break;
       }
+      case ProgramOp::Kind::kSpoil:
+        m.mx = 0.0;
+        m.my = 0.0;
+        break;
       case ProgramOp::Kind::kShapedRf: {
         const double e1 = std::exp(-0.5 * op.dt_s * r1), e2 = std::exp(-0.5 * op.dt_s * r2);
         const double dfs = op.gradient.x() * x + op.gradient.y() * y + op.gradient.z() * z + df;

@@ -126,6 +126,9 @@ mri::RawData simulate_ode(const SequenceProgram& prog, const SpinSet& s, const O
           break;
         case ProgramOp::Kind::kHardRf:
         case ProgramOp::Kind::kRfStep: ode.step(m, rf_field(op.b1_Hz, op.gradient), op.dt_s); break;
+        case ProgramOp::Kind::kSpoil:
+          m[0] = m[1] = 0.0;
+          break;
         case ProgramOp::Kind::kShapedRf: {
           const ShapedPulse& p = prog.pulses[op.pulse];
           const std::complex<double> rot = std::polar(1.0, op.phase_rad);

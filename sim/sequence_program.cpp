@@ -7,6 +7,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "mri/kspace.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -116,7 +117,7 @@ std::size_t find_or_add_pulse(std::vector<ShapedPulse>& pulses, ShapedPulse p) {
 
 }  // namespace
 
-SequenceProgram compile_program(const mri::Sequence& seq) {
+SequenceProgram compile_program(const mri::Sequence& seq, const CompileOptions& options) {
   SequenceProgram prog;
   Emitter em;
   double block_start = 0.0;
@@ -187,6 +188,12 @@ SequenceProgram compile_program(const mri::Sequence& seq) {
       if (dt <= 0.0) continue;
       const Eigen::Vector3d g = wf.mean(a, c);
       const bool in_rf = blk.rf && a >= rf_a - kTimeTol_s && c <= rf_b + kTimeTol_s;
+      if (in_rf && std::abs(a - rf_a) < kTimeTol_s && options.ideal_spoiling && blk.rf->use != 'r' &&
+          mri::flip_angle_rad(*blk.rf) < 150.0 * kPi / 180.0) {
+        ProgramOp spoil;
+        spoil.kind = ProgramOp::Kind::kSpoil;
+        em.ops.push_back(spoil);
+      }
       if (in_rf && rf_single) {
         if (std::abs(a - rf_a) < kTimeTol_s) {
           const mri::RfPulse& rf = *blk.rf;

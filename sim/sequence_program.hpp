@@ -9,7 +9,8 @@
 // - kHardRf: a constant B1 under a constant gradient, one exact rotation;
 // - kShapedRf: a shaped pulse under a constant gradient; its rotation depends on
 //   the spin only through its off-resonance, so it is tabulated once (rf_table.hpp);
-// - kRfStep: one RF raster sample under a changing gradient (the general path).
+// - kRfStep: one RF raster sample under a changing gradient (the general path);
+// - kSpoil: ideal spoiling, Mxy = 0 (optional, before every excitation).
 
 #include <Eigen/Core>
 #include <complex>
@@ -21,7 +22,7 @@
 namespace mrnav::sim {
 
 struct ProgramOp {
-  enum class Kind { kPrecess, kSampleRun, kHardRf, kShapedRf, kRfStep };
+  enum class Kind { kPrecess, kSampleRun, kHardRf, kShapedRf, kRfStep, kSpoil };
   Kind kind = Kind::kPrecess;
   double dt_s = 0.0;                                    // interval; sample run: sample spacing
   Eigen::Vector3d moment = Eigen::Vector3d::Zero();     // precess, sample run (per step): int G dt [1/m]
@@ -54,7 +55,15 @@ struct SequenceProgram {
   double duration_s = 0.0;
 };
 
+struct CompileOptions {
+  // Zero the transverse magnetisation before every excitation (any pulse not marked refocusing
+  // and below 150 deg): the Ernst limit that RF and gradient spoiling approach on a scanner.
+  // Few spins per voxel cannot cancel the spoiled echoes of earlier TRs themselves: their
+  // remainder appears as spin noise, which this option removes for spoiled sequences.
+  bool ideal_spoiling = false;
+};
+
 // Throws kInvalidInput when an ADC sample falls inside an RF pulse (not simulated).
-SequenceProgram compile_program(const mri::Sequence& sequence);
+SequenceProgram compile_program(const mri::Sequence& sequence, const CompileOptions& options = {});
 
 }  // namespace mrnav::sim

@@ -1,0 +1,76 @@
+#include "sim/spin_sampler.hpp"
+
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "core/error.hpp"
+
+namespace mrnav::sim {
+
+SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri::Encoding& enc,
+                          const SpinSampling& sp) {
+  if (sp.per_voxel_inplane < 1 || sp.per_slice < 1 || !(sp.slab_factor >= 1.0) || !(sp.jitter >= 0.0 && sp.jitter <= 1.0))
+    throw Error(ErrorCode::kInvalidInput, "spin sampling: spins per voxel >= 1, slab factor >= 1, jitter in [0, 1]");
+  const mri::PlaneAxes ax = mri::plane_axes(enc.plane);
+  const Eigen::Vector3d axis[3] = {ax.read, ax.phase, ax.slice};
+  double extent[3], cell[3];
+  std::size_t n[3];
+  for (int a = 0; a < 2; ++a) {
+    extent[a] = enc.fov_m[a];
+    n[a] = enc.matrix[a] * static_cast<std::size_t>(sp.per_voxel_inplane);
+  }
+  if (enc.is_3d()) {
+    extent[2] = enc.fov_m[2];
+    n[2] = enc.matrix[2] * static_cast<std::size_t>(sp.per_slice);
+  } else {
+    extent[2] = sp.slab_factor * enc.slice_thickness_m;
+    n[2] = static_cast<std::size_t>(std::ceil(sp.slab_factor * sp.per_slice));
+  }
+  for (int a = 0; a < 3; ++a) cell[a] = extent[a] / static_cast<double>(n[a]);
+  const std::size_t total = n[0] * n[1] * n[2];
+  if (total > 200'000'000)
+    throw Error(ErrorCode::kInvalidInput, "spin sampling: " + std::to_string(total) +
+                                              " cells is more than 2e8; lower the matrix or the spins per voxel");
+
+  // Slices of the slab in parallel, each with its own seeded generator (reproducible for any thread count).
+  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<SpinSet> parts(n[2]);
+  auto work = [&](unsigned t) {
+    for (std::size_t k = t; k < n[2]; k += threads) {
+      std::mt19937_64 rng(sp.seed * 1000003u + k);
+      std::uniform_real_distribution<double> u(-0.5, 0.5);
+      SpinSet& out = parts[k];
+      for (std::size_t j = 0; j < n[1]; ++j)
+        for (std::size_t i = 0; i < n[0]; ++i) {
+          const double c[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
+          Eigen::Vector3d p = enc.center_m;
+          for (int a = 0; a < 3; ++a)
+            p += (-0.5 * extent[a] + (c[a] + 0.5 + sp.jitter * u(rng)) * cell[a]) * axis[a];
+          const Material& m = scene.material_at(p);
+          if (!m.has_signal() || scene.inside_object(p)) continue;
+          out.push_back(p.x(), p.y(), p.z(), m.pd, m.t1_s, m.t2_s, m.t2star_s, field.dbz_T(p));
+        }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (auto& th : pool) th.join();
+
+  SampledSpins result;
+  std::size_t count = 0;
+  for (const SpinSet& p : parts) count += p.size();
+  result.spins.reserve(count);
+  for (const SpinSet& p : parts)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      result.spins.push_back(p.x_m[i], p.y_m[i], p.z_m[i], p.m0[i], 1.0 / p.r1_per_s[i], 1.0 / p.r2_per_s[i],
+                             p.t2star_s[i], p.db_T[i]);
+  // T2' as a Lorentzian spread over the spins of each voxel.
+  t2prime_spread(result.spins, static_cast<std::size_t>(sp.per_voxel_inplane * sp.per_voxel_inplane * sp.per_slice));
+  result.spins_per_voxel = static_cast<double>(sp.per_voxel_inplane * sp.per_voxel_inplane * sp.per_slice);
+  result.cells = total;
+  return result;
+}
+
+}  // namespace mrnav::sim

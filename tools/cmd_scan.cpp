@@ -1,0 +1,304 @@
+// mrnav scan: one simulated MRI acquisition of a scene (or of a given spin
+// set), written as DICOM + scan.json + a PNG of the central slice (or as the
+// raw signal CSV of the JEMRIS reference layout).
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <iostream>
+#include <fstream>
+#include <sstream>
+
+#include "core/constants.hpp"
+#include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
+#include "core/staged_output.hpp"
+#include "core/units.hpp"
+#include "mri/cartesian_recon.hpp"
+#include "mri/dicom_writer.hpp"
+#include "mri/kspace.hpp"
+#include "mri/pulseq_reader.hpp"
+#include "mri/pulseq_writer.hpp"
+#include "mri/sequence_builders.hpp"
+#include "sim/bloch_engine.hpp"
+#include "sim/scan.hpp"
+#include "sim/spin_set.hpp"
+#include "tools/commands.hpp"
+
+namespace mrnav::tools {
+namespace fs = std::filesystem;
+namespace {
+
+struct ScanOptions {
+  fs::path scene_file;
+  std::string example;
+  fs::path spins_csv;
+  std::string sequence = "gre";
+  double te_ms = -1, tr_ms = -1, flip_deg = -1, slice_mm = 5.0, bandwidth = 260.0;
+  std::string matrix = "128x128", fov_mm, plane = "axial", rf = "sinc";
+  double max_grad_mT_per_m = 40.0, max_slew_T_per_m_per_s = 150.0;
+  int spins_per_voxel = 2, spins_per_slice = 3;
+  double jitter = -1.0;  // auto: 0 for ideally spoiled GRE, 0.5 otherwise
+  std::uint64_t seed = 1;
+  unsigned threads = 0;
+  std::size_t dummy_scans = 0;
+  fs::path out, raw_out, write_seq;
+  bool print_default_config = false;
+  std::string spoiling = "auto";  // ideal | none | auto (ideal for gre, se, ssfse)
+};
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag, std::size_t min_count,
+                                  std::size_t max_count) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, 'x')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      throw Error(ErrorCode::kInvalidInput, flag + " " + text + ": expected numbers separated by 'x'");
+    }
+    if (!(v.back() > 0.0)) throw Error(ErrorCode::kInvalidInput, flag + " " + text + ": values must be positive");
+  }
+  if (v.size() < min_count || v.size() > max_count)
+    throw Error(ErrorCode::kInvalidInput, flag + " " + text + ": expected " + std::to_string(min_count) + " to " +
+                                              std::to_string(max_count) + " values separated by 'x'");
+  return v;
+}
+
+bool is_seq_file(const std::string& s) { return s.size() > 4 && s.substr(s.size() - 4) == ".seq"; }
+
+// Default FOV: the bodies' extent in the image plane, rounded up to 10 mm.
+Eigen::Vector2d default_fov_m(const sim::Scene& scene, const mri::PlaneAxes& ax) {
+  const Eigen::Vector3d size = scene.max_corner_m() - scene.min_corner_m();
+  auto along = [&](const Eigen::Vector3d& a) { return std::ceil(std::abs(size.dot(a)) * 1.05 / 0.01) * 0.01; };
+  return {along(ax.read), along(ax.phase)};
+}
+
+struct PreparedSequence {
+  mri::Sequence sequence;
+  mri::Encoding encoding;
+  std::string name;
+  double te_s = -1, tr_s = -1, flip_rad = -1, bandwidth = -1;
+};
+
+PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene) {
+  PreparedSequence p;
+  const mri::GradientLimits limits{o.max_grad_mT_per_m * 1e-3, o.max_slew_T_per_m_per_s};
+  if (is_seq_file(o.sequence)) {
+    p.name = fs::path(o.sequence).filename().string();
+    p.sequence = mri::read_pulseq(o.sequence);
+    mri::check_gradient_limits(p.sequence, limits);
+    p.encoding = mri::infer_encoding(p.sequence, mri::kspace_trajectory(p.sequence));
+    return p;
+  }
+  p.name = o.sequence;
+  mri::SequenceParams sp;
+  sp.limits = limits;
+  sp.encoding.plane = mri::parse_plane(o.plane);
+  const std::vector<double> m = parse_numbers(o.matrix, "--matrix", 2, 3);
+  for (double v : m)
+    if (v != std::floor(v) || v > 1024) throw Error(ErrorCode::kInvalidInput, "--matrix " + o.matrix + ": integers up to 1024");
+  sp.encoding.matrix = {std::size_t(m[0]), std::size_t(m[1]), m.size() == 3 ? std::size_t(m[2]) : 1};
+  if (o.slice_mm <= 0.0) throw Error(ErrorCode::kInvalidInput, "--slice-mm: must be positive");
+  sp.encoding.slice_thickness_m = o.slice_mm * 1e-3;
+  Eigen::Vector3d fov;
+  if (!o.fov_mm.empty()) {
+    const std::vector<double> f = parse_numbers(o.fov_mm, "--fov-mm", 1, 3);
+    fov = {f[0], f.size() > 1 ? f[1] : f[0], f.size() > 2 ? f[2] : o.slice_mm * sp.encoding.matrix[2]};
+    fov *= 1e-3;
+  } else {
+    const Eigen::Vector2d f = default_fov_m(*scene, mri::plane_axes(sp.encoding.plane));
+    fov = {f[0], f[1], o.slice_mm * 1e-3 * static_cast<double>(sp.encoding.matrix[2])};
+  }
+  sp.encoding.fov_m = fov;
+  if (sp.encoding.is_3d()) sp.encoding.slice_thickness_m = fov[2] / static_cast<double>(sp.encoding.matrix[2]);
+  // Defaults a user of the thesis' experiments expects: GRE TE 10 / TR 100 ms 30 deg, SE TE 20 / TR 500 ms.
+  const bool gre = o.sequence == "gre", se = o.sequence == "se";
+  sp.te_s = o.te_ms >= 0 ? o.te_ms * 1e-3 : gre ? 0.010 : se ? 0.020 : o.sequence == "ssfse" ? 0.08 : 0.0;
+  sp.tr_s = o.tr_ms >= 0 ? o.tr_ms * 1e-3 : gre ? 0.100 : se ? 0.500 : 0.0;
+  sp.flip_rad = o.flip_deg >= 0 ? units::deg_to_rad(o.flip_deg) : gre ? units::deg_to_rad(30.0) : 0.0;
+  if (o.bandwidth <= 0) throw Error(ErrorCode::kInvalidInput, "--bandwidth-hz-per-px: must be positive");
+  sp.bandwidth_Hz_per_px = o.bandwidth;
+  if (o.rf != "sinc" && o.rf != "hard") throw Error(ErrorCode::kInvalidInput, "--rf " + o.rf + ": expected sinc or hard");
+  sp.rf_shape = o.rf == "hard" ? mri::RfShape::kHard : mri::RfShape::kSinc;
+  sp.dummy_scans = o.dummy_scans;
+  const mri::BuiltSequence built = mri::build_sequence(o.sequence, sp);
+  p.sequence = built.sequence;
+  p.encoding = built.encoding;
+  p.te_s = built.te_s;
+  p.tr_s = built.tr_s;
+  p.flip_rad = sp.flip_rad;
+  p.bandwidth = built.bandwidth_Hz_per_px;
+  return p;
+}
+
+void write_central_png(const Volume<float>& v, const fs::path& file) {
+  const Image2D slice = slice_image(v, v.dims()[2] / 2);
+  double lo = 0.0, hi = 0.0;
+  cv::minMaxLoc(slice.pixels, &lo, &hi);
+  cv::Mat u8;
+  slice.pixels.convertTo(u8, CV_8U, hi > 0 ? 255.0 / hi : 1.0);
+  if (!cv::imwrite(file.string(), u8)) throw Error(ErrorCode::kUnavailable, file.string() + ": PNG write failed");
+}
+
+int run_spins_scan(const ScanOptions& o) {
+  if (!is_seq_file(o.sequence))
+    throw Error(ErrorCode::kInvalidInput, "--spins needs --sequence FILE.seq (the builders need a scene for the FOV)");
+  if (o.raw_out.empty()) throw Error(ErrorCode::kInvalidInput, "--spins needs --raw-out SIGNAL.csv");
+  const mri::Sequence seq = mri::read_pulseq(o.sequence);
+  mri::check_gradient_limits(seq, {o.max_grad_mT_per_m * 1e-3, o.max_slew_T_per_m_per_s});
+  const sim::SpinSet spins = sim::read_spins_csv(o.spins_csv);
+  sim::EngineOptions eo;
+  eo.threads = o.threads;
+  eo.mean_over_spins = true;  // the JEMRIS layout: mean over spins
+  sim::EngineStats stats;
+  const mri::RawData raw = sim::simulate(seq, spins, eo, &stats);
+  mri::write_raw_csv(raw, o.raw_out);
+  std::cout << "simulated " << spins.size() << " spins, " << raw.sample_count() << " samples in " << stats.wall_s
+            << " s; wrote " << o.raw_out.string() << "\n";
+  return 0;
+}
+
+nlohmann::json scan_report(const ScanOptions& o, const sim::Scene& scene, const PreparedSequence& p,
+                           const sim::ScanResult& r) {
+  const mri::Encoding& e = p.encoding;
+  nlohmann::json j;
+  j["scene"] = sim::scene_to_json(scene);
+  auto ms = [](double s) { return s >= 0 ? nlohmann::json(s * 1e3) : nlohmann::json(nullptr); };
+  j["sequence"] = {{"name", p.name},
+                   {"te_ms", ms(p.te_s)},
+                   {"tr_ms", ms(p.tr_s)},
+                   {"flip_deg", p.flip_rad >= 0 ? nlohmann::json(p.flip_rad * 180.0 / kPi) : nlohmann::json(nullptr)},
+                   {"bandwidth_hz_per_px", p.bandwidth >= 0 ? nlohmann::json(p.bandwidth) : nlohmann::json(nullptr)},
+                   {"plane", mri::plane_name(e.plane)},
+                   {"matrix", {e.matrix[0], e.matrix[1], e.matrix[2]}},
+                   {"fov_mm", {e.fov_m[0] * 1e3, e.fov_m[1] * 1e3, e.fov_m[2] * 1e3}},
+                   {"slice_mm", e.slice_thickness_m * 1e3},
+                   {"duration_s", p.sequence.duration_s()},
+                   {"blocks", p.sequence.blocks.size()},
+                   {"adc_samples", p.sequence.sample_count()},
+                   {"rf", o.rf}};
+  j["spins"] = {{"count", r.spins},
+                {"per_voxel_inplane", o.spins_per_voxel},
+                {"per_slice", o.spins_per_slice},
+                {"per_voxel", r.spins_per_voxel},
+                {"jitter", r.jitter},
+                {"seed", o.seed},
+                {"ideal_spoiling", r.ideal_spoiling}};
+  j["engine"] = {{"spin_steps", r.engine.spin_steps},
+                 {"program_ops", r.engine.ops},
+                 {"rf_table_entries", r.engine.rf_table_entries},
+                 {"spin_steps_per_s", r.engine.spin_steps / std::max(1e-9, r.engine.wall_s)}};
+  nlohmann::json wall;
+  for (const auto& [stage, s] : r.stage_wall_s) wall[stage] = s;
+  j["wall_s"] = wall;
+  j["conventions"] = {{"precession", "Mxy ~ exp(-i gamma dB t), dM/dt = gamma M x B"},
+                      {"image", "image(x) = (1/N) sum S exp(+i 2 pi k.x)"},
+                      {"coordinates", "scanner frame = patient LPS, metres inside, mm here"},
+                      {"intensity", "1.0 = a fully relaxed voxel of proton density 1"}};
+  j["outputs"] = {{"dicom", "dicom/"}, {"png", "central_slice.png"}, {"report", "scan.json"}};
+  return j;
+}
+
+int run_scan_command(const ScanOptions& o) {
+  if (o.print_default_config) {
+    std::cout << sim::scene_to_json(sim::read_scene(sim::example_scene("steel-in-tissue"), "default")).dump(2) << "\n";
+    return 0;
+  }
+  if (!o.spins_csv.empty()) return run_spins_scan(o);
+  if (o.scene_file.empty() == o.example.empty())
+    throw Error(ErrorCode::kInvalidInput, "scan: give a SCENE.json or --example NAME (one of them)");
+  if (o.out.empty()) throw Error(ErrorCode::kInvalidInput, "scan: --out DIR is required");
+  const sim::Scene scene = o.example.empty() ? sim::read_scene_file(o.scene_file)
+                                             : sim::read_scene(sim::example_scene(o.example), "--example " + o.example);
+  const PreparedSequence p = prepare_sequence(o, &scene);
+  sim::CompileOptions co;
+  if (o.spoiling != "auto" && o.spoiling != "ideal" && o.spoiling != "none")
+    throw Error(ErrorCode::kInvalidInput, "--spoiling " + o.spoiling + ": expected auto, ideal or none");
+  co.ideal_spoiling = o.spoiling == "ideal" || (o.spoiling == "auto" && (o.sequence == "gre" || o.sequence == "se" ||
+                                                                         o.sequence == "ssfse"));
+  sim::SpinSampling sampling;
+  sampling.per_voxel_inplane = o.spins_per_voxel;
+  sampling.per_slice = o.spins_per_slice;
+  sampling.jitter = o.jitter >= 0.0 ? o.jitter : (co.ideal_spoiling && o.sequence == "gre") ? 0.0 : 0.5;
+  sampling.seed = o.seed;
+  sim::EngineOptions eo;
+  eo.threads = o.threads;
+  const sim::ScanResult r = sim::run_scan(scene, p.sequence, p.encoding, sampling, eo, co);
+
+  const Volume<float> magnitude = r.image.magnitude();
+  StagedPath staged(o.out, StagedPath::Kind::kDirectory);
+  mri::DicomWriteOptions w;
+  w.meta.series_description = "mrnav scan " + p.name;
+  w.meta.sequence_name = p.name;
+  w.meta.manufacturer = "mrnav";
+  if (p.te_s >= 0) w.meta.echo_time_s = p.te_s;
+  if (p.tr_s >= 0) w.meta.repetition_time_s = p.tr_s;
+  if (p.flip_rad >= 0) w.meta.flip_angle_rad = p.flip_rad;
+  if (p.bandwidth >= 0) w.meta.pixel_bandwidth_Hz_per_pixel = p.bandwidth;
+  w.meta.field_strength_T = scene.b0_T;
+  mri::write_dicom_series(magnitude, staged.staging() / "dicom", w);
+  write_central_png(magnitude, staged.staging() / "central_slice.png");
+  if (!o.write_seq.empty()) mri::write_pulseq(p.sequence, staged.staging() / o.write_seq.filename());
+  nlohmann::json report = scan_report(o, scene, p, r);
+  if (!o.raw_out.empty()) {
+    mri::write_raw_csv(r.raw, staged.staging() / o.raw_out.filename());
+    report["outputs"]["raw"] = o.raw_out.filename().string();
+  }
+  {
+    std::ofstream out(staged.staging() / "scan.json");
+    out << report.dump(2) << "\n";
+    if (!out) throw Error(ErrorCode::kUnavailable, "scan.json: write failed");
+  }
+  staged.commit();
+  const auto& mtx = p.encoding.matrix;
+  std::cout << "scanned " << p.name << " " << mtx[0] << "x" << mtx[1] << (mtx[2] > 1 ? "x" + std::to_string(mtx[2]) : "")
+            << " with " << r.spins << " spins in "
+            << r.engine.wall_s << " s (engine); wrote " << o.out.string() << "/{dicom/,scan.json,central_slice.png}\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_scan_command(CLI::App& app) {
+  auto o = std::make_shared<ScanOptions>();
+  CLI::App* cmd = app.add_subcommand("scan", "simulate one MRI acquisition of a scene (exact Bloch engine)");
+  cmd->add_option("scene", o->scene_file, "scene JSON (see --print-default-config)");
+  cmd->add_option("--example", o->example, "a shipped scene: agarose-spheres, ferrofluid, steel-in-tissue");
+  cmd->add_option("--spins", o->spins_csv, "simulate this spin set (x_m,y_m,z_m,m0,t1_s,t2_s,t2star_s,db_T) instead");
+  cmd->add_option("--sequence", o->sequence, "gre | se | ssfse | bssfp | FILE.seq")->default_val("gre");
+  cmd->add_option("--te-ms", o->te_ms, "echo time (default: GRE 10, SE 20, SSFSE 80 ms, bSSFP TR/2)");
+  cmd->add_option("--tr-ms", o->tr_ms, "repetition time (default: GRE 100, SE 500 ms, others minimal)");
+  cmd->add_option("--flip-deg", o->flip_deg, "flip angle (default: GRE 30, bSSFP 40, SE/SSFSE 90 deg)");
+  cmd->add_option("--matrix", o->matrix, "read x phase [x partitions for 3D]")->default_val("128x128");
+  cmd->add_option("--fov-mm", o->fov_mm, "FOV read [x phase [x slab]] in mm (default: the phantom in the plane)");
+  cmd->add_option("--slice-mm", o->slice_mm, "slice thickness (2D)")->default_val(5.0);
+  cmd->add_option("--plane", o->plane, "axial | coronal | sagittal")->default_val("axial");
+  cmd->add_option("--bandwidth-hz-per-px", o->bandwidth, "receiver bandwidth per pixel")->default_val(260.0);
+  cmd->add_option("--rf", o->rf, "sinc (slice-selective) | hard")->default_val("sinc");
+  cmd->add_option("--dummy-scans", o->dummy_scans, "TRs played before the first line (GRE, bSSFP)")->default_val(0);
+  cmd->add_option("--max-grad-mT-per-m", o->max_grad_mT_per_m, "gradient amplitude limit")->default_val(40.0);
+  cmd->add_option("--max-slew-T-per-m-per-s", o->max_slew_T_per_m_per_s, "gradient slew-rate limit")->default_val(150.0);
+  cmd->add_option("--spins-per-voxel", o->spins_per_voxel, "isochromats per voxel along read and phase")->default_val(2);
+  cmd->add_option("--spins-per-slice", o->spins_per_slice, "isochromats across one slice thickness")->default_val(3);
+  cmd->add_option("--jitter", o->jitter,
+                 "spin position jitter, fraction of the cell (0..1; default: 0 for ideally spoiled GRE, where no "
+                 "spoiler moment is left to alias on the regular lattice, 0.5 otherwise)");
+  cmd->add_option("--spoiling", o->spoiling,
+                 "auto (ideal for gre/se/ssfse, none for bssfp and .seq files) | ideal | none")
+      ->default_val("auto");
+  cmd->add_option("--seed", o->seed, "seed of the spin jitter")->default_val(1);
+  cmd->add_option("--threads", o->threads, "engine threads (0 = all cores)")->default_val(0);
+  cmd->add_option("--out", o->out, "output folder: dicom/, scan.json, central_slice.png");
+  cmd->add_option("--raw-out", o->raw_out, "also write the raw signal CSV (with --spins: the only output)");
+  cmd->add_option("--write-seq", o->write_seq, "also write the sequence as Pulseq into the output folder");
+  cmd->add_flag("--print-default-config", o->print_default_config, "print a complete scene and exit");
+  cmd->callback([o] {
+    if (const int rc = run_scan_command(*o); rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace mrnav::tools
