@@ -306,7 +306,7 @@ double max_kz(const Encoding& e) { return e.is_3d() ? static_cast<double>(e.matr
 
 double wrap_phase(double rad) { return std::fmod(rad, 2 * kPi); }
 
-Sequence new_sequence(const std::string& name, const SequenceParams& p, const BuiltSequence& built) {
+Sequence new_sequence(const std::string& name, const SequenceParams& p) {
   Sequence s;
   s.version_major = 1;
   s.version_minor = 5;
@@ -315,7 +315,6 @@ Sequence new_sequence(const std::string& name, const SequenceParams& p, const Bu
   const double slab = e.is_3d() ? e.fov_m[2] : e.slice_thickness_m;
   s.definitions["Name"] = name;
   s.definitions["FOV"] = fmt(e.fov_m[0]) + " " + fmt(e.fov_m[1]) + " " + fmt(slab);
-  (void)built;
   return s;
 }
 
@@ -406,7 +405,7 @@ BuiltSequence build_gre(const SequenceParams& p) {
   if (b.tr_s < tr_min - 1e-12) bad("tr_s", ms(p.tr_s) + " is below the minimum " + ms(tr_min) + " for TE " + ms(b.te_s));
   const double tr_pad = b.tr_s - tr_min;
   b.bandwidth_Hz_per_px = ro.bandwidth_Hz_per_px;
-  b.sequence = new_sequence(is3d ? "gre3d" : "gre", p, b);
+  b.sequence = new_sequence(is3d ? "gre3d" : "gre", p);
 
   Assembler as(b.sequence, axis_map(e.plane));
   double rf_phase = 0.0, rf_inc = 0.0;
@@ -465,7 +464,7 @@ BuiltSequence build_spin_echo(const SequenceParams& p) {
   if (b.tr_s < tr_min - 1e-12) bad("tr_s", ms(p.tr_s) + " is below the minimum " + ms(tr_min) + " for TE " + ms(b.te_s));
   const double tr_pad = b.tr_s - tr_min;
   b.bandwidth_Hz_per_px = ro.bandwidth_Hz_per_px;
-  b.sequence = new_sequence("se", p, b);
+  b.sequence = new_sequence("se", p);
 
   Assembler as(b.sequence, axis_map(e.plane));
   for (std::size_t line = 0; line < e.matrix[1]; ++line) {
@@ -532,7 +531,7 @@ BuiltSequence build_ssfse(const SequenceParams& p) {
   const double d0 = esp / 2 - half_min_a, da = esp / 2 - half_min_b;
   const SharedTiming spoil = share_timing({ro.area, crush}, lim);
   b.bandwidth_Hz_per_px = ro.bandwidth_Hz_per_px;
-  b.sequence = new_sequence("ssfse", p, b);
+  b.sequence = new_sequence("ssfse", p);
 
   Assembler as(b.sequence, axis_map(e.plane));
   as.pulse(ex, 0.0);
@@ -587,7 +586,7 @@ BuiltSequence build_bssfp(const SequenceParams& p) {
   if (prep_gap < -1e-12)
     bad("tr_s", ms(b.tr_s) + " leaves no room for the alpha/2 preparation (needs " + ms(2 * (ex.block_s + prep_lobe.duration_s)) + ")");
   b.bandwidth_Hz_per_px = ro.bandwidth_Hz_per_px;
-  b.sequence = new_sequence(is3d ? "bssfp3d" : "bssfp", p, b);
+  b.sequence = new_sequence(is3d ? "bssfp3d" : "bssfp", p);
 
   Assembler as(b.sequence, axis_map(e.plane));
   as.pulse(prep, kPi);
