@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -320,6 +321,38 @@ TEST(PulseqReader, TruncatedRealFilesFailWithALineNumber) {
   }
   // Cuts inside [SIGNATURE] (0.999) lose only the hash: the content is complete, so that one may read.
   EXPECT_GE(refused, 5u);
+}
+
+TEST(PulseqReader, DamagedFilesGiveAnErrorOrASequenceNeverACrash) {
+  // Every shared file cut at 10 places and with 10 single characters replaced (fixed seed):
+  // each reading either succeeds or throws mrnav::Error kInvalidInput with a location.
+  MRNAV_REQUIRE_SHARED(dir, "pulseq");
+  std::mt19937 rng(20261213);
+  std::size_t refused = 0, read = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".seq") continue;
+    const std::string text = slurp(entry.path());
+    std::uniform_int_distribution<std::size_t> pos(0, text.size() - 1);
+    std::vector<std::string> damaged;
+    for (int i = 0; i < 10; ++i) damaged.push_back(text.substr(0, pos(rng)));
+    for (int i = 0; i < 10; ++i) {
+      std::string t = text;
+      t[pos(rng)] = "x9-. \n#["[i % 8];
+      damaged.push_back(std::move(t));
+    }
+    for (const std::string& t : damaged) {
+      try {
+        read_pulseq_text(t, "damaged.seq");
+        ++read;
+      } catch (const Error& e) {
+        ++refused;
+        EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+        EXPECT_EQ(std::string(e.what()).rfind("damaged.seq:", 0), 0u) << e.what();
+      }
+    }
+  }
+  EXPECT_GT(refused, 0u);
+  EXPECT_GT(read, 0u);  // e.g. a changed comment or signature
 }
 
 TEST(PulseqReader, MissingFileIsNotFound) {
