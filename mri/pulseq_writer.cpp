@@ -57,6 +57,14 @@ class Writer {
 
   std::size_t shape(const std::vector<double>& samples, std::size_t block, const char* what) {
     if (samples.empty()) fail(block, std::string(what) + " shape is empty");
+    // Blocks hold their own copies of shared shapes: look the samples up before compressing.
+    if (const auto it = shape_cache_.find(samples); it != shape_cache_.end()) return it->second;
+    const std::size_t id = add_shape(samples);
+    shape_cache_.emplace(samples, id);
+    return id;
+  }
+
+  std::size_t add_shape(const std::vector<double>& samples) {
     const std::vector<double> packed = compress_shape(samples);
     const std::vector<double>& stored = packed.size() < samples.size() ? packed : samples;
     std::string text = "num_samples " + std::to_string(samples.size()) + "\n";
@@ -129,6 +137,7 @@ class Writer {
 
   const Sequence& seq_;
   bool v15_;
+  std::map<std::vector<double>, std::size_t> shape_cache_;
   Library shapes_, rfs_, grads_, adcs_, label_set_, label_inc_, extensions_;
 };
 

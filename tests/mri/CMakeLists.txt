@@ -4,3 +4,4 @@ mrnav_test(mri_dicom_writer_test LABEL golden SOURCES dicom_writer_test.cpp LINK
 mrnav_test(mri_pulseq_reader_test LABEL golden SOURCES pulseq_reader_test.cpp LINKS mrnav::mri)
 mrnav_test(mri_pulseq_writer_test LABEL golden SOURCES pulseq_writer_test.cpp LINKS mrnav::mri)
 mrnav_test(mri_sequence_builders_test LABEL unit SOURCES sequence_builders_test.cpp LINKS mrnav::mri)
+mrnav_test(mri_kspace_trajectory_test LABEL golden SOURCES kspace_trajectory_test.cpp LINKS mrnav::mri)
