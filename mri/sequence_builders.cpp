@@ -391,7 +391,7 @@ BuiltSequence build_gre(const SequenceParams& p) {
   const double thickness = is3d ? e.fov_m[2] / static_cast<double>(e.matrix[2]) : e.slice_thickness_m;
 
   const SharedTiming pre = share_timing({ro.area / 2, max_ky(e), std::abs(ex.refocus_area) + max_kz(e)}, lim);
-  // Spoilers: the readout moment doubled, 4 cycles across the slice (partition); phase rewound.
+  // Spoilers: the readout moment once more on read, 4 cycles across the slice (partition); phase rewound.
   const double read_spoil = ro.area, slice_spoil = 4.0 / thickness;
   const SharedTiming spoil = share_timing({read_spoil, max_ky(e), slice_spoil + max_kz(e)}, lim);
 
