@@ -13,6 +13,13 @@
 namespace mrnav::mri {
 namespace {
 
+std::vector<Eigen::Vector3d> k_positions(const KSpaceTrajectory& t) {
+  std::vector<Eigen::Vector3d> k;
+  k.reserve(t.samples.size());
+  for (const KSpaceSample& s : t.samples) k.push_back(s.k_per_m);
+  return k;
+}
+
 // Smallest gap between distinct values (tolerance relative to the range); 0 if only one value.
 double smallest_gap(std::vector<double> v) {
   if (v.size() < 2) return 0.0;
@@ -52,7 +59,8 @@ Volume<float> Image::phase_rad() const {
   return out;
 }
 
-Encoding infer_encoding(const Sequence& seq, const std::vector<Eigen::Vector3d>& k) {
+Encoding infer_encoding(const Sequence& seq, const KSpaceTrajectory& trajectory) {
+  const std::vector<Eigen::Vector3d> k = k_positions(trajectory);
   if (k.empty()) throw Error(ErrorCode::kInvalidInput, "sequence: no ADC samples to reconstruct");
   // Readout axis: where k moves within readouts; phase axes: where readout centres differ.
   Eigen::Vector3d within = Eigen::Vector3d::Zero();
@@ -111,8 +119,9 @@ Encoding infer_encoding(const Sequence& seq, const std::vector<Eigen::Vector3d>&
   return e;
 }
 
-Image reconstruct_cartesian(const RawData& raw, const std::vector<Eigen::Vector3d>& k, const Encoding& enc,
+Image reconstruct_cartesian(const RawData& raw, const KSpaceTrajectory& trajectory, const Encoding& enc,
                             const ReconOptions& options) {
+  const std::vector<Eigen::Vector3d> k = k_positions(trajectory);
   const std::vector<std::complex<double>> s = raw.flattened();
   if (s.size() != k.size())
     throw Error(ErrorCode::kInvalidInput, "reconstruction: " + std::to_string(s.size()) + " samples but " +

@@ -1,5 +1,5 @@
 #pragma once
-// Cartesian reconstruction: every sample's k (kspace.hpp) is expressed along
+// Cartesian reconstruction: every sample's k (kspace_trajectory.hpp) is expressed along
 // the image axes, placed on the grid k = k_min + n / FOV, and transformed with
 // image(x) = (1/N) sum S exp(+i 2 pi k.x) (the sign that puts an object at its
 // true position under this project's precession convention, PHYSICS.md).
@@ -12,6 +12,7 @@
 
 #include "core/volume.hpp"
 #include "mri/encoding.hpp"
+#include "mri/kspace_trajectory.hpp"
 #include "mri/raw_data.hpp"
 #include "mri/sequence.hpp"
 
@@ -30,9 +31,9 @@ struct Image {
 
 // Encoding of a sequence read from a file: the plane spanned by the two axes along which k varies
 // most, FOV from the "FOV" definition (or from the k spacing), matrix from the distinct k lines.
-Encoding infer_encoding(const Sequence& sequence, const std::vector<Eigen::Vector3d>& k);
+Encoding infer_encoding(const Sequence& sequence, const KSpaceTrajectory& k);
 
-Image reconstruct_cartesian(const RawData& raw, const std::vector<Eigen::Vector3d>& k, const Encoding& encoding,
+Image reconstruct_cartesian(const RawData& raw, const KSpaceTrajectory& k, const Encoding& encoding,
                             const ReconOptions& options = {});
 
 }  // namespace mrnav::mri

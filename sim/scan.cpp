@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "mri/kspace.hpp"
+#include "mri/kspace_trajectory.hpp"
 #include "sim/field_model.hpp"
 
 namespace mrnav::sim {
@@ -29,7 +29,7 @@ ScanResult run_scan(const Scene& scene, const mri::Sequence& sequence, const mri
   ScanResult r;
   StageClock clock(r.stage_wall_s);
   const SequenceProgram program = compile_program(sequence, compile);  // first: a bad sequence fails before any work
-  const std::vector<Eigen::Vector3d> k = mri::kspace_trajectory(sequence);
+  const mri::KSpaceTrajectory k = mri::kspace_trajectory(sequence);
   clock.lap("compile");
   const FieldModel field(scene);
   clock.lap("field");

@@ -7,7 +7,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
-#include "mri/kspace.hpp"
+#include "mri/kspace_trajectory.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -188,8 +188,7 @@ SequenceProgram compile_program(const mri::Sequence& seq, const CompileOptions& 
       if (dt <= 0.0) continue;
       const Eigen::Vector3d g = wf.mean(a, c);
       const bool in_rf = blk.rf && a >= rf_a - kTimeTol_s && c <= rf_b + kTimeTol_s;
-      if (in_rf && std::abs(a - rf_a) < kTimeTol_s && options.ideal_spoiling && blk.rf->use != 'r' &&
-          mri::flip_angle_rad(*blk.rf) < 150.0 * kPi / 180.0) {
+      if (in_rf && std::abs(a - rf_a) < kTimeTol_s && options.ideal_spoiling && mri::rf_role(*blk.rf) == 'e') {
         ProgramOp spoil;
         spoil.kind = ProgramOp::Kind::kSpoil;
         em.ops.push_back(spoil);

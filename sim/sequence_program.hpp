@@ -56,8 +56,7 @@ struct SequenceProgram {
 };
 
 struct CompileOptions {
-  // Zero the transverse magnetisation before every excitation (any pulse not marked refocusing
-  // and below 150 deg): the Ernst limit that RF and gradient spoiling approach on a scanner.
+  // Zero the transverse magnetisation before every excitation (mri::rf_role): the Ernst limit that RF and gradient spoiling approach on a scanner.
   // Few spins per voxel cannot cancel the spoiled echoes of earlier TRs themselves: their
   // remainder appears as spin noise, which this option removes for spoiled sequences.
   bool ideal_spoiling = false;

@@ -16,7 +16,7 @@
 #include "core/units.hpp"
 #include "mri/cartesian_recon.hpp"
 #include "mri/dicom_writer.hpp"
-#include "mri/kspace.hpp"
+#include "mri/kspace_trajectory.hpp"
 #include "mri/pulseq_reader.hpp"
 #include "mri/pulseq_writer.hpp"
 #include "mri/sequence_builders.hpp"

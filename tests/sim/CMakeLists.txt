@@ -1,9 +1,9 @@
 mrnav_test(sim_physics_test LABEL physics
-  SOURCES bloch_closed_form_test.cpp field_test.cpp rf_ode_test.cpp
-  LINKS mrnav::sim)
+  SOURCES artifact_trends_test.cpp bloch_closed_form_test.cpp field_test.cpp rf_ode_test.cpp
+  LINKS mrnav::sim mrnav::mri)
 mrnav_test(sim_unit_test LABEL unit
   SOURCES scene_test.cpp
-  LINKS mrnav::sim)
+  LINKS mrnav::sim mrnav::mri)
 mrnav_test(sim_jemris_test LABEL golden
   SOURCES jemris_reference_test.cpp
-  LINKS mrnav::sim)
+  LINKS mrnav::sim mrnav::mri)
