@@ -5,8 +5,26 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "mri/kspace_trajectory.hpp"
 
 namespace mrnav::sim {
+
+int crusher_resolving_per_slice(const mri::Sequence& seq, const mri::Encoding& enc) {
+  if (enc.is_3d()) return 1;
+  bool refocusing = false;
+  for (const mri::Block& b : seq.blocks) refocusing = refocusing || (b.rf && mri::rf_role(*b.rf) == 'r');
+  if (!refocusing) return 1;
+  const Eigen::Vector3d slice = mri::plane_axes(enc.plane).slice;
+  double largest = 0.0;  // cycles per metre
+  for (const mri::Block& b : seq.blocks) {
+    if (b.adc) continue;
+    double area = 0.0;
+    for (int a = 0; a < 3; ++a)
+      if (b.gradient(a)) area += slice[a] * b.gradient(a)->area_Hz_s_per_m();
+    largest = std::max(largest, std::abs(area));
+  }
+  return std::max(1, static_cast<int>(std::ceil(8.0 * largest * enc.slice_thickness_m)));
+}
 
 SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri::Encoding& enc,
                           const SpinSampling& sp) {

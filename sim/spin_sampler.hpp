@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "mri/encoding.hpp"
+#include "mri/sequence.hpp"
 #include "sim/field_model.hpp"
 #include "sim/scene.hpp"
 #include "sim/spin_set.hpp"
@@ -29,6 +30,12 @@ struct SampledSpins {
   double spins_per_voxel = 1.0;  // the signal of one fully relaxed voxel of PD 1 is this many M0
   std::size_t cells = 0;         // cells visited (spins + left-out cells)
 };
+
+// Spins across one slice thickness needed to resolve crushers: in a sequence with refocusing
+// pulses, the largest slice-axis gradient area of a block without ADC sampled by 8 spins per
+// cycle (a coarser lattice aliases the crusher and lets the refocusing pulse's own FID and
+// stimulated paths through as un-encoded ghosts). 1 when nothing needs resolving; 2D only.
+int crusher_resolving_per_slice(const mri::Sequence& sequence, const mri::Encoding& encoding);
 
 SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri::Encoding& encoding,
                           const SpinSampling& sampling);

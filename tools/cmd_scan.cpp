@@ -163,7 +163,7 @@ int run_spins_scan(const ScanOptions& o) {
 }
 
 nlohmann::json scan_report(const ScanOptions& o, const sim::Scene& scene, const PreparedSequence& p,
-                           const sim::ScanResult& r) {
+                           const sim::SpinSampling& sampling, const sim::ScanResult& r) {
   const mri::Encoding& e = p.encoding;
   nlohmann::json j;
   j["scene"] = sim::scene_to_json(scene);
@@ -183,7 +183,7 @@ nlohmann::json scan_report(const ScanOptions& o, const sim::Scene& scene, const 
                    {"rf", o.rf}};
   j["spins"] = {{"count", r.spins},
                 {"per_voxel_inplane", o.spins_per_voxel},
-                {"per_slice", o.spins_per_slice},
+                {"per_slice", sampling.per_slice},
                 {"per_voxel", r.spins_per_voxel},
                 {"jitter", r.jitter},
                 {"seed", o.seed},
@@ -222,7 +222,8 @@ int run_scan_command(const ScanOptions& o) {
                                                                          o.sequence == "ssfse"));
   sim::SpinSampling sampling;
   sampling.per_voxel_inplane = o.spins_per_voxel;
-  sampling.per_slice = o.spins_per_slice;
+  // Crushers around refocusing pulses need a finer lattice through the slice than the default.
+  sampling.per_slice = std::max(o.spins_per_slice, sim::crusher_resolving_per_slice(p.sequence, p.encoding));
   sampling.jitter = o.jitter >= 0.0 ? o.jitter : (co.ideal_spoiling && o.sequence == "gre") ? 0.0 : 0.5;
   sampling.seed = o.seed;
   sim::EngineOptions eo;
@@ -243,7 +244,7 @@ int run_scan_command(const ScanOptions& o) {
   mri::write_dicom_series(magnitude, staged.staging() / "dicom", w);
   write_central_png(magnitude, staged.staging() / "central_slice.png");
   if (!o.write_seq.empty()) mri::write_pulseq(p.sequence, staged.staging() / o.write_seq.filename());
-  nlohmann::json report = scan_report(o, scene, p, r);
+  nlohmann::json report = scan_report(o, scene, p, sampling, r);
   if (!o.raw_out.empty()) {
     mri::write_raw_csv(r.raw, staged.staging() / o.raw_out.filename());
     report["outputs"]["raw"] = o.raw_out.filename().string();
@@ -283,7 +284,7 @@ void add_scan_command(CLI::App& app) {
   cmd->add_option("--max-grad-mT-per-m", o->max_grad_mT_per_m, "gradient amplitude limit")->default_val(40.0);
   cmd->add_option("--max-slew-T-per-m-per-s", o->max_slew_T_per_m_per_s, "gradient slew-rate limit")->default_val(150.0);
   cmd->add_option("--spins-per-voxel", o->spins_per_voxel, "isochromats per voxel along read and phase")->default_val(2);
-  cmd->add_option("--spins-per-slice", o->spins_per_slice, "isochromats across one slice thickness")->default_val(3);
+  cmd->add_option("--spins-per-slice", o->spins_per_slice, "isochromats across one slice thickness (raised to resolve crushers)")->default_val(3);
   cmd->add_option("--jitter", o->jitter,
                  "spin position jitter, fraction of the cell (0..1; default: 0 for ideally spoiled GRE, where no "
                  "spoiler moment is left to alias on the regular lattice, 0.5 otherwise)");

@@ -29,6 +29,14 @@ mri::SequenceParams small_params(double te_s, double tr_s) {
   p.te_s = te_s;
   p.tr_s = tr_s;
   p.bandwidth_Hz_per_px = 260.0;
+  // Hard pulses over a 3 mm slab of spins: a thin-slab projection. The trends are those of
+  // slice-selective scans, at a fraction of the spins (a sinc SE needs ~30 spins through the slice
+  // to resolve its crushers, sim/spin_sampler.hpp).
+  // 100 us pulses (180 deg: B1 = 5 kHz) excite and refocus the off-resonance around the sphere as
+  // broadly as a 2 ms sinc's bandwidth; a 2 ms hard pulse would itself carve a frequency void.
+  p.rf_shape = mri::RfShape::kHard;
+  p.rf_duration_s = 1e-4;
+  p.refocus_duration_s = 1e-4;
   return p;
 }
 
@@ -71,6 +79,7 @@ struct Scanned {
 Scanned scan(const Scene& scene, const mri::BuiltSequence& built) {
   SpinSampling sampling;
   sampling.jitter = 0.0;  // ideal spoiling below: no spoiler moment to alias on the lattice
+  sampling.slab_factor = 1.0;
   CompileOptions compile;
   compile.ideal_spoiling = true;
   const ScanResult r = run_scan(scene, built.sequence, built.encoding, sampling, {}, compile);
@@ -131,10 +140,73 @@ TEST(ArtifactTrends, GreVoidsExceedSeVoidsGrowWithTeAndSizeAndDwarfTheObject) {
   const double v_obj = small.objects[0].shape.volume_m3();
   std::printf("void volume [mm^3] GRE TE 5: %.1f, GRE TE 15: %.1f, SE TE 15: %.1f, GRE TE 15 large: %.1f; object %.3f\n",
               v_g5 * 1e9, v_g15 * 1e9, v_s15 * 1e9, v_g15l * 1e9, v_obj * 1e9);
-  EXPECT_GT(v_g15, 2.0 * v_s15);   // GRE much larger than SE at the same TE (thesis fig. 6.16)
-  EXPECT_GT(v_g15, 1.3 * v_g5);    // longer TE, larger void (fig. 6.15)
-  EXPECT_GT(v_g15l, 1.3 * v_g15);  // larger sphere, larger void (fig. 6.14)
+  EXPECT_GT(v_g15, 2.5 * v_s15);   // GRE much larger than SE at the same TE (thesis fig. 6.16)
+  EXPECT_GT(v_g15, 1.4 * v_g5);    // longer TE, larger void (fig. 6.15)
+  EXPECT_GT(v_g15l, 1.5 * v_g15);  // larger sphere, larger void (fig. 6.14)
   EXPECT_GT(v_g15, 100.0 * v_obj); // orders of magnitude above the object (the slice holds a 3 mm cut)
+}
+
+}  // namespace
+}  // namespace mrnav::sim
+
+namespace mrnav::sim {
+namespace {
+
+// Mean magnitude outside the phantom along phase encoding (rows beyond the box), relative to inside.
+double ghost_level(const Volume<float>& img) {
+  const auto& g = img.geometry();
+  double in = 0, out = 0;
+  std::size_t n_in = 0, n_out = 0;
+  for (std::size_t j = 0; j < g.dims[1]; ++j)
+    for (std::size_t i = 0; i < g.dims[0]; ++i) {
+      const Eigen::Vector3d p = g.index_to_patient(Eigen::Vector3d(i, j, 0));
+      if (std::abs(p.x()) > 0.015) continue;  // columns well inside the box
+      if (std::abs(p.y()) < 0.012) {
+        in += img(i, j, 0);
+        ++n_in;
+      } else if (std::abs(p.y()) > 0.027) {  // 6 px beyond the 18 mm half-width: past the Gibbs ringing
+        out += img(i, j, 0);
+        ++n_out;
+      }
+    }
+  return (out / n_out) / (in / n_in);
+}
+
+TEST(SpinLattice, GhostLevelFromTooFewSpinsIsMeasuredAndBounded) {
+  // A 36 mm water box in a 72 mm FOV, RF- and gradient-spoiled GRE (TR 10 ms: T2 = 80 ms leaves
+  // coherences over many TRs). A regular lattice aliases the spoiler into coherent phase-encoding
+  // ghosts (PHYSICS.md; JEMRIS's own reference shows ~0.08 outside/inside). Full jitter turns them
+  // into incoherent spin noise, larger with 2 x 2 spins per voxel, falling as 1/sqrt(spins).
+  // Ideal spoiling (the scan default for GRE) removes the cause.
+  Scene scene;
+  scene.susceptibility_field = false;
+  Body water;
+  water.shape.kind = Shape::Kind::kBox;
+  water.shape.size_m = {0.036, 0.036, 0.03};
+  water.material = find_material("water", "test");
+  water.material.t2star_s = water.material.t2_s;
+  scene.bodies = {water};
+  mri::SequenceParams p = small_params(0.004, 0.01);
+  const mri::BuiltSequence gre = mri::build_gre(p);
+  auto level = [&](double jitter, bool ideal, int per_voxel = 2) {
+    SpinSampling sampling;
+    sampling.per_voxel_inplane = per_voxel;
+    sampling.jitter = jitter;
+    sampling.slab_factor = 1.0;
+    CompileOptions compile;
+    compile.ideal_spoiling = ideal;
+    return ghost_level(run_scan(scene, gre.sequence, gre.encoding, sampling, {}, compile).image.magnitude());
+  };
+  const double lattice = level(0.0, false), jittered = level(1.0, false), jittered4 = level(1.0, false, 4);
+  const double ideal = level(0.0, true);
+  std::printf("ghost level outside/inside: regular lattice %.4f, jittered 2x2 %.4f, jittered 4x4 %.4f, ideal "
+              "spoiling %.4f\n", lattice, jittered, jittered4, ideal);
+  // What remains with ideal spoiling is the Gibbs ringing of 48 lines 6-18 px from the edge
+  // (mean |sinc tail| ~ 1 / (pi^2 n) ~ 1-2 %), not ghosts.
+  EXPECT_LT(ideal, 0.03);
+  EXPECT_GT(lattice, ideal);
+  EXPECT_LT(lattice, 0.12);               // the coherent ghosts at JEMRIS's level
+  EXPECT_LT(jittered4, 0.65 * jittered);  // spin noise: 4x the spins, about half the level
 }
 
 }  // namespace
