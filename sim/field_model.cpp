@@ -37,7 +37,12 @@ Volume<double> susceptibility_dbz_T(const Volume<double>& chi, double b0_T, int 
         const Eigen::Vector3d k_scanner = dir * k_voxel;
         const double k2 = k_scanner.squaredNorm();
         const double kernel = k2 == 0.0 ? 0.0 : (1.0 / 3.0 - k_scanner.z() * k_scanner.z() / k2);
-        buf[i + p[0] * (j + p[1] * k)] *= kernel;
+        // A Gaussian of 0.6 voxel (0.17 at Nyquist) against the ringing that the sharp edges of a
+        // voxelised chi map leave at the Nyquist frequency of the kernel's product: its few-Hz
+        // ripples would stripe images through the readout Jacobian.
+        const Eigen::Vector3d cycles_per_voxel = k_voxel.cwiseProduct(sp);
+        const double taper = std::exp(-2.0 * kPi * kPi * 0.36 * cycles_per_voxel.squaredNorm());
+        buf[i + p[0] * (j + p[1] * k)] *= kernel * taper;
       }
   fft::transform(buf, p, fft::Direction::kBackward);
   const double norm = b0_T / static_cast<double>(buf.size());

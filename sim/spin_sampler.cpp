@@ -1,9 +1,11 @@
 #include "sim/spin_sampler.hpp"
 
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <thread>
 
+#include "core/constants.hpp"
 #include "core/error.hpp"
 #include "mri/kspace_trajectory.hpp"
 
@@ -54,6 +56,10 @@ SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri
   // Slices of the slab in parallel, each with its own seeded generator (reproducible for any thread count).
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   std::vector<SpinSet> parts(n[2]);
+  const std::size_t nv = static_cast<std::size_t>(sp.per_voxel_inplane), ns = static_cast<std::size_t>(sp.per_slice);
+  const std::size_t group = nv * nv * ns;
+  std::size_t scramble = 7;  // coprime to the group size: a permutation of the quantiles
+  while (std::gcd(scramble, group) != 1) scramble += 2;
   auto work = [&](unsigned t) {
     for (std::size_t k = t; k < n[2]; k += threads) {
       std::mt19937_64 rng(sp.seed * 1000003u + k);
@@ -68,6 +74,15 @@ SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri
           const Material& m = scene.material_at(p);
           if (!m.has_signal() || scene.inside_object(p)) continue;
           out.push_back(p.x(), p.y(), p.z(), m.pd, m.t1_s, m.t2_s, m.t2star_s, field.dbz_T(p));
+          // T2': a Lorentzian spread of off-resonance by stratified quantiles, the whole set in every
+          // voxel (keyed by the spin's place in its voxel, scrambled), so that every voxel decays
+          // alike and no voxel-to-voxel noise appears.
+          const double r2prime = 1.0 / m.t2star_s - 1.0 / m.t2_s;
+          if (r2prime > 0.0) {
+            const std::size_t q = i % nv + nv * ((j % nv) + nv * (k % ns));
+            const double quantile = (static_cast<double>((q * scramble) % group) + 0.5) / static_cast<double>(group);
+            out.off_resonance_Hz.back() += r2prime / (2.0 * kPi) * std::tan(kPi * (quantile - 0.5));
+          }
         }
     }
   };
@@ -81,11 +96,11 @@ SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri
   for (const SpinSet& p : parts) count += p.size();
   result.spins.reserve(count);
   for (const SpinSet& p : parts)
-    for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t i = 0; i < p.size(); ++i) {
       result.spins.push_back(p.x_m[i], p.y_m[i], p.z_m[i], p.m0[i], 1.0 / p.r1_per_s[i], 1.0 / p.r2_per_s[i],
                              p.t2star_s[i], p.db_T[i]);
-  // T2' as a Lorentzian spread over the spins of each voxel.
-  t2prime_spread(result.spins, static_cast<std::size_t>(sp.per_voxel_inplane * sp.per_voxel_inplane * sp.per_slice));
+      result.spins.off_resonance_Hz.back() = p.off_resonance_Hz[i];  // keeps the T2' spread
+    }
   result.spins_per_voxel = static_cast<double>(sp.per_voxel_inplane * sp.per_voxel_inplane * sp.per_slice);
   result.cells = total;
   return result;

@@ -1,5 +1,6 @@
 // mrnav demo: the main job on its embedded default. Until `mrnav simulate`
-// exists, this is the most complete job that does: a DICOM series round trip.
+// exists, it runs the jobs that do: a simulated GRE scan of the thesis'
+// ferrofluid capsule (exact Bloch engine) and a DICOM series round trip.
 
 #include <chrono>
 #include <cmath>
@@ -11,6 +12,8 @@
 #include "mri/dicom_series.hpp"
 #include "mri/dicom_writer.hpp"
 #include "mri/phantom_volume.hpp"
+#include "mri/sequence_builders.hpp"
+#include "sim/scan.hpp"
 #include "tools/commands.hpp"
 #include "tools/series_report.hpp"
 
@@ -22,9 +25,39 @@ struct DemoOptions {
   fs::path out = "mrnav-demo";
 };
 
+// A 64x64 GRE of the ferrofluid capsule example: the artifact the navigation loop will localise.
+void run_capsule_scan(const fs::path& out) {
+  const sim::Scene scene = sim::read_scene(sim::example_scene("ferrofluid"), "example ferrofluid");
+  mri::SequenceParams p;
+  p.encoding.matrix = {64, 64, 1};
+  p.encoding.fov_m = {0.128, 0.128, 0.005};
+  p.encoding.slice_thickness_m = 0.005;
+  p.te_s = 0.010;
+  p.tr_s = 0.050;
+  p.flip_rad = units::deg_to_rad(30.0);
+  const mri::BuiltSequence gre = mri::build_gre(p);
+  sim::CompileOptions compile;
+  compile.ideal_spoiling = true;
+  sim::SpinSampling sampling;
+  sampling.jitter = 0.0;
+  const sim::ScanResult r = sim::run_scan(scene, gre.sequence, gre.encoding, sampling, {}, compile);
+  mri::DicomWriteOptions w;
+  w.meta.series_description = "mrnav demo ferrofluid capsule GRE";
+  w.meta.echo_time_s = gre.te_s;
+  w.meta.repetition_time_s = gre.tr_s;
+  w.meta.flip_angle_rad = p.flip_rad;
+  w.meta.field_strength_T = scene.b0_T;
+  mri::write_dicom_series(r.image.magnitude(), out / "capsule_gre", w);
+  std::cout << "simulated a 64x64 GRE (TE 10 ms, TR 50 ms, 30 deg) of the ferrofluid capsule: " << r.spins
+            << " spins, " << r.engine.spin_steps / r.engine.wall_s / 1e6 << " M spin-steps/s, engine "
+            << r.engine.wall_s << " s; wrote " << (out / "capsule_gre").string() << "\n";
+}
+
 int run_demo(const DemoOptions& o) {
-  std::cout << "mrnav demo: the navigation simulation does not exist yet, so this runs the most complete job that "
-               "does: an oblique MR DICOM series written, read back with its geometry checked, and exported to NRRD\n";
+  std::cout << "mrnav demo: the navigation simulation does not exist yet, so this runs the jobs that do: a simulated "
+               "scan of a magnetic capsule, and an oblique MR DICOM series written, read back with its geometry "
+               "checked, and exported to NRRD\n";
+  run_capsule_scan(o.out);
   // An oblique, anisotropic grid: 20 deg about x, 0.9 x 0.9 x 2.5 mm.
   const VolumeGeometry grid = mri::centred_geometry({128, 128, 32}, Eigen::Vector3d(0.9e-3, 0.9e-3, 2.5e-3),
                                                     units::deg_to_rad(20.0));

@@ -1,0 +1,94 @@
+// `mrnav scan` end to end: outputs, the spin-set mode against JEMRIS, and bad input.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "mri/dicom_series.hpp"
+#include "mri/raw_data.hpp"
+#include "tests/testing/test_paths.hpp"
+
+namespace mrnav {
+namespace {
+namespace fs = std::filesystem;
+using testing::run_command;
+
+std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+
+TEST(Scan, ExampleWritesDicomReportAndPng) {
+  const fs::path dir = testing::scratch_dir();
+  const fs::path out = dir / "steel";
+  const auto r = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence gre --te-ms 8 --tr-ms 40 "
+                                       "--matrix 32x32 --fov-mm 128 --write-seq gre.seq --out '" + out.string() + "'"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "central_slice.png"));
+  EXPECT_TRUE(fs::exists(out / "gre.seq"));
+  std::ifstream in(out / "scan.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  for (const char* key : {"scene", "sequence", "spins", "engine", "wall_s", "conventions", "outputs"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_NEAR(j["sequence"]["te_ms"].get<double>(), 8.0, 1e-6);
+  EXPECT_GT(j["spins"]["count"].get<int>(), 1000);
+  for (const char* stage : {"compile", "field", "spins", "simulate", "reconstruct"})
+    EXPECT_TRUE(j["wall_s"].contains(stage)) << stage;
+  const mri::DicomScan scan = mri::scan_dicom(out / "dicom");
+  ASSERT_EQ(scan.series.size(), 1u);
+  EXPECT_NEAR(scan.series[0].meta.echo_time_s, 0.008, 1e-6);
+  EXPECT_NEAR(scan.series[0].meta.repetition_time_s, 0.040, 1e-6);
+  EXPECT_NEAR(scan.series[0].meta.field_strength_T, 3.0, 1e-9);
+  // The written sequence runs again from its file.
+  const auto again = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence '" + (out / "gre.seq").string() +
+                                           "' --out '" + (dir / "again").string() + "'"));
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+}
+
+TEST(Scan, PrintDefaultConfigIsACompleteScene) {
+  const auto r = run_command(mrnav_cmd("scan --print-default-config"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j.contains("b0_T") && j.contains("bodies") && j.contains("objects"));
+  EXPECT_TRUE(j["bodies"][0]["material"].contains("t2star_ms"));
+}
+
+TEST(Scan, SpinSetModeReproducesJemris) {
+  MRNAV_REQUIRE_SHARED(dir, "jemris/gre_sphere");
+  const fs::path out = testing::scratch_dir() / "signal.csv";
+  const auto r = run_command(mrnav_cmd("scan --spins '" + (dir / "phantom.csv").string() + "' --sequence '" +
+                                       (dir / "sequence.seq").string() + "' --raw-out '" + out.string() + "'"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The issue's 0.5 % (JEMRIS's own floor against the exact solution is 3.2e-3 in this case).
+  EXPECT_LT(mri::nrmse(mri::read_raw_csv(out), mri::read_raw_csv(dir / "signal.csv")), 5e-3);
+}
+
+void expect_refused(const std::string& args, const std::string& fragment, const fs::path& out) {
+  const auto r = run_command(mrnav_cmd(args));
+  EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << args << "\n" << r.err;
+  EXPECT_FALSE(fs::exists(out)) << "written despite the error: " << args;
+}
+
+TEST(Scan, BadInputExitsTwoNamingItAndWritesNothing) {
+  const fs::path dir = testing::scratch_dir();
+  const fs::path out = dir / "out";
+  const std::string o = " --out '" + out.string() + "'";
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return "'" + (dir / name).string() + "'";
+  };
+  expect_refused("scan " + write("a.json", R"({"b0_T": 3, "bodies": [], "shine": 1})") + o, "bodies", out);
+  expect_refused("scan " + write("b.json", R"({"b0_T": 3, "bodies": [{"shape": "box", "size_mm": [10,10,10],
+                 "material": "water"}], "shine": 1})") + o, "shine", out);
+  expect_refused("scan " + write("c.json", R"({"b0_T": 3, "bodies": [{"shape": "box", "size_mm": [10,10,10],
+                 "material": {"t1_ms": -1}}]})") + o, "t1_ms", out);
+  expect_refused("scan --example ferrofluid --fov-mm 0" + o, "--fov-mm", out);
+  expect_refused("scan --example ferrofluid --matrix 0x64" + o, "--matrix", out);
+  expect_refused("scan --example ferrofluid --sequence flash" + o, "flash", out);
+  expect_refused("scan --example ferrofluid --max-grad-mT-per-m 1" + o, "mT", out);
+  expect_refused("scan --example ferrofluid --sequence " + write("t.seq", "[VERSION]\nmajor 1\nminor 4\n[BLOCKS]\n 1 10 1") + o,
+                 "t.seq", out);
+  expect_refused("scan --example nonesuch" + o, "nonesuch", out);
+}
+
+}  // namespace
+}  // namespace mrnav
