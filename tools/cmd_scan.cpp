@@ -44,7 +44,8 @@ struct ScanOptions {
   std::size_t dummy_scans = 0;
   fs::path out, raw_out, write_seq;
   bool print_default_config = false;
-  std::string spoiling = "auto";  // ideal | none | auto (ideal for gre, se, ssfse)
+  std::string spoiling = "auto";
+  std::string phase_order = "centric";  // ideal | none | auto (ideal for gre, se, ssfse)
 };
 
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag, std::size_t min_count,
@@ -117,7 +118,7 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   if (sp.encoding.is_3d()) sp.encoding.slice_thickness_m = fov[2] / static_cast<double>(sp.encoding.matrix[2]);
   // Defaults a user of the thesis' experiments expects: GRE TE 10 / TR 100 ms 30 deg, SE TE 20 / TR 500 ms.
   const bool gre = o.sequence == "gre", se = o.sequence == "se";
-  sp.te_s = o.te_ms >= 0 ? o.te_ms * 1e-3 : gre ? 0.010 : se ? 0.020 : o.sequence == "ssfse" ? 0.08 : 0.0;
+  sp.te_s = o.te_ms >= 0 ? o.te_ms * 1e-3 : gre ? 0.010 : se ? 0.020 : 0.0;
   sp.tr_s = o.tr_ms >= 0 ? o.tr_ms * 1e-3 : gre ? 0.100 : se ? 0.500 : 0.0;
   sp.flip_rad = o.flip_deg >= 0 ? units::deg_to_rad(o.flip_deg) : gre ? units::deg_to_rad(30.0) : 0.0;
   if (o.bandwidth <= 0) throw Error(ErrorCode::kInvalidInput, "--bandwidth-hz-per-px: must be positive");
@@ -125,6 +126,9 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   if (o.rf != "sinc" && o.rf != "hard") throw Error(ErrorCode::kInvalidInput, "--rf " + o.rf + ": expected sinc or hard");
   sp.rf_shape = o.rf == "hard" ? mri::RfShape::kHard : mri::RfShape::kSinc;
   sp.dummy_scans = o.dummy_scans;
+  if (o.phase_order != "linear" && o.phase_order != "centric")
+    throw Error(ErrorCode::kInvalidInput, "--phase-order " + o.phase_order + ": expected linear or centric");
+  sp.phase_order = o.phase_order == "linear" ? mri::PhaseOrder::kLinear : mri::PhaseOrder::kCentric;
   const mri::BuiltSequence built = mri::build_sequence(o.sequence, sp);
   p.sequence = built.sequence;
   p.encoding = built.encoding;
@@ -271,7 +275,7 @@ void add_scan_command(CLI::App& app) {
   cmd->add_option("--example", o->example, "a shipped scene: agarose-spheres, ferrofluid, steel-in-tissue");
   cmd->add_option("--spins", o->spins_csv, "simulate this spin set (x_m,y_m,z_m,m0,t1_s,t2_s,t2star_s,db_T) instead");
   cmd->add_option("--sequence", o->sequence, "gre | se | ssfse | bssfp | FILE.seq")->default_val("gre");
-  cmd->add_option("--te-ms", o->te_ms, "echo time (default: GRE 10, SE 20, SSFSE 80 ms, bSSFP TR/2)");
+  cmd->add_option("--te-ms", o->te_ms, "echo time (default: GRE 10, SE 20 ms; SSFSE: the shortest effective TE; bSSFP TR/2)");
   cmd->add_option("--tr-ms", o->tr_ms, "repetition time (default: GRE 100, SE 500 ms, others minimal)");
   cmd->add_option("--flip-deg", o->flip_deg, "flip angle (default: GRE 30, bSSFP 40, SE/SSFSE 90 deg)");
   cmd->add_option("--matrix", o->matrix, "read x phase [x partitions for 3D]")->default_val("128x128");
@@ -280,6 +284,10 @@ void add_scan_command(CLI::App& app) {
   cmd->add_option("--plane", o->plane, "axial | coronal | sagittal")->default_val("axial");
   cmd->add_option("--bandwidth-hz-per-px", o->bandwidth, "receiver bandwidth per pixel")->default_val(260.0);
   cmd->add_option("--rf", o->rf, "sinc (slice-selective) | hard")->default_val("sinc");
+  cmd->add_option("--phase-order", o->phase_order,
+                 "SSFSE echo order: centric (k-space centre first: effective TE = one echo spacing) | linear "
+                 "(centre mid-train)")
+      ->default_val("centric");
   cmd->add_option("--dummy-scans", o->dummy_scans, "TRs played before the first line (GRE, bSSFP)")->default_val(0);
   cmd->add_option("--max-grad-mT-per-m", o->max_grad_mT_per_m, "gradient amplitude limit")->default_val(40.0);
   cmd->add_option("--max-slew-T-per-m-per-s", o->max_slew_T_per_m_per_s, "gradient slew-rate limit")->default_val(150.0);

@@ -1,5 +1,5 @@
 mrnav_test(sim_physics_test LABEL physics
-  SOURCES artifact_trends_test.cpp bloch_closed_form_test.cpp field_test.cpp rf_ode_test.cpp
+  SOURCES artifact_trends_test.cpp bloch_closed_form_test.cpp field_test.cpp rf_ode_test.cpp scan_geometry_test.cpp
   LINKS mrnav::sim mrnav::mri)
 mrnav_test(sim_unit_test LABEL unit
   SOURCES scene_test.cpp
