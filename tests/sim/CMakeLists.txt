@@ -5,5 +5,5 @@ mrnav_test(sim_unit_test LABEL unit
   SOURCES scene_test.cpp
   LINKS mrnav::sim mrnav::mri)
 mrnav_test(sim_jemris_test LABEL golden
-  SOURCES jemris_reference_test.cpp
+  SOURCES jemris_reference_test.cpp shared_sequences_test.cpp
   LINKS mrnav::sim mrnav::mri)
