@@ -29,8 +29,12 @@ inline void relax(SpinState& m, double m0, double e1, double e2) {
   m.mz = m0 + (m.mz - m0) * e1;
 }
 
+// glibc's sincos: one call for both (GCC does not always fuse std::sin and std::cos).
+inline void sin_cos(double angle, double& s, double& c) { ::sincos(angle, &s, &c); }
+
 inline void rotate_transverse(SpinState& m, double angle) {
-  const double c = std::cos(angle), s = std::sin(angle);
+  double s, c;
+  sin_cos(angle, s, c);
   const double x = m.mx * c - m.my * s;
   m.my = m.mx * s + m.my * c;
   m.mx = x;
@@ -83,89 +87,134 @@ struct OpCache {
   AffineStep rf{};
 };
 
-// Runs one spin through the program, adding its transverse magnetisation to `acc` at every sample.
-void run_spin(const SequenceProgram& prog, const std::vector<std::unique_ptr<RfTable>>& tables, const SpinSet& s,
-              std::size_t j, std::complex<double>* acc, OpCache* cache) {
-  const double x = s.x_m[j], y = s.y_m[j], z = s.z_m[j];
-  const double m0 = s.m0[j], r1 = s.r1_per_s[j], r2 = s.r2_per_s[j], df = s.off_resonance_Hz[j];
-  SpinState m{0.0, 0.0, m0};
+// Spins run through the program in lanes of kLanes in lockstep, so that a sample run updates
+// all lanes per sample and adds their sum once: the inner loop vectorises and the signal
+// accumulator is touched once per sample, not once per spin. Unused lanes carry M0 = 0.
+constexpr std::size_t kLanes = 8;  // the balanced sums below are written for 8
+
+struct Lanes {
+  double x[kLanes], y[kLanes], z[kLanes], m0[kLanes], r1[kLanes], r2[kLanes], df[kLanes];
+  SpinState m[kLanes];
+};
+
+void run_lanes(const SequenceProgram& prog, const std::vector<std::unique_ptr<RfTable>>& tables, Lanes& l,
+               std::complex<double>* acc, OpCache* cache) {
   for (std::size_t o = 0; o < prog.ops.size(); ++o) {
     const ProgramOp& op = prog.ops[o];
     OpCache& c = cache[o];
     switch (op.kind) {
-      case ProgramOp::Kind::kPrecess: {
-        const double phase = kTwoPi * (op.moment.x() * x + op.moment.y() * y + op.moment.z() * z + df * op.dt_s);
-        if (c.r1 != r1 || c.r2 != r2) {
-          c.r1 = r1;
-          c.r2 = r2;
-          c.e1 = std::exp(-op.dt_s * r1);
-          c.e2 = std::exp(-op.dt_s * r2);
+      case ProgramOp::Kind::kPrecess:
+        for (std::size_t b = 0; b < kLanes; ++b) {
+          const double phase =
+              kTwoPi * (op.moment.x() * l.x[b] + op.moment.y() * l.y[b] + op.moment.z() * l.z[b] + l.df[b] * op.dt_s);
+          if (c.r1 != l.r1[b] || c.r2 != l.r2[b]) {
+            c.r1 = l.r1[b];
+            c.r2 = l.r2[b];
+            c.e1 = std::exp(-op.dt_s * c.r1);
+            c.e2 = std::exp(-op.dt_s * c.r2);
+          }
+          relax(l.m[b], l.m0[b], c.e1, c.e2);
+          rotate_transverse(l.m[b], -phase);
         }
-        relax(m, m0, c.e1, c.e2);
-        rotate_transverse(m, -phase);
         break;
-      }
       case ProgramOp::Kind::kSampleRun: {
         // Plain doubles: std::complex's operator* calls __muldc3 (NaN care) without -ffast-math.
         double* out = reinterpret_cast<double*>(acc + op.first_sample);
-        double re = m.mx, im = m.my;
-        out[0] += re;
-        out[1] += im;
-        if (op.count > 1) {
-          const double phase = kTwoPi * (op.moment.x() * x + op.moment.y() * y + op.moment.z() * z + df * op.dt_s);
-          if (c.r1 != r1 || c.r2 != r2) {
-            c.r1 = r1;
-            c.r2 = r2;
-            c.e1 = std::exp(-op.dt_s * static_cast<double>(op.count - 1) * r1);
-            c.e2 = std::exp(-op.dt_s * r2);
+        double re[kLanes], im[kLanes], wr[kLanes], wi[kLanes], e1[kLanes];
+        double sr = 0.0, si = 0.0;
+        for (std::size_t b = 0; b < kLanes; ++b) {
+          re[b] = l.m[b].mx;
+          im[b] = l.m[b].my;
+          sr += re[b];
+          si += im[b];
+        }
+        out[0] += sr;
+        out[1] += si;
+        if (op.count == 1) break;
+        for (std::size_t b = 0; b < kLanes; ++b) {
+          const double phase =
+              kTwoPi * (op.moment.x() * l.x[b] + op.moment.y() * l.y[b] + op.moment.z() * l.z[b] + l.df[b] * op.dt_s);
+          if (c.r1 != l.r1[b] || c.r2 != l.r2[b]) {
+            c.r1 = l.r1[b];
+            c.r2 = l.r2[b];
+            c.e1 = std::exp(-op.dt_s * static_cast<double>(op.count - 1) * c.r1);
+            c.e2 = std::exp(-op.dt_s * c.r2);
           }
-          const double wr = c.e2 * std::cos(phase), wi = -c.e2 * std::sin(phase);
-          for (std::size_t k = 1; k < op.count; ++k) {
-            const double nr = re * wr - im * wi;
-            im = re * wi + im * wr;
-            re = nr;
-            out[2 * k] += re;
-            out[2 * k + 1] += im;
+          double sn, cs;
+          sin_cos(phase, sn, cs);
+          wr[b] = c.e2 * cs;
+          wi[b] = -c.e2 * sn;
+          e1[b] = c.e1;
+        }
+        for (std::size_t k = 1; k < op.count; ++k) {
+          for (std::size_t b = 0; b < kLanes; ++b) {
+            const double nr = re[b] * wr[b] - im[b] * wi[b];
+            im[b] = re[b] * wi[b] + im[b] * wr[b];
+            re[b] = nr;
           }
-          m.mx = re;
-          m.my = im;
-          m.mz = m0 + (m.mz - m0) * c.e1;
+          // A balanced sum: three dependent additions instead of eight.
+          out[2 * k] += ((re[0] + re[1]) + (re[2] + re[3])) + ((re[4] + re[5]) + (re[6] + re[7]));
+          out[2 * k + 1] += ((im[0] + im[1]) + (im[2] + im[3])) + ((im[4] + im[5]) + (im[6] + im[7]));
+        }
+        for (std::size_t b = 0; b < kLanes; ++b) {
+          l.m[b].mx = re[b];
+          l.m[b].my = im[b];
+          l.m[b].mz = l.m0[b] + (l.m[b].mz - l.m0[b]) * e1[b];
         }
         break;
       }
       case ProgramOp::Kind::kHardRf:
-      case ProgramOp::Kind::kRfStep: {
-        const double dfs = op.gradient.x() * x + op.gradient.y() * y + op.gradient.z() * z + df;
-        if (c.r1 != r1 || c.r2 != r2 || c.m0 != m0 || c.df != dfs) {
-          c.r1 = r1;
-          c.r2 = r2;
-          c.m0 = m0;
-          c.df = dfs;
-          c.rf = constant_field_step(m0, r1, r2, op.b1_Hz, dfs, op.dt_s);
+      case ProgramOp::Kind::kRfStep:
+        for (std::size_t b = 0; b < kLanes; ++b) {
+          const double dfs = op.gradient.x() * l.x[b] + op.gradient.y() * l.y[b] + op.gradient.z() * l.z[b] + l.df[b];
+          if (c.r1 != l.r1[b] || c.r2 != l.r2[b] || c.m0 != l.m0[b] || c.df != dfs) {
+            c.r1 = l.r1[b];
+            c.r2 = l.r2[b];
+            c.m0 = l.m0[b];
+            c.df = dfs;
+            c.rf = constant_field_step(c.m0, c.r1, c.r2, op.b1_Hz, dfs, op.dt_s);
+          }
+          SpinState& m = l.m[b];
+          apply(c.rf.a, m.mx, m.my, m.mz);
+          m.mx += c.rf.c[0];
+          m.my += c.rf.c[1];
+          m.mz += c.rf.c[2];
         }
-        apply(c.rf.a, m.mx, m.my, m.mz);
-        m.mx += c.rf.c[0];
-        m.my += c.rf.c[1];
-        m.mz += c.rf.c[2];
         break;
-      }
       case ProgramOp::Kind::kSpoil:
-        m.mx = 0.0;
-        m.my = 0.0;
+        for (std::size_t b = 0; b < kLanes; ++b) l.m[b].mx = l.m[b].my = 0.0;
         break;
-      case ProgramOp::Kind::kShapedRf: {
-        const double e1 = std::exp(-0.5 * op.dt_s * r1), e2 = std::exp(-0.5 * op.dt_s * r2);
-        const double dfs = op.gradient.x() * x + op.gradient.y() * y + op.gradient.z() * z + df;
-        const double half = kPi * dfs * op.dt_s;  // free precession over T/2, factored out of the table
-        relax(m, m0, e1, e2);
-        // R_phi = Rz(phi) R Rz(-phi), R = Rz(-half) Rt Rz(-half); Rz's commute.
-        rotate_transverse(m, -op.phase_rad - half);
-        apply(tables[op.pulse]->tilde(dfs), m.mx, m.my, m.mz);
-        rotate_transverse(m, op.phase_rad - half);
-        relax(m, m0, e1, e2);
+      case ProgramOp::Kind::kShapedRf:
+        for (std::size_t b = 0; b < kLanes; ++b) {
+          const double e1 = std::exp(-0.5 * op.dt_s * l.r1[b]), e2 = std::exp(-0.5 * op.dt_s * l.r2[b]);
+          const double dfs = op.gradient.x() * l.x[b] + op.gradient.y() * l.y[b] + op.gradient.z() * l.z[b] + l.df[b];
+          const double half = kPi * dfs * op.dt_s;  // free precession over T/2, factored out of the table
+          SpinState& m = l.m[b];
+          relax(m, l.m0[b], e1, e2);
+          // R_phi = Rz(phi) R Rz(-phi), R = Rz(-half) Rt Rz(-half); Rz's commute.
+          rotate_transverse(m, -op.phase_rad - half);
+          apply(tables[op.pulse]->tilde(dfs), m.mx, m.my, m.mz);
+          rotate_transverse(m, op.phase_rad - half);
+          relax(m, l.m0[b], e1, e2);
+        }
         break;
-      }
     }
+  }
+}
+
+// Spins [begin, end) of `s` into lanes (at most kLanes); the rest of the lanes are empty.
+void load_lanes(const SpinSet& s, std::size_t begin, std::size_t end, Lanes& l) {
+  for (std::size_t b = 0; b < kLanes; ++b) {
+    const std::size_t j = begin + b;
+    const bool used = j < end;
+    l.x[b] = used ? s.x_m[j] : 0.0;
+    l.y[b] = used ? s.y_m[j] : 0.0;
+    l.z[b] = used ? s.z_m[j] : 0.0;
+    l.m0[b] = used ? s.m0[j] : 0.0;
+    l.r1[b] = used ? s.r1_per_s[j] : s.r1_per_s[begin];  // an empty lane reuses a real lane's tissue: caches hit
+    l.r2[b] = used ? s.r2_per_s[j] : s.r2_per_s[begin];
+    l.df[b] = used ? s.off_resonance_Hz[j] : 0.0;
+    l.m[b] = SpinState{0.0, 0.0, l.m0[b]};
   }
 }
 
@@ -220,11 +269,15 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
   auto worker = [&](unsigned t) {
     std::complex<double>* acc = partial[t].data();
     std::vector<OpCache> cache(prog.ops.size());
+    Lanes lanes;
     for (;;) {
       const std::size_t begin = next.fetch_add(kChunk);
       if (begin >= spins.size()) break;
       const std::size_t end = std::min(spins.size(), begin + kChunk);
-      for (std::size_t j = begin; j < end; ++j) run_spin(prog, tables, spins, j, acc, cache.data());
+      for (std::size_t j = begin; j < end; j += kLanes) {
+        load_lanes(spins, j, std::min(end, j + kLanes), lanes);
+        run_lanes(prog, tables, lanes, acc, cache.data());
+      }
     }
   };
   std::vector<std::thread> pool;
