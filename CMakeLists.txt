@@ -24,6 +24,7 @@ include(MrnavTarget)
 # core <- mri <- tools. A module links only what stands left of it.
 add_subdirectory(core)
 add_subdirectory(mri)
+add_subdirectory(register)
 add_subdirectory(tools)
 
 if(MRNAV_BUILD_TESTS)

@@ -45,3 +45,27 @@ if(MRNAV_BUILD_BENCH)
   # ITK is only the peer of the DICOM read benchmark; nothing in the library uses it.
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM)
 endif()
+
+# register/: SIFT and MSER (features2d), FLANN matching and, for the bench's
+# peer, findHomography (calib3d). A second lookup leaves mrnav::opencv as it is.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs features2d flann calib3d)
+add_library(mrnav_opencv_features INTERFACE)
+target_include_directories(mrnav_opencv_features SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(mrnav_opencv_features INTERFACE ${OpenCV_LIBS})
+add_library(mrnav::opencv_features ALIAS mrnav_opencv_features)
+
+# VLFeat (libvlfeat-dev) gives register/ the Hessian- and Harris-Laplace
+# detectors (covdet); without it those detectors report themselves unavailable.
+find_path(VLFEAT_INCLUDE_DIR vl/covdet.h)
+find_library(VLFEAT_LIBRARY vl)
+if(VLFEAT_INCLUDE_DIR AND VLFEAT_LIBRARY)
+  add_library(vlfeat::vl UNKNOWN IMPORTED)
+  set_target_properties(vlfeat::vl PROPERTIES
+    IMPORTED_LOCATION ${VLFEAT_LIBRARY}
+    INTERFACE_SYSTEM_INCLUDE_DIRECTORIES ${VLFEAT_INCLUDE_DIR}
+    INTERFACE_INCLUDE_DIRECTORIES ${VLFEAT_INCLUDE_DIR})
+  set(MRNAV_HAVE_VLFEAT ON)
+else()
+  message(WARNING "VLFeat not found (libvlfeat-dev): register/ builds without Hessian-/Harris-Laplace")
+  set(MRNAV_HAVE_VLFEAT OFF)
+endif()

@@ -1,0 +1,10 @@
+# register/: multimodal AFM/SEM registration (thesis ch. 5 and 7). Depends on core only.
+set(MRNAV_REGISTER_SOURCES
+  tiff_tags.cpp gwy_reader.cpp nanoscope_reader.cpp sem_tiff_reader.cpp scan_reader.cpp levelling.cpp)
+mrnav_module(register
+  SOURCES ${MRNAV_REGISTER_SOURCES}
+  LINKS PUBLIC mrnav::core mrnav::opencv_features Eigen3::Eigen)
+if(MRNAV_HAVE_VLFEAT)
+  target_link_libraries(mrnav_register PRIVATE vlfeat::vl)
+  target_compile_definitions(mrnav_register PRIVATE MRNAV_HAVE_VLFEAT=1)
+endif()

@@ -1,0 +1,2 @@
+mrnav_test(register_readers_test LABEL unit SOURCES readers_test.cpp LINKS mrnav::register)
+mrnav_test(register_levelling_test LABEL unit SOURCES levelling_test.cpp LINKS mrnav::register)
