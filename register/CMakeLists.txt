@@ -1,6 +1,9 @@
 # register/: multimodal AFM/SEM registration (thesis ch. 5 and 7). Depends on core only.
 set(MRNAV_REGISTER_SOURCES
-  tiff_tags.cpp gwy_reader.cpp nanoscope_reader.cpp sem_tiff_reader.cpp scan_reader.cpp levelling.cpp)
+  tiff_tags.cpp gwy_reader.cpp nanoscope_reader.cpp sem_tiff_reader.cpp scan_reader.cpp levelling.cpp
+  detectors.cpp patch_sampler.cpp descriptors.cpp matching.cpp prior_window.cpp
+  transform_model.cpp robust_fit.cpp nelder_mead.cpp area_refine.cpp
+  transfer_error.cpp synthetic.cpp fusion.cpp pipeline.cpp)
 mrnav_module(register
   SOURCES ${MRNAV_REGISTER_SOURCES}
   LINKS PUBLIC mrnav::core mrnav::opencv_features Eigen3::Eigen)

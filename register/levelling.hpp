@@ -4,7 +4,7 @@
 // subtracted, and line artifacts removed by aligning row medians.
 
 #include <array>
-#include <opencv2/core.hpp>
+#include "core/opencv_adapt.hpp"
 
 namespace mrnav::reg {
 

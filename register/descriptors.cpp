@@ -1,0 +1,108 @@
+#include "register/descriptors.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+
+#include "core/error.hpp"
+#include "register/patch_sampler.hpp"
+
+namespace mrnav::reg {
+namespace {
+
+// OpenCV's SIFT reads the pyramid level from KeyPoint::octave (octave | layer << 8,
+// sigma = 1.6 * 2^(octave + layer / 3)); pack it from the feature's scale so that
+// features of any detector are described from the right level.
+int packed_octave(double sigma, int max_octave) {
+  const double l = std::log2(std::max(sigma, 1e-3) / 1.6);
+  int octave = static_cast<int>(std::floor(l));
+  int layer = static_cast<int>(std::lround(3.0 * (l - octave)));
+  if (layer == 3) {
+    ++octave;
+    layer = 0;
+  }
+  if (octave > max_octave) {
+    octave = max_octave;
+    layer = 2;
+  }
+  if (octave < -1) {
+    octave = -1;
+    layer = 0;
+  }
+  return (octave & 255) | (layer << 8);
+}
+
+class SiftDescriptor final : public DescriptorExtractor {
+ public:
+  std::string_view name() const override { return "sift"; }
+  DescriptorMatrix compute(const cv::Mat& image, Features& features) const override {
+    std::vector<cv::KeyPoint> kps;
+    kps.reserve(features.size());
+    // The coarsest octave keeps at least 16 pixels across.
+    const int max_octave = std::max(0, static_cast<int>(std::floor(std::log2(std::min(image.cols, image.rows) / 16.0))));
+    for (std::size_t i = 0; i < features.size(); ++i) {
+      const Feature& f = features[i];
+      double deg = f.orientation_rad * 180.0 / M_PI;
+      deg = std::fmod(deg + 720.0, 360.0);
+      cv::KeyPoint k(static_cast<float>(f.position_px.x()), static_cast<float>(f.position_px.y()),
+                     static_cast<float>(2.0 * f.scale_px), static_cast<float>(deg), static_cast<float>(f.response),
+                     packed_octave(f.scale_px, max_octave), static_cast<int>(i));
+      kps.push_back(k);
+    }
+    cv::Mat desc;
+    if (!kps.empty()) cv::SIFT::create()->compute(image, kps, desc);
+    Features kept;
+    DescriptorMatrix out(static_cast<Eigen::Index>(kps.size()), 128);
+    for (std::size_t r = 0; r < kps.size(); ++r) {
+      kept.push_back(features[static_cast<std::size_t>(kps[r].class_id)]);
+      const float* d = desc.ptr<float>(static_cast<int>(r));
+      // Unit norm: the Euclidean ratio test then compares like with like.
+      double n = 0;
+      for (int c = 0; c < 128; ++c) n += d[c] * d[c];
+      const float inv = n > 0 ? static_cast<float>(1.0 / std::sqrt(n)) : 0.0f;
+      for (int c = 0; c < 128; ++c) out(static_cast<Eigen::Index>(r), c) = d[c] * inv;
+    }
+    features = std::move(kept);
+    return out;
+  }
+};
+
+class NccDescriptor final : public DescriptorExtractor {
+ public:
+  std::string_view name() const override { return "ncc"; }
+  DescriptorMatrix compute(const cv::Mat& image, Features& features) const override {
+    constexpr int kSize = 15;
+    const PatchSampler sampler(image);
+    Features kept;
+    DescriptorMatrix out(static_cast<Eigen::Index>(features.size()), kSize * kSize);
+    Eigen::Index row = 0;
+    for (const Feature& f : features) {
+      const cv::Mat p = sampler.sample(f, f.orientation_rad, 5.0, kSize);
+      cv::Scalar mean, dev;
+      cv::meanStdDev(p, mean, dev);
+      if (dev[0] <= 1e-6) continue;  // a flat patch correlates with nothing
+      const double scale = 1.0 / (dev[0] * kSize);
+      for (int v = 0; v < kSize; ++v)
+        for (int u = 0; u < kSize; ++u) out(row, v * kSize + u) = static_cast<float>((p.at<float>(v, u) - mean[0]) * scale);
+      kept.push_back(f);
+      ++row;
+    }
+    out.conservativeResize(row, kSize * kSize);
+    features = std::move(kept);
+    return out;
+  }
+};
+
+}  // namespace
+
+std::vector<std::string> descriptor_names() { return {"sift", "ncc"}; }
+
+std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {
+  if (name == "sift") return std::make_unique<SiftDescriptor>();
+  if (name == "ncc") return std::make_unique<NccDescriptor>();
+  std::string known;
+  for (const auto& n : descriptor_names()) known += (known.empty() ? "" : ", ") + n;
+  throw Error(ErrorCode::kInvalidInput, "unknown descriptor '" + std::string(name) + "' (known: " + known + ")");
+}
+
+}  // namespace mrnav::reg

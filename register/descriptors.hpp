@@ -1,0 +1,37 @@
+#pragma once
+// Local feature descriptors (thesis 5.1.4) behind one interface, made by
+// name, so that new ones (issue 9: SURF-64/128, GLOH, ...) plug in unchanged.
+//   "sift" the SIFT descriptor (OpenCV), 128-D, on the feature's circle of scale sigma
+//   "ncc"  a normalised cross-correlation patch: 15 x 15 samples over +-5 sigma
+//          along the feature's shape and orientation, zero mean and unit norm, so
+//          that the Euclidean distance is sqrt(2 - 2 NCC)
+// Every descriptor is normalised per region (contrast and offset invariance).
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/opencv_adapt.hpp"
+#include "register/feature.hpp"
+
+namespace mrnav::reg {
+
+// One descriptor per row, row i for features[i].
+using DescriptorMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+class DescriptorExtractor {
+ public:
+  virtual ~DescriptorExtractor() = default;
+  virtual std::string_view name() const = 0;
+  // Features must carry an orientation (assign_orientations). The extractor
+  // may drop features it cannot describe; `features` is updated to match the rows.
+  virtual DescriptorMatrix compute(const cv::Mat& image_u8, Features& features) const = 0;
+};
+
+// Throws mrnav::Error kInvalidInput for an unknown name, listing the known ones.
+std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name);
+std::vector<std::string> descriptor_names();
+
+}  // namespace mrnav::reg
