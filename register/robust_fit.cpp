@@ -85,6 +85,8 @@ double min_spread(const std::vector<int>& idx, const Points& p) {
   return 2.0 * std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues()(0)));
 }
 
+RobustFitResult fit_single_stage(const Points& target, const Points& base, const RobustFitOptions& o);
+
 }  // namespace
 
 std::string_view to_string(RobustMethod method) {
@@ -103,6 +105,28 @@ RobustMethod parse_robust_method(std::string_view name) {
 }
 
 RobustFitResult fit_robust(const Points& target, const Points& base, const RobustFitOptions& o) {
+  RobustFitResult coarse = fit_single_stage(target, base, o);
+  if (!coarse.found || o.fine_threshold_fraction <= 0) return coarse;
+  Points ct, cb;
+  for (int i : coarse.inliers) {
+    ct.push_back(target[static_cast<std::size_t>(i)]);
+    cb.push_back(base[static_cast<std::size_t>(i)]);
+  }
+  RobustFitOptions fine_o = o;
+  fine_o.threshold_px = o.threshold_px * o.fine_threshold_fraction;
+  fine_o.seed = o.seed + 1;
+  const RobustFitResult fine = fit_single_stage(ct, cb, fine_o);
+  if (!fine.found) return coarse;  // too few at the tight threshold: the coarse fit stands
+  RobustFitResult r = fine;
+  r.iterations += coarse.iterations;
+  r.inliers.clear();
+  for (int i : fine.inliers) r.inliers.push_back(coarse.inliers[static_cast<std::size_t>(i)]);
+  return r;
+}
+
+namespace {
+
+RobustFitResult fit_single_stage(const Points& target, const Points& base, const RobustFitOptions& o) {
   RobustFitResult r;
   const int m = minimal_sample_size(o.model);
   const int n = static_cast<int>(target.size());
@@ -157,25 +181,36 @@ RobustFitResult fit_robust(const Points& target, const Points& base, const Robus
     r.failure = "no plausible model from " + std::to_string(n) + " candidate matches";
     return r;
   }
-  // Least-squares refit on the consensus set, repeated while it grows.
-  std::vector<int> inliers;
+  // Least-squares refit on the consensus set, repeated while the truncated
+  // squared error (MSAC's cost) falls: a plain refit-while-it-grows loop drifts,
+  // pulling in near-miss outliers at every round.
+  auto truncated = [&](const Eigen::Matrix3d& M) {
+    double c = 0;
+    for (double e : squared_errors(M, target, base)) c += std::min(e, t2);
+    return c;
+  };
   Eigen::Matrix3d T = best;
-  for (int round = 0; round < 5; ++round) {
+  double t_cost = truncated(T);
+  for (int round = 0; round < 10; ++round) {
     const auto e2 = squared_errors(T, target, base);
-    std::vector<int> next;
-    for (int i = 0; i < n; ++i)
-      if (e2[static_cast<std::size_t>(i)] < t2) next.push_back(i);
-    if (static_cast<int>(next.size()) < m) break;
-    if (next == inliers) break;
-    inliers = next;
     Points it_t, it_b;
-    for (int i : inliers) {
-      it_t.push_back(target[static_cast<std::size_t>(i)]);
-      it_b.push_back(base[static_cast<std::size_t>(i)]);
-    }
+    for (int i = 0; i < n; ++i)
+      if (e2[static_cast<std::size_t>(i)] < t2) {
+        it_t.push_back(target[static_cast<std::size_t>(i)]);
+        it_b.push_back(base[static_cast<std::size_t>(i)]);
+      }
     const auto refit = fit_model(o.model, it_t, it_b);
     if (!refit || !plausible(*refit, o)) break;
+    const double c = truncated(*refit);
+    if (!(c < t_cost - 1e-9 * t_cost)) break;
     T = *refit;
+    t_cost = c;
+  }
+  std::vector<int> inliers;
+  {
+    const auto e2 = squared_errors(T, target, base);
+    for (int i = 0; i < n; ++i)
+      if (e2[static_cast<std::size_t>(i)] < t2) inliers.push_back(i);
   }
   r.distinct_inliers = inliers.empty() ? 0 : distinct_count(inliers, target, base);
   if (r.distinct_inliers < o.min_inliers) {
@@ -197,4 +232,5 @@ RobustFitResult fit_robust(const Points& target, const Points& base, const Robus
   return r;
 }
 
+}  // namespace
 }  // namespace mrnav::reg

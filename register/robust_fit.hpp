@@ -31,6 +31,11 @@ struct RobustFitOptions {
   double min_spread_px = 10.0;
   // s_x, s_y (or the linear part's singular values) outside [1/max, max] are refused.
   double max_scale_ratio = 50.0;
+  // Second stage: the consensus set is fitted again, robustly, at this fraction
+  // of the threshold, and the transform comes from the tighter set. Two nearly
+  // tied consistent sets (true matches at ~0.7 px, a biased set gathering near
+  // misses at 2-3 px: seen on Oxford graf 1-3) are told apart this way. 0 disables.
+  double fine_threshold_fraction = 0.5;
   double outlier_area_px2 = 0.0;  // MLESAC outlier density 1/area; 0 = the base extent of the points
   unsigned seed = 1;
 };

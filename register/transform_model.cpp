@@ -113,6 +113,42 @@ bool no_three_collinear(const Points& p) {
   return true;
 }
 
+// The DLT minimises an algebraic error, biased under perspective; a few
+// Gauss-Newton steps on the transfer error sum |H t - b|^2 (8 parameters, h33 = 1) remove the bias.
+Eigen::Matrix3d refine_homography_geometric(Eigen::Matrix3d h, const Points& t, const Points& b) {
+  for (int it = 0; it < 10; ++it) {
+    Eigen::Matrix<double, 8, 8> jtj = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> jtr = Eigen::Matrix<double, 8, 1>::Zero();
+    double before = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double x = t[i].x(), y = t[i].y();
+      const Eigen::Vector3d q = h * Eigen::Vector3d(x, y, 1);
+      if (q.z() <= 1e-12) return h;
+      const double u = q.x() / q.z(), v = q.y() / q.z(), w = q.z();
+      const double rx = u - b[i].x(), ry = v - b[i].y();
+      before += rx * rx + ry * ry;
+      Eigen::Matrix<double, 8, 1> jx, jy;
+      jx << x / w, y / w, 1 / w, 0, 0, 0, -u * x / w, -u * y / w;
+      jy << 0, 0, 0, x / w, y / w, 1 / w, -v * x / w, -v * y / w;
+      jtj += jx * jx.transpose() + jy * jy.transpose();
+      jtr += jx * rx + jy * ry;
+    }
+    const Eigen::Matrix<double, 8, 1> step = jtj.ldlt().solve(-jtr);
+    if (!step.allFinite()) return h;
+    Eigen::Matrix3d next = h;
+    for (int k = 0; k < 8; ++k) next(k / 3, k % 3) += step(k);
+    double after = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const Eigen::Vector3d q = next * Eigen::Vector3d(t[i].x(), t[i].y(), 1);
+      after += (q.hnormalized() - b[i]).squaredNorm();
+    }
+    if (!(after < before)) return h;
+    h = next;
+    if (step.norm() < 1e-12) break;
+  }
+  return h;
+}
+
 std::optional<Eigen::Matrix3d> fit_homography(const Points& t, const Points& b) {
   if (t.size() == 4 && (!no_three_collinear(t) || !no_three_collinear(b))) return std::nullopt;
   const Eigen::Matrix3d nt = normaliser(t), nb = normaliser(b);
@@ -131,6 +167,7 @@ std::optional<Eigen::Matrix3d> fit_homography(const Points& t, const Points& b) 
   Eigen::Matrix3d m = nb.inverse() * hn * nt;
   if (std::abs(m(2, 2)) < 1e-12) return std::nullopt;
   m /= m(2, 2);
+  if (t.size() > 4) m = refine_homography_geometric(m, t, b);
   return m;
 }
 
