@@ -8,5 +8,6 @@ namespace mrnav::tools {
 
 void add_dicom_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
+void add_register_command(CLI::App& app);
 
 }  // namespace mrnav::tools

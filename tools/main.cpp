@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   });
   mrnav::tools::add_dicom_command(app);
   mrnav::tools::add_demo_command(app);
+  mrnav::tools::add_register_command(app);
   if (argc == 1) {  // no command: show what there is
     std::cerr << app.help();
     return 2;

@@ -1,0 +1,57 @@
+#include "tools/registration_report.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.hpp"
+#include "core/units.hpp"
+#include "register/fusion.hpp"
+
+namespace mrnav::tools {
+
+nlohmann::json transform_json(const reg::RegistrationResult& r, const reg::Scan& base, const reg::Scan& target, double read_s) {
+  nlohmann::json j;
+  j["model"] = std::string(reg::to_string(r.model));
+  nlohmann::json m = nlohmann::json::array();
+  for (int row = 0; row < 3; ++row) m.push_back({r.T_base_target(row, 0), r.T_base_target(row, 1), r.T_base_target(row, 2)});
+  j["matrix"] = m;
+  const reg::SraParameters p = reg::sra_parameters(r.T_base_target);
+  nlohmann::json params;
+  params["pixels"] = {{"s_x", p.s_x}, {"s_y", p.s_y}, {"theta_rad", p.theta_rad}, {"theta_deg", units::rad_to_deg(p.theta_rad)},
+                      {"t_x", p.t_x}, {"t_y", p.t_y}};
+  const auto& gb = base.image.geometry;
+  const auto& gt = target.image.geometry;
+  if (gb.pixel_width_m > 0 && gb.pixel_height_m > 0 && gt.pixel_width_m > 0 && gt.pixel_height_m > 0) {
+    // A target length L (m) covers L / pt pixels, which T scales to s L / pt base pixels = s L pb / pt metres.
+    params["metres"] = {{"s_x", p.s_x * gb.pixel_width_m / gt.pixel_width_m},
+                        {"s_y", p.s_y * gb.pixel_height_m / gt.pixel_height_m},
+                        {"theta_rad", p.theta_rad},
+                        {"t_x_m", p.t_x * gb.pixel_width_m},
+                        {"t_y_m", p.t_y * gb.pixel_height_m}};
+  } else {
+    params["metres"] = nullptr;
+  }
+  j["parameters"] = params;
+  j["inliers"] = r.inliers.size();
+  j["e_consistency_px"] = r.e_consistency_px;
+  const auto& t = r.timings;
+  j["timings"] = {{"read_s", read_s},       {"preprocess_s", t.preprocess_s}, {"detect_s", t.detect_s},
+                  {"describe_s", t.describe_s}, {"match_s", t.match_s},     {"fit_s", t.fit_s},
+                  {"refine_s", t.refine_s}, {"total_s", t.total_s + read_s}};
+  return j;
+}
+
+std::vector<NamedFile> fused_pngs(const cv::Mat& base, const cv::Mat& target, const Eigen::Matrix3d& T) {
+  cv::Mat coverage;
+  const cv::Mat warped = reg::warp_to_base(target, T, base.size(), &coverage);
+  const std::pair<const char*, cv::Mat> images[] = {{"fused_colour.png", reg::colour_fusion(base, warped, coverage)},
+                                                    {"checkerboard.png", reg::checkerboard(base, warped, coverage)}};
+  std::vector<NamedFile> out;
+  for (const auto& [name, image] : images) {
+    NamedFile f{name, {}};
+    if (!cv::imencode(".png", image, f.bytes)) throw Error(ErrorCode::kInternal, std::string(name) + ": PNG encoding failed");
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+}  // namespace mrnav::tools
