@@ -7,3 +7,9 @@ target_include_directories(dicom_read_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_include_directories(dicom_read_bench SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(dicom_read_bench PRIVATE mrnav::mri mrnav::core benchmark::benchmark ${ITK_LIBRARIES})
 mrnav_warnings(dicom_read_bench)
+
+# mrnav register end to end beside OpenCV SIFT+RANSAC and elastix (when installed).
+add_executable(register_bench register_bench.cpp)
+target_include_directories(register_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(register_bench PRIVATE mrnav::register mrnav::core)
+mrnav_warnings(register_bench)

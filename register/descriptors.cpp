@@ -95,6 +95,32 @@ class NccDescriptor final : public DescriptorExtractor {
 
 }  // namespace
 
+DescribedFeatures sift_detect_and_describe(const cv::Mat& image, int max_features, double min_scale_px) {
+  if (image.empty() || image.type() != CV_8UC1)
+    throw Error(ErrorCode::kInvalidInput, "sift detector: expects a non-empty 8-bit single-channel image");
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  cv::SIFT::create(max_features)->detectAndCompute(image, cv::noArray(), kps, desc);
+  DescribedFeatures out;
+  out.descriptors.resize(static_cast<Eigen::Index>(kps.size()), 128);
+  Eigen::Index row = 0;
+  for (std::size_t i = 0; i < kps.size(); ++i) {
+    const auto& k = kps[i];
+    if (k.size / 2.0 < min_scale_px) continue;
+    Feature f = Feature::circle(k.pt.x, k.pt.y, k.size / 2.0, k.response);  // OpenCV's size is 2 sigma
+    f.orientation_rad = k.angle * M_PI / 180.0;
+    out.features.push_back(f);
+    const float* d = desc.ptr<float>(static_cast<int>(i));
+    double n = 0;
+    for (int c = 0; c < 128; ++c) n += d[c] * d[c];
+    const float inv = n > 0 ? static_cast<float>(1.0 / std::sqrt(n)) : 0.0f;
+    for (int c = 0; c < 128; ++c) out.descriptors(row, c) = d[c] * inv;
+    ++row;
+  }
+  out.descriptors.conservativeResize(row, 128);
+  return out;
+}
+
 std::vector<std::string> descriptor_names() { return {"sift", "ncc"}; }
 
 std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {

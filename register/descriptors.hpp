@@ -30,6 +30,16 @@ class DescriptorExtractor {
   virtual DescriptorMatrix compute(const cv::Mat& image_u8, Features& features) const = 0;
 };
 
+// SIFT detection and description from one scale space (thesis 7.3.3: the
+// detector's computations reused by the descriptor); the pipeline takes this
+// path for the profile {"sift"} with the "sift" descriptor. Same features and
+// descriptors as detect + compute, half the scale-space work.
+struct DescribedFeatures {
+  Features features;
+  DescriptorMatrix descriptors;
+};
+DescribedFeatures sift_detect_and_describe(const cv::Mat& image_u8, int max_features, double min_scale_px);
+
 // Throws mrnav::Error kInvalidInput for an unknown name, listing the known ones.
 std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name);
 std::vector<std::string> descriptor_names();

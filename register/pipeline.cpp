@@ -28,8 +28,13 @@ struct Described {
 };
 
 Described describe(const PreparedImage& img, const std::vector<std::unique_ptr<Detector>>& detectors,
-                   const DescriptorExtractor& extractor, StageTimings& t) {
+                   const DescriptorExtractor& extractor, const DetectorOptions& detection, StageTimings& t) {
   auto t0 = Clock::now();
+  if (detectors.size() == 1 && detectors[0]->name() == "sift" && extractor.name() == "sift") {
+    DescribedFeatures joint = sift_detect_and_describe(img.u8, detection.max_features, detection.min_scale_px);
+    t.detect_s += seconds_since(t0);  // detection and description in one pass, booked as detection
+    return {std::move(joint.features), std::move(joint.descriptors)};
+  }
   Features f = detect_union(detectors, img.u8);
   const bool need_orientation = std::any_of(f.begin(), f.end(), [](const Feature& x) { return !x.has_orientation(); });
   if (need_orientation) f = assign_orientations(PatchSampler(img.u8), f);
@@ -98,8 +103,8 @@ RegistrationResult register_images(const cv::Mat& base_values, const cv::Mat& ta
       continue;
     }
     ++r.profiles_tried;
-    const Described b = describe(base, detectors, *extractor, r.timings);
-    const Described t = describe(target, detectors, *extractor, r.timings);
+    const Described b = describe(base, detectors, *extractor, o.detection, r.timings);
+    const Described t = describe(target, detectors, *extractor, o.detection, r.timings);
     t0 = Clock::now();
     const auto matches = match_descriptors(b.descriptors, t.descriptors, o.matching);
     const auto windowed = apply_prior_window(matches, b.features, t.features, o.prior);
@@ -135,6 +140,7 @@ RegistrationResult register_images(const cv::Mat& base_values, const cv::Mat& ta
   r.found = true;
   r.failure.clear();
   r.T_feature = r.T_base_target = best_fit.T_base_target;
+  r.distinct_inliers = best_fit.distinct_inliers;
   for (int i : best_fit.inliers) r.inliers.push_back({best_t[static_cast<std::size_t>(i)], best_b[static_cast<std::size_t>(i)]});
 
   if (o.refine) {

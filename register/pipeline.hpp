@@ -49,7 +49,8 @@ struct RegistrationResult {
   ModelKind model = ModelKind::kSra;
   Eigen::Matrix3d T_base_target = Eigen::Matrix3d::Identity();  // final: target pixels -> base pixels
   Eigen::Matrix3d T_feature = Eigen::Matrix3d::Identity();      // after the feature step
-  std::vector<InlierPair> inliers;
+  std::vector<InlierPair> inliers;  // may repeat a position (a feature with several orientations)
+  int distinct_inliers = 0;         // inliers at distinct positions
   double e_consistency_px = 0.0;  // rms |T(target) - base| of the inliers under the final T
   std::string profile;            // the detectors that succeeded, joined by '+'
   int profiles_tried = 0;

@@ -108,8 +108,8 @@ int run_register(const RegisterOptions& o) {
   for (auto& s : staged) s->commit();
   if (o.json) std::cout << j.dump(2) << "\n";
   std::cerr << "registered " << o.target.string() << " onto " << o.base.string() << ": " << reg::to_string(r.model) << ", "
-            << r.inliers.size() << " inliers (" << r.profile << "), e_consistency " << r.e_consistency_px << " px, refinement "
-            << r.refinement.termination << "; wrote " << o.out.string() << "\n";
+            << r.distinct_inliers << " inliers (" << r.profile << "), e_consistency " << r.e_consistency_px << " px, refinement "
+            << (ro.refine ? r.refinement.termination : std::string("off")) << "; wrote " << o.out.string() << "\n";
   return 0;
 }
 

@@ -31,7 +31,7 @@ nlohmann::json transform_json(const reg::RegistrationResult& r, const reg::Scan&
     params["metres"] = nullptr;
   }
   j["parameters"] = params;
-  j["inliers"] = r.inliers.size();
+  j["inliers"] = r.distinct_inliers;
   j["e_consistency_px"] = r.e_consistency_px;
   const auto& t = r.timings;
   j["timings"] = {{"read_s", read_s},       {"preprocess_s", t.preprocess_s}, {"detect_s", t.detect_s},

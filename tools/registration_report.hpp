@@ -15,7 +15,7 @@ namespace mrnav::tools {
 // Keys: model, matrix (3x3, TARGET pixels -> BASE pixels), parameters
 // ({pixels: s_x, s_y, theta_rad, theta_deg, t_x, t_y}, {metres: s_x, s_y (physical
 // scale ratios), theta_rad, t_x_m, t_y_m} or null without pixel sizes), inliers
-// (count), e_consistency_px, timings (seconds per stage).
+// (count of consistent matches at distinct positions), e_consistency_px, timings (seconds per stage).
 nlohmann::json transform_json(const reg::RegistrationResult& result, const reg::Scan& base, const reg::Scan& target,
                               double read_s);
 
