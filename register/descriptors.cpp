@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "register/patch_sampler.hpp"
+#include "register/surf.hpp"
 
 namespace mrnav::reg {
 namespace {
@@ -121,11 +122,13 @@ DescribedFeatures sift_detect_and_describe(const cv::Mat& image, int max_feature
   return out;
 }
 
-std::vector<std::string> descriptor_names() { return {"sift", "ncc"}; }
+std::vector<std::string> descriptor_names() { return {"sift", "surf64", "surf128", "ncc"}; }
 
 std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {
   if (name == "sift") return std::make_unique<SiftDescriptor>();
   if (name == "ncc") return std::make_unique<NccDescriptor>();
+  if (name == "surf64" || name == "surf") return make_surf_descriptor(false);
+  if (name == "surf128") return make_surf_descriptor(true);
   std::string known;
   for (const auto& n : descriptor_names()) known += (known.empty() ? "" : ", ") + n;
   throw Error(ErrorCode::kInvalidInput, "unknown descriptor '" + std::string(name) + "' (known: " + known + ")");

@@ -1,7 +1,8 @@
 #pragma once
 // Local feature descriptors (thesis 5.1.4) behind one interface, made by
-// name, so that new ones (issue 9: SURF-64/128, GLOH, ...) plug in unchanged.
+// name, so that new ones (issue 9: GLOH, shape context, ...) plug in unchanged.
 //   "sift" the SIFT descriptor (OpenCV), 128-D, on the feature's circle of scale sigma
+//   "surf64", "surf128" SURF's Haar-wavelet sums (register/surf.hpp)
 //   "ncc"  a normalised cross-correlation patch: 15 x 15 samples over +-5 sigma
 //          along the feature's shape and orientation, zero mean and unit norm, so
 //          that the Euclidean distance is sqrt(2 - 2 NCC)

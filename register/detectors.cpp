@@ -7,6 +7,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "register/surf.hpp"
 
 #ifdef MRNAV_HAVE_VLFEAT
 extern "C" {
@@ -181,7 +182,7 @@ class CovdetDetector final : public Detector {
 }  // namespace
 
 std::vector<std::string> detector_names() {
-  std::vector<std::string> names = {"sift", "mser", "random"};
+  std::vector<std::string> names = {"sift", "surf", "mser", "random"};
 #ifdef MRNAV_HAVE_VLFEAT
   for (const char* n : {"hessian-laplace", "hesaff", "harris-laplace", "haraff"}) names.emplace_back(n);
 #endif
@@ -191,6 +192,7 @@ std::vector<std::string> detector_names() {
 std::unique_ptr<Detector> make_detector(std::string_view name, const DetectorOptions& options) {
   if (name == "sift" || name == "dog") return std::make_unique<SiftDetector>(options);
   if (name == "mser") return std::make_unique<MserDetector>(options);
+  if (name == "surf") return make_surf_detector(options);
   if (name == "random") return std::make_unique<RandomDetector>(options);
   const bool covdet = name == "hessian-laplace" || name == "hesaff" || name == "harris-laplace" || name == "haraff";
 #ifdef MRNAV_HAVE_VLFEAT

@@ -1,7 +1,8 @@
 #pragma once
 // Local feature detectors (thesis 5.1.3) behind one interface, made by name,
-// so that new ones (issue 9: SURF, IBR, salient regions) plug in unchanged.
+// so that new ones (issue 9: IBR, salient regions, ...) plug in unchanged.
 //   "sift"            DoG extrema of OpenCV's SIFT, with SIFT orientations
+//   "surf"            SURF's Fast-Hessian with SURF orientations (register/surf.hpp)
 //   "mser"            OpenCV MSER regions with their second-moment ellipse
 //   "hessian-laplace" VLFeat covdet Hessian-Laplace; "hesaff" adds affine shape
 //   "harris-laplace"  VLFeat covdet Harris-Laplace; "haraff" adds affine shape

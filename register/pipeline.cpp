@@ -50,9 +50,10 @@ Described describe(const PreparedImage& img, const std::vector<std::unique_ptr<D
 }  // namespace
 
 std::vector<std::vector<std::string>> ranked_detector_profiles() {
-  // Thesis 7.3.1/7.3.2: Hessian-Laplace ranks first in repeatability, then SIFT;
-  // unions complement each other. Without VLFeat the covdet profiles are skipped.
-  return {{"sift"}, {"hessian-laplace", "sift"}, {"sift", "mser"}, {"harris-laplace", "mser"}};
+  // Thesis 7.3.1/7.3.2: SIFT is the best single package; Hessian-Laplace ranks first
+  // in repeatability and its union with SURF ("Hes-Surf") was the preferred
+  // combination; MSER regions complement both. Without VLFeat the covdet profiles are skipped.
+  return {{"sift"}, {"hessian-laplace", "surf"}, {"sift", "mser"}, {"surf"}, {"harris-laplace", "mser"}};
 }
 
 PreparedImage prepare_image(const cv::Mat& values, const std::string& what) {

@@ -146,7 +146,7 @@ TEST(Descriptors, NormalisedPerRegionAndInvariantToContrast) {
   img.convertTo(dim, CV_8U, 0.5, 40.0);  // contrast halved, offset
   Features f = make_detector("sift")->detect(img);
   f.resize(200);
-  for (const char* name : {"sift", "ncc"}) {
+  for (const char* name : {"sift", "ncc", "surf64", "surf128"}) {
     SCOPED_TRACE(name);
     const auto d = make_descriptor(name);
     Features fa = f, fb = f;

@@ -62,6 +62,28 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"all", {.contrast = 0.6, .dilation_x_px = 1, .dilation_y_px = 1, .ramp_intensity = 0.5, .noise_sigma = 0.05}}),
     [](const ::testing::TestParamInfo<Case>& param) { return std::string(param.param.name); });
 
+// The other feature packages of the thesis on the pair with every effect: SURF
+// (detector and SURF-64), the Hessian-Laplace + SURF union (thesis 7.3.2's
+// "Hes-Surf") with SIFT descriptors, MSER with NCC patches.
+TEST(SyntheticRegistration, OtherFeaturePackagesAlsoReachHalfAPixel) {
+  const cv::Mat scene = render_scene({});
+  const SyntheticPair pair = make_synthetic_pair(scene, pair_transform(), 384, 384,
+                                                 {.contrast = 0.6, .dilation_x_px = 1, .dilation_y_px = 1, .ramp_intensity = 0.5, .noise_sigma = 0.05});
+  const std::pair<std::vector<std::string>, std::string> packages[] = {
+      {{"surf"}, "surf64"}, {{"hessian-laplace", "surf"}, "sift"}, {{"mser"}, "ncc"}};
+  for (const auto& [detectors, descriptor] : packages) {
+    SCOPED_TRACE(detectors.front() + " / " + descriptor);
+    RegistrationOptions o;
+    o.detector_profiles = {detectors};
+    o.descriptor = descriptor;
+    const RegistrationResult r = register_images(pair.base, pair.target, o);
+    ASSERT_TRUE(r.found) << r.failure;
+    std::cerr << r.profile << " / " << descriptor << ": " << r.distinct_inliers << " inliers, e_rms feature " << e_rms(r, pair, false)
+              << " px, refined " << e_rms(r, pair, true) << " px\n";
+    EXPECT_LT(e_rms(r, pair, true), 0.5);
+  }
+}
+
 // Thesis 7.3.1, fig. 7.13: with inverted contrast the detector still fires on the
 // same structures but gradient-orientation descriptors (SIFT) no longer match,
 // because every dominant orientation turns by 180 degrees.
