@@ -35,6 +35,35 @@ cv::Mat colour_fusion(const cv::Mat& base, const cv::Mat& warped, const cv::Mat&
   return out;
 }
 
+cv::Mat pyramid_fusion(const cv::Mat& base, const cv::Mat& warped, const cv::Mat& coverage, int levels) {
+  cv::Mat target = base.clone();
+  warped.copyTo(target, coverage);  // outside the coverage both pyramids see the base: no seam
+  std::vector<cv::Mat> ga{base}, gb{target};
+  for (int k = 1; k < levels && ga.back().cols >= 16 && ga.back().rows >= 16; ++k) {
+    cv::Mat a, b;
+    cv::pyrDown(ga.back(), a);
+    cv::pyrDown(gb.back(), b);
+    ga.push_back(a);
+    gb.push_back(b);
+  }
+  cv::Mat fused = 0.5 * (ga.back() + gb.back());
+  for (int k = static_cast<int>(ga.size()) - 2; k >= 0; --k) {
+    const auto K = static_cast<std::size_t>(k);
+    cv::Mat up_a, up_b, up_f;
+    cv::pyrUp(ga[K + 1], up_a, ga[K].size());
+    cv::pyrUp(gb[K + 1], up_b, gb[K].size());
+    cv::pyrUp(fused, up_f, ga[K].size());
+    const cv::Mat la = ga[K] - up_a, lb = gb[K] - up_b;
+    cv::Mat pick = cv::abs(la) >= cv::abs(lb);
+    cv::Mat l = lb.clone();
+    la.copyTo(l, pick);
+    fused = up_f + l;
+  }
+  cv::Mat out;
+  fused.convertTo(out, CV_8U, 255.0);  // saturating
+  return out;
+}
+
 cv::Mat checkerboard(const cv::Mat& base, const cv::Mat& warped, const cv::Mat& coverage, int tile_px) {
   cv::Mat out = to_u8(base);
   const cv::Mat w = to_u8(warped);

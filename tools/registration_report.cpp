@@ -44,7 +44,8 @@ std::vector<NamedFile> fused_pngs(const cv::Mat& base, const cv::Mat& target, co
   cv::Mat coverage;
   const cv::Mat warped = reg::warp_to_base(target, T, base.size(), &coverage);
   const std::pair<const char*, cv::Mat> images[] = {{"fused_colour.png", reg::colour_fusion(base, warped, coverage)},
-                                                    {"checkerboard.png", reg::checkerboard(base, warped, coverage)}};
+                                                    {"checkerboard.png", reg::checkerboard(base, warped, coverage)},
+                                                    {"fused_pyramid.png", reg::pyramid_fusion(base, warped, coverage)}};
   std::vector<NamedFile> out;
   for (const auto& [name, image] : images) {
     NamedFile f{name, {}};

@@ -23,7 +23,7 @@ struct NamedFile {
   std::string name;
   std::vector<unsigned char> bytes;
 };
-// fused_colour.png and checkerboard.png, encoded (the caller stages and writes them).
+// fused_colour.png, checkerboard.png and fused_pyramid.png, encoded (the caller stages and writes them).
 std::vector<NamedFile> fused_pngs(const cv::Mat& base_f32, const cv::Mat& target_f32, const Eigen::Matrix3d& T_base_target);
 
 }  // namespace mrnav::tools

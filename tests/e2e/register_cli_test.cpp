@@ -72,7 +72,7 @@ TEST(RegisterCli, RegistersASyntheticPairAndWritesItsOutputs) {
   // The file holds the same JSON; the fused views are there at the base's size.
   std::ifstream in(out / "transform.json");
   EXPECT_EQ(nlohmann::json::parse(in), j);
-  for (const char* png : {"fused_colour.png", "checkerboard.png"}) {
+  for (const char* png : {"fused_colour.png", "checkerboard.png", "fused_pyramid.png"}) {
     const cv::Mat img = cv::imread((out / png).string(), cv::IMREAD_UNCHANGED);
     ASSERT_FALSE(img.empty()) << png;
     EXPECT_EQ(img.cols, 512);

@@ -230,5 +230,29 @@ TEST(Fusion, ColourChannelsAndCheckerboardShowBothImages) {
   EXPECT_EQ(k.at<std::uint8_t>(40, 12), 51);  // outside the target: the base everywhere
 }
 
+TEST(Fusion, PyramidFusionKeepsTheDetailOfEither) {
+  // Base: vertical stripes on the left half; target: horizontal stripes on the right
+  // half; the fused scan shows both patterns (the larger Laplacian coefficient wins).
+  cv::Mat base(64, 64, CV_32F, cv::Scalar(0.5f)), target(64, 64, CV_32F, cv::Scalar(0.5f));
+  for (int r = 0; r < 64; ++r)
+    for (int c = 0; c < 64; ++c) {
+      if (c < 32) base.at<float>(r, c) = (c / 2) % 2 ? 0.9f : 0.1f;
+      if (c >= 32) target.at<float>(r, c) = (r / 2) % 2 ? 0.9f : 0.1f;
+    }
+  const cv::Mat coverage(64, 64, CV_8U, cv::Scalar(255));
+  const cv::Mat f = pyramid_fusion(base, target, coverage);
+  auto contrast_along = [&](int r0, int c0, bool rows) {
+    double lo = 255, hi = 0;
+    for (int k = 0; k < 8; ++k) {
+      const double v = f.at<std::uint8_t>(rows ? r0 + k : r0, rows ? c0 : c0 + k);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    return hi - lo;
+  };
+  EXPECT_GT(contrast_along(30, 10, false), 150);  // base stripes across columns, left
+  EXPECT_GT(contrast_along(28, 48, true), 150);   // target stripes across rows, right
+}
+
 }  // namespace
 }  // namespace mrnav::reg

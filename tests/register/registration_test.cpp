@@ -107,6 +107,20 @@ TEST(SyntheticRegistration, ContrastInversionBreaksGradientOrientationDescriptor
             << " with the same contrast\n";
 }
 
+// Automatic profile selection (5.2.2): profiles are tried in ranked order until
+// one reaches n_min consistent matches.
+TEST(SyntheticRegistration, ProfilesAreTriedInOrderUntilOneSucceeds) {
+  const SyntheticPair pair = make_synthetic_pair(render_scene({}), pair_transform(), 384, 384, {.noise_sigma = 0.03});
+  RegistrationOptions o;
+  o.refine = false;
+  o.detection.max_features = 300;
+  o.detector_profiles = {{"random"}, {"sift"}, {"mser"}};  // random regions rarely match
+  const RegistrationResult r = register_images(pair.base, pair.target, o);
+  ASSERT_TRUE(r.found) << r.failure;
+  EXPECT_EQ(r.profiles_tried, 2);
+  EXPECT_EQ(r.profile, "sift");
+}
+
 TEST(SyntheticRegistration, PairsWithoutOverlapAreAReportedFailure) {
   SceneOptions other;
   other.seed = 99;
