@@ -5,3 +5,4 @@ mrnav_test(register_robust_fit_test LABEL unit SOURCES robust_fit_test.cpp LINKS
 mrnav_test(register_registration_test LABEL physics SOURCES registration_test.cpp LINKS mrnav::register)
 mrnav_test(register_features_test LABEL unit SOURCES features_test.cpp LINKS mrnav::register)
 mrnav_test(register_surf_test LABEL unit SOURCES surf_test.cpp LINKS mrnav::register)
+mrnav_test(register_repeatability_test LABEL physics SOURCES repeatability_test.cpp LINKS mrnav::register)
