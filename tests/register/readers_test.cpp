@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
@@ -112,6 +113,57 @@ TEST(SemTiffReader, ZeissPixelSizeFromStoredWidth) {
   double lo = 0, hi = 0;
   cv::minMaxLoc(l.image.pixels, &lo, &hi);
   EXPECT_GT(hi - lo, 50.0);  // a real micrograph, not the palette indices of a blank frame
+}
+
+// A minimal little-endian 8-bit TIFF (32 x 24, strip of ramp values) carrying a
+// Tescan tag 50431: blocks {uint32 size; uint16 type; text}, MAIN = 2, end = 0.
+void write_tescan_tiff(const std::filesystem::path& path) {
+  std::string main = "PixelSizeX=2.5e-08\r\nPixelSizeY=2.6e-08\r\nHV=10000\r\n";
+  std::string tag;
+  auto u32 = [](std::string& s, std::uint32_t v) { for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 255)); };
+  auto u16 = [](std::string& s, std::uint16_t v) { s.push_back(static_cast<char>(v & 255)); s.push_back(static_cast<char>(v >> 8)); };
+  u32(tag, static_cast<std::uint32_t>(main.size() + 2));
+  u16(tag, 2);
+  tag += main;
+  u32(tag, 2);
+  u16(tag, 0);
+  const int w = 32, h = 24;
+  std::string pixels;
+  for (int i = 0; i < w * h; ++i) pixels.push_back(static_cast<char>(i % 251));
+  const std::uint32_t pix_at = 8, tag_at = pix_at + w * h, ifd_at = tag_at + static_cast<std::uint32_t>(tag.size());
+  std::string f = "II";
+  u16(f, 42);
+  u32(f, ifd_at);
+  f += pixels + tag;
+  const std::vector<std::array<std::uint32_t, 4>> entries = {{256, 3, 1, w}, {257, 3, 1, h}, {258, 3, 1, 8}, {259, 3, 1, 1},
+                                                             {262, 3, 1, 1}, {273, 4, 1, pix_at}, {277, 3, 1, 1}, {278, 3, 1, h},
+                                                             {279, 4, 1, w * h}, {50431, 1, static_cast<std::uint32_t>(tag.size()), tag_at}};
+  u16(f, static_cast<std::uint16_t>(entries.size()));
+  for (const auto& e : entries) {
+    u16(f, static_cast<std::uint16_t>(e[0]));
+    u16(f, static_cast<std::uint16_t>(e[1]));
+    u32(f, e[2]);
+    if (e[1] == 3) {
+      u16(f, static_cast<std::uint16_t>(e[3]));
+      u16(f, 0);
+    } else {
+      u32(f, e[3]);
+    }
+  }
+  u32(f, 0);
+  std::ofstream(path, std::ios::binary) << f;
+}
+
+TEST(SemTiffReader, TescanPixelSizeFromTheMainBlock) {
+  const fs::path path = testing::scratch_dir() / "tescan.tif";
+  write_tescan_tiff(path);
+  const Scan s = read_scan(path);
+  EXPECT_EQ(s.modality, Modality::kSem);
+  EXPECT_EQ(s.image.pixels.cols, 32);
+  EXPECT_EQ(s.image.pixels.rows, 24);
+  EXPECT_DOUBLE_EQ(s.image.geometry.pixel_width_m, 2.5e-8);
+  EXPECT_DOUBLE_EQ(s.image.geometry.pixel_height_m, 2.6e-8);
+  EXPECT_FLOAT_EQ(s.image.pixels.at<float>(1, 3), 35.0f);  // the pixels decode too
 }
 
 TEST(ScanReader, CsvWithGivenPixelSize) {
