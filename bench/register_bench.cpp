@@ -143,14 +143,54 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   // mrnav, end to end from the files.
   RegistrationResult last;
-  double best = 1e9;
-  for (int i = 0; i < repeats; ++i) {
+  auto run_mrnav = [&] {
     const auto t0 = Clock::now();
     const Scan base = read_scan(dir / "base.png", {});
     const Scan target = read_scan(dir / "target.tif", {});
     RegistrationOptions o;  // the defaults of `mrnav register`: sift, sift, sra, msac, nmi
     last = register_scans(base, target, o);
-    best = std::min(best, since(t0));
+    return since(t0);
+  };
+  // OpenCV plain SIFT + ratio test + RANSAC on the same files.
+  struct CvResult {
+    Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
+    int inliers = 0;
+  };
+  auto run_opencv = [&](bool partial, CvResult& out) {
+    const auto t0 = Clock::now();
+    const cv::Mat b = cv::imread((dir / "base.png").string(), cv::IMREAD_GRAYSCALE);
+    const cv::Mat t = cv::imread((dir / "target.tif").string(), cv::IMREAD_GRAYSCALE);
+    auto sift = cv::SIFT::create();
+    std::vector<cv::KeyPoint> kb, kt;
+    cv::Mat db, dt;
+    sift->detectAndCompute(b, cv::noArray(), kb, db);
+    sift->detectAndCompute(t, cv::noArray(), kt, dt);
+    std::vector<std::vector<cv::DMatch>> m;
+    cv::BFMatcher(cv::NORM_L2).knnMatch(dt, db, m, 2);
+    std::vector<cv::Point2f> pt, pb;
+    for (const auto& x : m)
+      if (x.size() == 2 && x[0].distance < 0.8f * x[1].distance) {
+        pt.push_back(kt[static_cast<std::size_t>(x[0].queryIdx)].pt);
+        pb.push_back(kb[static_cast<std::size_t>(x[0].trainIdx)].pt);
+      }
+    std::vector<uchar> mask;
+    const cv::Mat a = partial ? cv::estimateAffinePartial2D(pt, pb, mask, cv::RANSAC, 3.0) : cv::estimateAffine2D(pt, pb, mask, cv::RANSAC, 3.0);
+    const double s = since(t0);
+    out = {};
+    if (!a.empty()) {
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 3; ++c) out.T(r, c) = a.at<double>(r, c);
+      out.inliers = cv::countNonZero(mask);
+    }
+    return s;
+  };
+  // Interleaved, so that all three see the same load on a shared machine.
+  double best = 1e9, best_partial = 1e9, best_affine = 1e9;
+  CvResult partial_r, affine_r;
+  for (int i = 0; i < repeats; ++i) {
+    best = std::min(best, run_mrnav());
+    best_partial = std::min(best_partial, run_opencv(true, partial_r));
+    best_affine = std::min(best_affine, run_opencv(false, affine_r));
   }
   if (!last.found) {
     std::cerr << "mrnav found no registration: " << last.failure << "\n";
@@ -162,47 +202,14 @@ int main(int argc, char** argv) {
   {
     std::ostringstream s;
     const auto& t = last.timings;
-    s << "stages (last run): preprocess " << t.preprocess_s << " s, detect " << t.detect_s << ", describe " << t.describe_s << ", match "
+    s << "stages (last run): preprocess " << t.preprocess_s << " s, detect+describe " << t.detect_s + t.describe_s << ", match "
       << t.match_s << ", fit " << t.fit_s << ", refine " << t.refine_s << " (" << last.refinement.evaluations << " evaluations)";
     rows.back().note += "\n    " + s.str();
   }
-
-  // OpenCV plain SIFT + RANSAC on the same files.
-  for (int partial = 1; partial >= 0; --partial) {
-    double best_cv = 1e9;
-    Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
-    int inl = 0;
-    for (int i = 0; i < repeats; ++i) {
-      const auto t0 = Clock::now();
-      const cv::Mat b = cv::imread((dir / "base.png").string(), cv::IMREAD_GRAYSCALE);
-      const cv::Mat t = cv::imread((dir / "target.tif").string(), cv::IMREAD_GRAYSCALE);
-      auto sift = cv::SIFT::create();
-      std::vector<cv::KeyPoint> kb, kt;
-      cv::Mat db, dt;
-      sift->detectAndCompute(b, cv::noArray(), kb, db);
-      sift->detectAndCompute(t, cv::noArray(), kt, dt);
-      std::vector<std::vector<cv::DMatch>> m;
-      cv::BFMatcher(cv::NORM_L2).knnMatch(dt, db, m, 2);
-      std::vector<cv::Point2f> pt, pb;
-      for (const auto& x : m)
-        if (x.size() == 2 && x[0].distance < 0.8f * x[1].distance) {
-          pt.push_back(kt[static_cast<std::size_t>(x[0].queryIdx)].pt);
-          pb.push_back(kb[static_cast<std::size_t>(x[0].trainIdx)].pt);
-        }
-      std::vector<uchar> mask;
-      const cv::Mat a = partial ? cv::estimateAffinePartial2D(pt, pb, mask, cv::RANSAC, 3.0) : cv::estimateAffine2D(pt, pb, mask, cv::RANSAC, 3.0);
-      best_cv = std::min(best_cv, since(t0));
-      if (a.empty()) {
-        std::cerr << "OpenCV estimate failed\n";
-        continue;
-      }
-      for (int r = 0; r < 2; ++r)
-        for (int c = 0; c < 3; ++c) T(r, c) = a.at<double>(r, c);
-      inl = cv::countNonZero(mask);
-    }
-    rows.push_back({partial ? "OpenCV SIFT + RANSAC, estimateAffinePartial2D (similarity)" : "OpenCV SIFT + RANSAC, estimateAffine2D (affine)",
-                    best_cv, rms_transfer_error(T, truth(), bs, ts), std::to_string(inl) + " inliers"});
-  }
+  rows.push_back({"OpenCV SIFT + RANSAC, estimateAffinePartial2D (similarity)", best_partial,
+                  rms_transfer_error(partial_r.T, truth(), bs, ts), std::to_string(partial_r.inliers) + " inliers"});
+  rows.push_back({"OpenCV SIFT + RANSAC, estimateAffine2D (affine)", best_affine, rms_transfer_error(affine_r.T, truth(), bs, ts),
+                  std::to_string(affine_r.inliers) + " inliers"});
 
   // elastix, when installed.
   if (std::system("command -v elastix > /dev/null 2>&1") == 0) {
