@@ -10,6 +10,7 @@
 #include "register/pipeline.hpp"
 #include "register/synthetic.hpp"
 #include "register/transfer_error.hpp"
+#include "tests/register/oxford_homography.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav::reg {
@@ -175,13 +176,6 @@ TEST(SyntheticRegistration, RefinementByEveryMeasureAndRegularisation) {
 
 // Oxford graf: x_2 ~ H1to2p x_1, so with img2 as base and img1 as target the
 // transform to find is H1to2p itself.
-Eigen::Matrix3d read_homography(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  Eigen::Matrix3d h;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) in >> h(r, c);
-  return h;
-}
 
 class GrafRegistration : public ::testing::TestWithParam<int> {};
 
@@ -199,7 +193,7 @@ TEST_P(GrafRegistration, HomographyWithinTwoPixelsOfTheGroundTruth) {
   o.refine = false;
   const RegistrationResult r = register_images(base, target, o);
   ASSERT_TRUE(r.found) << r.failure;
-  const double e = rms_transfer_error(r.T_base_target, read_homography(h), {base.cols, base.rows}, {target.cols, target.rows});
+  const double e = rms_transfer_error(r.T_base_target, testing_support::read_oxford_homography(h), {base.cols, base.rows}, {target.cols, target.rows});
   std::cerr << "graf 1-" << k << ": " << r.inliers.size() << " inliers, e_rms " << e << " px\n";
   // Issue 8: within 2 px of the given homography (README: MAGSAC reaches 0.64 px on 1-2).
   EXPECT_LT(e, 2.0);

@@ -10,6 +10,7 @@
 #include "register/detectors.hpp"
 #include "register/patch_sampler.hpp"
 #include "register/repeatability.hpp"
+#include "tests/register/oxford_homography.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav::reg {
@@ -42,13 +43,6 @@ TEST(Repeatability, IdenticalFeatureSetsRepeatFully) {
   EXPECT_DOUBLE_EQ(r.repeatability, 1.0);
 }
 
-Eigen::Matrix3d read_h(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  Eigen::Matrix3d h;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) in >> h(r, c);
-  return h;
-}
 
 // Oxford graf with its homographies (img k is the base, img 1 the target: T = H1tok).
 TEST(Repeatability, GrafFollowsTheKnownProtocol) {
@@ -68,7 +62,7 @@ TEST(Repeatability, GrafFollowsTheKnownProtocol) {
   std::vector<double> rep, score;
   for (const auto& [img, h] : {std::pair{img2, h2}, std::pair{img4, h4}}) {
     const cv::Mat b = cv::imread(img.string(), cv::IMREAD_GRAYSCALE);
-    const Eigen::Matrix3d T = read_h(h);
+    const Eigen::Matrix3d T = testing_support::read_oxford_homography(h);
     Features f = assign_orientations(PatchSampler(b), det->detect(b));
     const DescriptorMatrix db = desc->compute(b, f);
     const auto r = repeatability(f, t, T, {b.cols, b.rows}, {a.cols, a.rows});
