@@ -25,6 +25,7 @@ include(MrnavTarget)
 add_subdirectory(core)
 add_subdirectory(mri)
 add_subdirectory(sim)
+add_subdirectory(register)
 add_subdirectory(tools)
 
 if(MRNAV_BUILD_TESTS)

@@ -13,3 +13,9 @@ target_include_directories(bloch_engine_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(bloch_engine_bench PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bloch_engine_bench PRIVATE mrnav::sim)
 mrnav_warnings(bloch_engine_bench)
+
+# mrnav register end to end beside OpenCV SIFT+RANSAC and elastix (when installed).
+add_executable(register_bench register_bench.cpp)
+target_include_directories(register_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(register_bench PRIVATE mrnav::register mrnav::core)
+mrnav_warnings(register_bench)
