@@ -23,6 +23,7 @@ include(MrnavTarget)
 # Modules, in the one direction of dependency (ARCHITECTURE.md):
 # core <- mri <- tools. A module links only what stands left of it.
 add_subdirectory(core)
+add_subdirectory(classify)
 add_subdirectory(mri)
 add_subdirectory(tools)
 

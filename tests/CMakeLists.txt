@@ -25,4 +25,5 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(mri)
+add_subdirectory(classify)
 add_subdirectory(e2e)

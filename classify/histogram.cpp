@@ -1,0 +1,57 @@
+#include "classify/histogram.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace mrnav::classify {
+
+std::size_t IntensityHistogram::bin_of(double value) const {
+  const double t = (value - min_value) / bin_width();
+  if (!(t > 0.0)) return 0;
+  const auto b = static_cast<std::size_t>(t);
+  return std::min(b, counts.size() - 1);
+}
+
+IntensityHistogram make_histogram(std::span<const float> values, std::size_t bins, std::string_view where) {
+  const std::string w(where);
+  if (values.empty()) throw Error(ErrorCode::kInvalidInput, w + ": empty image (no voxels)");
+  if (bins < 2) throw Error(ErrorCode::kInvalidInput, w + ": histogram needs at least 2 bins, got " + std::to_string(bins));
+  float lo = values[0], hi = values[0];
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const float v = values[i];
+    if (!std::isfinite(v)) {
+      throw Error(ErrorCode::kInvalidInput, w + ": voxel " + std::to_string(i) + " is " + (std::isnan(v) ? "NaN" : "infinite") +
+                                                ": the image must hold finite values");
+    }
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  if (!(hi > lo)) {
+    throw Error(ErrorCode::kInvalidInput, w + ": constant image (every voxel is " + std::to_string(lo) + "): nothing to segment");
+  }
+  IntensityHistogram h;
+  h.min_value = lo;
+  h.max_value = hi;
+  h.counts.assign(bins, 0.0);
+  for (float v : values) h.counts[h.bin_of(v)] += 1.0;
+  h.total = static_cast<double>(values.size());
+  return h;
+}
+
+IntensityHistogram histogram_from_counts(std::vector<double> counts, double min_value, double max_value) {
+  if (counts.size() < 2 || !(max_value > min_value)) {
+    throw Error(ErrorCode::kInvalidInput, "histogram: need >= 2 bins and max > min");
+  }
+  IntensityHistogram h;
+  h.min_value = min_value;
+  h.max_value = max_value;
+  h.counts = std::move(counts);
+  for (double c : h.counts) h.total += c;
+  if (!(h.total > 0.0)) throw Error(ErrorCode::kInvalidInput, "histogram: all counts are zero");
+  return h;
+}
+
+}  // namespace mrnav::classify

@@ -1,0 +1,251 @@
+#include "classify/object_features.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "core/error.hpp"
+
+namespace mrnav::classify {
+namespace {
+
+using Lattice = std::array<int, 3>;
+
+// Lattice directions, one of each +-pair: 13 in 3D, 4 in the plane.
+std::vector<Lattice> crofton_directions(bool planar) {
+  std::vector<Lattice> out;
+  for (int dk = planar ? 0 : -1; dk <= (planar ? 0 : 1); ++dk) {
+    for (int dj = -1; dj <= 1; ++dj) {
+      for (int di = -1; di <= 1; ++di) {
+        // keep the first nonzero component positive (in k, j, i order): one of each pair
+        const int first = dk != 0 ? dk : dj != 0 ? dj : di;
+        if (first > 0) out.push_back({di, dj, dk});
+      }
+    }
+  }
+  return out;
+}
+
+Eigen::Vector3d physical(const Lattice& v, const Eigen::Vector3d& spacing_m) {
+  return {v[0] * spacing_m[0], v[1] * spacing_m[1], v[2] * spacing_m[2]};
+}
+
+// w_d: the share of directions (uniform on the sphere, or on the circle in 2D)
+// nearer to +-d than to any other lattice direction. Deterministic sampling:
+// a Fibonacci sphere or evenly spaced angles.
+std::vector<double> crofton_weights(const std::vector<Lattice>& dirs, const Eigen::Vector3d& spacing_m, bool planar) {
+  std::vector<Eigen::Vector3d> unit;
+  for (const auto& v : dirs) unit.push_back(physical(v, spacing_m).normalized());
+  std::vector<double> w(dirs.size(), 0.0);
+  const int samples = planar ? 7200 : 20000;
+  for (int s = 0; s < samples; ++s) {
+    Eigen::Vector3d u;
+    if (planar) {
+      const double a = std::numbers::pi * (s + 0.5) / samples;
+      u = {std::cos(a), std::sin(a), 0.0};
+    } else {
+      const double z = 1.0 - (2.0 * s + 1.0) / samples;
+      const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+      const double phi = s * std::numbers::pi * (3.0 - std::sqrt(5.0));
+      u = {r * std::cos(phi), r * std::sin(phi), z};
+    }
+    std::size_t best = 0;
+    double best_dot = -1.0;
+    for (std::size_t d = 0; d < unit.size(); ++d) {
+      const double dot = std::abs(unit[d].dot(u));
+      if (dot > best_dot) {
+        best_dot = dot;
+        best = d;
+      }
+    }
+    w[best] += 1.0 / samples;
+  }
+  return w;
+}
+
+IntensityStatistics intensity_statistics(const std::vector<std::size_t>& voxels, const Volume<float>& image) {
+  IntensityStatistics st;
+  const double n = static_cast<double>(voxels.size());
+  const float* v = image.voxels().data();
+  st.min = std::numeric_limits<double>::infinity();
+  st.max = -std::numeric_limits<double>::infinity();
+  double sum = 0.0;
+  for (std::size_t idx : voxels) {
+    sum += v[idx];
+    st.min = std::min(st.min, static_cast<double>(v[idx]));
+    st.max = std::max(st.max, static_cast<double>(v[idx]));
+  }
+  st.mean = sum / n;
+  double m2 = 0.0, m3 = 0.0, m4 = 0.0;
+  for (std::size_t idx : voxels) {
+    const double d = v[idx] - st.mean;
+    m2 += d * d;
+    m3 += d * d * d;
+    m4 += d * d * d * d;
+  }
+  m2 /= n;
+  m3 /= n;
+  m4 /= n;
+  st.std_dev = std::sqrt(m2);
+  if (m2 > 0.0) {
+    st.skewness = m3 / std::pow(m2, 1.5);
+    st.excess_kurtosis = m4 / (m2 * m2) - 3.0;
+    constexpr std::size_t kBins = 64;
+    std::array<double, kBins> counts{};
+    const double width = (st.max - st.min) / kBins;
+    for (std::size_t idx : voxels) {
+      const auto b = std::min(kBins - 1, static_cast<std::size_t>((v[idx] - st.min) / width));
+      counts[b] += 1.0;
+    }
+    for (double c : counts) {
+      if (c > 0.0) st.entropy_bits -= (c / n) * std::log2(c / n);
+    }
+  }
+  return st;
+}
+
+}  // namespace
+
+std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, const Volume<float>& image) {
+  const auto& d = image.dims();
+  if (set.labels.dims() != d) {
+    throw Error(ErrorCode::kInvalidInput, "object features: the label grid differs from the image grid");
+  }
+  const VolumeGeometry& g = image.geometry();
+  const bool planar = d[2] == 1;
+  const std::vector<Lattice> dirs = crofton_directions(planar);
+  const std::vector<double> weights = crofton_weights(dirs, g.spacing_m, planar);
+  const double cell = planar ? g.spacing_m[0] * g.spacing_m[1] : g.spacing_m.prod();
+  const Eigen::Matrix3d A = g.direction * g.spacing_m.asDiagonal();  // index step -> patient step
+  const std::int32_t* labels = set.labels.voxels().data();
+
+  std::vector<ObjectFeatures> out(set.components.size());
+  for (std::size_t c = 0; c < set.components.size(); ++c) {
+    const auto& voxels = set.components[c].voxels;
+    const auto label = static_cast<std::int32_t>(c + 1);
+    ObjectFeatures& f = out[c];
+    f.planar = planar;
+    f.voxel_count = voxels.size();
+    const double n = static_cast<double>(voxels.size());
+    if (planar) f.area_m2 = n * cell;
+    else f.volume_m3 = n * cell;
+
+    // Geometry moments in index space, boundary crossings, bounding box.
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    std::vector<double> crossings(dirs.size(), 0.0);
+    f.bbox_min_ijk = {d[0], d[1], d[2]};
+    f.bbox_max_ijk = {0, 0, 0};
+    for (std::size_t idx : voxels) {
+      const std::array<std::size_t, 3> ijk{idx % d[0], (idx / d[0]) % d[1], idx / (d[0] * d[1])};
+      const Eigen::Vector3d x(static_cast<double>(ijk[0]), static_cast<double>(ijk[1]), static_cast<double>(ijk[2]));
+      sum += x;
+      outer += x * x.transpose();
+      for (int a = 0; a < 3; ++a) {
+        f.bbox_min_ijk[a] = std::min(f.bbox_min_ijk[a], ijk[a]);
+        f.bbox_max_ijk[a] = std::max(f.bbox_max_ijk[a], ijk[a]);
+      }
+      for (std::size_t di = 0; di < dirs.size(); ++di) {
+        for (int sign : {-1, 1}) {
+          bool inside = true;
+          std::array<std::size_t, 3> q{};
+          for (int a = 0; a < 3; ++a) {
+            const auto p = static_cast<std::ptrdiff_t>(ijk[a]) + sign * dirs[di][a];
+            if (p < 0 || p >= static_cast<std::ptrdiff_t>(d[a])) inside = false;
+            else q[a] = static_cast<std::size_t>(p);
+          }
+          if (!inside || labels[set.labels.linear_index(q[0], q[1], q[2])] != label) crossings[di] += 1.0;
+        }
+      }
+    }
+    double boundary_sum = 0.0;
+    for (std::size_t di = 0; di < dirs.size(); ++di) {
+      boundary_sum += weights[di] * crossings[di] * cell / physical(dirs[di], g.spacing_m).norm();
+    }
+    if (planar) {
+      f.perimeter_m = std::numbers::pi / 2.0 * boundary_sum;
+      f.roundness = 4.0 * std::numbers::pi * f.area_m2 / (f.perimeter_m * f.perimeter_m);
+    } else {
+      f.surface_area_m2 = 2.0 * boundary_sum;
+      f.roundness = 6.0 * std::sqrt(std::numbers::pi) * f.volume_m3 / std::pow(f.surface_area_m2, 1.5);
+    }
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] > 1 && (f.bbox_min_ijk[a] == 0 || f.bbox_max_ijk[a] + 1 == d[a])) f.touches_border = true;
+    }
+
+    // Principal components in patient space.
+    const Eigen::Vector3d mean_ijk = sum / n;
+    const Eigen::Matrix3d scatter_ijk = outer - n * mean_ijk * mean_ijk.transpose();
+    const Eigen::Matrix3d scatter = A * scatter_ijk * A.transpose();
+    f.centroid_patient_m = g.index_to_patient(mean_ijk);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+    // Eigen sorts ascending: reverse to decreasing variance.
+    for (int a = 0; a < 3; ++a) {
+      f.principal_axes_patient.col(a) = eig.eigenvectors().col(2 - a);
+      f.principal_variances_m2[a] = std::max(0.0, eig.eigenvalues()[2 - a]) / n;
+    }
+    const double l1 = f.principal_variances_m2[0], l2 = f.principal_variances_m2[1];
+    f.pc_e = l1 + l2 > 0.0 ? 2.0 * l1 / (l1 + l2) - 1.0 : 0.0;
+    const Eigen::Vector3d axis = f.principal_axes_patient.col(0);
+    double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
+    for (std::size_t idx : voxels) {
+      const Eigen::Vector3d x(static_cast<double>(idx % d[0]), static_cast<double>((idx / d[0]) % d[1]),
+                              static_cast<double>(idx / (d[0] * d[1])));
+      const double t = axis.dot(A * (x - mean_ijk));
+      t_min = std::min(t_min, t);
+      t_max = std::max(t_max, t);
+    }
+    f.endpoint_first_patient_m = f.centroid_patient_m + t_min * axis;
+    f.endpoint_second_patient_m = f.centroid_patient_m + t_max * axis;
+    f.intensity = intensity_statistics(voxels, image);
+  }
+  return out;
+}
+
+const std::vector<std::string>& feature_names() {
+  static const std::vector<std::string> names{
+      "voxel_count", "volume_mm3",     "log10_volume_mm3",   "area_mm2",      "surface_area_mm2",
+      "perimeter_mm", "roundness",     "pc_e",               "mean_intensity", "mean_intensity_rel",
+      "std_intensity", "skewness",     "kurtosis",           "entropy_bits"};
+  return names;
+}
+
+void check_feature_names(const std::vector<std::string>& names, std::string_view where) {
+  if (names.empty()) throw Error(ErrorCode::kInvalidInput, std::string(where) + ": the feature list is empty");
+  for (const auto& n : names) {
+    if (std::find(feature_names().begin(), feature_names().end(), n) == feature_names().end()) {
+      std::string known;
+      for (const auto& k : feature_names()) known += (known.empty() ? "" : ", ") + k;
+      throw Error(ErrorCode::kInvalidInput, std::string(where) + ": unknown feature \"" + n + "\" (known: " + known + ")");
+    }
+  }
+}
+
+double feature_value(const ObjectFeatures& f, std::string_view name) {
+  constexpr double kMm3PerM3 = 1e9, kMm2PerM2 = 1e6, kMmPerM = 1e3;
+  if (name == "voxel_count") return static_cast<double>(f.voxel_count);
+  if (name == "volume_mm3") return f.volume_m3 * kMm3PerM3;
+  if (name == "log10_volume_mm3") return std::log10(f.volume_m3 * kMm3PerM3);
+  if (name == "area_mm2") return f.area_m2 * kMm2PerM2;
+  if (name == "surface_area_mm2") return f.surface_area_m2 * kMm2PerM2;
+  if (name == "perimeter_mm") return f.perimeter_m * kMmPerM;
+  if (name == "roundness") return f.roundness;
+  if (name == "pc_e") return f.pc_e;
+  if (name == "mean_intensity") return f.intensity.mean;
+  if (name == "mean_intensity_rel") {
+    if (!(f.reference_intensity > 0.0)) {
+      throw Error(ErrorCode::kInvalidInput, "feature mean_intensity_rel: no reference intensity from the segmentation");
+    }
+    return f.intensity.mean / f.reference_intensity;
+  }
+  if (name == "std_intensity") return f.intensity.std_dev;
+  if (name == "skewness") return f.intensity.skewness;
+  if (name == "kurtosis") return f.intensity.excess_kurtosis;
+  if (name == "entropy_bits") return f.intensity.entropy_bits;
+  check_feature_names({std::string(name)}, "features");
+  return 0.0;
+}
+
+}  // namespace mrnav::classify

@@ -1,0 +1,78 @@
+#pragma once
+// Per-object features (thesis 4.2.3) in physical units from the voxel
+// geometry. One code path for 2D and 3D: a 2D image is a one-slice volume,
+// and then size is area, boundary is perimeter and roundness is R2D.
+//
+// Boundary measures use the Cauchy-Crofton formula on the lattice: along
+// each lattice direction d the object/background transitions n_d are
+// counted, each standing for one line crossing; with a_d the area per line
+// (voxel volume / |d|, or pixel area / |d| in 2D) and w_d the share of the
+// unit sphere (circle) nearest to d,
+//   S = 2 sum_d w_d n_d a_d        (13 directions in 3D)
+//   P = pi/2 sum_d w_d n_d a_d     (4 directions in 2D)
+// which, unlike counting voxel faces, does not overestimate the boundary of
+// round objects by a factor of about 1.5.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "classify/connected_components.hpp"
+#include "core/volume.hpp"
+
+namespace mrnav::classify {
+
+struct IntensityStatistics {
+  double mean = 0.0;
+  double std_dev = 0.0;         // population standard deviation
+  double skewness = 0.0;        // 0 for a constant object
+  double excess_kurtosis = 0.0; // 0 for a normal distribution and for a constant object
+  double entropy_bits = 0.0;    // of the object's intensity histogram (64 bins over its range)
+  double min = 0.0;
+  double max = 0.0;
+};
+
+struct ObjectFeatures {
+  bool planar = false;            // a one-slice image: area, perimeter, R2D
+  std::size_t voxel_count = 0;
+  double volume_m3 = 0.0;         // 3D: voxel count x voxel volume
+  double area_m2 = 0.0;           // 2D: pixel count x pixel area
+  double surface_area_m2 = 0.0;   // 3D boundary (Crofton)
+  double perimeter_m = 0.0;       // 2D boundary (Crofton)
+  double roundness = 0.0;         // R3D = 6 sqrt(pi) V / S^1.5, or R2D = 4 pi A / P^2
+  // PC_E = 2 l1 / (l1 + l2) - 1 from the two largest eigenvalues of the
+  // scatter matrix of the voxel centres: 1 for a line, 0 for a disc or sphere.
+  double pc_e = 0.0;
+  Eigen::Vector3d centroid_patient_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d principal_axes_patient = Eigen::Matrix3d::Identity();  // columns, by decreasing variance
+  Eigen::Vector3d principal_variances_m2 = Eigen::Vector3d::Zero();       // scatter / n, decreasing
+  // Thesis eq. 6.1/6.2: extreme projections onto the first principal axis, mapped back.
+  Eigen::Vector3d endpoint_first_patient_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d endpoint_second_patient_m = Eigen::Vector3d::Zero();
+  IntensityStatistics intensity;
+  std::array<std::size_t, 3> bbox_min_ijk{0, 0, 0};
+  std::array<std::size_t, 3> bbox_max_ijk{0, 0, 0};  // inclusive
+  bool touches_border = false;  // the bounding box reaches the edge of the image
+  // Signal level of the surroundings (set by the segmentation) for mean_intensity_rel; 0 when unknown.
+  double reference_intensity = 0.0;
+};
+
+// Features of every component, measured on `image` (same grid as the labels).
+// Throws mrnav::Error(kInvalidInput) when the grids differ.
+std::vector<ObjectFeatures> compute_object_features(const ComponentSet& components, const Volume<float>& image);
+
+// Named scalar features for classifiers, with units in the names:
+// voxel_count, volume_mm3, log10_volume_mm3, area_mm2, surface_area_mm2,
+// perimeter_mm, roundness, pc_e, mean_intensity, mean_intensity_rel
+// (mean / reference_intensity), std_intensity, skewness, kurtosis,
+// entropy_bits.
+const std::vector<std::string>& feature_names();
+// Throws mrnav::Error(kInvalidInput) for an unknown name or a relative
+// intensity without a reference.
+double feature_value(const ObjectFeatures& features, std::string_view name);
+void check_feature_names(const std::vector<std::string>& names, std::string_view where);
+
+}  // namespace mrnav::classify

@@ -1,0 +1,109 @@
+#pragma once
+// A classification pipeline as a data-flow graph (thesis ch. 4: acquisition,
+// preprocessing, segmentation, features, classification), read from JSON:
+//
+//   {"pipeline": "capsule-mri", "version": 1, "nodes": [
+//     {"name": "in", "op": "input"},
+//     {"name": "seg", "op": "em_segment", "inputs": {"image": "in"}, "params": {"classes": 3}},
+//     ...]}
+//
+// Every node has a name, an op, named typed inputs (port -> producing node)
+// and parameters. Loading validates the whole graph: unknown ops, ports,
+// nodes or parameters, type mismatches, cycles, and more than one input,
+// features or svm node are errors naming the node. A Pipeline is an
+// immutable value: the control loop can swap one for another between cycles.
+//
+// Ops (port types in brackets):
+//   input                                   -> [image]
+//   gaussian   image[image]                 -> [image]   sigma_mm (1.0)
+//   median     image[image]                 -> [image]   radius_voxels (1)
+//   threshold  image[image]                 -> [mask]    method fixed|otsu|kapur (otsu), value (fixed), bins (256),
+//                                                        foreground above|below (above)
+//   em_segment image[image]                 -> [mask]    classes (3), bins (1024), init uniform|quantiles (uniform),
+//                                                        max_iterations (500), mask outliers|below|above (outliers),
+//                                                        reference heaviest|heaviest_signal (heaviest),
+//                                                        separation_sigmas (4.0)
+//   connected_components mask[mask]         -> [objects] connectivity 4|8|6|18|26 (26), min_voxels (1),
+//                                                        min_volume_mm3 (0; area in mm^2 for 2D)
+//   features   objects[objects] image[image] -> [features] features [names] (see object_features.hpp)
+//   svm        features[features]           -> [detections] (the model is given to run())
+//
+// em_segment fits the mixture, takes a reference class (the heaviest, or
+// with heaviest_signal the heaviest above the lowest class, for MRI where air
+// and voids may outweigh the tissue) and masks the voxels whose most
+// probable class is another one and that lie more than separation_sigmas
+// reference standard deviations from the reference mean (on both sides, or
+// below or above it). So signal voids and bright misregistration peaks are
+// masked together (thesis 6.3.3), and an image of one tissue yields no mask.
+// The reference intensity of every segmentation (for mean_intensity_rel) is
+// the mean of the unmasked voxels.
+
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "classify/connected_components.hpp"
+#include "classify/gaussian_mixture.hpp"
+#include "classify/object_features.hpp"
+#include "classify/svm_classifier.hpp"
+#include "core/json.hpp"
+#include "core/volume.hpp"
+
+namespace mrnav::classify {
+
+enum class PortType { kImage, kMask, kObjects, kFeatures, kDetections };
+std::string to_string(PortType type);
+
+struct SegmentationSummary {
+  std::string method;                 // "em" | "fixed" | "otsu" | "kapur"
+  std::optional<GmmFit> gmm;          // for em_segment
+  std::size_t reference_class = 0;    // em: the class taken as the surrounding tissue
+  double threshold = 0.0;             // for threshold
+  double reference_intensity = 0.0;   // mean of the unmasked voxels
+  std::size_t masked_voxels = 0;
+};
+
+struct PipelineResult {
+  SegmentationSummary segmentation;              // of the segmentation feeding the features node
+  ComponentSet components;                        // of the features node's objects
+  std::vector<std::string> feature_names;         // of the features node
+  std::vector<ObjectFeatures> objects;            // one per component
+  std::vector<std::vector<double>> feature_rows;  // one per component, feature_names order
+  std::vector<SvmPrediction> predictions;         // one per component when there is a svm node and a model
+};
+
+class Pipeline {
+ public:
+  // Throws mrnav::Error(kInvalidInput) naming `where` and the node for every graph problem.
+  static Pipeline from_json(const json::Json& graph, std::string_view where);
+  static Pipeline load(const std::filesystem::path& path);
+  json::Json to_json() const;
+
+  const std::string& name() const;
+  // The features node's list (empty when there is none): what a model must be trained on.
+  const std::vector<std::string>& feature_names() const;
+  bool has_classifier() const;
+
+  // Runs the graph on an image (a 2D image is a one-slice volume). A svm
+  // node needs `model` (its features must match, else kInvalidInput); with
+  // no model the svm node is skipped (training). Bad images (empty,
+  // constant, NaN) throw kInvalidInput.
+  PipelineResult run(const Volume<float>& image, const SvmClassifier* model = nullptr) const;
+
+ private:
+  struct Graph;
+  explicit Pipeline(std::shared_ptr<const Graph> graph) : graph_(std::move(graph)) {}
+  std::shared_ptr<const Graph> graph_;
+};
+
+// Presets by name: "capsule-mri". Throws mrnav::Error(kInvalidInput) listing the known ones.
+json::Json preset_pipeline_json(std::string_view name);
+std::vector<std::string> preset_names();
+// A preset name or a path to a pipeline JSON file.
+Pipeline pipeline_from_name_or_file(const std::string& name_or_path);
+
+}  // namespace mrnav::classify

@@ -1,0 +1,7 @@
+mrnav_test(classify_threshold_test LABEL unit SOURCES threshold_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_gaussian_mixture_test LABEL unit SOURCES gaussian_mixture_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_connected_components_test LABEL unit SOURCES connected_components_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_object_features_test LABEL unit SOURCES object_features_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_filters_test LABEL unit SOURCES filters_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_svm_classifier_test LABEL unit SOURCES svm_classifier_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_pipeline_test LABEL physics SOURCES pipeline_test.cpp LINKS mrnav::classify)
