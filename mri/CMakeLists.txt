@@ -1,3 +1,14 @@
+# The built-in capsule model (docs/classify.md says how to regenerate it) is
+# compiled in, so `mrnav localize` needs no file beside the binary.
+set(MRNAV_DEFAULT_CAPSULE_MODEL ${CMAKE_CURRENT_SOURCE_DIR}/default_capsule_model.json)
+set(MRNAV_DEFAULT_CAPSULE_MODEL_TEXT "")
+if(EXISTS ${MRNAV_DEFAULT_CAPSULE_MODEL})
+  file(READ ${MRNAV_DEFAULT_CAPSULE_MODEL} MRNAV_DEFAULT_CAPSULE_MODEL_TEXT)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MRNAV_DEFAULT_CAPSULE_MODEL})
+endif()
+configure_file(default_capsule_model.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_capsule_model.cpp @ONLY)
+
 mrnav_module(mri
   SOURCES dicom_frame.cpp dicom_series.cpp dicom_writer.cpp phantom_volume.cpp
-  LINKS PUBLIC mrnav::core PRIVATE mrnav::dcmtk DCMTK::dcmjpeg DCMTK::dcmjpls ZLIB::ZLIB Threads::Threads)
+          capsule_localizer.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_capsule_model.cpp
+  LINKS PUBLIC mrnav::core mrnav::classify PRIVATE mrnav::dcmtk DCMTK::dcmjpeg DCMTK::dcmjpls ZLIB::ZLIB Threads::Threads)

@@ -8,5 +8,7 @@ namespace mrnav::tools {
 
 void add_dicom_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
+void add_localize_command(CLI::App& app);
+void add_train_command(CLI::App& app);
 
 }  // namespace mrnav::tools

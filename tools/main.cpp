@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   });
   mrnav::tools::add_dicom_command(app);
   mrnav::tools::add_demo_command(app);
+  mrnav::tools::add_localize_command(app);
+  mrnav::tools::add_train_command(app);
   if (argc == 1) {  // no command: show what there is
     std::cerr << app.help();
     return 2;

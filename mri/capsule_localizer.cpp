@@ -1,0 +1,174 @@
+#include "mri/capsule_localizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "classify/synthetic_capsule_scene.hpp"
+#include "core/error.hpp"
+#include "core/nrrd.hpp"
+#include "core/staged_output.hpp"
+#include "mri/dicom_series.hpp"
+
+namespace mrnav::mri {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kMmPerM = 1e3;
+
+// The component holding the voxel nearest to a patient point, or -1.
+int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m) {
+  const VolumeGeometry& g = r.components.labels.geometry();
+  const Eigen::Vector3d ijk = g.patient_to_index(p_patient_m).array().round();
+  if (!g.contains_index(ijk)) return -1;
+  const std::int32_t label = r.components.labels(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()),
+                                                 static_cast<std::size_t>(ijk.z()));
+  return label - 1;
+}
+
+}  // namespace
+
+Volume<float> read_localize_input(const fs::path& path) {
+  if (!fs::exists(path)) throw Error(ErrorCode::kNotFound, path.string() + ": no such file or folder");
+  if (path.extension() == ".nrrd" || path.extension() == ".nhdr") return read_nrrd(path);
+  return read_single_volume(path);
+}
+
+CapsuleLocalizer::CapsuleLocalizer(classify::Pipeline pipeline, classify::SvmClassifier model)
+    : pipeline_(std::move(pipeline)), model_(std::move(model)) {
+  if (!pipeline_.has_classifier()) {
+    throw Error(ErrorCode::kInvalidInput, "pipeline " + pipeline_.name() + ": has no svm node to classify objects");
+  }
+  model_.require_features(pipeline_.feature_names(), "pipeline " + pipeline_.name());
+}
+
+CapsuleLocalizer CapsuleLocalizer::with_default_model() {
+  const std::string_view text = default_capsule_model_text();
+  if (text.empty()) {
+    throw Error(ErrorCode::kNotFound, "no default capsule model was built into mrnav: train one (docs/classify.md) and pass --model");
+  }
+  return CapsuleLocalizer(classify::pipeline_from_name_or_file("capsule-mri"),
+                          classify::SvmClassifier::from_json(json::parse_text(text, "built-in capsule model"), "built-in capsule model"));
+}
+
+std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& volume) const {
+  const classify::PipelineResult r = pipeline_.run(volume, &model_);
+  std::vector<CapsuleDetection> out;
+  for (std::size_t i = 0; i < r.objects.size(); ++i) {
+    const classify::ObjectFeatures& f = r.objects[i];
+    CapsuleDetection d;
+    d.centroid_patient_m = f.centroid_patient_m;
+    d.volume_m3 = f.volume_m3;
+    d.mean_intensity = f.intensity.mean;
+    d.score = r.predictions.at(i).decision_value;
+    d.object_class = r.predictions[i].label == kCapsuleLabel ? "capsule" : f.touches_border ? "background" : "anatomy";
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+json::Json detections_json(const std::vector<CapsuleDetection>& detections) {
+  json::Json out = json::Json::array();
+  for (const auto& d : detections) {
+    const Eigen::Vector3d c = d.centroid_patient_m * kMmPerM;
+    out.push_back({{"centroid_mm", {c.x(), c.y(), c.z()}},
+                   {"volume_mm3", d.volume_m3 * 1e9},
+                   {"mean_intensity", d.mean_intensity},
+                   {"class", d.object_class},
+                   {"score", d.score}});
+  }
+  return out;
+}
+
+std::vector<LabelledVolume> read_training_folder(const fs::path& folder) {
+  if (!fs::is_directory(folder)) throw Error(ErrorCode::kNotFound, folder.string() + ": not a folder");
+  std::vector<fs::path> volumes;
+  for (const auto& e : fs::directory_iterator(folder)) {
+    if (e.path().extension() == ".nrrd") volumes.push_back(e.path());
+  }
+  std::sort(volumes.begin(), volumes.end());
+  if (volumes.empty()) throw Error(ErrorCode::kInvalidInput, folder.string() + ": no .nrrd training volumes");
+  std::vector<LabelledVolume> out;
+  for (const auto& path : volumes) {
+    fs::path labels = path;
+    labels.replace_extension(".json");
+    if (!fs::exists(labels)) throw Error(ErrorCode::kInvalidInput, labels.string() + ": missing label file for " + path.filename().string());
+    json::ObjectReader r(json::parse_file(labels), labels.string());
+    LabelledVolume v;
+    v.name = path.stem().string();
+    for (const auto& c : r.required<std::vector<std::array<double, 3>>>("capsules_mm")) {
+      v.capsule_centers_patient_m.emplace_back(c[0] / kMmPerM, c[1] / kMmPerM, c[2] / kMmPerM);
+    }
+    r.finish();
+    v.volume = read_nrrd(path);
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+void write_training_volume(const LabelledVolume& v, const fs::path& folder) {
+  fs::create_directories(folder);
+  write_nrrd(v.volume, folder / (v.name + ".nrrd"));
+  json::Json centres = json::Json::array();
+  for (const auto& c : v.capsule_centers_patient_m) centres.push_back({c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM});
+  StagedPath staged(folder / (v.name + ".json"), StagedPath::Kind::kFile);
+  std::ofstream(staged.staging()) << json::Json{{"capsules_mm", centres}}.dump(1) << "\n";
+  staged.commit();
+}
+
+std::vector<LabelledVolume> synthetic_training_set(std::size_t count, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<LabelledVolume> out;
+  for (std::size_t n = 0; n < count; ++n) {
+    const classify::SyntheticScene scene = classify::random_scene(classify::default_scene_geometry(), n % 3, 2 + n % 3, rng);
+    LabelledVolume v;
+    v.name = "synthetic_" + std::to_string(n);
+    v.volume = classify::render_scene(scene, seed * 1000u + static_cast<unsigned>(n));
+    for (const auto& c : scene.capsules) v.capsule_centers_patient_m.push_back(c.center_m);
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, const std::vector<LabelledVolume>& data,
+                                            const CapsuleTrainingOptions& options) {
+  classify::TrainingSet set;
+  set.feature_names = pipeline.feature_names();
+  if (set.feature_names.empty()) throw Error(ErrorCode::kInvalidInput, "pipeline " + pipeline.name() + ": has no features node to train on");
+  std::size_t capsules_listed = 0, capsules_missed = 0;
+  json::Json missed = json::Json::array();
+  for (const LabelledVolume& v : data) {
+    const classify::PipelineResult r = pipeline.run(v.volume);
+    std::vector<int> labels(r.objects.size(), kNonCapsuleLabel);
+    for (const auto& c : v.capsule_centers_patient_m) {
+      ++capsules_listed;
+      const int component = component_at(r, c);
+      if (component < 0) {
+        ++capsules_missed;
+        missed.push_back({{"volume", v.name}, {"centre_mm", {c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM}}});
+        continue;
+      }
+      labels[static_cast<std::size_t>(component)] = kCapsuleLabel;
+    }
+    for (std::size_t i = 0; i < r.objects.size(); ++i) set.add(r.feature_rows[i], labels[i]);
+  }
+  classify::SvmParameters base;
+  base.kernel = options.kernel;
+  const classify::GridSearchResult grid = classify::grid_search(set, base, options.grid);
+  classify::SvmClassifier model = classify::SvmClassifier::train(set, grid.best);
+  const auto positives = static_cast<std::size_t>(std::count(set.labels.begin(), set.labels.end(), kCapsuleLabel));
+  model.set_training_report({{"pipeline", pipeline.name()},
+                             {"volumes", data.size()},
+                             {"objects", set.samples.size()},
+                             {"capsule_objects", positives},
+                             {"other_objects", set.samples.size() - positives},
+                             {"capsules_listed", capsules_listed},
+                             {"capsules_not_segmented", capsules_missed},
+                             {"missed", missed},
+                             {"folds", options.grid.folds},
+                             {"grid_search", grid.to_json()}});
+  return model;
+}
+
+}  // namespace mrnav::mri

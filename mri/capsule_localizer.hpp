@@ -1,0 +1,90 @@
+#pragma once
+// Capsule localisation in MR volumes (thesis 6.3.3): the capsule-mri
+// pipeline (3D EM segmentation on the raw values, 26-connected objects,
+// artifact volume and relative mean intensity) and an SVM that tells
+// capsule artifacts from air and anatomy. Positions are artifact centroids
+// in patient coordinates (LPS); no readout-bias correction yet.
+//
+// Object classes: "capsule" when the SVM says so; otherwise "background"
+// when the object reaches the edge of the volume (the air around the body),
+// else "anatomy".
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "classify/pipeline.hpp"
+#include "classify/svm_classifier.hpp"
+#include "core/json.hpp"
+#include "core/volume.hpp"
+
+namespace mrnav::mri {
+
+constexpr int kCapsuleLabel = 1;
+constexpr int kNonCapsuleLabel = -1;
+
+struct CapsuleDetection {
+  Eigen::Vector3d centroid_patient_m = Eigen::Vector3d::Zero();
+  double volume_m3 = 0.0;       // artifact volume: voxel count x voxel volume
+  double mean_intensity = 0.0;  // raw values of the input
+  std::string object_class;     // "capsule" | "background" | "anatomy"
+  double score = 0.0;           // SVM decision value, > 0 for capsule
+};
+
+// A DICOM folder or file (one readable series) or a .nrrd file.
+Volume<float> read_localize_input(const std::filesystem::path& path);
+
+class CapsuleLocalizer {
+ public:
+  // Throws mrnav::Error(kInvalidInput) when the model was trained on other features than the pipeline computes.
+  CapsuleLocalizer(classify::Pipeline pipeline, classify::SvmClassifier model);
+  // The capsule-mri preset with the model built into mrnav (see docs/classify.md).
+  static CapsuleLocalizer with_default_model();
+
+  // Every segmented object with its class; an image with no object gives an
+  // empty list. Bad volumes (empty, constant, NaN) throw kInvalidInput.
+  std::vector<CapsuleDetection> localize(const Volume<float>& volume) const;
+
+ private:
+  classify::Pipeline pipeline_;
+  classify::SvmClassifier model_;
+};
+
+json::Json detections_json(const std::vector<CapsuleDetection>& detections);
+
+// The model text built into the binary (empty if none was built in).
+std::string_view default_capsule_model_text();
+
+// ---- Training -------------------------------------------------------------
+
+struct LabelledVolume {
+  std::string name;
+  Volume<float> volume;
+  std::vector<Eigen::Vector3d> capsule_centers_patient_m;
+};
+
+// A folder of NAME.nrrd volumes, each with NAME.json beside it:
+//   {"capsules_mm": [[x, y, z], ...]}   (patient LPS, mm; [] for none)
+// Throws mrnav::Error naming the file for a missing or bad label file.
+std::vector<LabelledVolume> read_training_folder(const std::filesystem::path& folder);
+void write_training_volume(const LabelledVolume& volume, const std::filesystem::path& folder);
+
+// Synthetic scenes (classify/synthetic_capsule_scene.hpp): 0-2 capsules and
+// 2-4 tissue-like negatives each, deterministic for a seed.
+std::vector<LabelledVolume> synthetic_training_set(std::size_t count, unsigned seed);
+
+struct CapsuleTrainingOptions {
+  classify::GridSearchOptions grid;
+  classify::SvmKernel kernel = classify::SvmKernel::kRbf;
+};
+
+// Runs the pipeline (without classifier) on every volume, labels each object
+// (capsule: it holds the voxel nearest to a listed centre), grid-searches
+// C and gamma and trains the final model on all objects. The model carries
+// the report: counts, missed capsules, grid map, cross-validation confusion.
+classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, const std::vector<LabelledVolume>& data,
+                                            const CapsuleTrainingOptions& options = {});
+
+}  // namespace mrnav::mri

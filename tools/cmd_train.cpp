@@ -1,0 +1,77 @@
+// mrnav train: an SVM model for a pipeline from labelled volumes.
+
+#include <iostream>
+
+#include "classify/pipeline.hpp"
+#include "core/error.hpp"
+#include "mri/capsule_localizer.hpp"
+#include "tools/commands.hpp"
+
+namespace mrnav::tools {
+namespace fs = std::filesystem;
+namespace {
+
+struct TrainOptions {
+  std::string pipeline = "capsule-mri";
+  fs::path data;
+  fs::path out;
+  std::size_t synthetic = 0;
+  unsigned seed = 1;
+  std::size_t folds = 5;
+  std::string kernel = "rbf";
+  fs::path write_synthetic;  // also save the synthetic volumes here
+};
+
+int run_train(const TrainOptions& o) {
+  if (o.data.empty() == (o.synthetic == 0)) {
+    throw Error(ErrorCode::kInvalidInput, "train: give exactly one of --data DIR or --synthetic N");
+  }
+  const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
+  const std::vector<mri::LabelledVolume> data =
+      o.synthetic > 0 ? mri::synthetic_training_set(o.synthetic, o.seed) : mri::read_training_folder(o.data);
+  if (!o.write_synthetic.empty()) {
+    for (const auto& v : data) mri::write_training_volume(v, o.write_synthetic);
+  }
+  mri::CapsuleTrainingOptions options;
+  options.grid.folds = o.folds;
+  options.kernel = classify::kernel_from_string(o.kernel);
+  classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
+  json::Json report = model.training_report();
+  if (o.synthetic > 0) {
+    report["data"] = "synthetic (classify/synthetic_capsule_scene), " + std::to_string(o.synthetic) + " volumes, seed " +
+                     std::to_string(o.seed);
+  } else {
+    report["data"] = o.data.string();
+  }
+  model.set_training_report(report);
+  model.save(o.out);
+  const auto& cv = report["grid_search"]["cross_validation"];
+  std::cout << "trained on " << report["objects"] << " objects (" << report["capsule_objects"] << " capsules) from "
+            << report["volumes"] << " volumes; " << report["capsules_not_segmented"] << " listed capsules not segmented\n"
+            << "best C " << report["grid_search"]["best_C"] << ", gamma " << report["grid_search"]["best_gamma"] << ": "
+            << o.folds << "-fold cross-validated accuracy " << cv["accuracy"] << ", confusion [true][predicted] over classes "
+            << cv["classes"] << ": " << cv["confusion"] << "\n"
+            << "wrote " << o.out.string() << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "train the SVM of a pipeline on labelled volumes (grid search over C and gamma "
+                                              "with k-fold cross-validation); the model stores its feature list and report");
+  cmd->add_option("--pipeline", o->pipeline, "pipeline preset or .json file")->default_val("capsule-mri");
+  cmd->add_option("--data", o->data, "folder of NAME.nrrd volumes with NAME.json {\"capsules_mm\": [[x,y,z],...]} (LPS, mm)");
+  cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes instead of --data");
+  cmd->add_option("--seed", o->seed, "seed of the synthetic volumes")->default_val(1);
+  cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes and labels to this folder");
+  cmd->add_option("--folds", o->folds, "cross-validation folds")->default_val(5);
+  cmd->add_option("--kernel", o->kernel, "linear | polynomial | rbf")->default_val("rbf");
+  cmd->add_option("--out", o->out, "model file to write (JSON)")->required();
+  cmd->callback([o] {
+    if (const int rc = run_train(*o); rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace mrnav::tools
