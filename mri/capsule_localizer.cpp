@@ -94,7 +94,8 @@ std::vector<LabelledVolume> read_training_folder(const fs::path& folder) {
     fs::path labels = path;
     labels.replace_extension(".json");
     if (!fs::exists(labels)) throw Error(ErrorCode::kInvalidInput, labels.string() + ": missing label file for " + path.filename().string());
-    json::ObjectReader r(json::parse_file(labels), labels.string());
+    const json::Json label_json = json::parse_file(labels);  // the reader keeps a reference
+    json::ObjectReader r(label_json, labels.string());
     LabelledVolume v;
     v.name = path.stem().string();
     for (const auto& c : r.required<std::vector<std::array<double, 3>>>("capsules_mm")) {

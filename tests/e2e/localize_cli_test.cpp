@@ -1,0 +1,112 @@
+// mrnav localize and mrnav train as a user runs them: a synthetic capsule
+// written as a DICOM series, NRRD volumes with no object, bad volumes, a
+// mismatched model and a bad pipeline (exit 2).
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "classify/synthetic_capsule_scene.hpp"
+#include "core/nrrd.hpp"
+#include "mri/capsule_localizer.hpp"
+#include "mri/dicom_writer.hpp"
+#include "tests/testing/test_paths.hpp"
+
+namespace mrnav {
+namespace {
+namespace fs = std::filesystem;
+using testing::run_command;
+
+std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+TEST(LocalizeCli, FindsTheCapsuleInADicomSeries) {
+  const auto dir = testing::scratch_dir();
+  std::mt19937 rng(4321);
+  const auto scene = classify::random_scene(classify::default_scene_geometry(), 1, 3, rng);
+  ASSERT_EQ(scene.capsules.size(), 1u);
+  mri::write_dicom_series(classify::render_scene(scene, 3), dir / "series");
+  const auto r = run_command(mrnav_cmd("localize " + q(dir / "series") + " --json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.is_array());
+  int capsules = 0;
+  for (const auto& o : j) {
+    for (const char* key : {"centroid_mm", "volume_mm3", "mean_intensity", "class", "score"}) ASSERT_TRUE(o.contains(key)) << key;
+    if (o["class"] != "capsule") continue;
+    ++capsules;
+    const Eigen::Vector3d c(o["centroid_mm"][0].get<double>(), o["centroid_mm"][1].get<double>(), o["centroid_mm"][2].get<double>());
+    // Within one voxel (1 mm) of the true centre; 16-bit DICOM quantisation does not move it.
+    EXPECT_LT((c - scene.capsules[0].center_m * 1e3).norm(), 1.0) << o.dump();
+    EXPECT_GT(o["score"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(capsules, 1);
+  const auto table = run_command(mrnav_cmd("localize " + q(dir / "series")));
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("capsule"), std::string::npos) << table.out;
+}
+
+TEST(LocalizeCli, NoObjectIsAnEmptyArray) {
+  const auto dir = testing::scratch_dir();
+  classify::SyntheticScene full;
+  full.geometry = classify::default_scene_geometry();
+  full.phantom_half_size_m = Eigen::Vector3d::Constant(1.0);
+  write_nrrd(classify::render_scene(full, 1), dir / "tissue.nrrd");
+  const auto r = run_command(mrnav_cmd("localize " + q(dir / "tissue.nrrd") + " --json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::array());
+}
+
+TEST(LocalizeCli, BadVolumesExitTwo) {
+  const auto dir = testing::scratch_dir();
+  Volume<float> constant(classify::default_scene_geometry(), 500.0f);
+  write_nrrd(constant, dir / "constant.nrrd");
+  Volume<float> nan = constant;
+  nan(1, 2, 3) = std::nanf("");
+  nan(4, 4, 4) = 0.0f;
+  write_nrrd(nan, dir / "nan.nrrd");
+  for (const char* name : {"constant.nrrd", "nan.nrrd"}) {
+    const auto r = run_command(mrnav_cmd("localize " + q(dir / name)));
+    EXPECT_EQ(r.exit_code, 2) << name << ": " << r.err;
+    EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(run_command(mrnav_cmd("localize " + q(dir / "absent.nrrd"))).exit_code, 2);
+}
+
+TEST(LocalizeCli, TrainFromAFolderThenRefuseAMismatchedModel) {
+  const auto dir = testing::scratch_dir();
+  for (const auto& v : mri::synthetic_training_set(6, 17)) mri::write_training_volume(v, dir / "data");
+  const auto train = run_command(mrnav_cmd("train --pipeline capsule-mri --data " + q(dir / "data") + " --folds 3 --out " +
+                                           q(dir / "model.json")));
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_NE(train.out.find("cross-validated accuracy"), std::string::npos) << train.out;
+  auto model = nlohmann::json::parse(std::ifstream(dir / "model.json"));
+  EXPECT_EQ(model["features"], nlohmann::json({"log10_volume_mm3", "mean_intensity_rel"}));
+  write_nrrd(mri::synthetic_training_set(1, 2).front().volume, dir / "scan.nrrd");
+  EXPECT_EQ(run_command(mrnav_cmd("localize " + q(dir / "scan.nrrd") + " --model " + q(dir / "model.json"))).exit_code, 0);
+
+  model["features"] = {"volume_mm3", "mean_intensity"};
+  std::ofstream(dir / "other.json") << model.dump();
+  const auto r = run_command(mrnav_cmd("localize " + q(dir / "scan.nrrd") + " --model " + q(dir / "other.json")));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("trained on features"), std::string::npos) << r.err;
+}
+
+TEST(LocalizeCli, BadPipelineOrArgumentsExitTwo) {
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "cycle.json") << R"({"pipeline": "c", "version": 1, "nodes": [{"name": "in", "op": "input"},
+    {"name": "a", "op": "gaussian", "inputs": {"image": "b"}}, {"name": "b", "op": "gaussian", "inputs": {"image": "a"}}]})";
+  auto r = run_command(mrnav_cmd("train --pipeline " + q(dir / "cycle.json") + " --synthetic 2 --out " + q(dir / "m.json")));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cycle"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "m.json"));
+  r = run_command(mrnav_cmd("train --pipeline no-such-preset --synthetic 2 --out " + q(dir / "m.json")));
+  EXPECT_EQ(r.exit_code, 2);
+  r = run_command(mrnav_cmd("train --out " + q(dir / "m.json")));  // neither --data nor --synthetic
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+}  // namespace
+}  // namespace mrnav
