@@ -1,36 +1,37 @@
 #include "classify/connected_components.hpp"
 
-#include <array>
-#include <numeric>
+#include <algorithm>
+#include <cstdlib>
+#include <utility>
 
 #include "core/error.hpp"
 
 namespace mrnav::classify {
 namespace {
 
-struct Offset {
-  int di, dj, dk;
+// A neighbouring row (dj, dk) already visited in raster order, and how far
+// along x a run there may be offset and still touch (-1: not a neighbour).
+struct RowNeighbour {
+  int dj, dk, reach;
 };
 
-// The neighbours already visited in raster order (half the neighbourhood).
-std::vector<Offset> backward_offsets(Connectivity c) {
-  std::vector<Offset> out;
+std::vector<RowNeighbour> row_neighbours(Connectivity c) {
+  // The largest L1 length of an offset that counts as adjacent.
+  const int max_l1 = c == Connectivity::k4 || c == Connectivity::k6 ? 1 : c == Connectivity::k8 || c == Connectivity::k18 ? 2 : 3;
   const bool planar = c == Connectivity::k4 || c == Connectivity::k8;
-  for (int dk = planar ? 0 : -1; dk <= 0; ++dk) {
-    for (int dj = -1; dj <= 1; ++dj) {
-      for (int di = -1; di <= 1; ++di) {
-        const bool before = dk < 0 || (dk == 0 && (dj < 0 || (dj == 0 && di < 0)));
-        if (!before) continue;
-        const int order = std::abs(di) + std::abs(dj) + std::abs(dk);
-        const bool keep = (c == Connectivity::k4 || c == Connectivity::k6) ? order == 1
-                          : c == Connectivity::k18                         ? order <= 2
-                                                                           : true;
-        if (keep) out.push_back({di, dj, dk});
-      }
-    }
+  std::vector<RowNeighbour> out;
+  for (const auto& [dj, dk] : {std::pair{-1, 0}, std::pair{-1, -1}, std::pair{0, -1}, std::pair{1, -1}}) {
+    if (planar && dk != 0) continue;
+    const int reach = std::min(1, max_l1 - std::abs(dj) - std::abs(dk));
+    if (reach >= 0) out.push_back({dj, dk, reach});
   }
   return out;
 }
+
+struct Run {
+  std::size_t x0, x1;  // inclusive
+  std::size_t row;     // j + ny * k
+};
 
 std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   while (parent[x] != x) {
@@ -55,69 +56,98 @@ Connectivity connectivity_from_int(int neighbours) {
   }
 }
 
+std::vector<std::size_t> Component::voxels() const {
+  std::vector<std::size_t> out;
+  out.reserve(voxel_count);
+  for (const VoxelRun& r : runs) {
+    for (std::size_t i = 0; i < r.length; ++i) out.push_back(r.start + i);
+  }
+  return out;
+}
+
 ComponentSet label_components(const Mask& mask, Connectivity connectivity, std::size_t min_voxels) {
   const auto& d = mask.dims();
   if ((connectivity == Connectivity::k4 || connectivity == Connectivity::k8) && d[2] > 1) {
     throw Error(ErrorCode::kInvalidInput, "connected components: " + std::to_string(static_cast<int>(connectivity)) +
                                               "-connectivity is 2D but the mask has " + std::to_string(d[2]) + " slices");
   }
-  const std::vector<Offset> offsets = backward_offsets(connectivity);
-  // First pass: provisional labels (1-based) joined by union-find.
-  std::vector<std::uint32_t> provisional(mask.voxels().size(), 0);
-  std::vector<std::uint32_t> parent{0};
+  const std::vector<RowNeighbour> neighbours = row_neighbours(connectivity);
+  const std::size_t nx = d[0], ny = d[1], rows = d[1] * d[2];
+  // Pass 1: runs row by row; each run joins the touching runs of earlier rows.
+  std::vector<Run> runs;
+  std::vector<std::size_t> row_begin(rows + 1, 0);
+  std::vector<std::uint32_t> parent;
   const std::uint8_t* m = mask.voxels().data();
-  for (std::size_t k = 0; k < d[2]; ++k) {
-    for (std::size_t j = 0; j < d[1]; ++j) {
-      for (std::size_t i = 0; i < d[0]; ++i) {
-        const std::size_t idx = mask.linear_index(i, j, k);
-        if (!m[idx]) continue;
-        std::uint32_t label = 0;
-        for (const Offset& o : offsets) {
-          const std::ptrdiff_t ni = static_cast<std::ptrdiff_t>(i) + o.di, nj = static_cast<std::ptrdiff_t>(j) + o.dj,
-                               nk = static_cast<std::ptrdiff_t>(k) + o.dk;
-          if (ni < 0 || nj < 0 || nk < 0 || ni >= static_cast<std::ptrdiff_t>(d[0]) || nj >= static_cast<std::ptrdiff_t>(d[1])) continue;
-          const std::uint32_t nl = provisional[mask.linear_index(static_cast<std::size_t>(ni), static_cast<std::size_t>(nj),
-                                                                 static_cast<std::size_t>(nk))];
-          if (nl == 0) continue;
-          if (label == 0) {
-            label = find_root(parent, nl);
-          } else {
-            const std::uint32_t a = find_root(parent, label), b = find_root(parent, nl);
-            if (a != b) parent[std::max(a, b)] = std::min(a, b);
-            label = std::min(a, b);
-          }
+  for (std::size_t row = 0; row < rows; ++row) {
+    row_begin[row] = runs.size();
+    const std::uint8_t* line = m + row * nx;
+    const std::size_t j = row % ny, k = row / ny;
+    for (std::size_t x = 0; x < nx;) {
+      if (!line[x]) {
+        ++x;
+        continue;
+      }
+      const std::size_t x0 = x;
+      while (x < nx && line[x]) ++x;
+      const auto id = static_cast<std::uint32_t>(runs.size());
+      runs.push_back({x0, x - 1, row});
+      parent.push_back(id);
+      for (const RowNeighbour& n : neighbours) {
+        const std::ptrdiff_t nj = static_cast<std::ptrdiff_t>(j) + n.dj, nk = static_cast<std::ptrdiff_t>(k) + n.dk;
+        if (nj < 0 || nk < 0 || nj >= static_cast<std::ptrdiff_t>(ny)) continue;
+        const std::size_t other = static_cast<std::size_t>(nj) + ny * static_cast<std::size_t>(nk);
+        // `other` is an earlier row: its runs are complete and row_begin[other + 1] is set.
+        const std::size_t end = row_begin[other + 1];
+        for (std::size_t r = row_begin[other]; r < end; ++r) {
+          const Run& o = runs[r];
+          if (o.x0 > x - 1 + static_cast<std::size_t>(n.reach)) break;  // sorted by x: none further touch
+          if (o.x1 + static_cast<std::size_t>(n.reach) < x0) continue;
+          const std::uint32_t a = find_root(parent, id), b = find_root(parent, static_cast<std::uint32_t>(r));
+          if (a != b) parent[std::max(a, b)] = std::min(a, b);
         }
-        if (label == 0) {
-          label = static_cast<std::uint32_t>(parent.size());
-          parent.push_back(label);
-        }
-        provisional[idx] = label;
       }
     }
   }
-  // Second pass: roots -> components in raster order of first voxel.
-  std::vector<std::int64_t> root_to_component(parent.size(), -1);
-  ComponentSet out;
-  out.labels = Volume<std::int32_t>(mask.geometry(), 0);
-  for (std::size_t idx = 0; idx < provisional.size(); ++idx) {
-    if (provisional[idx] == 0) continue;
-    const std::uint32_t root = find_root(parent, provisional[idx]);
+  row_begin[rows] = runs.size();
+  // Pass 2: roots -> components in raster order of their first run; drop small ones.
+  std::vector<std::int64_t> root_to_component(runs.size(), -1);
+  std::vector<Component> found;
+  for (std::uint32_t r = 0; r < runs.size(); ++r) {
+    const std::uint32_t root = find_root(parent, r);
     if (root_to_component[root] < 0) {
-      root_to_component[root] = static_cast<std::int64_t>(out.components.size());
-      out.components.emplace_back();
+      root_to_component[root] = static_cast<std::int64_t>(found.size());
+      found.emplace_back();
     }
-    out.components[static_cast<std::size_t>(root_to_component[root])].voxels.push_back(idx);
+    Component& c = found[static_cast<std::size_t>(root_to_component[root])];
+    const std::size_t length = runs[r].x1 - runs[r].x0 + 1;
+    c.runs.push_back({runs[r].row * nx + runs[r].x0, length});
+    c.voxel_count += length;
   }
-  // Drop small components and renumber the rest.
-  std::vector<Component> kept;
-  for (auto& c : out.components) {
-    if (c.voxels.size() < min_voxels) continue;
-    const auto label = static_cast<std::int32_t>(kept.size() + 1);
-    for (std::size_t idx : c.voxels) out.labels.voxels()[idx] = label;
-    kept.push_back(std::move(c));
+  ComponentSet out;
+  out.geometry = mask.geometry();
+  for (auto& c : found) {
+    if (c.voxel_count >= min_voxels) out.components.push_back(std::move(c));
   }
-  out.components = std::move(kept);
   return out;
+}
+
+Volume<std::int32_t> ComponentSet::label_volume() const {
+  Volume<std::int32_t> labels(geometry, 0);
+  std::int32_t* l = labels.voxels().data();
+  for (std::size_t c = 0; c < components.size(); ++c) {
+    for (const VoxelRun& r : components[c].runs) std::fill(l + r.start, l + r.start + r.length, static_cast<std::int32_t>(c + 1));
+  }
+  return labels;
+}
+
+int ComponentSet::component_at(std::size_t i, std::size_t j, std::size_t k) const {
+  const std::size_t idx = i + geometry.dims[0] * (j + geometry.dims[1] * k);
+  for (std::size_t c = 0; c < components.size(); ++c) {
+    for (const VoxelRun& r : components[c].runs) {
+      if (idx >= r.start && idx < r.start + r.length) return static_cast<int>(c);
+    }
+  }
+  return -1;
 }
 
 }  // namespace mrnav::classify

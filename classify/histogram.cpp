@@ -15,10 +15,9 @@ std::size_t IntensityHistogram::bin_of(double value) const {
   return std::min(b, counts.size() - 1);
 }
 
-IntensityHistogram make_histogram(std::span<const float> values, std::size_t bins, std::string_view where) {
+std::pair<float, float> require_segmentable(std::span<const float> values, std::string_view where) {
   const std::string w(where);
   if (values.empty()) throw Error(ErrorCode::kInvalidInput, w + ": empty image (no voxels)");
-  if (bins < 2) throw Error(ErrorCode::kInvalidInput, w + ": histogram needs at least 2 bins, got " + std::to_string(bins));
   float lo = values[0], hi = values[0];
   for (std::size_t i = 0; i < values.size(); ++i) {
     const float v = values[i];
@@ -32,11 +31,18 @@ IntensityHistogram make_histogram(std::span<const float> values, std::size_t bin
   if (!(hi > lo)) {
     throw Error(ErrorCode::kInvalidInput, w + ": constant image (every voxel is " + std::to_string(lo) + "): nothing to segment");
   }
+  return {lo, hi};
+}
+
+IntensityHistogram make_histogram(std::span<const float> values, std::size_t bins, std::string_view where) {
+  if (bins < 2) throw Error(ErrorCode::kInvalidInput, std::string(where) + ": histogram needs at least 2 bins, got " + std::to_string(bins));
+  const auto [lo, hi] = require_segmentable(values, where);
   IntensityHistogram h;
   h.min_value = lo;
   h.max_value = hi;
   h.counts.assign(bins, 0.0);
-  for (float v : values) h.counts[h.bin_of(v)] += 1.0;
+  const IntensityHistogram::Binner bin(h);
+  for (float v : values) h.counts[bin(v)] += 1.0;
   h.total = static_cast<double>(values.size());
   return h;
 }

@@ -65,39 +65,44 @@ std::vector<double> crofton_weights(const std::vector<Lattice>& dirs, const Eige
   return w;
 }
 
-IntensityStatistics intensity_statistics(const std::vector<std::size_t>& voxels, const Volume<float>& image) {
+// One pass of shifted power sums (mean, central moments), one for the histogram.
+IntensityStatistics intensity_statistics(const Component& component, const Volume<float>& image) {
   IntensityStatistics st;
-  const double n = static_cast<double>(voxels.size());
   const float* v = image.voxels().data();
-  st.min = std::numeric_limits<double>::infinity();
-  st.max = -std::numeric_limits<double>::infinity();
-  double sum = 0.0;
-  for (std::size_t idx : voxels) {
-    sum += v[idx];
-    st.min = std::min(st.min, static_cast<double>(v[idx]));
-    st.max = std::max(st.max, static_cast<double>(v[idx]));
+  const double n = static_cast<double>(component.voxel_count);
+  const double shift = v[component.runs.front().start];  // keeps the power sums small
+  double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  float lo = v[component.runs.front().start], hi = lo;
+  for (const VoxelRun& r : component.runs) {
+    for (const float* p = v + r.start; p != v + r.start + r.length; ++p) {
+      const double x = *p - shift, x2 = x * x;
+      s1 += x;
+      s2 += x2;
+      s3 += x2 * x;
+      s4 += x2 * x2;
+      lo = std::min(lo, *p);
+      hi = std::max(hi, *p);
+    }
   }
-  st.mean = sum / n;
-  double m2 = 0.0, m3 = 0.0, m4 = 0.0;
-  for (std::size_t idx : voxels) {
-    const double d = v[idx] - st.mean;
-    m2 += d * d;
-    m3 += d * d * d;
-    m4 += d * d * d * d;
-  }
-  m2 /= n;
-  m3 /= n;
-  m4 /= n;
+  const double m = s1 / n;  // mean - shift
+  st.mean = shift + m;
+  st.min = lo;
+  st.max = hi;
+  const double m2 = std::max(0.0, s2 / n - m * m);
+  const double m3 = s3 / n - 3 * m * s2 / n + 2 * m * m * m;
+  const double m4 = s4 / n - 4 * m * s3 / n + 6 * m * m * s2 / n - 3 * m * m * m * m;
   st.std_dev = std::sqrt(m2);
-  if (m2 > 0.0) {
+  // Below ~1e-12 of the squared range the moments are rounding noise: a constant object.
+  if (hi > lo && m2 > 1e-12 * (double(hi) - lo) * (double(hi) - lo)) {
     st.skewness = m3 / std::pow(m2, 1.5);
     st.excess_kurtosis = m4 / (m2 * m2) - 3.0;
     constexpr std::size_t kBins = 64;
     std::array<double, kBins> counts{};
-    const double width = (st.max - st.min) / kBins;
-    for (std::size_t idx : voxels) {
-      const auto b = std::min(kBins - 1, static_cast<std::size_t>((v[idx] - st.min) / width));
-      counts[b] += 1.0;
+    const double scale = kBins / (double(hi) - lo);
+    for (const VoxelRun& r : component.runs) {
+      for (const float* p = v + r.start; p != v + r.start + r.length; ++p) {
+        counts[std::min(kBins - 1, static_cast<std::size_t>((*p - lo) * scale))] += 1.0;
+      }
     }
     for (double c : counts) {
       if (c > 0.0) st.entropy_bits -= (c / n) * std::log2(c / n);
@@ -106,11 +111,56 @@ IntensityStatistics intensity_statistics(const std::vector<std::size_t>& voxels,
   return st;
 }
 
+// Runs of every component, grouped by x row (CSR layout), for boundary crossings.
+struct RowIndex {
+  struct Entry {
+    std::size_t x0, x1;  // inclusive
+    std::int32_t label;
+  };
+  std::vector<std::size_t> begin;  // rows + 1
+  std::vector<Entry> entries;      // sorted by x within a row
+
+  RowIndex(const ComponentSet& set, std::size_t nx, std::size_t rows) : begin(rows + 1, 0) {
+    for (const auto& c : set.components) {
+      for (const VoxelRun& r : c.runs) ++begin[r.start / nx + 1];
+    }
+    for (std::size_t row = 0; row < rows; ++row) begin[row + 1] += begin[row];
+    entries.resize(begin[rows]);
+    std::vector<std::size_t> fill(begin.begin(), begin.end() - 1);
+    for (std::size_t c = 0; c < set.components.size(); ++c) {
+      for (const VoxelRun& r : set.components[c].runs) {
+        const std::size_t x0 = r.start % nx;
+        entries[fill[r.start / nx]++] = {x0, x0 + r.length - 1, static_cast<std::int32_t>(c + 1)};
+      }
+    }
+    for (std::size_t row = 0; row < rows; ++row) {
+      std::sort(entries.begin() + static_cast<std::ptrdiff_t>(begin[row]), entries.begin() + static_cast<std::ptrdiff_t>(begin[row + 1]),
+                [](const Entry& a, const Entry& b) { return a.x0 < b.x0; });
+    }
+  }
+
+  // How many x in [x0, x1] (may run past the row) are in `label` in `row`.
+  std::size_t overlap(std::size_t row, std::ptrdiff_t x0, std::ptrdiff_t x1, std::int32_t label) const {
+    std::size_t n = 0;
+    for (std::size_t e = begin[row]; e < begin[row + 1]; ++e) {
+      const Entry& en = entries[e];
+      if (static_cast<std::ptrdiff_t>(en.x0) > x1) break;
+      if (en.label != label) continue;
+      const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(x0, static_cast<std::ptrdiff_t>(en.x0));
+      const std::ptrdiff_t hi = std::min<std::ptrdiff_t>(x1, static_cast<std::ptrdiff_t>(en.x1));
+      if (hi >= lo) n += static_cast<std::size_t>(hi - lo + 1);
+    }
+    return n;
+  }
+};
+
+double sum_of_squares_to(double m) { return m * (m + 1) * (2 * m + 1) / 6.0; }  // 0^2 + ... + m^2
+
 }  // namespace
 
 std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, const Volume<float>& image) {
   const auto& d = image.dims();
-  if (set.labels.dims() != d) {
+  if (set.geometry.dims != d) {
     throw Error(ErrorCode::kInvalidInput, "object features: the label grid differs from the image grid");
   }
   const VolumeGeometry& g = image.geometry();
@@ -119,47 +169,58 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
   const std::vector<double> weights = crofton_weights(dirs, g.spacing_m, planar);
   const double cell = planar ? g.spacing_m[0] * g.spacing_m[1] : g.spacing_m.prod();
   const Eigen::Matrix3d A = g.direction * g.spacing_m.asDiagonal();  // index step -> patient step
-  const std::int32_t* labels = set.labels.voxels().data();
+  const std::size_t nx = d[0], ny = d[1], rows = d[1] * d[2];
+  const RowIndex index(set, nx, rows);
 
   std::vector<ObjectFeatures> out(set.components.size());
   for (std::size_t c = 0; c < set.components.size(); ++c) {
-    const auto& voxels = set.components[c].voxels;
+    const Component& comp = set.components[c];
     const auto label = static_cast<std::int32_t>(c + 1);
     ObjectFeatures& f = out[c];
     f.planar = planar;
-    f.voxel_count = voxels.size();
-    const double n = static_cast<double>(voxels.size());
+    f.voxel_count = comp.voxel_count;
+    const double n = static_cast<double>(comp.voxel_count);
     if (planar) f.area_m2 = n * cell;
     else f.volume_m3 = n * cell;
 
-    // Geometry moments in index space, boundary crossings, bounding box.
+    // Moments in index space and the bounding box, in closed form per run;
+    // boundary crossings per direction from run overlaps with neighbour rows.
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
     std::vector<double> crossings(dirs.size(), 0.0);
     f.bbox_min_ijk = {d[0], d[1], d[2]};
     f.bbox_max_ijk = {0, 0, 0};
-    for (std::size_t idx : voxels) {
-      const std::array<std::size_t, 3> ijk{idx % d[0], (idx / d[0]) % d[1], idx / (d[0] * d[1])};
-      const Eigen::Vector3d x(static_cast<double>(ijk[0]), static_cast<double>(ijk[1]), static_cast<double>(ijk[2]));
-      sum += x;
-      outer += x * x.transpose();
-      for (int a = 0; a < 3; ++a) {
-        f.bbox_min_ijk[a] = std::min(f.bbox_min_ijk[a], ijk[a]);
-        f.bbox_max_ijk[a] = std::max(f.bbox_max_ijk[a], ijk[a]);
-      }
+    for (const VoxelRun& r : comp.runs) {
+      const std::size_t row = r.start / nx, x0 = r.start % nx, x1 = x0 + r.length - 1;
+      const std::size_t j = row % ny, k = row / ny;
+      const double len = static_cast<double>(r.length), y = static_cast<double>(j), z = static_cast<double>(k);
+      const double sx = len * (static_cast<double>(x0) + static_cast<double>(x1)) / 2.0;
+      const double sxx = sum_of_squares_to(static_cast<double>(x1)) - sum_of_squares_to(static_cast<double>(x0) - 1.0);
+      sum += Eigen::Vector3d(sx, len * y, len * z);
+      outer(0, 0) += sxx;
+      outer(1, 1) += len * y * y;
+      outer(2, 2) += len * z * z;
+      outer(0, 1) += y * sx;
+      outer(0, 2) += z * sx;
+      outer(1, 2) += len * y * z;
+      f.bbox_min_ijk = {std::min(f.bbox_min_ijk[0], x0), std::min(f.bbox_min_ijk[1], j), std::min(f.bbox_min_ijk[2], k)};
+      f.bbox_max_ijk = {std::max(f.bbox_max_ijk[0], x1), std::max(f.bbox_max_ijk[1], j), std::max(f.bbox_max_ijk[2], k)};
       for (std::size_t di = 0; di < dirs.size(); ++di) {
         for (int sign : {-1, 1}) {
-          bool inside = true;
-          std::array<std::size_t, 3> q{};
-          for (int a = 0; a < 3; ++a) {
-            const auto p = static_cast<std::ptrdiff_t>(ijk[a]) + sign * dirs[di][a];
-            if (p < 0 || p >= static_cast<std::ptrdiff_t>(d[a])) inside = false;
-            else q[a] = static_cast<std::size_t>(p);
+          const int dx = sign * dirs[di][0], dy = sign * dirs[di][1], dz = sign * dirs[di][2];
+          const std::ptrdiff_t nj = static_cast<std::ptrdiff_t>(j) + dy, nk = static_cast<std::ptrdiff_t>(k) + dz;
+          std::size_t inside = 0;  // voxels of the run whose neighbour p + d is in the object
+          if (nj >= 0 && nk >= 0 && nj < static_cast<std::ptrdiff_t>(ny) && nk < static_cast<std::ptrdiff_t>(d[2])) {
+            inside = index.overlap(static_cast<std::size_t>(nj) + ny * static_cast<std::size_t>(nk),
+                                   static_cast<std::ptrdiff_t>(x0) + dx, static_cast<std::ptrdiff_t>(x1) + dx, label);
           }
-          if (!inside || labels[set.labels.linear_index(q[0], q[1], q[2])] != label) crossings[di] += 1.0;
+          crossings[di] += len - static_cast<double>(inside);
         }
       }
     }
+    outer(1, 0) = outer(0, 1);
+    outer(2, 0) = outer(0, 2);
+    outer(2, 1) = outer(1, 2);
     double boundary_sum = 0.0;
     for (std::size_t di = 0; di < dirs.size(); ++di) {
       boundary_sum += weights[di] * crossings[di] * cell / physical(dirs[di], g.spacing_m).norm();
@@ -188,22 +249,24 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
     }
     const double l1 = f.principal_variances_m2[0], l2 = f.principal_variances_m2[1];
     f.pc_e = l1 + l2 > 0.0 ? 2.0 * l1 / (l1 + l2) - 1.0 : 0.0;
+    // Projections are linear along a run: its extremes are at the run's ends.
     const Eigen::Vector3d axis = f.principal_axes_patient.col(0);
     double t_min = std::numeric_limits<double>::infinity(), t_max = -t_min;
-    for (std::size_t idx : voxels) {
-      const Eigen::Vector3d x(static_cast<double>(idx % d[0]), static_cast<double>((idx / d[0]) % d[1]),
-                              static_cast<double>(idx / (d[0] * d[1])));
-      const double t = axis.dot(A * (x - mean_ijk));
-      t_min = std::min(t_min, t);
-      t_max = std::max(t_max, t);
+    for (const VoxelRun& r : comp.runs) {
+      const std::size_t row = r.start / nx, x0 = r.start % nx;
+      for (const std::size_t x : {x0, x0 + r.length - 1}) {
+        const Eigen::Vector3d p(static_cast<double>(x), static_cast<double>(row % ny), static_cast<double>(row / ny));
+        const double t = axis.dot(A * (p - mean_ijk));
+        t_min = std::min(t_min, t);
+        t_max = std::max(t_max, t);
+      }
     }
     f.endpoint_first_patient_m = f.centroid_patient_m + t_min * axis;
     f.endpoint_second_patient_m = f.centroid_patient_m + t_max * axis;
-    f.intensity = intensity_statistics(voxels, image);
+    f.intensity = intensity_statistics(comp, image);
   }
   return out;
 }
-
 const std::vector<std::string>& feature_names() {
   static const std::vector<std::string> names{
       "voxel_count", "volume_mm3",     "log10_volume_mm3",   "area_mm2",      "surface_area_mm2",

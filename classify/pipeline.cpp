@@ -165,18 +165,28 @@ struct ObjectsValue {
 struct FeaturesValue {
   PipelineResult result;
 };
-using Value = std::variant<Volume<float>, MaskValue, ObjectsValue, FeaturesValue>;
+// Images are shared, not copied: the input is borrowed from the caller.
+using ImageValue = std::shared_ptr<const Volume<float>>;
+using Value = std::variant<ImageValue, MaskValue, ObjectsValue, FeaturesValue>;
 
-double mean_outside(const Volume<float>& image, const Mask& mask) {
-  double s = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < mask.voxels().size(); ++i) {
-    if (!mask.voxels()[i]) {
-      s += image.voxels()[i];
-      ++n;
-    }
+// Sets mask voxel i to masked_bin[bin of voxel i]; the summary gets the
+// count and the mean of the unmasked voxels (the reference intensity).
+void apply_bin_mask(const Volume<float>& image, const IntensityHistogram& h, const std::vector<std::uint8_t>& masked_bin,
+                    Mask& mask, SegmentationSummary& summary) {
+  const IntensityHistogram::Binner bin(h);
+  const float* v = image.voxels().data();
+  std::uint8_t* m = mask.voxels().data();
+  double outside_sum = 0.0;
+  std::size_t masked = 0;
+  for (std::size_t i = 0, n = image.voxels().size(); i < n; ++i) {
+    const std::uint8_t flag = masked_bin[bin(v[i])];
+    m[i] = flag;
+    masked += flag;
+    outside_sum += flag ? 0.0 : v[i];
   }
-  return n ? s / static_cast<double>(n) : 0.0;
+  summary.masked_voxels = masked;
+  const std::size_t outside = image.voxels().size() - masked;
+  summary.reference_intensity = outside ? outside_sum / static_cast<double>(outside) : 0.0;
 }
 
 MaskValue run_threshold(const Volume<float>& image, const ThresholdParams& p, const std::string& where) {
@@ -188,12 +198,15 @@ MaskValue run_threshold(const Volume<float>& image, const ThresholdParams& p, co
   out.summary.method = p.method;
   out.summary.threshold = t.threshold;
   const bool above = p.foreground == "above";
+  double outside_sum = 0.0;
   for (std::size_t i = 0; i < image.voxels().size(); ++i) {
     const bool fg = above ? image.voxels()[i] > t.threshold : image.voxels()[i] <= t.threshold;
     out.mask.voxels()[i] = fg ? 1 : 0;
     out.summary.masked_voxels += fg ? 1 : 0;
+    outside_sum += fg ? 0.0 : image.voxels()[i];
   }
-  out.summary.reference_intensity = mean_outside(image, out.mask);
+  const std::size_t outside = image.voxels().size() - out.summary.masked_voxels;
+  out.summary.reference_intensity = outside ? outside_sum / static_cast<double>(outside) : 0.0;
   return out;
 }
 
@@ -213,22 +226,17 @@ MaskValue run_em(const Volume<float>& image, const EmParams& p, const std::strin
   MaskValue out{Mask(image.geometry(), 0), {}};
   out.summary.method = "em";
   out.summary.reference_class = reference;
-  // Per bin: another class is more probable than the reference, and the bin
-  // lies beyond separation_sigmas of it on the chosen side.
-  const auto labels = fit.bin_classes(h);
+  // Per bin: beyond separation_sigmas of the reference class on the chosen
+  // side. The other classes keep the reference fit clean of the outliers;
+  // which of them explains a masked voxel does not matter (EM may spend a
+  // class on a dark structure and leave the bright rim to a tail).
   std::vector<std::uint8_t> bin_masked(h.bins(), 0);
   for (std::size_t b = 0; b < h.bins(); ++b) {
     const double offset = h.bin_center(b) - ref.mean;
-    const bool side = p.mask == "outliers" ? std::abs(offset) > reach : p.mask == "below" ? offset < -reach : offset > reach;
-    bin_masked[b] = labels[b] != reference && side ? 1 : 0;
+    bin_masked[b] = p.mask == "outliers" ? std::abs(offset) > reach : p.mask == "below" ? offset < -reach : offset > reach;
   }
-  for (std::size_t i = 0; i < image.voxels().size(); ++i) {
-    const std::uint8_t m = bin_masked[h.bin_of(image.voxels()[i])];
-    out.mask.voxels()[i] = m;
-    out.summary.masked_voxels += m;
-  }
+  apply_bin_mask(image, h, bin_masked, out.mask, out.summary);
   out.summary.gmm = fit;
-  out.summary.reference_intensity = mean_outside(image, out.mask);
   return out;
 }
 
@@ -378,20 +386,22 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
   if (model && graph_->has_svm) model->require_features(graph_->feature_names, where);
   std::map<std::string, Value> values;
   PipelineResult result;
-  auto input = [&](const Node& n, std::size_t port) -> const Value& { return values.at(n.inputs[port].second); };
+  auto input = [&](const Node& n, std::size_t port) -> Value& { return values.at(n.inputs[port].second); };
+  auto image_in = [&](const Node& n, std::size_t port) -> const Volume<float>& { return *std::get<ImageValue>(input(n, port)); };
   for (const Node& n : graph_->nodes) {
     const std::string node_where = where + ": node \"" + n.name + "\"";
     if (n.op == "input") {
-      make_histogram(image.voxels(), 2, node_where);  // refuses empty, constant and non-finite images
-      values.emplace(n.name, image);
+      require_segmentable(image.voxels(), node_where);  // refuses empty, constant and non-finite images
+      values.emplace(n.name, ImageValue(&image, [](const Volume<float>*) {}));
     } else if (n.op == "gaussian") {
-      values.emplace(n.name, gaussian_filter(std::get<Volume<float>>(input(n, 0)), std::get<GaussianParams>(n.params).sigma_mm * 1e-3));
+      values.emplace(n.name, std::make_shared<const Volume<float>>(
+                                 gaussian_filter(image_in(n, 0), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)));
     } else if (n.op == "median") {
-      values.emplace(n.name, median_filter(std::get<Volume<float>>(input(n, 0)), std::get<MedianParams>(n.params).radius_voxels));
+      values.emplace(n.name, std::make_shared<const Volume<float>>(median_filter(image_in(n, 0), std::get<MedianParams>(n.params).radius_voxels)));
     } else if (n.op == "threshold") {
-      values.emplace(n.name, run_threshold(std::get<Volume<float>>(input(n, 0)), std::get<ThresholdParams>(n.params), node_where));
+      values.emplace(n.name, run_threshold(image_in(n, 0), std::get<ThresholdParams>(n.params), node_where));
     } else if (n.op == "em_segment") {
-      values.emplace(n.name, run_em(std::get<Volume<float>>(input(n, 0)), std::get<EmParams>(n.params), node_where));
+      values.emplace(n.name, run_em(image_in(n, 0), std::get<EmParams>(n.params), node_where));
     } else if (n.op == "connected_components") {
       const auto& p = std::get<ComponentParams>(n.params);
       const MaskValue& m = std::get<MaskValue>(input(n, 0));
@@ -400,14 +410,15 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
       const auto by_volume = static_cast<std::size_t>(std::ceil(p.min_volume_mm3 / cell_mm - 1e-9));
       values.emplace(n.name, ObjectsValue{label_components(m.mask, p.connectivity, std::max(p.min_voxels, by_volume)), m.summary});
     } else if (n.op == "features") {
-      const ObjectsValue& o = std::get<ObjectsValue>(input(n, 0));
-      const Volume<float>& img = std::get<Volume<float>>(input(n, 1));
-      if (img.dims() != o.components.labels.dims()) throw Error(ErrorCode::kInvalidInput, node_where + ": objects and image grids differ");
+      // The only features node is the only consumer of its objects: take them.
+      ObjectsValue& o = std::get<ObjectsValue>(input(n, 0));
+      const Volume<float>& img = image_in(n, 1);
+      if (img.dims() != o.components.geometry.dims) throw Error(ErrorCode::kInvalidInput, node_where + ": objects and image grids differ");
       FeaturesValue fv;
       fv.result.segmentation = o.summary;
-      fv.result.components = o.components;
-      fv.result.feature_names = std::get<FeatureParams>(n.params).features;
       fv.result.objects = compute_object_features(o.components, img);
+      fv.result.components = std::move(o.components);
+      fv.result.feature_names = std::get<FeatureParams>(n.params).features;
       for (auto& f : fv.result.objects) {
         f.reference_intensity = o.summary.reference_intensity;
         std::vector<double> row;
@@ -417,7 +428,7 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
       values.emplace(n.name, std::move(fv));
     } else if (n.op == "svm") {
       if (!model) continue;
-      FeaturesValue fv = std::get<FeaturesValue>(input(n, 0));
+      FeaturesValue fv = std::move(std::get<FeaturesValue>(input(n, 0)));  // the svm node is its only consumer
       for (const auto& row : fv.result.feature_rows) fv.result.predictions.push_back(model->predict(row));
       values.emplace(n.name, std::move(fv));
     }

@@ -30,10 +30,10 @@
 //
 // em_segment fits the mixture, takes a reference class (the heaviest, or
 // with heaviest_signal the heaviest above the lowest class, for MRI where air
-// and voids may outweigh the tissue) and masks the voxels whose most
-// probable class is another one and that lie more than separation_sigmas
-// reference standard deviations from the reference mean (on both sides, or
-// below or above it). So signal voids and bright misregistration peaks are
+// and voids may outweigh the tissue) and masks the voxels that lie more
+// than separation_sigmas reference standard deviations from the reference
+// mean (on both sides, or below or above it): what the tissue does not
+// explain. So signal voids and bright misregistration peaks are
 // masked together (thesis 6.3.3), and an image of one tissue yields no mask.
 // The reference intensity of every segmentation (for mean_intensity_rel) is
 // the mean of the unmasked voxels.

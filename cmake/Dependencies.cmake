@@ -44,4 +44,7 @@ if(MRNAV_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   # ITK is only the peer of the DICOM read benchmark; nothing in the library uses it.
   find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM)
+  # The localisation benchmark's peers: EM (Statistics), connected components, label shape and label statistics.
+  find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIOGDCM ITKStatistics ITKConnectedComponents
+    ITKLabelMap ITKImageStatistics)
 endif()

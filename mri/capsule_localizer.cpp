@@ -19,12 +19,10 @@ constexpr double kMmPerM = 1e3;
 
 // The component holding the voxel nearest to a patient point, or -1.
 int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m) {
-  const VolumeGeometry& g = r.components.labels.geometry();
+  const VolumeGeometry& g = r.components.geometry;
   const Eigen::Vector3d ijk = g.patient_to_index(p_patient_m).array().round();
   if (!g.contains_index(ijk)) return -1;
-  const std::int32_t label = r.components.labels(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()),
-                                                 static_cast<std::size_t>(ijk.z()));
-  return label - 1;
+  return r.components.component_at(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()), static_cast<std::size_t>(ijk.z()));
 }
 
 }  // namespace

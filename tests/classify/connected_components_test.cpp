@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+#include <tuple>
+
 #include "core/error.hpp"
 
 namespace mrnav::classify {
@@ -37,13 +40,15 @@ TEST(ConnectedComponents, DiagonalChainIsOneObjectOnlyWith26) {
   for (std::size_t i = 0; i < 5; ++i) m(i, 9, 0) = 1;
   const ComponentSet c26 = label_components(m, Connectivity::k26);
   ASSERT_EQ(c26.components.size(), 2u);
-  EXPECT_EQ(c26.components[0].voxels.size(), 8u);  // first voxel (0,0,0) comes first in raster order
-  EXPECT_EQ(c26.components[1].voxels.size(), 5u);
+  EXPECT_EQ(c26.components[0].voxel_count, 8u);  // first voxel (0,0,0) comes first in raster order
+  EXPECT_EQ(c26.components[1].voxel_count, 5u);
+  EXPECT_EQ(c26.components[1].runs.size(), 1u);  // one x run
   EXPECT_EQ(count(m, Connectivity::k6), 9u);
   EXPECT_EQ(count(m, Connectivity::k18), 9u);
   // Labels agree with the voxel lists.
+  const Volume<std::int32_t> labels = c26.label_volume();
   for (std::size_t c = 0; c < c26.components.size(); ++c) {
-    for (std::size_t idx : c26.components[c].voxels) EXPECT_EQ(c26.labels.voxels()[idx], static_cast<int>(c + 1));
+    for (std::size_t idx : c26.components[c].voxels()) EXPECT_EQ(labels.voxels()[idx], static_cast<int>(c + 1));
   }
 }
 
@@ -53,7 +58,7 @@ TEST(ConnectedComponents, UShapeMergesProvisionalLabels) {
   for (std::size_t j = 0; j < 5; ++j) m(0, j, 0) = m(4, j, 0) = 1;
   for (std::size_t i = 0; i < 5; ++i) m(i, 4, 0) = 1;
   EXPECT_EQ(count(m, Connectivity::k4), 1u);
-  EXPECT_EQ(label_components(m, Connectivity::k4).components[0].voxels.size(), 13u);
+  EXPECT_EQ(label_components(m, Connectivity::k4).components[0].voxel_count, 13u);
 }
 
 TEST(ConnectedComponents, TwoDimensionalFourAndEight) {
@@ -70,8 +75,63 @@ TEST(ConnectedComponents, DropsSmallComponentsAndRenumbers) {
   for (std::size_t i = 3; i < 7; ++i) m(i, 5, 0) = 1;      // 4 voxels
   const ComponentSet c = label_components(m, Connectivity::k8, 2);
   ASSERT_EQ(c.components.size(), 1u);
-  EXPECT_EQ(c.labels(0, 0, 0), 0);
-  EXPECT_EQ(c.labels(3, 5, 0), 1);
+  EXPECT_EQ(c.label_volume()(0, 0, 0), 0);
+  EXPECT_EQ(c.label_volume()(3, 5, 0), 1);
+  EXPECT_EQ(c.component_at(0, 0, 0), -1);
+  EXPECT_EQ(c.component_at(4, 5, 0), 0);
+}
+
+// Breadth-first flood fill over explicit neighbour offsets, numbering
+// components in raster order of their first voxel like label_components.
+Volume<std::int32_t> flood_fill(const Mask& m, int max_l1, bool planar) {
+  const auto& d = m.dims();
+  Volume<std::int32_t> labels(m.geometry(), 0);
+  std::int32_t next = 0;
+  for (std::size_t start = 0; start < m.voxels().size(); ++start) {
+    if (!m.voxels()[start] || labels.voxels()[start]) continue;
+    labels.voxels()[start] = ++next;
+    std::vector<std::size_t> queue{start};
+    while (!queue.empty()) {
+      const std::size_t idx = queue.back();
+      queue.pop_back();
+      const long i = long(idx % d[0]), j = long((idx / d[0]) % d[1]), k = long(idx / (d[0] * d[1]));
+      for (int dk = planar ? 0 : -1; dk <= (planar ? 0 : 1); ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const int l1 = std::abs(di) + std::abs(dj) + std::abs(dk);
+            if (l1 == 0 || l1 > max_l1) continue;
+            const long a = i + di, b = j + dj, c = k + dk;
+            if (a < 0 || b < 0 || c < 0 || a >= long(d[0]) || b >= long(d[1]) || c >= long(d[2])) continue;
+            const std::size_t n = m.linear_index(std::size_t(a), std::size_t(b), std::size_t(c));
+            if (m.voxels()[n] && !labels.voxels()[n]) {
+              labels.voxels()[n] = next;
+              queue.push_back(n);
+            }
+          }
+    }
+  }
+  return labels;
+}
+
+TEST(ConnectedComponents, RunLabellingMatchesFloodFillOnRandomMasks) {
+  std::mt19937 rng(17);
+  for (double density : {0.2, 0.35, 0.5}) {
+    Mask m3 = empty_mask(23, 17, 9), m2 = empty_mask(41, 37, 1);
+    std::bernoulli_distribution on(density);
+    for (auto& v : m3.voxels()) v = on(rng);
+    for (auto& v : m2.voxels()) v = on(rng);
+    const std::vector<std::tuple<Mask*, Connectivity, int, bool>> cases{
+        {&m3, Connectivity::k6, 1, false}, {&m3, Connectivity::k18, 2, false}, {&m3, Connectivity::k26, 3, false},
+        {&m2, Connectivity::k4, 1, true}, {&m2, Connectivity::k8, 2, true}};
+    for (const auto& [mask, c, l1, planar] : cases) {
+      SCOPED_TRACE(::testing::Message() << "density " << density << " connectivity " << int(c));
+      const ComponentSet runs = label_components(*mask, c);
+      EXPECT_EQ(runs.label_volume().voxels(), flood_fill(*mask, l1, planar).voxels());
+      std::size_t total = 0;
+      for (const auto& comp : runs.components) total += comp.voxel_count;
+      EXPECT_EQ(total, std::size_t(std::count(mask->voxels().begin(), mask->voxels().end(), 1)));
+    }
+  }
 }
 
 TEST(ConnectedComponents, ConnectivityFromInt) {
