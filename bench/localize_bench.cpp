@@ -34,8 +34,10 @@
 #include <itkLabelImageToShapeLabelMapFilter.h>
 #include <itkLabelStatisticsImageFilter.h>
 
+#include "classify/connected_components.hpp"
 #include "classify/gaussian_mixture.hpp"
 #include "classify/histogram.hpp"
+#include "classify/object_features.hpp"
 #include "classify/synthetic_capsule_scene.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "mri/phantom_volume.hpp"
@@ -186,6 +188,57 @@ std::vector<Found> itk_localize(const Bench& b, const mrnav::classify::SvmClassi
   return out;
 }
 
+// The object steps alone, on one mask (mrnav's EM fit and outlier rule):
+// mrnav's run labelling + features against ITK's filters.
+struct MaskPair {
+  mrnav::classify::Mask mask;
+  MaskImage::Pointer itk_mask;
+  std::size_t min_voxels = 1;
+};
+
+MaskPair make_mask(const Bench& b) {
+  const auto h = mrnav::classify::make_histogram(b.volume.voxels(), 1024, "bench");
+  const auto fit = mrnav::classify::fit_gaussian_mixture(h, {});
+  const auto& c = fit.classes;
+  const auto& ref = c[2].weight > c[1].weight ? c[2] : c[1];
+  MaskPair m{mrnav::classify::Mask(b.volume.geometry(), 0), MaskImage::New(), 1};
+  for (std::size_t i = 0; i < b.volume.voxels().size(); ++i) {
+    m.mask.voxels()[i] = std::abs(b.volume.voxels()[i] - ref.mean) > 4.0 * ref.sigma;
+  }
+  m.itk_mask->CopyInformation(b.itk_image);
+  m.itk_mask->SetRegions(b.itk_image->GetLargestPossibleRegion());
+  m.itk_mask->Allocate();
+  std::copy(m.mask.voxels().begin(), m.mask.voxels().end(), m.itk_mask->GetBufferPointer());
+  m.min_voxels = static_cast<std::size_t>(std::ceil(4.0 / (b.volume.geometry().spacing_m.prod() * 1e9)));
+  return m;
+}
+
+void bm_mrnav_objects(benchmark::State& state, const Bench* b, const MaskPair* m) {
+  for (auto _ : state) {
+    const auto set = mrnav::classify::label_components(m->mask, mrnav::classify::Connectivity::k26, m->min_voxels);
+    benchmark::DoNotOptimize(mrnav::classify::compute_object_features(set, b->volume));
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kVoxels));
+}
+
+void bm_itk_objects(benchmark::State& state, const Bench* b, const MaskPair* m) {
+  for (auto _ : state) {
+    auto cc = itk::ConnectedComponentImageFilter<MaskImage, LabelImage>::New();
+    cc->SetInput(m->itk_mask);
+    cc->FullyConnectedOn();
+    auto shape = itk::LabelImageToShapeLabelMapFilter<LabelImage>::New();
+    shape->SetInput(cc->GetOutput());
+    shape->SetComputePerimeter(true);
+    shape->Update();
+    auto stats = itk::LabelStatisticsImageFilter<FloatImage, LabelImage>::New();
+    stats->SetInput(b->itk_image);
+    stats->SetLabelInput(cc->GetOutput());
+    stats->Update();
+    benchmark::DoNotOptimize(shape->GetOutput()->GetNumberOfLabelObjects());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kVoxels));
+}
+
 void bm_mrnav(benchmark::State& state, const Bench* b, const mrnav::mri::CapsuleLocalizer* localizer) {
   for (auto _ : state) benchmark::DoNotOptimize(localizer->localize(b->volume));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kVoxels));
@@ -266,17 +319,23 @@ int main(int argc, char** argv) {
     report("ITK  ", theirs.size(), their_capsules, their_at, their_volume);
     const bool agree = our_capsules == 1 && their_capsules == 1 && (our_at - their_at).norm() < 0.5;
 
+    const MaskPair masks = make_mask(b);
     for (auto* bm : {benchmark::RegisterBenchmark("mrnav_localize", bm_mrnav, &b, &localizer),
-                     benchmark::RegisterBenchmark("itk_em_cc_shape_svm", bm_itk, &b, &model)}) {
+                     benchmark::RegisterBenchmark("itk_em_cc_shape_svm", bm_itk, &b, &model),
+                     benchmark::RegisterBenchmark("mrnav_cc26_features", bm_mrnav_objects, &b, &masks),
+                     benchmark::RegisterBenchmark("itk_cc_shape_stats", bm_itk_objects, &b, &masks)}) {
       bm->UseRealTime()->Unit(benchmark::kMillisecond);
     }
     CollectingReporter reporter;
     benchmark::RunSpecifiedBenchmarks(&reporter);
     benchmark::Shutdown();
     const double ours_ms = reporter.ms("mrnav_localize"), theirs_ms = reporter.ms("itk_em_cc_shape_svm");
-    std::printf("ratio ITK/mrnav time: %.1f (mrnav %.1f ms, ITK %.1f ms for %zux%zux%zu voxels; target < 30 ms; CPU: %s, %u threads)\n",
+    std::printf("ratio ITK/mrnav time, end to end: %.1f (mrnav %.1f ms, ITK %.1f ms for %zux%zux%zu voxels; target < 30 ms; CPU: %s, %u threads)\n",
                 theirs_ms / ours_ms, ours_ms, theirs_ms, kDims[0], kDims[1], kDims[2], cpu_model().c_str(),
                 std::thread::hardware_concurrency());
+    const double ours_obj = reporter.ms("mrnav_cc26_features"), theirs_obj = reporter.ms("itk_cc_shape_stats");
+    std::printf("ratio ITK/mrnav time, objects from one mask (26-CC + shape + mean): %.1f (mrnav %.1f ms, ITK %.1f ms)\n",
+                theirs_obj / ours_obj, ours_obj, theirs_obj);
     return agree ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "localize_bench: %s\n", e.what());

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "core/error.hpp"
@@ -18,15 +19,21 @@ std::size_t IntensityHistogram::bin_of(double value) const {
 std::pair<float, float> require_segmentable(std::span<const float> values, std::string_view where) {
   const std::string w(where);
   if (values.empty()) throw Error(ErrorCode::kInvalidInput, w + ": empty image (no voxels)");
+  // Branch-free pass (vectorises): |v| <= FLT_MAX is false for NaN and infinities.
   float lo = values[0], hi = values[0];
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    const float v = values[i];
-    if (!std::isfinite(v)) {
-      throw Error(ErrorCode::kInvalidInput, w + ": voxel " + std::to_string(i) + " is " + (std::isnan(v) ? "NaN" : "infinite") +
-                                                ": the image must hold finite values");
+  int finite = 1;
+  for (const float v : values) {
+    lo = v < lo ? v : lo;
+    hi = v > hi ? v : hi;
+    finite &= static_cast<int>(std::abs(v) <= std::numeric_limits<float>::max());
+  }
+  if (!finite) {
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (!std::isfinite(values[i])) {
+        throw Error(ErrorCode::kInvalidInput, w + ": voxel " + std::to_string(i) + " is " +
+                                                  (std::isnan(values[i]) ? "NaN" : "infinite") + ": the image must hold finite values");
+      }
     }
-    lo = std::min(lo, v);
-    hi = std::max(hi, v);
   }
   if (!(hi > lo)) {
     throw Error(ErrorCode::kInvalidInput, w + ": constant image (every voxel is " + std::to_string(lo) + "): nothing to segment");

@@ -71,19 +71,24 @@ IntensityStatistics intensity_statistics(const Component& component, const Volum
   const float* v = image.voxels().data();
   const double n = static_cast<double>(component.voxel_count);
   const double shift = v[component.runs.front().start];  // keeps the power sums small
-  double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  // Four independent accumulators per sum: no loop-carried dependency on one register.
+  std::array<double, 4> a1{}, a2{}, a3{}, a4{};
   float lo = v[component.runs.front().start], hi = lo;
   for (const VoxelRun& r : component.runs) {
-    for (const float* p = v + r.start; p != v + r.start + r.length; ++p) {
-      const double x = *p - shift, x2 = x * x;
-      s1 += x;
-      s2 += x2;
-      s3 += x2 * x;
-      s4 += x2 * x2;
-      lo = std::min(lo, *p);
-      hi = std::max(hi, *p);
+    const float* p = v + r.start;
+    for (std::size_t i = 0; i < r.length; ++i) {
+      const double x = p[i] - shift, x2 = x * x;
+      const std::size_t lane = i & 3;
+      a1[lane] += x;
+      a2[lane] += x2;
+      a3[lane] += x2 * x;
+      a4[lane] += x2 * x2;
+      lo = p[i] < lo ? p[i] : lo;
+      hi = p[i] > hi ? p[i] : hi;
     }
   }
+  const double s1 = a1[0] + a1[1] + a1[2] + a1[3], s2 = a2[0] + a2[1] + a2[2] + a2[3];
+  const double s3 = a3[0] + a3[1] + a3[2] + a3[3], s4 = a4[0] + a4[1] + a4[2] + a4[3];
   const double m = s1 / n;  // mean - shift
   st.mean = shift + m;
   st.min = lo;
