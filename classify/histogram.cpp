@@ -44,10 +44,14 @@ std::pair<float, float> require_segmentable(std::span<const float> values, std::
 IntensityHistogram make_histogram(std::span<const float> values, std::size_t bins, std::string_view where) {
   if (bins < 2) throw Error(ErrorCode::kInvalidInput, std::string(where) + ": histogram needs at least 2 bins, got " + std::to_string(bins));
   const auto [lo, hi] = require_segmentable(values, where);
+  return make_histogram_in_range(values, bins, lo, hi);
+}
+
+IntensityHistogram make_histogram_in_range(std::span<const float> values, std::size_t bins, float min_value, float max_value) {
   IntensityHistogram h;
-  h.min_value = lo;
-  h.max_value = hi;
-  h.counts.assign(bins, 0.0);
+  h.min_value = min_value;
+  h.max_value = max_value;
+  h.counts.assign(std::max<std::size_t>(bins, 2), 0.0);
   const IntensityHistogram::Binner bin(h);
   for (float v : values) h.counts[bin(v)] += 1.0;
   h.total = static_cast<double>(values.size());

@@ -47,6 +47,9 @@ std::pair<float, float> require_segmentable(std::span<const float> values, std::
 // infinity, or a constant image (nothing to segment).
 IntensityHistogram make_histogram(std::span<const float> values, std::size_t bins, std::string_view where);
 
+// The same over a range already checked by require_segmentable (one pass instead of two).
+IntensityHistogram make_histogram_in_range(std::span<const float> values, std::size_t bins, float min_value, float max_value);
+
 // A histogram over given counts (bin b centred at min + (b + 0.5) * width), for tests and 8-bit images.
 IntensityHistogram histogram_from_counts(std::vector<double> counts, double min_value, double max_value);
 

@@ -66,7 +66,7 @@ std::vector<double> crofton_weights(const std::vector<Lattice>& dirs, const Eige
 }
 
 // One pass of shifted power sums (mean, central moments), one for the histogram.
-IntensityStatistics intensity_statistics(const Component& component, const Volume<float>& image) {
+IntensityStatistics intensity_statistics(const Component& component, const Volume<float>& image, bool entropy) {
   IntensityStatistics st;
   const float* v = image.voxels().data();
   const double n = static_cast<double>(component.voxel_count);
@@ -101,6 +101,8 @@ IntensityStatistics intensity_statistics(const Component& component, const Volum
   if (hi > lo && m2 > 1e-12 * (double(hi) - lo) * (double(hi) - lo)) {
     st.skewness = m3 / std::pow(m2, 1.5);
     st.excess_kurtosis = m4 / (m2 * m2) - 3.0;
+  }
+  if (entropy && hi > lo && m2 > 1e-12 * (double(hi) - lo) * (double(hi) - lo)) {
     constexpr std::size_t kBins = 64;
     std::array<double, kBins> counts{};
     const double scale = kBins / (double(hi) - lo);
@@ -163,7 +165,7 @@ double sum_of_squares_to(double m) { return m * (m + 1) * (2 * m + 1) / 6.0; }  
 
 }  // namespace
 
-std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, const Volume<float>& image) {
+std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, const Volume<float>& image, bool entropy) {
   const auto& d = image.dims();
   if (set.geometry.dims != d) {
     throw Error(ErrorCode::kInvalidInput, "object features: the label grid differs from the image grid");
@@ -268,7 +270,7 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
     }
     f.endpoint_first_patient_m = f.centroid_patient_m + t_min * axis;
     f.endpoint_second_patient_m = f.centroid_patient_m + t_max * axis;
-    f.intensity = intensity_statistics(comp, image);
+    f.intensity = intensity_statistics(comp, image, entropy);
   }
   return out;
 }

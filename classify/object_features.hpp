@@ -62,7 +62,9 @@ struct ObjectFeatures {
 
 // Features of every component, measured on `image` (same grid as the labels).
 // Throws mrnav::Error(kInvalidInput) when the grids differ.
-std::vector<ObjectFeatures> compute_object_features(const ComponentSet& components, const Volume<float>& image);
+// `entropy` false skips the histogram pass behind entropy_bits (left 0).
+std::vector<ObjectFeatures> compute_object_features(const ComponentSet& components, const Volume<float>& image,
+                                                    bool entropy = true);
 
 // Named scalar features for classifiers, with units in the names:
 // voxel_count, volume_mm3, log10_volume_mm3, area_mm2, surface_area_mm2,

@@ -165,8 +165,18 @@ struct ObjectsValue {
 struct FeaturesValue {
   PipelineResult result;
 };
-// Images are shared, not copied: the input is borrowed from the caller.
-using ImageValue = std::shared_ptr<const Volume<float>>;
+// Images are shared, not copied: the input is borrowed from the caller. The
+// input's range is known once checked, which saves segmentation a pass.
+struct ImageValue {
+  std::shared_ptr<const Volume<float>> image;
+  std::optional<std::pair<float, float>> range;
+};
+
+IntensityHistogram histogram_of(const ImageValue& in, std::size_t bins, const std::string& where) {
+  if (!in.range) return make_histogram(in.image->voxels(), bins, where);
+  if (bins < 2) throw Error(ErrorCode::kInvalidInput, where + ": histogram needs at least 2 bins, got " + std::to_string(bins));
+  return make_histogram_in_range(in.image->voxels(), bins, in.range->first, in.range->second);
+}
 using Value = std::variant<ImageValue, MaskValue, ObjectsValue, FeaturesValue>;
 
 // Sets mask voxel i to masked_bin[bin of voxel i]; the summary gets the
@@ -189,8 +199,9 @@ void apply_bin_mask(const Volume<float>& image, const IntensityHistogram& h, con
   summary.reference_intensity = outside ? outside_sum / static_cast<double>(outside) : 0.0;
 }
 
-MaskValue run_threshold(const Volume<float>& image, const ThresholdParams& p, const std::string& where) {
-  const IntensityHistogram h = make_histogram(image.voxels(), p.bins, where);
+MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const std::string& where) {
+  const Volume<float>& image = *in.image;
+  const IntensityHistogram h = histogram_of(in, p.bins, where);
   const ThresholdResult t = p.method == "fixed"   ? fixed_threshold(h, p.value)
                             : p.method == "otsu" ? otsu_threshold(h)
                                                  : kapur_threshold(h);
@@ -210,8 +221,9 @@ MaskValue run_threshold(const Volume<float>& image, const ThresholdParams& p, co
   return out;
 }
 
-MaskValue run_em(const Volume<float>& image, const EmParams& p, const std::string& where) {
-  const IntensityHistogram h = make_histogram(image.voxels(), p.bins, where);
+MaskValue run_em(const ImageValue& in, const EmParams& p, const std::string& where) {
+  const Volume<float>& image = *in.image;
+  const IntensityHistogram h = histogram_of(in, p.bins, where);
   const GmmFit fit = fit_gaussian_mixture(h, p.gmm);
   const std::size_t k = fit.classes.size();
   // The reference class: the heaviest, or the heaviest above the lowest
@@ -387,21 +399,25 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
   std::map<std::string, Value> values;
   PipelineResult result;
   auto input = [&](const Node& n, std::size_t port) -> Value& { return values.at(n.inputs[port].second); };
-  auto image_in = [&](const Node& n, std::size_t port) -> const Volume<float>& { return *std::get<ImageValue>(input(n, port)); };
+  auto image_in = [&](const Node& n, std::size_t port) -> const Volume<float>& { return *std::get<ImageValue>(input(n, port)).image; };
   for (const Node& n : graph_->nodes) {
     const std::string node_where = where + ": node \"" + n.name + "\"";
     if (n.op == "input") {
-      require_segmentable(image.voxels(), node_where);  // refuses empty, constant and non-finite images
-      values.emplace(n.name, ImageValue(&image, [](const Volume<float>*) {}));
+      // Refuses empty, constant and non-finite images.
+      const auto range = require_segmentable(image.voxels(), node_where);
+      values.emplace(n.name, ImageValue{std::shared_ptr<const Volume<float>>(&image, [](const Volume<float>*) {}), range});
     } else if (n.op == "gaussian") {
-      values.emplace(n.name, std::make_shared<const Volume<float>>(
-                                 gaussian_filter(image_in(n, 0), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)));
+      values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
+                                            gaussian_filter(image_in(n, 0), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)),
+                                        std::nullopt});
     } else if (n.op == "median") {
-      values.emplace(n.name, std::make_shared<const Volume<float>>(median_filter(image_in(n, 0), std::get<MedianParams>(n.params).radius_voxels)));
+      values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
+                                            median_filter(image_in(n, 0), std::get<MedianParams>(n.params).radius_voxels)),
+                                        std::nullopt});
     } else if (n.op == "threshold") {
-      values.emplace(n.name, run_threshold(image_in(n, 0), std::get<ThresholdParams>(n.params), node_where));
+      values.emplace(n.name, run_threshold(std::get<ImageValue>(input(n, 0)), std::get<ThresholdParams>(n.params), node_where));
     } else if (n.op == "em_segment") {
-      values.emplace(n.name, run_em(image_in(n, 0), std::get<EmParams>(n.params), node_where));
+      values.emplace(n.name, run_em(std::get<ImageValue>(input(n, 0)), std::get<EmParams>(n.params), node_where));
     } else if (n.op == "connected_components") {
       const auto& p = std::get<ComponentParams>(n.params);
       const MaskValue& m = std::get<MaskValue>(input(n, 0));
@@ -416,7 +432,9 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
       if (img.dims() != o.components.geometry.dims) throw Error(ErrorCode::kInvalidInput, node_where + ": objects and image grids differ");
       FeaturesValue fv;
       fv.result.segmentation = o.summary;
-      fv.result.objects = compute_object_features(o.components, img);
+      const auto& wanted = std::get<FeatureParams>(n.params).features;
+      const bool entropy = std::find(wanted.begin(), wanted.end(), "entropy_bits") != wanted.end();
+      fv.result.objects = compute_object_features(o.components, img, entropy);
       fv.result.components = std::move(o.components);
       fv.result.feature_names = std::get<FeatureParams>(n.params).features;
       for (auto& f : fv.result.objects) {

@@ -1,5 +1,5 @@
 add_executable(mrnav main.cpp cmd_demo.cpp cmd_dicom.cpp series_report.cpp)
-target_sources(mrnav PRIVATE cmd_localize.cpp cmd_train.cpp)
+target_sources(mrnav PRIVATE cmd_localize.cpp cmd_train.cpp training_report.cpp)
 target_include_directories(mrnav PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mrnav PRIVATE mrnav::mri mrnav::core CLI11::CLI11)
 target_link_libraries(mrnav PRIVATE mrnav::classify)

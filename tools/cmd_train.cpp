@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "tools/commands.hpp"
+#include "tools/training_report.hpp"
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
@@ -20,6 +21,7 @@ struct TrainOptions {
   std::size_t folds = 5;
   std::string kernel = "rbf";
   fs::path write_synthetic;  // also save the synthetic volumes here
+  fs::path report;           // also write training_report.json and grid_map.png here
 };
 
 int run_train(const TrainOptions& o) {
@@ -45,6 +47,7 @@ int run_train(const TrainOptions& o) {
   }
   model.set_training_report(report);
   model.save(o.out);
+  if (!o.report.empty()) write_training_report(report, o.report);
   const auto& cv = report["grid_search"]["cross_validation"];
   std::cout << "trained on " << report["objects"] << " objects (" << report["capsule_objects"] << " capsules) from "
             << report["volumes"] << " volumes; " << report["capsules_not_segmented"] << " listed capsules not segmented\n"
@@ -66,6 +69,7 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes instead of --data");
   cmd->add_option("--seed", o->seed, "seed of the synthetic volumes")->default_val(1);
   cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes and labels to this folder");
+  cmd->add_option("--report", o->report, "also write training_report.json and grid_map.png (CV accuracy over log2 C x log2 gamma) here");
   cmd->add_option("--folds", o->folds, "cross-validation folds")->default_val(5);
   cmd->add_option("--kernel", o->kernel, "linear | polynomial | rbf")->default_val("rbf");
   cmd->add_option("--out", o->out, "model file to write (JSON)")->required();
