@@ -25,6 +25,7 @@
 #include <itkImage.h>
 #include <itkImageSeriesReader.h>
 
+#include "bench/peer_report.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "core/volume.hpp"
@@ -124,40 +125,6 @@ void bm_itk_read_only(benchmark::State& state, const fs::path& folder) {
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kVoxels));
 }
 
-// The console table as usual, plus the voxels/s of each benchmark for the ratio line
-// (the median over repetitions when --benchmark_repetitions is given).
-class CollectingReporter : public benchmark::ConsoleReporter {
- public:
-  // Colour only on a terminal, as the default reporter's --benchmark_color=auto does.
-  CollectingReporter() : ConsoleReporter(::isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& run : runs) {
-      if (run.run_type == Run::RT_Iteration && !run.error_occurred) {
-        rates_[run.run_name.function_name].push_back(run.counters.at("items_per_second"));
-      }
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  double voxels_per_s(const std::string& name) const {
-    const auto it = rates_.find(name);
-    if (it == rates_.end()) return NAN;  // filtered out or failed
-    std::vector<double> r = it->second;
-    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
-    return r[r.size() / 2];
-  }
-
- private:
-  std::map<std::string, std::vector<double>> rates_;
-};
-
-std::string cpu_model() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  for (std::string line; std::getline(cpuinfo, line);) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
-}
-
 double max_abs_difference(std::span<const float> a, std::span<const float> b) {
   double worst = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(double{a[i]} - double{b[i]}));
@@ -210,14 +177,14 @@ int main(int argc, char** argv) {
                     benchmark::RegisterBenchmark("itk_gdcm_read_precomputed_names", bm_itk_read_only, folder)}) {
       b->UseRealTime()->Unit(benchmark::kMillisecond);
     }
-    CollectingReporter reporter;
+    mrnav::bench::CollectingReporter reporter;
     benchmark::RunSpecifiedBenchmarks(&reporter);
     benchmark::Shutdown();
 
-    const double ours = reporter.voxels_per_s("mrnav_scan_and_read");
-    const double theirs = reporter.voxels_per_s("itk_gdcm_names_and_read");
+    const double ours = reporter.items_per_s("mrnav_scan_and_read");
+    const double theirs = reporter.items_per_s("itk_gdcm_names_and_read");
     std::printf("ratio mrnav/ITK-GDCM voxels/s: %.2f (mrnav %.1f Mvox/s, ITK %.1f Mvox/s, CPU: %s)\n", ours / theirs,
-                ours * 1e-6, theirs * 1e-6, cpu_model().c_str());
+                ours * 1e-6, theirs * 1e-6, mrnav::bench::cpu_model().c_str());
     return agree ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dicom_read_bench: %s\n", e.what());

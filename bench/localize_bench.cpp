@@ -13,14 +13,10 @@
 //   SVM  mrnav's model on ITK's features (ITK has no SVM).
 // Items are voxels; wall time (ITK's filters are multi-threaded).
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -40,6 +36,7 @@
 #include "classify/object_features.hpp"
 #include "classify/synthetic_capsule_scene.hpp"
 #include "mri/capsule_localizer.hpp"
+#include "bench/peer_report.hpp"
 #include "mri/phantom_volume.hpp"
 
 namespace {
@@ -105,6 +102,27 @@ struct Found {
   bool capsule;
 };
 
+// ITK's object steps: fully connected components, label shape (perimeter on)
+// and label statistics of the intensities.
+struct ItkObjects {
+  itk::LabelImageToShapeLabelMapFilter<LabelImage>::Pointer shape;
+  itk::LabelStatisticsImageFilter<FloatImage, LabelImage>::Pointer stats;
+};
+
+ItkObjects itk_objects(const MaskImage* mask, const FloatImage* image) {
+  auto cc = itk::ConnectedComponentImageFilter<MaskImage, LabelImage>::New();
+  cc->SetInput(mask);
+  cc->FullyConnectedOn();
+  ItkObjects out{itk::LabelImageToShapeLabelMapFilter<LabelImage>::New(), itk::LabelStatisticsImageFilter<FloatImage, LabelImage>::New()};
+  out.shape->SetInput(cc->GetOutput());
+  out.shape->SetComputePerimeter(true);
+  out.shape->Update();
+  out.stats->SetInput(image);
+  out.stats->SetLabelInput(cc->GetOutput());
+  out.stats->Update();
+  return out;
+}
+
 // The ITK-built pipeline; returns every object with the SVM's verdict.
 std::vector<Found> itk_localize(const Bench& b, const mrnav::classify::SvmClassifier& model, int* em_iterations = nullptr) {
   // EM on the voxels, started where mrnav starts (uniform means, sigma = range / 6K).
@@ -159,20 +177,11 @@ std::vector<Found> itk_localize(const Bench& b, const mrnav::classify::SvmClassi
       outside_n += 1.0;
     }
   }
-  auto cc = itk::ConnectedComponentImageFilter<MaskImage, LabelImage>::New();
-  cc->SetInput(mask);
-  cc->FullyConnectedOn();
-  auto shape = itk::LabelImageToShapeLabelMapFilter<LabelImage>::New();
-  shape->SetInput(cc->GetOutput());
-  shape->SetComputePerimeter(true);
-  shape->Update();
-  auto stats = itk::LabelStatisticsImageFilter<FloatImage, LabelImage>::New();
-  stats->SetInput(b.itk_image);
-  stats->SetLabelInput(cc->GetOutput());
-  stats->Update();
+  const ItkObjects objects = itk_objects(mask, b.itk_image);
   const double reference = outside_sum / outside_n;
   std::vector<Found> out;
-  const auto* map = shape->GetOutput();
+  const auto* map = objects.shape->GetOutput();
+  const auto& stats = objects.stats;
   for (unsigned n = 0; n < map->GetNumberOfLabelObjects(); ++n) {
     const auto* o = map->GetNthLabelObject(n);
     if (o->GetPhysicalSize() < 4.0) continue;  // capsule-mri's min_volume_mm3
@@ -223,18 +232,8 @@ void bm_mrnav_objects(benchmark::State& state, const Bench* b, const MaskPair* m
 
 void bm_itk_objects(benchmark::State& state, const Bench* b, const MaskPair* m) {
   for (auto _ : state) {
-    auto cc = itk::ConnectedComponentImageFilter<MaskImage, LabelImage>::New();
-    cc->SetInput(m->itk_mask);
-    cc->FullyConnectedOn();
-    auto shape = itk::LabelImageToShapeLabelMapFilter<LabelImage>::New();
-    shape->SetInput(cc->GetOutput());
-    shape->SetComputePerimeter(true);
-    shape->Update();
-    auto stats = itk::LabelStatisticsImageFilter<FloatImage, LabelImage>::New();
-    stats->SetInput(b->itk_image);
-    stats->SetLabelInput(cc->GetOutput());
-    stats->Update();
-    benchmark::DoNotOptimize(shape->GetOutput()->GetNumberOfLabelObjects());
+    const ItkObjects objects = itk_objects(m->itk_mask, b->itk_image);
+    benchmark::DoNotOptimize(objects.shape->GetOutput()->GetNumberOfLabelObjects());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kVoxels));
 }
@@ -247,35 +246,6 @@ void bm_mrnav(benchmark::State& state, const Bench* b, const mrnav::mri::Capsule
 void bm_itk(benchmark::State& state, const Bench* b, const mrnav::classify::SvmClassifier* model) {
   for (auto _ : state) benchmark::DoNotOptimize(itk_localize(*b, *model));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(kVoxels));
-}
-
-class CollectingReporter : public benchmark::ConsoleReporter {
- public:
-  CollectingReporter() : ConsoleReporter(::isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& run : runs) {
-      if (run.run_type == Run::RT_Iteration && !run.error_occurred) seconds_[run.run_name.function_name].push_back(run.GetAdjustedRealTime());
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  double ms(const std::string& name) const {  // median over repetitions, in the benchmark's unit (ms)
-    const auto it = seconds_.find(name);
-    if (it == seconds_.end()) return NAN;
-    std::vector<double> r = it->second;
-    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
-    return r[r.size() / 2];
-  }
-
- private:
-  std::map<std::string, std::vector<double>> seconds_;
-};
-
-std::string cpu_model() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  for (std::string line; std::getline(cpuinfo, line);) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
 }
 
 }  // namespace
@@ -326,14 +296,15 @@ int main(int argc, char** argv) {
                      benchmark::RegisterBenchmark("itk_cc_shape_stats", bm_itk_objects, &b, &masks)}) {
       bm->UseRealTime()->Unit(benchmark::kMillisecond);
     }
-    CollectingReporter reporter;
+    mrnav::bench::CollectingReporter reporter;
     benchmark::RunSpecifiedBenchmarks(&reporter);
     benchmark::Shutdown();
-    const double ours_ms = reporter.ms("mrnav_localize"), theirs_ms = reporter.ms("itk_em_cc_shape_svm");
+    const auto ms = [&](const char* name) { return 1e3 * kVoxels / reporter.items_per_s(name); };
+    const double ours_ms = ms("mrnav_localize"), theirs_ms = ms("itk_em_cc_shape_svm");
     std::printf("ratio ITK/mrnav time, end to end: %.1f (mrnav %.1f ms, ITK %.1f ms for %zux%zux%zu voxels; target < 30 ms; CPU: %s, %u threads)\n",
-                theirs_ms / ours_ms, ours_ms, theirs_ms, kDims[0], kDims[1], kDims[2], cpu_model().c_str(),
+                theirs_ms / ours_ms, ours_ms, theirs_ms, kDims[0], kDims[1], kDims[2], mrnav::bench::cpu_model().c_str(),
                 std::thread::hardware_concurrency());
-    const double ours_obj = reporter.ms("mrnav_cc26_features"), theirs_obj = reporter.ms("itk_cc_shape_stats");
+    const double ours_obj = ms("mrnav_cc26_features"), theirs_obj = ms("itk_cc_shape_stats");
     std::printf("ratio ITK/mrnav time, objects from one mask (26-CC + shape + mean): %.1f (mrnav %.1f ms, ITK %.1f ms)\n",
                 theirs_obj / ours_obj, ours_obj, theirs_obj);
     return agree ? 0 : 1;

@@ -49,6 +49,10 @@ class TempFile {
 };
 
 ModelPtr model_from_text(const std::string& text, std::string_view where) {
+  // libsvm reports a malformed file on stderr itself: refuse the obvious cases first.
+  if (text.rfind("svm_type c_svc\n", 0) != 0) {
+    throw Error(ErrorCode::kInvalidInput, std::string(where) + ": libsvm_model is not a libsvm C-SVC model text");
+  }
   TempFile tmp;
   {
     std::ofstream out(tmp.path(), std::ios::binary);
