@@ -150,4 +150,30 @@ int ComponentSet::component_at(std::size_t i, std::size_t j, std::size_t k) cons
   return -1;
 }
 
+Mask fill_holes(const Mask& mask, Connectivity foreground) {
+  const Connectivity background = foreground == Connectivity::k4   ? Connectivity::k8
+                                  : foreground == Connectivity::k8 ? Connectivity::k4
+                                  : foreground == Connectivity::k6 ? Connectivity::k26
+                                                                   : Connectivity::k6;
+  Mask inverse(mask.geometry(), 0);
+  for (std::size_t i = 0; i < mask.voxels().size(); ++i) inverse.voxels()[i] = mask.voxels()[i] ? 0 : 1;
+  const ComponentSet regions = label_components(inverse, background);
+  const auto& d = mask.dims();
+  Mask out = mask;
+  for (const Component& region : regions.components) {
+    bool border = false;
+    for (const VoxelRun& r : region.runs) {
+      const std::size_t row = r.start / d[0], x0 = r.start % d[0], j = row % d[1], k = row / d[1];
+      if (x0 == 0 || x0 + r.length == d[0] || j == 0 || j + 1 == d[1] || (d[2] > 1 && (k == 0 || k + 1 == d[2]))) {
+        border = true;
+        break;
+      }
+    }
+    if (border) continue;
+    for (const VoxelRun& r : region.runs) std::fill(out.voxels().begin() + static_cast<std::ptrdiff_t>(r.start),
+                                                    out.voxels().begin() + static_cast<std::ptrdiff_t>(r.start + r.length), 1);
+  }
+  return out;
+}
+
 }  // namespace mrnav::classify

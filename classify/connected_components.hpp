@@ -56,4 +56,10 @@ struct ComponentSet {
 // (labelled 0).
 ComponentSet label_components(const Mask& mask, Connectivity connectivity, std::size_t min_voxels = 1);
 
+// Region filling (thesis 4.2.2): background regions that do not reach the
+// edge of the image are enclosed by an object and become foreground. The
+// background is connected with the complement of `foreground` (26 <-> 6,
+// 18 -> 6, 6 -> 26, 8 <-> 4), so this equals filling each component's holes.
+Mask fill_holes(const Mask& mask, Connectivity foreground);
+
 }  // namespace mrnav::classify

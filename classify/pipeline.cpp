@@ -41,13 +41,16 @@ struct ComponentParams {
   std::size_t min_voxels = 1;
   double min_volume_mm3 = 0.0;
 };
+struct FillParams {
+  Connectivity connectivity = Connectivity::k26;
+};
 struct FeatureParams {
   std::vector<std::string> features;
 };
 struct SvmParams {};
 
 using Params = std::variant<InputParams, GaussianParams, MedianParams, ThresholdParams, EmParams, ComponentParams,
-                            FeatureParams, SvmParams>;
+                            FillParams, FeatureParams, SvmParams>;
 
 struct OpSpec {
   std::string name;
@@ -62,6 +65,7 @@ const std::vector<OpSpec>& op_specs() {
       {"median", {{"image", PortType::kImage}}, PortType::kImage},
       {"threshold", {{"image", PortType::kImage}}, PortType::kMask},
       {"em_segment", {{"image", PortType::kImage}}, PortType::kMask},
+      {"fill_holes", {{"mask", PortType::kMask}}, PortType::kMask},
       {"connected_components", {{"mask", PortType::kMask}}, PortType::kObjects},
       {"features", {{"objects", PortType::kObjects}, {"image", PortType::kImage}}, PortType::kFeatures},
       {"svm", {{"features", PortType::kFeatures}}, PortType::kDetections},
@@ -131,6 +135,12 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("connectivity", neighbours);
     r.optional("min_voxels", p.min_voxels);
     r.optional("min_volume_mm3", p.min_volume_mm3);
+    p.connectivity = connectivity_from_int(neighbours);
+    out = p;
+  } else if (op == "fill_holes") {
+    FillParams p;
+    int neighbours = 26;
+    r.optional("connectivity", neighbours);
     p.connectivity = connectivity_from_int(neighbours);
     out = p;
   } else if (op == "features") {
@@ -418,6 +428,11 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
       values.emplace(n.name, run_threshold(std::get<ImageValue>(input(n, 0)), std::get<ThresholdParams>(n.params), node_where));
     } else if (n.op == "em_segment") {
       values.emplace(n.name, run_em(std::get<ImageValue>(input(n, 0)), std::get<EmParams>(n.params), node_where));
+    } else if (n.op == "fill_holes") {
+      const MaskValue& m = std::get<MaskValue>(input(n, 0));
+      MaskValue filled{fill_holes(m.mask, std::get<FillParams>(n.params).connectivity), m.summary};
+      filled.summary.masked_voxels = static_cast<std::size_t>(std::count(filled.mask.voxels().begin(), filled.mask.voxels().end(), 1));
+      values.emplace(n.name, std::move(filled));
     } else if (n.op == "connected_components") {
       const auto& p = std::get<ComponentParams>(n.params);
       const MaskValue& m = std::get<MaskValue>(input(n, 0));

@@ -23,6 +23,7 @@
 //                                                        max_iterations (500), mask outliers|below|above (outliers),
 //                                                        reference heaviest|heaviest_signal (heaviest),
 //                                                        separation_sigmas (4.0)
+//   fill_holes mask[mask]                   -> [mask]    connectivity of the objects 4|8|6|18|26 (26)
 //   connected_components mask[mask]         -> [objects] connectivity 4|8|6|18|26 (26), min_voxels (1),
 //                                                        min_volume_mm3 (0; area in mm^2 for 2D)
 //   features   objects[objects] image[image] -> [features] features [names] (see object_features.hpp)

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <tuple>
 
@@ -132,6 +133,41 @@ TEST(ConnectedComponents, RunLabellingMatchesFloodFillOnRandomMasks) {
       EXPECT_EQ(total, std::size_t(std::count(mask->voxels().begin(), mask->voxels().end(), 1)));
     }
   }
+}
+
+TEST(FillHoles, RingBecomesDiscAndOpenShapesStay) {
+  Mask m = empty_mask(20, 20, 1);
+  for (std::size_t j = 0; j < 20; ++j)
+    for (std::size_t i = 0; i < 20; ++i) {
+      const double r2 = (double(i) - 8) * (double(i) - 8) + (double(j) - 8) * (double(j) - 8);
+      if (r2 <= 36 && r2 >= 9) m(i, j, 0) = 1;  // ring: radii 3..6 around (8, 8)
+    }
+  for (std::size_t j = 0; j < 6; ++j) m(17, j, 0) = m(19, j, 0) = 1;  // a slot open to the top edge
+  m(18, 5, 0) = 1;
+  const Mask f = fill_holes(m, Connectivity::k8);
+  EXPECT_EQ(f(8, 8, 0), 1);   // the ring's hole is filled
+  EXPECT_EQ(f(18, 0, 0), 0);  // the slot reaches the border: not a hole
+  EXPECT_EQ(f(18, 3, 0), 0);
+  EXPECT_EQ(f(0, 0, 0), 0);
+  EXPECT_EQ(label_components(f, Connectivity::k8).components.size(), 2u);
+}
+
+TEST(FillHoles, HollowSphereAndDiagonalLeak) {
+  Mask m = empty_mask(15, 15, 15);
+  for (std::size_t k = 0; k < 15; ++k)
+    for (std::size_t j = 0; j < 15; ++j)
+      for (std::size_t i = 0; i < 15; ++i) {
+        const double r = std::sqrt((double(i) - 7) * (double(i) - 7) + (double(j) - 7) * (double(j) - 7) + (double(k) - 7) * (double(k) - 7));
+        if (r <= 6 && r >= 4) m(i, j, k) = 1;
+      }
+  EXPECT_EQ(fill_holes(m, Connectivity::k26)(7, 7, 7), 1);
+  // A 2D box whose wall has a diagonal gap: closed for 8-connected objects
+  // (the background is 4-connected), open for 4-connected ones.
+  Mask box = empty_mask(7, 7, 1);
+  for (std::size_t t = 1; t < 6; ++t) box(t, 1, 0) = box(t, 5, 0) = box(1, t, 0) = box(5, t, 0) = 1;
+  box(5, 5, 0) = 0;  // the corner: (4, 5) and (5, 4) meet only diagonally
+  EXPECT_EQ(fill_holes(box, Connectivity::k8)(3, 3, 0), 1);
+  EXPECT_EQ(fill_holes(box, Connectivity::k4)(3, 3, 0), 0);
 }
 
 TEST(ConnectedComponents, ConnectivityFromInt) {

@@ -132,7 +132,8 @@ TEST(Pipeline, TwoDimensionalGraph) {
   const Pipeline p = Pipeline::from_json(graph(R"([{"name": "in", "op": "input"},
     {"name": "smooth", "op": "median", "inputs": {"image": "in"}, "params": {"radius_voxels": 1}},
     {"name": "seg", "op": "threshold", "inputs": {"image": "smooth"}, "params": {"method": "kapur"}},
-    {"name": "cc", "op": "connected_components", "inputs": {"mask": "seg"}, "params": {"connectivity": 8, "min_voxels": 20}},
+    {"name": "filled", "op": "fill_holes", "inputs": {"mask": "seg"}, "params": {"connectivity": 8}},
+    {"name": "cc", "op": "connected_components", "inputs": {"mask": "filled"}, "params": {"connectivity": 8, "min_voxels": 20}},
     {"name": "f", "op": "features", "inputs": {"objects": "cc", "image": "in"}, "params": {"features": ["area_mm2", "roundness", "pc_e"]}}])"),
                                          "2d");
   VolumeGeometry g;
@@ -145,13 +146,14 @@ TEST(Pipeline, TwoDimensionalGraph) {
     for (std::size_t i = 0; i < 128; ++i) {
       const double dx = double(i) - 40, dy = double(j) - 60;
       const double ex = double(i) - 95, ey = (double(j) - 60) / 6.0;
-      if (dx * dx + dy * dy <= 400) img(i, j, 0) = 100.0f;  // disc r = 20 px
+      if (dx * dx + dy * dy <= 400 && dx * dx + dy * dy > 16) img(i, j, 0) = 100.0f;  // disc r = 20 px with a hole r = 4
       if (ex * ex + ey * ey <= 9) img(i, j, 0) = 100.0f;    // needle 3 x 18 px
       img(i, j, 0) += n(rng);
     }
   const PipelineResult r = p.run(img);
   ASSERT_EQ(r.objects.size(), 2u);
-  EXPECT_NEAR(r.feature_rows[0][0], M_PI * 400 * 0.01, 0.03 * M_PI * 400 * 0.01);  // area in mm^2 (0.1 mm pixels)
+  // Area in mm^2 (0.1 mm pixels) of the whole disc: fill_holes closed the hole.
+  EXPECT_NEAR(r.feature_rows[0][0], M_PI * 400 * 0.01, 0.03 * M_PI * 400 * 0.01);
   // Thresholding a noisy edge roughens the contour (measured R2D 0.93 here, 0.99 without noise).
   EXPECT_NEAR(r.feature_rows[0][1], 1.0, 0.1);
   EXPECT_GT(r.feature_rows[1][2], 0.9);  // the needle is elongated
