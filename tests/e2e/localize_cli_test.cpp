@@ -108,5 +108,29 @@ TEST(LocalizeCli, BadPipelineOrArgumentsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
 }
 
+TEST(LocalizeCli, RealHeadScanHasNoCapsule) {
+  // A real Siemens qT2 head series (2 slices of the TE 40 ms echo): air and
+  // anatomy, no magnetic object. The synthetic-trained model must not call
+  // anything in it a capsule.
+  MRNAV_REQUIRE_SHARED(series, "dicom/dcmstack/2D_16Echo_qT2");
+  const auto dir = testing::scratch_dir();
+  for (const auto& e : fs::directory_iterator(series)) {
+    if (e.path().filename().string().rfind("TE_40_", 0) == 0) fs::create_symlink(e.path(), dir / e.path().filename());
+  }
+  const auto r = run_command(mrnav_cmd("localize " + q(dir) + " --json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j.empty());  // the air around the head at least
+  for (const auto& o : j) EXPECT_NE(o["class"], "capsule") << o.dump();
+}
+
+TEST(LocalizeCli, RealSeriesWithZeroedPixelsIsRefused) {
+  // Philips enhanced MR MPRAGE stripped to all-zero pixels (geometry intact): a constant volume.
+  MRNAV_REQUIRE_SHARED(file, "dicom/nibabel/philips_mprage.dcm.gz");
+  const auto r = run_command(mrnav_cmd("localize " + q(file)));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("constant image"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace mrnav
