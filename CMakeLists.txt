@@ -21,8 +21,10 @@ include(Dependencies)
 include(MrnavTarget)
 
 # Modules, in the one direction of dependency (ARCHITECTURE.md):
-# core <- mri <- tools. A module links only what stands left of it.
+# core <- classify <- mri <- sim <- tools, core <- register <- tools.
+# A module links only what stands left of it.
 add_subdirectory(core)
+add_subdirectory(classify)
 add_subdirectory(mri)
 add_subdirectory(sim)
 add_subdirectory(register)

@@ -1,6 +1,7 @@
 add_executable(mrnav main.cpp cmd_demo.cpp cmd_dicom.cpp cmd_scan.cpp series_report.cpp)
+target_sources(mrnav PRIVATE cmd_localize.cpp cmd_train.cpp training_report.cpp)
 target_include_directories(mrnav PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(mrnav PRIVATE mrnav::sim mrnav::mri mrnav::core CLI11::CLI11)
+target_link_libraries(mrnav PRIVATE mrnav::sim mrnav::mri mrnav::classify mrnav::core CLI11::CLI11)
 mrnav_warnings(mrnav)
 # mrnav register (register/ module)
 target_sources(mrnav PRIVATE cmd_register.cpp registration_report.cpp)

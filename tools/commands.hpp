@@ -10,5 +10,7 @@ void add_dicom_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_scan_command(CLI::App& app);
 void add_register_command(CLI::App& app);
+void add_localize_command(CLI::App& app);
+void add_train_command(CLI::App& app);
 
 }  // namespace mrnav::tools

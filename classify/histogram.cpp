@@ -1,0 +1,74 @@
+#include "classify/histogram.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace mrnav::classify {
+
+std::size_t IntensityHistogram::bin_of(double value) const {
+  const double t = (value - min_value) / bin_width();
+  if (!(t > 0.0)) return 0;
+  const auto b = static_cast<std::size_t>(t);
+  return std::min(b, counts.size() - 1);
+}
+
+std::pair<float, float> require_segmentable(std::span<const float> values, std::string_view where) {
+  const std::string w(where);
+  if (values.empty()) throw Error(ErrorCode::kInvalidInput, w + ": empty image (no voxels)");
+  // Branch-free pass (vectorises): |v| <= FLT_MAX is false for NaN and infinities.
+  float lo = values[0], hi = values[0];
+  int finite = 1;
+  for (const float v : values) {
+    lo = v < lo ? v : lo;
+    hi = v > hi ? v : hi;
+    finite &= static_cast<int>(std::abs(v) <= std::numeric_limits<float>::max());
+  }
+  if (!finite) {
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (!std::isfinite(values[i])) {
+        throw Error(ErrorCode::kInvalidInput, w + ": voxel " + std::to_string(i) + " is " +
+                                                  (std::isnan(values[i]) ? "NaN" : "infinite") + ": the image must hold finite values");
+      }
+    }
+  }
+  if (!(hi > lo)) {
+    throw Error(ErrorCode::kInvalidInput, w + ": constant image (every voxel is " + std::to_string(lo) + "): nothing to segment");
+  }
+  return {lo, hi};
+}
+
+IntensityHistogram make_histogram(std::span<const float> values, std::size_t bins, std::string_view where) {
+  if (bins < 2) throw Error(ErrorCode::kInvalidInput, std::string(where) + ": histogram needs at least 2 bins, got " + std::to_string(bins));
+  const auto [lo, hi] = require_segmentable(values, where);
+  return make_histogram_in_range(values, bins, lo, hi);
+}
+
+IntensityHistogram make_histogram_in_range(std::span<const float> values, std::size_t bins, float min_value, float max_value) {
+  IntensityHistogram h;
+  h.min_value = min_value;
+  h.max_value = max_value;
+  h.counts.assign(std::max<std::size_t>(bins, 2), 0.0);
+  const IntensityHistogram::Binner bin(h);
+  for (float v : values) h.counts[bin(v)] += 1.0;
+  h.total = static_cast<double>(values.size());
+  return h;
+}
+
+IntensityHistogram histogram_from_counts(std::vector<double> counts, double min_value, double max_value) {
+  if (counts.size() < 2 || !(max_value > min_value)) {
+    throw Error(ErrorCode::kInvalidInput, "histogram: need >= 2 bins and max > min");
+  }
+  IntensityHistogram h;
+  h.min_value = min_value;
+  h.max_value = max_value;
+  h.counts = std::move(counts);
+  for (double c : h.counts) h.total += c;
+  if (!(h.total > 0.0)) throw Error(ErrorCode::kInvalidInput, "histogram: all counts are zero");
+  return h;
+}
+
+}  // namespace mrnav::classify
