@@ -7,3 +7,6 @@ mrnav_test(sim_unit_test LABEL unit
 mrnav_test(sim_jemris_test LABEL golden
   SOURCES jemris_reference_test.cpp shared_sequences_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_fast_model_test LABEL physics
+  SOURCES fast_model_test.cpp
+  LINKS mrnav::sim mrnav::mri)

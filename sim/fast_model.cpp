@@ -1,0 +1,281 @@
+#include "sim/fast_model.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/constants.hpp"
+#include "core/error.hpp"
+#include "sim/rotation.hpp"
+
+namespace mrnav::sim {
+namespace {
+
+// Transverse magnetisation right after an excitation at phase 0: +z goes to +y (Mxy = +i,
+// docs/simulator.md). The builders' ADC phase follows the RF spoiling phase, and their spin echo
+// comes back at +i too (tested against the exact engine), so this is what the reconstruction sees.
+const std::complex<double> kEchoPhase(0.0, 1.0);
+
+FastSequence::HardPulse hard_pulse(const mri::RfPulse& rf) {
+  FastSequence::HardPulse h;
+  h.duration_s = rf.shape_duration_s;
+  h.b1_Hz = std::polar(rf.amplitude_Hz * (rf.magnitude.empty() ? 0.0 : rf.magnitude.front()),
+                       rf.phase_offset_rad + (rf.phase_rad.empty() ? 0.0 : rf.phase_rad.front()));
+  return h;
+}
+
+bool is_constant(const mri::RfPulse& rf) {
+  for (std::size_t i = 0; i < rf.magnitude.size(); ++i)
+    if (rf.magnitude[i] != rf.magnitude.front() || rf.phase_rad[i] != rf.phase_rad.front()) return false;
+  return !rf.magnitude.empty();
+}
+
+double flip_of(const mri::RfPulse& rf) {
+  std::complex<double> area = 0.0;
+  for (std::size_t i = 0; i < rf.magnitude.size(); ++i) area += std::polar(rf.magnitude[i], rf.phase_rad[i]);
+  return std::abs(2.0 * kPi * rf.amplitude_Hz * area * rf.raster_s);
+}
+
+Scene without_objects(const Scene& s) {
+  Scene e = s;
+  e.objects.clear();
+  return e;
+}
+
+Scene objects_only(const Scene& s) {
+  Scene e = s;
+  e.susceptibility_field = false;
+  return e;
+}
+
+}  // namespace
+
+double FastSequence::read_gradient_Hz_per_m() const {
+  return bandwidth_Hz_per_px * static_cast<double>(encoding.matrix[0]) / encoding.fov_m[0];
+}
+
+std::string fast_model_unsupported_reason(const std::string& name) {
+  if (name == "gre" || name == "se") return "";
+  if (name == "ssfse")
+    return "the fast model does not yet represent ssfse (its echo train gives every k-space line its own T2 "
+           "weighting and off-resonance evolution)";
+  if (name == "bssfp")
+    return "the fast model does not yet represent bssfp (its off-resonance profile and banding need the balanced "
+           "steady state per spin)";
+  if (name.size() > 4 && name.substr(name.size() - 4) == ".seq")
+    return "the fast model does not read Pulseq files (their contrast, k-space order and timing are arbitrary; it "
+           "models the builders' Cartesian gre and se)";
+  return "the fast model knows no sequence named '" + name + "'";
+}
+
+FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& built) {
+  if (const std::string why = fast_model_unsupported_reason(name); !why.empty())
+    throw Error(ErrorCode::kInvalidInput, "fast model: " + why + "; use the exact engine");
+  FastSequence f;
+  f.kind = name == "gre" ? FastSequence::Kind::kGradientEcho : FastSequence::Kind::kSpinEcho;
+  f.encoding = built.encoding;
+  f.te_s = built.te_s;
+  f.tr_s = built.tr_s;
+  f.bandwidth_Hz_per_px = built.bandwidth_Hz_per_px;
+  const mri::PlaneAxes ax = mri::plane_axes(built.encoding.plane);
+  for (const mri::Block& b : built.sequence.blocks) {
+    if (!b.rf || mri::rf_role(*b.rf) != 'e') continue;
+    f.flip_rad = flip_of(*b.rf);
+    double g = 0.0;  // the slice gradient on the excitation's flat top (the builders' trapezoids)
+    for (int a = 0; a < 3; ++a)
+      if (b.gradient(a)) g += ax.slice[a] * b.gradient(a)->amplitude_Hz_per_m;
+    f.slice_selective = !built.encoding.is_3d() && std::abs(g) > 0.0;
+    f.slice_gradient_Hz_per_m = g;
+    if (!f.slice_selective && is_constant(*b.rf)) f.hard_excitation = hard_pulse(*b.rf);
+    break;
+  }
+  for (const mri::Block& b : built.sequence.blocks)
+    if (b.rf && mri::rf_role(*b.rf) == 'r') {
+      if (f.hard_excitation && is_constant(*b.rf)) f.hard_refocusing = hard_pulse(*b.rf);
+      break;
+    }
+  if (!(f.flip_rad > 0.0)) throw Error(ErrorCode::kInvalidInput, "fast model: the sequence has no excitation pulse");
+  return f;
+}
+
+double steady_state_signal(const FastSequence& s, double t1_s, double t2_s) {
+  const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
+  const double c = std::cos(s.flip_rad), sn = std::sin(s.flip_rad);
+  if (s.kind == FastSequence::Kind::kGradientEcho) return sn * (1.0 - e1) / (1.0 - c * e1) * e2;
+  // Spin echo with an ideal 180 at TE/2 and ideal spoiling before each excitation: Mz before the
+  // excitation M = (1 - 2 exp(-(TR - TE/2)/T1) + exp(-TR/T1)) / (1 + cos a exp(-TR/T1)).
+  const double rest = std::exp(-(s.tr_s - s.te_s / 2.0) / t1_s);
+  return sn * (1.0 - 2.0 * rest + e1) / (1.0 + c * e1) * e2;
+}
+
+std::complex<double> echo_magnetisation(const FastSequence& s, double t1_s, double t2_s, double f_Hz) {
+  if (!s.hard_excitation) return kEchoPhase * steady_state_signal(s, t1_s, t2_s);
+  // The rotation of each pulse about its effective field (B1, f), sim/rotation.hpp; relaxation during the
+  // pulses neglected. Mz after the excitation is c_e Mz, the transverse part t_e Mz.
+  const Rotation re = bloch_rotation(s.hard_excitation->b1_Hz, f_Hz, s.hard_excitation->duration_s);
+  const double c_e = re[8];
+  const std::complex<double> t_e(re[2], re[5]);
+  const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
+  // The rotation includes the precession over the whole pulse, TE counts from its centre: the gradient
+  // echo's exp(-i 2 pi f TE) is undone for the pulse's second half; the spin echo keeps its first half.
+  const std::complex<double> half = std::polar(1.0, kPi * f_Hz * s.hard_excitation->duration_s);
+  if (s.kind == FastSequence::Kind::kGradientEcho) return t_e * half * (1.0 - e1) / (1.0 - c_e * e1) * e2;
+  if (!s.hard_refocusing) return kEchoPhase * steady_state_signal(s, t1_s, t2_s);
+  const Rotation rr = bloch_rotation(s.hard_refocusing->b1_Hz, f_Hz, s.hard_refocusing->duration_s);
+  const double c_r = rr[8];
+  // The refocusing rotation maps M+ to a M+ + b conj(M+): b is the echo.
+  const std::complex<double> b(0.5 * (rr[0] - rr[4]), 0.5 * (rr[3] + rr[1]));
+  const double eh = std::exp(-0.5 * s.te_s / t1_s), rest = std::exp(-(s.tr_s - 0.5 * s.te_s) / t1_s);
+  // Mz before the excitation in the steady state (spoiled before each excitation):
+  const double mz = (1.0 - rest + c_r * rest * (1.0 - eh)) / (1.0 - c_r * c_e * e1);
+  return b * std::conj(t_e * half) * mz * e2;
+}
+
+FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const SpinSampling& sampling,
+                         const FastOptions& opt)
+    : scene_(scene), seq_(seq), opt_(opt), objects_field_(objects_only(scene)), grid_(seq.encoding, opt.grid) {
+  const mri::Encoding& enc = seq.encoding;
+  const mri::PlaneAxes ax = mri::plane_axes(enc.plane);
+  axis_[0] = ax.read;
+  axis_[1] = ax.phase;
+  axis_[2] = ax.slice;
+  const Scene tissue = without_objects(scene);
+  const FieldModel background(tissue);
+  SampledSpins sampled = sample_spins(tissue, background, enc, sampling);
+  spins_per_voxel_ = sampled.spins_per_voxel;
+  const SpinSet& s = sampled.spins;
+  const std::size_t n = s.size();
+  // Spatial index: cells of 4 voxels along the encoded axes, the whole slab across a 2D slice.
+  const int dims = enc.is_3d() ? 3 : 2;
+  for (int a = 0; a < 3; ++a) {
+    const double extent = a < dims ? enc.fov_m[a] : sampling.slab_factor * enc.slice_thickness_m;
+    cells_[a] = a < dims ? std::max<long>(1, static_cast<long>(enc.matrix[a] / 4)) : 1;
+    cell_m_[a] = extent / static_cast<double>(cells_[a]);
+    lo_m_[a] = -extent / 2.0;
+  }
+  auto cell_of = [&](const double u[3]) {
+    long c[3];
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<long>(std::floor((u[a] - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
+    return static_cast<std::size_t>(c[0] + cells_[0] * (c[1] + cells_[1] * c[2]));
+  };
+  const std::size_t ncell = static_cast<std::size_t>(cells_[0] * cells_[1] * cells_[2]);
+  std::vector<std::size_t> cell(n), count(ncell + 1, 0);
+  std::vector<double> u3(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = Eigen::Vector3d(s.x_m[i], s.y_m[i], s.z_m[i]) - enc.center_m;
+    for (int a = 0; a < 3; ++a) u3[3 * i + a] = d.dot(axis_[a]);
+    cell[i] = cell_of(&u3[3 * i]);
+    ++count[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
+  cell_start_ = count;
+  for (auto& v : u_) v.resize(n);
+  f_base_Hz_.resize(n);
+  amplitude_.resize(n);
+  m0_.resize(n);
+  t1_s_.resize(n);
+  t2_s_.resize(n);
+  std::vector<std::size_t> next(count.begin(), count.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = next[cell[i]]++;
+    for (int a = 0; a < 3; ++a) u_[a][j] = static_cast<float>(u3[3 * i + a]);
+    f_base_Hz_[j] = static_cast<float>(s.off_resonance_Hz[i]);
+    amplitude_[j] = static_cast<float>(s.m0[i] * steady_state_signal(seq, 1.0 / s.r1_per_s[i], 1.0 / s.r2_per_s[i]));
+    m0_[j] = static_cast<float>(s.m0[i]);
+    t1_s_[j] = static_cast<float>(1.0 / s.r1_per_s[i]);
+    t2_s_[j] = static_cast<float>(1.0 / s.r2_per_s[i]);
+  }
+  for (std::size_t i = 0; i < n; ++i) deposit(i, f_base_Hz_[i], 1.0);
+  tissue_k_ = grid_.take_kspace();
+}
+
+void FastScanner::deposit(std::size_t i, double f_Hz, double sign) {
+  Eigen::Vector3d u(u_[0][i], u_[1][i], u_[2][i]);
+  if (seq_.slice_selective) {
+    const double z_eff = u[2] + f_Hz / seq_.slice_gradient_Hz_per_m;
+    if (std::abs(z_eff) > 0.5 * seq_.encoding.slice_thickness_m) return;  // ideal rectangular profile
+  }
+  u[0] += f_Hz / seq_.read_gradient_Hz_per_m();
+  const bool gre = seq_.kind == FastSequence::Kind::kGradientEcho;
+  std::complex<double> v =
+      seq_.hard_excitation ? double(m0_[i]) * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i]);
+  v *= sign / spins_per_voxel_;
+  if (gre) v *= std::polar(1.0, -2.0 * kPi * f_Hz * seq_.te_s);
+  grid_.deposit(u, v);
+}
+
+double FastScanner::region_radius_m(std::size_t index) const {
+  const MagneticObject& o = scene_.objects.at(index);
+  const double mu0_m = kMu0_T_m_per_A * std::abs(o.moment_A_m2(scene_.b0_T));
+  const double cut_T = opt_.region_cutoff_px * seq_.bandwidth_Hz_per_px / kGammaBarProton_Hz_per_T;
+  const Eigen::Vector3d half = 0.5 * (o.shape.max_corner_m() - o.shape.min_corner_m());
+  // The dipole's largest |dBz| at r is 2 mu0 m / (4 pi r^3); a factor 2 on the moment covers the near
+  // field of elongated cores (a capsule's end is nearer its charges than its centre is).
+  return half.norm() + std::cbrt(2.0 * 2.0 * mu0_m / (4.0 * kPi * cut_T));
+}
+
+void FastScanner::set_object_center(std::size_t index, const Eigen::Vector3d& c) {
+  MagneticObject& o = scene_.objects.at(index);
+  const Eigen::Vector3d d = c - o.magnetic_shape().center_m;
+  o.shape.center_m += d;
+  if (o.core) o.core->center_m += d;
+  objects_field_.set_object_center(index, o.magnetic_shape().center_m);
+}
+
+mri::Image FastScanner::image() {
+  const auto t0 = std::chrono::steady_clock::now();
+  stats_ = {};
+  const double cut_Hz = opt_.region_cutoff_px * seq_.bandwidth_Hz_per_px;
+  std::vector<char> seen;  // cells already visited (objects with overlapping regions)
+  seen.assign(cell_start_.size() - 1, 0);
+  for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
+    const Eigen::Vector3d c = scene_.objects[o].magnetic_shape().center_m - seq_.encoding.center_m;
+    const double r = region_radius_m(o);
+    long lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      const double uc = c.dot(axis_[a]);
+      lo[a] = std::clamp(static_cast<long>(std::floor((uc - r - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
+      hi[a] = std::clamp(static_cast<long>(std::floor((uc + r - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
+    }
+    for (long k = lo[2]; k <= hi[2]; ++k)
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long i = lo[0]; i <= hi[0]; ++i) {
+          const std::size_t cell = static_cast<std::size_t>(i + cells_[0] * (j + cells_[1] * k));
+          if (seen[cell]) continue;
+          seen[cell] = 1;
+          for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+            const Eigen::Vector3d p =
+                seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+            const bool inside = scene_.inside_object(p);
+            const double df = inside ? 0.0 : kGammaBarProton_Hz_per_T * objects_field_.object_dbz_T(p);
+            if (!inside && std::abs(df) <= cut_Hz) continue;
+            ++stats_.region_spins;
+            deposit(s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
+            if (inside) {
+              ++stats_.removed_spins;
+              continue;
+            }
+            deposit(s, f_base_Hz_[s] + df, 1.0);
+          }
+        }
+  }
+  std::vector<std::complex<double>> k = grid_.take_kspace();
+  for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
+  mri::Image img = grid_image(k);
+  stats_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return img;
+}
+
+mri::Image FastScanner::full_image() {
+  for (std::size_t s = 0; s < amplitude_.size(); ++s) {
+    const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+    if (scene_.inside_object(p)) continue;
+    deposit(s, f_base_Hz_[s] + kGammaBarProton_Hz_per_T * objects_field_.object_dbz_T(p), 1.0);
+  }
+  return grid_image(grid_.take_kspace());
+}
+
+mri::Image FastScanner::grid_image(const std::vector<std::complex<double>>& k) const { return grid_.image(k); }
+
+}  // namespace mrnav::sim

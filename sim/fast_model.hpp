@@ -1,0 +1,118 @@
+#pragma once
+// The fast susceptibility-artifact model (PHYSICS.md "Fast artifact model"):
+// for Cartesian spin-warp GRE and SE (2D and 3D GRE, 2D SE), every sub-voxel
+// spin carries the steady-state transverse magnetisation of its tissue at the
+// echo (spoiled GRE: Ernst; SE: the SE closed form; both times exp(-TE/T2)),
+// the phase exp(-i 2 pi f TE) for gradient echoes (none for spin echoes at the
+// echo), f = gamma_bar dBz plus the sampler's Lorentzian T2' spread, so T2*
+// and the intravoxel dephasing near an object come from the spins themselves.
+// It is deposited at its misregistered place u_read + f / (gamma_bar G_read)
+// and, for slice-selective 2D, kept when u_slice + f / (gamma_bar G_slice) lies
+// inside an ideal rectangular slice profile, with the band-limited response of
+// the N acquired samples per axis (sim/band_limited_grid.hpp). Not modelled:
+// relaxation and motion during the readout, the real slice profile, RF
+// off-resonance effects of the pulses, SSFSE/bSSFP/EPI/non-Cartesian sequences.
+//
+// FastScanner caches the image of the scene without its objects (computed
+// once) and per frame re-simulates only the spins where the objects' field
+// exceeds `region_cutoff_px` of a pixel bandwidth (subtract their tissue
+// contribution, add their contribution in the object's field, or remove them
+// where they lie inside an object).
+
+#include <Eigen/Core>
+#include <complex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mri/cartesian_recon.hpp"
+#include "mri/encoding.hpp"
+#include "mri/sequence_builders.hpp"
+#include "sim/band_limited_grid.hpp"
+#include "sim/field_model.hpp"
+#include "sim/scene.hpp"
+#include "sim/spin_sampler.hpp"
+
+namespace mrnav::sim {
+
+struct FastSequence {
+  enum class Kind { kGradientEcho, kSpinEcho };
+  Kind kind = Kind::kGradientEcho;
+  mri::Encoding encoding;
+  double te_s = 0.0, tr_s = 0.0, flip_rad = 0.0;
+  double bandwidth_Hz_per_px = 0.0;
+  bool slice_selective = false;         // 2D: the excitation plays under a slice gradient
+  double slice_gradient_Hz_per_m = 0.0;  // gamma_bar G_slice during the excitation, along +slice
+  // Non-selective (hard) pulses: a constant B1 over the pulse, so their off-resonance response is an
+  // exact rotation (spins far off resonance near an object are barely excited or refocused).
+  struct HardPulse {
+    std::complex<double> b1_Hz;  // amplitude and phase
+    double duration_s = 0.0;
+  };
+  std::optional<HardPulse> hard_excitation, hard_refocusing;
+  double read_gradient_Hz_per_m() const;  // gamma_bar G_read = BW_px N / FOV_read
+};
+
+// The fast model's view of a builder's sequence ("gre" or "se"); throws kInvalidInput naming the
+// reason when the model cannot represent it (e.g. "fast model: ssfse is not modelled (...)").
+FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& built);
+// The reason a sequence name cannot be imaged by the fast model; empty when it can.
+std::string fast_model_unsupported_reason(const std::string& name);
+
+// Steady-state transverse magnetisation at the echo (before the off-resonance phase), for M0 = 1.
+double steady_state_signal(const FastSequence& seq, double t1_s, double t2_s);
+// The same for a spin `f_Hz` off resonance, with the hard pulses' exact rotations (equal to
+// i * steady_state_signal on resonance, and for slice-selective sequences at any f), before the
+// phase exp(-i 2 pi f TE) a gradient echo adds.
+std::complex<double> echo_magnetisation(const FastSequence& seq, double t1_s, double t2_s, double f_Hz);
+
+struct FastOptions {
+  GridOptions grid;
+  double region_cutoff_px = 0.05;  // re-simulate spins where gamma_bar |dB_objects| > this many pixel bandwidths
+};
+
+class FastScanner {
+ public:
+  FastScanner(const Scene& scene, const FastSequence& sequence, const SpinSampling& sampling,
+              const FastOptions& options = {});
+
+  void set_object_center(std::size_t index, const Eigen::Vector3d& center_m);
+  // The image with the objects where they are now: cached tissue plus the re-simulated region.
+  mri::Image image();
+  // Every spin recomputed in the full field (no cache, no region cut-off): the reference for both.
+  mri::Image full_image();
+  mri::Image tissue_image() const { return grid_image(tissue_k_); }
+
+  struct FrameStats {
+    std::size_t region_spins = 0;   // spins re-simulated in the last image()
+    std::size_t removed_spins = 0;  // of them, inside an object
+    double wall_s = 0.0;
+  };
+  const FrameStats& last_frame() const { return stats_; }
+  std::size_t spin_count() const { return amplitude_.size(); }
+  double spins_per_voxel() const { return spins_per_voxel_; }
+  double region_radius_m(std::size_t object) const;
+
+ private:
+  void deposit(std::size_t spin, double f_Hz, double sign);
+  mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
+
+  Scene scene_;  // its objects move with set_object_center
+  FastSequence seq_;
+  FastOptions opt_;
+  FieldModel objects_field_;  // the objects alone (no body susceptibility)
+  BandLimitedGrid grid_;
+  Eigen::Vector3d axis_[3];
+  // Spins (structure of arrays): position relative to the encoding centre along read, phase, slice;
+  // off-resonance without the objects (background field + T2' spread); steady-state amplitude.
+  std::vector<float> u_[3], f_base_Hz_, amplitude_, m0_, t1_s_, t2_s_;
+  double spins_per_voxel_ = 1.0;
+  // Spatial index: spins sorted by cell of `cell_m_` along each axis.
+  std::array<long, 3> cells_{1, 1, 1};
+  std::array<double, 3> cell_m_{1, 1, 1}, lo_m_{0, 0, 0};
+  std::vector<std::size_t> cell_start_;
+  std::vector<std::complex<double>> tissue_k_;
+  FrameStats stats_;
+};
+
+}  // namespace mrnav::sim
