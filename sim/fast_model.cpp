@@ -208,11 +208,19 @@ void FastScanner::deposit(std::size_t i, double f_Hz, double sign) {
 double FastScanner::region_radius_m(std::size_t index) const {
   const MagneticObject& o = scene_.objects.at(index);
   const double mu0_m = kMu0_T_m_per_A * std::abs(o.moment_A_m2(scene_.b0_T));
-  const double cut_T = opt_.region_cutoff_px * seq_.bandwidth_Hz_per_px / kGammaBarProton_Hz_per_T;
+  const double cut_T = region_cutoff_Hz() / kGammaBarProton_Hz_per_T;
+  if (!(cut_T > 0.0)) return 1e9;  // every spin
   const Eigen::Vector3d half = 0.5 * (o.shape.max_corner_m() - o.shape.min_corner_m());
   // The dipole's largest |dBz| at r is 2 mu0 m / (4 pi r^3); a factor 2 on the moment covers the near
   // field of elongated cores (a capsule's end is nearer its charges than its centre is).
   return half.norm() + std::cbrt(2.0 * 2.0 * mu0_m / (4.0 * kPi * cut_T));
+}
+
+double FastScanner::region_cutoff_Hz() const {
+  // A fraction of a pixel's shift and, for gradient echoes, of a cycle of phase at TE.
+  double cut = seq_.bandwidth_Hz_per_px;
+  if (seq_.kind == FastSequence::Kind::kGradientEcho) cut = std::min(cut, 1.0 / seq_.te_s);
+  return opt_.region_cutoff_px * cut;
 }
 
 void FastScanner::set_object_center(std::size_t index, const Eigen::Vector3d& c) {
@@ -226,7 +234,7 @@ void FastScanner::set_object_center(std::size_t index, const Eigen::Vector3d& c)
 mri::Image FastScanner::image() {
   const auto t0 = std::chrono::steady_clock::now();
   stats_ = {};
-  const double cut_Hz = opt_.region_cutoff_px * seq_.bandwidth_Hz_per_px;
+  const double cut_Hz = region_cutoff_Hz();
   std::vector<char> seen;  // cells already visited (objects with overlapping regions)
   seen.assign(cell_start_.size() - 1, 0);
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
@@ -235,8 +243,11 @@ mri::Image FastScanner::image() {
     long lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       const double uc = c.dot(axis_[a]);
-      lo[a] = std::clamp(static_cast<long>(std::floor((uc - r - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
-      hi[a] = std::clamp(static_cast<long>(std::floor((uc + r - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
+      const double big = 1e6;  // cells; keeps the casts defined for an unbounded radius
+      lo[a] = std::clamp(static_cast<long>(std::clamp(std::floor((uc - r - lo_m_[a]) / cell_m_[a]), -big, big)), 0L,
+                         cells_[a] - 1);
+      hi[a] = std::clamp(static_cast<long>(std::clamp(std::floor((uc + r - lo_m_[a]) / cell_m_[a]), -big, big)), 0L,
+                         cells_[a] - 1);
     }
     for (long k = lo[2]; k <= hi[2]; ++k)
       for (long j = lo[1]; j <= hi[1]; ++j)

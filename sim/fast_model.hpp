@@ -15,7 +15,7 @@
 //
 // FastScanner caches the image of the scene without its objects (computed
 // once) and per frame re-simulates only the spins where the objects' field
-// exceeds `region_cutoff_px` of a pixel bandwidth (subtract their tissue
+// exceeds `region_cutoff_px` of a pixel bandwidth and of 1/TE (subtract their tissue
 // contribution, add their contribution in the object's field, or remove them
 // where they lie inside an object).
 
@@ -68,7 +68,9 @@ std::complex<double> echo_magnetisation(const FastSequence& seq, double t1_s, do
 
 struct FastOptions {
   GridOptions grid;
-  double region_cutoff_px = 0.05;  // re-simulate spins where gamma_bar |dB_objects| > this many pixel bandwidths
+  // Re-simulate the spins where gamma_bar |dB_objects| exceeds this fraction of the pixel bandwidth
+  // (readout shift) and, for GRE, of 1/TE (a cycle of phase at the echo); 0: every spin.
+  double region_cutoff_px = 0.05;
 };
 
 class FastScanner {
@@ -92,6 +94,7 @@ class FastScanner {
   std::size_t spin_count() const { return amplitude_.size(); }
   double spins_per_voxel() const { return spins_per_voxel_; }
   double region_radius_m(std::size_t object) const;
+  double region_cutoff_Hz() const;
 
  private:
   void deposit(std::size_t spin, double f_Hz, double sign);
