@@ -139,8 +139,15 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
   axis_[0] = ax.read;
   axis_[1] = ax.phase;
   axis_[2] = ax.slice;
+  auto last = std::chrono::steady_clock::now();
+  auto lap = [&](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    setup_wall_s_.emplace_back(stage, std::chrono::duration<double>(now - last).count());
+    last = now;
+  };
   const Scene tissue = without_objects(scene);
   const FieldModel background(tissue);
+  lap("field");
   SampledSpins sampled = sample_spins(tissue, background, enc, sampling);
   spins_per_voxel_ = sampled.spins_per_voxel;
   const SpinSet& s = sampled.spins;
@@ -186,8 +193,11 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
     t1_s_[j] = static_cast<float>(1.0 / s.r1_per_s[i]);
     t2_s_[j] = static_cast<float>(1.0 / s.r2_per_s[i]);
   }
+  lap("spins");
   for (std::size_t i = 0; i < n; ++i) deposit(i, f_base_Hz_[i], 1.0);
+  lap("simulate");
   tissue_k_ = grid_.take_kspace();
+  lap("reconstruct");
 }
 
 void FastScanner::deposit(std::size_t i, double f_Hz, double sign) {

@@ -23,6 +23,7 @@
 #include <complex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mri/cartesian_recon.hpp"
@@ -91,6 +92,9 @@ class FastScanner {
     double wall_s = 0.0;
   };
   const FrameStats& last_frame() const { return stats_; }
+  // Wall time of the construction: field, spins (sampling and sorting), simulate (tissue deposits),
+  // reconstruct (its FFT).
+  const std::vector<std::pair<std::string, double>>& setup_wall_s() const { return setup_wall_s_; }
   std::size_t spin_count() const { return amplitude_.size(); }
   double spins_per_voxel() const { return spins_per_voxel_; }
   double region_radius_m(std::size_t object) const;
@@ -116,6 +120,7 @@ class FastScanner {
   std::vector<std::size_t> cell_start_;
   std::vector<std::complex<double>> tissue_k_;
   FrameStats stats_;
+  std::vector<std::pair<std::string, double>> setup_wall_s_;
 };
 
 }  // namespace mrnav::sim

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <iostream>
 #include <fstream>
 #include <sstream>
@@ -21,6 +22,7 @@
 #include "mri/pulseq_writer.hpp"
 #include "mri/sequence_builders.hpp"
 #include "sim/bloch_engine.hpp"
+#include "sim/fast_model.hpp"
 #include "sim/scan.hpp"
 #include "sim/spin_set.hpp"
 #include "tools/commands.hpp"
@@ -46,6 +48,7 @@ struct ScanOptions {
   bool print_default_config = false;
   std::string spoiling = "auto";
   std::string phase_order = "centric";  // ideal | none | auto (ideal for gre, se, ssfse)
+  std::string engine = "auto";          // auto | exact | fast
 };
 
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag, std::size_t min_count,
@@ -207,6 +210,53 @@ nlohmann::json scan_report(const ScanOptions& o, const sim::Scene& scene, const 
   return j;
 }
 
+// --engine: auto takes the fast model where it applies (the builders' gre and se, ideally spoiled, no raw
+// signal asked for), the exact engine otherwise; fast where it does not apply is an error naming why.
+bool use_fast_engine(const ScanOptions& o, const sim::CompileOptions& co) {
+  if (o.engine != "auto" && o.engine != "exact" && o.engine != "fast")
+    throw Error(ErrorCode::kInvalidInput, "--engine " + o.engine + ": expected auto, exact or fast");
+  if (o.engine == "exact") return false;
+  std::string why = sim::fast_model_unsupported_reason(o.sequence);
+  if (why.empty() && !co.ideal_spoiling)
+    why = "the fast model is the ideally spoiled steady state (--spoiling " + o.spoiling + " asks for real spoiling)";
+  if (why.empty() && !o.raw_out.empty()) why = "the fast model makes no raw signal (--raw-out)";
+  if (o.engine == "fast" && !why.empty())
+    throw Error(ErrorCode::kInvalidInput, "--engine fast: " + why + "; use --engine exact");
+  return why.empty();
+}
+
+double total_wall_s(const sim::ScanResult& r) {
+  double t = 0.0;
+  for (const auto& [stage, s] : r.stage_wall_s) t += s;
+  return t;
+}
+
+sim::ScanResult run_fast_scan(const ScanOptions& o, const sim::Scene& scene, const PreparedSequence& p,
+                              sim::SpinSampling sampling) {
+  const auto t0 = std::chrono::steady_clock::now();
+  mri::BuiltSequence built;
+  built.sequence = p.sequence;
+  built.encoding = p.encoding;
+  built.te_s = p.te_s;
+  built.tr_s = p.tr_s;
+  built.bandwidth_Hz_per_px = p.bandwidth;
+  const sim::FastSequence fs = sim::fast_sequence(o.sequence, built);
+  sim::ScanResult r;
+  r.stage_wall_s.emplace_back("compile", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  // No crushers or spoilers to resolve: the spins through the slice as asked, on the lattice unless jittered.
+  sampling.per_slice = o.spins_per_slice;
+  sampling.jitter = o.jitter >= 0.0 ? o.jitter : 0.0;
+  sim::FastScanner scanner(scene, fs, sampling);
+  for (const auto& st : scanner.setup_wall_s()) r.stage_wall_s.push_back(st);
+  r.image = scanner.image();
+  r.stage_wall_s.emplace_back("objects", scanner.last_frame().wall_s);
+  r.spins = scanner.spin_count();
+  r.ideal_spoiling = true;
+  r.jitter = sampling.jitter;
+  r.spins_per_voxel = scanner.spins_per_voxel();
+  return r;
+}
+
 int run_scan_command(const ScanOptions& o) {
   if (o.print_default_config) {
     std::cout << sim::scene_to_json(sim::read_scene(sim::example_scene("steel-in-tissue"), "default")).dump(2) << "\n";
@@ -232,7 +282,8 @@ int run_scan_command(const ScanOptions& o) {
   sampling.seed = o.seed;
   sim::EngineOptions eo;
   eo.threads = o.threads;
-  const sim::ScanResult r = sim::run_scan(scene, p.sequence, p.encoding, sampling, eo, co);
+  const bool fast = use_fast_engine(o, co);
+  const sim::ScanResult r = fast ? run_fast_scan(o, scene, p, sampling) : sim::run_scan(scene, p.sequence, p.encoding, sampling, eo, co);
 
   const Volume<float> magnitude = r.image.magnitude();
   StagedPath staged(o.out, StagedPath::Kind::kDirectory);
@@ -249,6 +300,17 @@ int run_scan_command(const ScanOptions& o) {
   write_central_png(magnitude, staged.staging() / "central_slice.png");
   if (!o.write_seq.empty()) mri::write_pulseq(p.sequence, staged.staging() / o.write_seq.filename());
   nlohmann::json report = scan_report(o, scene, p, sampling, r);
+  if (fast) {
+    sim::FastOptions fo;
+    report["engine"] = {{"name", "fast"},
+                        {"model", "steady-state sub-voxel spins, misregistration, band-limited gridding (docs/simulator.md)"},
+                        {"region_cutoff_px", fo.region_cutoff_px},
+                        {"grid_oversampling", fo.grid.oversampling},
+                        {"kernel_width", fo.grid.kernel_width}};
+    report["spins"]["per_slice"] = o.spins_per_slice;
+  } else {
+    report["engine"]["name"] = "exact";
+  }
   if (!o.raw_out.empty()) {
     mri::write_raw_csv(r.raw, staged.staging() / o.raw_out.filename());
     report["outputs"]["raw"] = o.raw_out.filename().string();
@@ -262,7 +324,7 @@ int run_scan_command(const ScanOptions& o) {
   const auto& mtx = p.encoding.matrix;
   std::cout << "scanned " << p.name << " " << mtx[0] << "x" << mtx[1] << (mtx[2] > 1 ? "x" + std::to_string(mtx[2]) : "")
             << " with " << r.spins << " spins in "
-            << r.engine.wall_s << " s (engine); wrote " << o.out.string() << "/{dicom/,scan.json,central_slice.png}\n";
+ << (fast ? total_wall_s(r) : r.engine.wall_s) << " s (" << (fast ? "fast model" : "exact engine") << "); wrote " << o.out.string() << "/{dicom/,scan.json,central_slice.png}\n";
   return 0;
 }
 
@@ -270,7 +332,7 @@ int run_scan_command(const ScanOptions& o) {
 
 void add_scan_command(CLI::App& app) {
   auto o = std::make_shared<ScanOptions>();
-  CLI::App* cmd = app.add_subcommand("scan", "simulate one MRI acquisition of a scene (exact Bloch engine)");
+  CLI::App* cmd = app.add_subcommand("scan", "simulate one MRI acquisition of a scene (fast artifact model or exact Bloch engine)");
   cmd->add_option("scene", o->scene_file, "scene JSON (see --print-default-config)");
   cmd->add_option("--example", o->example, "a shipped scene: agarose-spheres, ferrofluid, steel-in-tissue");
   cmd->add_option("--spins", o->spins_csv, "simulate this spin set (x_m,y_m,z_m,m0,t1_s,t2_s,t2star_s,db_T) instead");
@@ -300,6 +362,9 @@ void add_scan_command(CLI::App& app) {
                  "auto (ideal for gre/se/ssfse, none for bssfp and .seq files) | ideal | none")
       ->default_val("auto");
   cmd->add_option("--seed", o->seed, "seed of the spin jitter")->default_val(1);
+  cmd->add_option("--engine", o->engine,
+                 "auto (the fast artifact model for gre and se, the exact Bloch engine otherwise) | exact | fast")
+      ->default_val("auto");
   cmd->add_option("--threads", o->threads, "engine threads (0 = all cores)")->default_val(0);
   cmd->add_option("--out", o->out, "output folder: dicom/, scan.json, central_slice.png");
   cmd->add_option("--raw-out", o->raw_out, "also write the raw signal CSV (with --spins: the only output)");

@@ -92,3 +92,55 @@ TEST(Scan, BadInputExitsTwoNamingItAndWritesNothing) {
 
 }  // namespace
 }  // namespace mrnav
+
+namespace mrnav {
+namespace {
+namespace fs = std::filesystem;
+using testing::run_command;
+
+std::string engine_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+
+nlohmann::json read_report(const fs::path& dir) {
+  std::ifstream in(dir / "scan.json");
+  return nlohmann::json::parse(in);
+}
+
+TEST(ScanEngine, GreDefaultsToTheFastModelAndRecordsIt) {
+  const fs::path dir = testing::scratch_dir();
+  const std::string common = "scan --example steel-in-tissue --sequence gre --te-ms 8 --tr-ms 40 --matrix 32x32 --fov-mm 128 ";
+  const auto fast = run_command(engine_cmd(common + "--out '" + (dir / "fast").string() + "'"));
+  ASSERT_EQ(fast.exit_code, 0) << fast.err;
+  EXPECT_NE(fast.out.find("fast model"), std::string::npos) << fast.out;
+  const nlohmann::json jf = read_report(dir / "fast");
+  EXPECT_EQ(jf["engine"]["name"], "fast");
+  EXPECT_NEAR(jf["engine"]["region_cutoff_px"].get<double>(), 0.05, 1e-12);
+  for (const char* stage : {"compile", "field", "spins", "simulate", "reconstruct", "objects"})
+    EXPECT_TRUE(jf["wall_s"].contains(stage)) << stage;
+  const auto exact = run_command(engine_cmd(common + "--engine exact --out '" + (dir / "exact").string() + "'"));
+  ASSERT_EQ(exact.exit_code, 0) << exact.err;
+  EXPECT_EQ(read_report(dir / "exact")["engine"]["name"], "exact");
+  // Both DICOM series have the same geometry (voxel for voxel comparable).
+  const mri::DicomScan a = mri::scan_dicom(dir / "fast" / "dicom"), b = mri::scan_dicom(dir / "exact" / "dicom");
+  ASSERT_EQ(a.series.size(), 1u);
+  ASSERT_EQ(b.series.size(), 1u);
+  EXPECT_EQ(a.series[0].frames.size(), b.series[0].frames.size());
+}
+
+TEST(ScanEngine, FastWhereItDoesNotApplyIsExitTwoNamingTheReason) {
+  const fs::path dir = testing::scratch_dir();
+  for (const std::string& args :
+       {std::string("--sequence ssfse"), std::string("--sequence bssfp"), std::string("--sequence gre --spoiling none")}) {
+    const fs::path out = dir / "x";
+    const auto r = run_command(engine_cmd("scan --example steel-in-tissue --matrix 32x32 --engine fast " + args +
+                                          " --out '" + out.string() + "'"));
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_NE(r.err.find("--engine fast"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--engine exact"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << "nothing written";
+  }
+  const auto bad = run_command(engine_cmd("scan --example steel-in-tissue --engine quick --out '" + (dir / "y").string() + "'"));
+  EXPECT_EQ(bad.exit_code, 2);
+}
+
+}  // namespace
+}  // namespace mrnav
