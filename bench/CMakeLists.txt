@@ -13,3 +13,8 @@ target_include_directories(bloch_engine_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(bloch_engine_bench PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(bloch_engine_bench PRIVATE mrnav::sim)
 mrnav_warnings(bloch_engine_bench)
+
+add_executable(fast_model_bench fast_model_bench.cpp)
+target_include_directories(fast_model_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fast_model_bench PRIVATE mrnav::sim)
+mrnav_warnings(fast_model_bench)

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <limits>
+#include <thread>
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
@@ -48,7 +51,94 @@ Scene objects_only(const Scene& s) {
   return e;
 }
 
+void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& work) {
+  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+  if (threads == 1 || n < 4096) return work(0, n);
+  std::vector<std::thread> pool;
+  const std::size_t chunk = (n + threads - 1) / threads;
+  for (unsigned t = 1; t < threads; ++t)
+    pool.emplace_back(work, std::min(n, t * chunk), std::min(n, (t + 1) * chunk));
+  work(0, std::min(n, chunk));
+  for (auto& th : pool) th.join();
+}
+
+double dipole_dbz_T(double mu0_moment, const Eigen::Vector3d& d) {
+  const double r2 = d.squaredNorm();
+  if (r2 < 1e-18) return 0.0;
+  return mu0_moment / (4.0 * kPi * r2 * std::sqrt(r2)) * (3.0 * d.z() * d.z() / r2 - 1.0);
+}
+
 }  // namespace
+
+// An object's field in its own frame (it moves rigidly): the dipole of its moment, exact and cheap,
+// plus the rest (the near field of its shape), tabulated once on two nested grids and interpolated
+// trilinearly. That rest is smooth and small away from the object, so the interpolation costs little
+// accuracy where the spins keep their signal; beyond 10 half-extents FieldModel itself uses the dipole.
+class ObjectFieldTable {
+ public:
+  ObjectFieldTable(const Scene& scene, std::size_t index) {
+    Scene one = scene;
+    one.susceptibility_field = false;
+    one.objects = {scene.objects[index]};
+    const FieldModel field(one);
+    const Shape& shape = one.objects[0].magnetic_shape();
+    center_ = shape.center_m;
+    mu0_moment_ = kMu0_T_m_per_A * one.objects[0].moment_A_m2(scene.b0_T);
+    const double half = 0.5 * (shape.max_corner_m() - shape.min_corner_m()).maxCoeff();
+    // Inner grid: 2.4 half-extents at half-extent / 12; outer: 10 half-extents at half-extent / 2.5.
+    levels_[0] = {2.4 * half, half / 12.0, 0, {}};
+    levels_[1] = {10.0 * half, half / 2.5, 0, {}};
+    for (Level& l : levels_) {
+      l.n = static_cast<long>(std::ceil(2.0 * l.half_m / l.step_m)) + 1;
+      l.values.resize(static_cast<std::size_t>(l.n * l.n * l.n));
+      parallel_for(static_cast<std::size_t>(l.n), [&](std::size_t k0, std::size_t k1) {
+        for (std::size_t k = k0; k < k1; ++k)
+          for (long j = 0; j < l.n; ++j)
+            for (long i = 0; i < l.n; ++i) {
+              const Eigen::Vector3d d(-l.half_m + i * l.step_m, -l.half_m + j * l.step_m,
+                                      -l.half_m + static_cast<double>(k) * l.step_m);
+              l.values[static_cast<std::size_t>(i + l.n * (j + l.n * static_cast<long>(k)))] =
+                  static_cast<float>(field.object_dbz_T(center_ + d) - dipole_dbz_T(mu0_moment_, d));
+            }
+      });
+    }
+  }
+
+  void set_center(const Eigen::Vector3d& c) { center_ = c; }
+
+  double dbz_T(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d d = p - center_;
+    double v = dipole_dbz_T(mu0_moment_, d);
+    for (const Level& l : levels_) {
+      if (d.cwiseAbs().maxCoeff() >= l.half_m - l.step_m) continue;
+      double f[3];
+      long i0[3];
+      for (int a = 0; a < 3; ++a) {
+        const double t = (d[a] + l.half_m) / l.step_m;
+        i0[a] = static_cast<long>(std::floor(t));
+        f[a] = t - static_cast<double>(i0[a]);
+      }
+      double sum = 0.0;
+      for (int c = 0; c < 8; ++c) {
+        const long i = i0[0] + (c & 1), j = i0[1] + ((c >> 1) & 1), k = i0[2] + ((c >> 2) & 1);
+        const double w = ((c & 1) ? f[0] : 1 - f[0]) * ((c & 2) ? f[1] : 1 - f[1]) * ((c & 4) ? f[2] : 1 - f[2]);
+        sum += w * l.values[static_cast<std::size_t>(i + l.n * (j + l.n * k))];
+      }
+      return v + sum;
+    }
+    return v;
+  }
+
+ private:
+  struct Level {
+    double half_m = 0.0, step_m = 0.0;
+    long n = 0;
+    std::vector<float> values;
+  };
+  Eigen::Vector3d center_;
+  double mu0_moment_ = 0.0;
+  Level levels_[2];
+};
 
 double FastSequence::read_gradient_Hz_per_m() const {
   return bandwidth_Hz_per_px * static_cast<double>(encoding.matrix[0]) / encoding.fov_m[0];
@@ -140,6 +230,13 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
   axis_[1] = ax.phase;
   axis_[2] = ax.slice;
   auto last = std::chrono::steady_clock::now();
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const bool tabulate = opt.field_table && scene.objects[o].magnetic_shape().kind != Shape::Kind::kSphere;
+    tables_.push_back(tabulate ? std::make_shared<ObjectFieldTable>(scene, o) : nullptr);
+    Scene one = objects_only(scene);
+    one.objects = {scene.objects[o]};
+    single_fields_.push_back(tabulate ? nullptr : std::make_shared<FieldModel>(one));
+  }
   auto lap = [&](const char* stage) {
     const auto now = std::chrono::steady_clock::now();
     setup_wall_s_.emplace_back(stage, std::chrono::duration<double>(now - last).count());
@@ -239,6 +336,14 @@ void FastScanner::set_object_center(std::size_t index, const Eigen::Vector3d& c)
   o.shape.center_m += d;
   if (o.core) o.core->center_m += d;
   objects_field_.set_object_center(index, o.magnetic_shape().center_m);
+  if (tables_[index]) tables_[index]->set_center(o.magnetic_shape().center_m);
+  if (single_fields_[index]) single_fields_[index]->set_object_center(0, o.magnetic_shape().center_m);
+}
+
+double FastScanner::object_dbz_T(const Eigen::Vector3d& p) const {
+  double sum = 0.0;
+  for (std::size_t o = 0; o < tables_.size(); ++o) sum += tables_[o] ? tables_[o]->dbz_T(p) : single_fields_[o]->object_dbz_T(p);
+  return sum;
 }
 
 mri::Image FastScanner::image() {
@@ -247,6 +352,7 @@ mri::Image FastScanner::image() {
   const double cut_Hz = region_cutoff_Hz();
   std::vector<char> seen;  // cells already visited (objects with overlapping regions)
   seen.assign(cell_start_.size() - 1, 0);
+  std::vector<std::size_t> candidates;
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
     const Eigen::Vector3d c = scene_.objects[o].magnetic_shape().center_m - seq_.encoding.center_m;
     const double r = region_radius_m(o);
@@ -265,21 +371,30 @@ mri::Image FastScanner::image() {
           const std::size_t cell = static_cast<std::size_t>(i + cells_[0] * (j + cells_[1] * k));
           if (seen[cell]) continue;
           seen[cell] = 1;
-          for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
-            const Eigen::Vector3d p =
-                seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
-            const bool inside = scene_.inside_object(p);
-            const double df = inside ? 0.0 : kGammaBarProton_Hz_per_T * objects_field_.object_dbz_T(p);
-            if (!inside && std::abs(df) <= cut_Hz) continue;
-            ++stats_.region_spins;
-            deposit(s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
-            if (inside) {
-              ++stats_.removed_spins;
-              continue;
-            }
-            deposit(s, f_base_Hz_[s] + df, 1.0);
-          }
+          for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) candidates.push_back(s);
         }
+  }
+  // The objects' field at the candidates in parallel (the costly part), then the deposits in order.
+  std::vector<float> df(candidates.size());
+  parallel_for(candidates.size(), [&](std::size_t a, std::size_t b) {
+    for (std::size_t c = a; c < b; ++c) {
+      const std::size_t s = candidates[c];
+      const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+      df[c] = scene_.inside_object(p) ? std::numeric_limits<float>::quiet_NaN()
+                                      : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
+    }
+  });
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const std::size_t s = candidates[c];
+    const bool inside = std::isnan(df[c]);
+    if (!inside && std::abs(df[c]) <= cut_Hz) continue;
+    ++stats_.region_spins;
+    deposit(s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
+    if (inside) {
+      ++stats_.removed_spins;
+      continue;
+    }
+    deposit(s, f_base_Hz_[s] + df[c], 1.0);
   }
   std::vector<std::complex<double>> k = grid_.take_kspace();
   for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
@@ -292,7 +407,7 @@ mri::Image FastScanner::full_image() {
   for (std::size_t s = 0; s < amplitude_.size(); ++s) {
     const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
     if (scene_.inside_object(p)) continue;
-    deposit(s, f_base_Hz_[s] + kGammaBarProton_Hz_per_T * objects_field_.object_dbz_T(p), 1.0);
+    deposit(s, f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p), 1.0);
   }
   return grid_image(grid_.take_kspace());
 }

@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -72,7 +73,13 @@ struct FastOptions {
   // Re-simulate the spins where gamma_bar |dB_objects| exceeds this fraction of the pixel bandwidth
   // (readout shift) and, for GRE, of 1/TE (a cycle of phase at the echo); 0: every spin.
   double region_cutoff_px = 0.05;
+  // Objects other than spheres (dipole sums, closed forms with special functions): their field in
+  // their own frame tabulated once (dipole exact plus the trilinearly interpolated near-field rest).
+  // Off by default: 4x faster frames for a capsule, but NRMSE against the exact engine 2 % -> 5-8 %.
+  bool field_table = false;
 };
+
+class ObjectFieldTable;
 
 class FastScanner {
  public:
@@ -102,12 +109,15 @@ class FastScanner {
 
  private:
   void deposit(std::size_t spin, double f_Hz, double sign);
+  double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
 
   Scene scene_;  // its objects move with set_object_center
   FastSequence seq_;
   FastOptions opt_;
   FieldModel objects_field_;  // the objects alone (no body susceptibility)
+  std::vector<std::shared_ptr<ObjectFieldTable>> tables_;  // per object, or null
+  std::vector<std::shared_ptr<FieldModel>> single_fields_;  // per object not tabulated
   BandLimitedGrid grid_;
   Eigen::Vector3d axis_[3];
   // Spins (structure of arrays): position relative to the encoding centre along read, phase, slice;
