@@ -80,14 +80,17 @@ class ObjectFieldTable {
     Scene one = scene;
     one.susceptibility_field = false;
     one.objects = {scene.objects[index]};
-    const FieldModel field(one);
+    field_ = std::make_shared<FieldModel>(one);
+    const FieldModel& field = *field_;
     const Shape& shape = one.objects[0].magnetic_shape();
     center_ = shape.center_m;
     mu0_moment_ = kMu0_T_m_per_A * one.objects[0].moment_A_m2(scene.b0_T);
     const double half = 0.5 * (shape.max_corner_m() - shape.min_corner_m()).maxCoeff();
-    // Inner grid: 2.4 half-extents at half-extent / 12; outer: 10 half-extents at half-extent / 2.5.
-    levels_[0] = {2.4 * half, half / 12.0, 0, {}};
-    levels_[1] = {10.0 * half, half / 2.5, 0, {}};
+    // Within 2.4 half-extents the field is evaluated directly (its hundreds of kHz need relative accuracy
+    // far below what interpolation gives, and few spins lie there); beyond, up to 10 half-extents, the rest
+    // is tabulated at half-extent / 2.5.
+    inner_half_m_ = 2.4 * half;
+    levels_[0] = {10.0 * half, half / 2.5, 0, {}};
     for (Level& l : levels_) {
       l.n = static_cast<long>(std::ceil(2.0 * l.half_m / l.step_m)) + 1;
       l.values.resize(static_cast<std::size_t>(l.n * l.n * l.n));
@@ -104,10 +107,14 @@ class ObjectFieldTable {
     }
   }
 
-  void set_center(const Eigen::Vector3d& c) { center_ = c; }
+  void set_center(const Eigen::Vector3d& c) {
+    center_ = c;
+    field_->set_object_center(0, c);
+  }
 
   double dbz_T(const Eigen::Vector3d& p) const {
     const Eigen::Vector3d d = p - center_;
+    if (d.cwiseAbs().maxCoeff() < inner_half_m_) return field_->object_dbz_T(p);
     double v = dipole_dbz_T(mu0_moment_, d);
     for (const Level& l : levels_) {
       if (d.cwiseAbs().maxCoeff() >= l.half_m - l.step_m) continue;
@@ -135,9 +142,10 @@ class ObjectFieldTable {
     long n = 0;
     std::vector<float> values;
   };
+  std::shared_ptr<FieldModel> field_;
   Eigen::Vector3d center_;
-  double mu0_moment_ = 0.0;
-  Level levels_[2];
+  double mu0_moment_ = 0.0, inner_half_m_ = 0.0;
+  Level levels_[1];
 };
 
 double FastSequence::read_gradient_Hz_per_m() const {

@@ -75,7 +75,7 @@ struct FastOptions {
   double region_cutoff_px = 0.05;
   // Objects other than spheres (dipole sums, closed forms with special functions): their field in
   // their own frame tabulated once (dipole exact plus the trilinearly interpolated near-field rest).
-  // Off by default: 4x faster frames for a capsule, but NRMSE against the exact engine 2 % -> 5-8 %.
+  // Off by default: 3.7x faster frames for a capsule, but NRMSE against the exact engine 2 % -> 4.5-7 %.
   bool field_table = false;
 };
 
