@@ -17,6 +17,7 @@
 #include "mri/sequence_builders.hpp"
 #include "sim/band_limited_grid.hpp"
 #include "sim/fast_model.hpp"
+#include "sim/image_noise.hpp"
 #include "sim/scan.hpp"
 
 namespace mrnav::sim {
@@ -223,6 +224,33 @@ TEST(FastScanner, TissueCacheAndObjectRegionMatchTheFullRecomputation) {
       EXPECT_GT(magnitude_nrmse(scanner.tissue_image(), full), 10 * err);  // the object does matter
     }
   }
+}
+
+TEST(ImageNoise, MagnitudeIsRicianAtTheGivenSnr) {
+  // A 64 x 64 image, half without signal (Rayleigh: mean sigma sqrt(pi/2), sd sigma sqrt(2 - pi/2)), half
+  // at level L with SNR 20 (Rician, nearly Gaussian: mean ~ L + sigma^2 / 2L, sd ~ sigma).
+  mri::Encoding enc;
+  enc.matrix = {64, 64, 1};
+  BandLimitedGrid grid(enc);
+  mri::Image img = grid.image(grid.take_kspace());
+  const double level = 0.05, sigma = noise_sigma(level, 20.0);
+  for (std::size_t j = 32; j < 64; ++j)
+    for (std::size_t i = 0; i < 64; ++i) img.complex(i, j, 0) = std::complex<float>(0.0f, float(level));
+  add_complex_noise(img, sigma, 7);
+  double s[2] = {0, 0}, q[2] = {0, 0};
+  for (std::size_t j = 0; j < 64; ++j)
+    for (std::size_t i = 0; i < 64; ++i) {
+      const double m = std::abs(img.complex(i, j, 0));
+      s[j >= 32] += m;
+      q[j >= 32] += m * m;
+    }
+  const double n = 2048, mean0 = s[0] / n, sd0 = std::sqrt(q[0] / n - mean0 * mean0);
+  const double mean1 = s[1] / n, sd1 = std::sqrt(q[1] / n - mean1 * mean1);
+  // 2048 samples: standard errors ~1.2 % (mean, Rayleigh) and ~1.6 % (sd); bounds 5 %.
+  EXPECT_NEAR(mean0, sigma * std::sqrt(kPi / 2.0), 0.05 * sigma * std::sqrt(kPi / 2.0));
+  EXPECT_NEAR(sd0, sigma * std::sqrt(2.0 - kPi / 2.0), 0.05 * sigma * std::sqrt(2.0 - kPi / 2.0));
+  EXPECT_NEAR(mean1, level + sigma * sigma / (2 * level), 0.1 * sigma);
+  EXPECT_NEAR(sd1, sigma, 0.05 * sigma);
 }
 
 TEST(FastModel, UnsupportedSequencesAreNamedWithTheReason) {
