@@ -420,6 +420,38 @@ mri::Image FastScanner::full_image() {
   return grid_image(grid_.take_kspace());
 }
 
+std::vector<std::complex<double>> FastScanner::projection(int axis) {
+  const mri::Encoding& enc = seq_.encoding;
+  const int dims = enc.is_3d() ? 3 : 2;
+  if (axis < 0 || axis >= dims)
+    throw Error(ErrorCode::kInvalidInput, "projection: axis " + std::to_string(axis) + " is not encoded");
+  // A 1D readout along `axis`: a grid of N x 2 (a second, unused axis at u = 0, whose ky = 0 line is
+  // recovered by summing the image over it), read gradient BW_px N / FOV along `axis`.
+  mri::Encoding e1;
+  e1.matrix = {enc.matrix[axis], 2, 1};
+  e1.fov_m = {enc.fov_m[axis], 1.0, enc.slice_thickness_m};
+  BandLimitedGrid grid(e1, opt_.grid);
+  const double g_Hz_per_m = seq_.bandwidth_Hz_per_px * static_cast<double>(enc.matrix[axis]) / enc.fov_m[axis];
+  const bool gre = seq_.kind == FastSequence::Kind::kGradientEcho;
+  for (std::size_t s = 0; s < amplitude_.size(); ++s) {
+    const Eigen::Vector3d p = enc.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+    if (scene_.inside_object(p)) continue;
+    const double f = f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p);
+    if (seq_.slice_selective &&
+        std::abs(u_[2][s] + f / seq_.slice_gradient_Hz_per_m) > 0.5 * enc.slice_thickness_m)
+      continue;
+    std::complex<double> v = seq_.hard_excitation ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
+                                                  : kEchoPhase * double(amplitude_[s]);
+    if (gre) v *= std::polar(1.0, -2.0 * kPi * f * seq_.te_s);
+    grid.deposit(Eigen::Vector3d(u_[axis][s] + f / g_Hz_per_m, 0.0, 0.0), v / spins_per_voxel_);
+  }
+  const mri::Image img = grid.image(grid.take_kspace());
+  std::vector<std::complex<double>> out(enc.matrix[axis]);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = std::complex<double>(img.complex(i, 0, 0)) + std::complex<double>(img.complex(i, 1, 0));
+  return out;
+}
+
 mri::Image FastScanner::grid_image(const std::vector<std::complex<double>>& k) const { return grid_.image(k); }
 
 }  // namespace mrnav::sim

@@ -92,6 +92,12 @@ class FastScanner {
   // Every spin recomputed in the full field (no cache, no region cut-off): the reference for both.
   mri::Image full_image();
   mri::Image tissue_image() const { return grid_image(tissue_k_); }
+  // The 1D projection a readout along image axis `axis` (0 read, 1 phase, 2 partition in 3D) gives with
+  // the objects where they are now: no phase encoding, the readout's own misregistration along that axis
+  // (same pixel bandwidth and FOV), the same steady state, slice profile and voxel response; samples at
+  // the image's voxel positions along that axis, divided like the image (one voxel -> its value).
+  // Every spin is recomputed (no cache). Along read it equals the image summed over the other axes.
+  std::vector<std::complex<double>> projection(int axis);
 
   struct FrameStats {
     std::size_t region_spins = 0;   // spins re-simulated in the last image()

@@ -226,6 +226,56 @@ TEST(FastScanner, TissueCacheAndObjectRegionMatchTheFullRecomputation) {
   }
 }
 
+TEST(FastScanner, ProjectionsMatchTheImageAlongReadAndShiftAlongTheirOwnReadout) {
+  // 2D and 3D GRE of the phantom with the steel sphere. Along read, the projection readout is the
+  // k-space line through the centre: it equals the image summed over the other axes (to the gridding
+  // accuracy and float rounding, bound 1e-3). Along phase (and partition) the projection's own readout
+  // moves the sphere's dipole lobes along that axis, so it differs from the image's sum, measurably.
+  for (int dims : {2, 3}) {
+    mri::SequenceParams p = small_params("gre", mri::Plane::kCoronal);
+    if (dims == 3) {
+      p.encoding.matrix = {32, 32, 8};
+      p.encoding.fov_m = {0.064, 0.064, 0.016};
+    }
+    const mri::BuiltSequence built = mri::build_gre(p);
+    SpinSampling sampling;
+    sampling.jitter = 0.0;
+    sampling.slab_factor = 1.0;
+    for (bool object : {true, false}) {
+    Scene scene = phantom_with(kSteelSphere);
+    if (!object) scene.objects.clear();
+    FastScanner scanner(scene, fast_sequence("gre", built), sampling);
+    const mri::Image img = scanner.full_image();
+    const auto& d = img.complex.geometry().dims;
+    for (int axis = 0; axis < dims; ++axis) {
+      const std::vector<std::complex<double>> proj = scanner.projection(axis);
+      ASSERT_EQ(proj.size(), d[axis]);
+      double err = 0, ref = 0;
+      for (std::size_t q = 0; q < d[axis]; ++q) {
+        std::complex<double> sum = 0.0;
+        for (std::size_t c = 0; c < d[2]; ++c)
+          for (std::size_t b = 0; b < d[1]; ++b)
+            for (std::size_t a = 0; a < d[0]; ++a) {
+              const std::size_t idx[3] = {a, b, c};
+              if (idx[axis] == q) sum += std::complex<double>(img.complex(a, b, c));
+            }
+        err += std::norm(proj[q] - sum);
+        ref += std::norm(sum);
+      }
+      const double nrmse = std::sqrt(err / ref);
+      std::printf("%dD %s projection along axis %d vs image sum: NRMSE %.2e\n", dims, object ? "sphere" : "tissue",
+                  axis, nrmse);
+      if (axis == 0 || !object) {
+        // Without the object only the T2' spread (a few Hz: < 0.02 px) is shifted along that axis.
+        EXPECT_LT(nrmse, axis == 0 ? 1e-3 : 1e-2);
+      } else {
+        EXPECT_GT(nrmse, 1e-2);  // the projection's own readout shift of the dipole lobes along this axis
+      }
+    }
+    }
+  }
+}
+
 TEST(ImageNoise, MagnitudeIsRicianAtTheGivenSnr) {
   // A 64 x 64 image, half without signal (Rayleigh: mean sigma sqrt(pi/2), sd sigma sqrt(2 - pi/2)), half
   // at level L with SNR 20 (Rician, nearly Gaussian: mean ~ L + sigma^2 / 2L, sd ~ sigma).
