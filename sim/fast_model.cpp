@@ -193,6 +193,22 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
       break;
     }
   if (!(f.flip_rad > 0.0)) throw Error(ErrorCode::kInvalidInput, "fast model: the sequence has no excitation pulse");
+  const std::size_t ny = built.encoding.matrix[1], nz = built.encoding.matrix[2];
+  f.line_time_s.assign(ny * nz, -1.0);
+  double t = 0.0;
+  for (const mri::Block& b : built.sequence.blocks) {
+    if (b.adc) {
+      long lin = -1, par = 0;
+      for (const mri::Label& l : b.labels) {
+        if (l.name == "LIN") lin = l.value;
+        if (l.name == "PAR") par = l.value;
+      }
+      const std::size_t idx = static_cast<std::size_t>(lin) + ny * static_cast<std::size_t>(par);
+      if (lin >= 0 && idx < f.line_time_s.size())
+        f.line_time_s[idx] = t + b.adc->delay_s + 0.5 * static_cast<double>(b.adc->num_samples) * b.adc->dwell_s;
+    }
+    t += b.duration_s;
+  }
   return f;
 }
 
@@ -354,8 +370,7 @@ double FastScanner::object_dbz_T(const Eigen::Vector3d& p) const {
   return sum;
 }
 
-mri::Image FastScanner::image() {
-  const auto t0 = std::chrono::steady_clock::now();
+std::vector<std::complex<double>> FastScanner::kspace_now() {
   stats_ = {};
   const double cut_Hz = region_cutoff_Hz();
   std::vector<char> seen;  // cells already visited (objects with overlapping regions)
@@ -406,9 +421,43 @@ mri::Image FastScanner::image() {
   }
   std::vector<std::complex<double>> k = grid_.take_kspace();
   for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
-  mri::Image img = grid_image(k);
+  return k;
+}
+
+mri::Image FastScanner::image() {
+  const auto t0 = std::chrono::steady_clock::now();
+  mri::Image img = grid_image(kspace_now());
   stats_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return img;
+}
+
+mri::Image FastScanner::image_during(const std::function<std::vector<Eigen::Vector3d>(double)>& centers,
+                                     std::size_t segments) {
+  const std::vector<double>& lt = seq_.line_time_s;
+  if (segments < 1 || std::any_of(lt.begin(), lt.end(), [](double t) { return t < 0.0; }))
+    throw Error(ErrorCode::kInvalidInput, "fast model: moving objects need segments >= 1 and every line's time");
+  const double first = *std::min_element(lt.begin(), lt.end()), last = *std::max_element(lt.begin(), lt.end());
+  const double window = (last - first) / static_cast<double>(segments);
+  auto segment_of = [&](double t) {
+    return window > 0.0 ? std::min(segments - 1, static_cast<std::size_t>((t - first) / window)) : 0;
+  };
+  const std::size_t nx = seq_.encoding.matrix[0];
+  std::vector<std::complex<double>> k(tissue_k_.size(), 0.0);
+  for (std::size_t seg = 0; seg < segments; ++seg) {
+    bool used = false;
+    for (double t : lt) used = used || segment_of(t) == seg;
+    if (!used) continue;
+    const std::vector<Eigen::Vector3d> c = centers(first + (static_cast<double>(seg) + 0.5) * window);
+    if (c.size() != scene_.objects.size())
+      throw Error(ErrorCode::kInvalidInput, "fast model: the trajectory gives " + std::to_string(c.size()) +
+                                                " centres for " + std::to_string(scene_.objects.size()) + " objects");
+    for (std::size_t o = 0; o < c.size(); ++o) set_object_center(o, c[o]);
+    const std::vector<std::complex<double>> ks = kspace_now();
+    for (std::size_t line = 0; line < lt.size(); ++line)
+      if (segment_of(lt[line]) == seg)
+        std::copy_n(ks.begin() + static_cast<std::ptrdiff_t>(nx * line), nx, k.begin() + static_cast<std::ptrdiff_t>(nx * line));
+  }
+  return grid_image(k);
 }
 
 mri::Image FastScanner::full_image() {

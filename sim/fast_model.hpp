@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,6 +53,9 @@ struct FastSequence {
     double duration_s = 0.0;
   };
   std::optional<HardPulse> hard_excitation, hard_refocusing;
+  // Time of each k-space line's echo from the sequence start, by line + phase lines * partition
+  // (from the ADC blocks' LIN/PAR labels): the k-space order, for objects moving during the scan.
+  std::vector<double> line_time_s;
   double read_gradient_Hz_per_m() const;  // gamma_bar G_read = BW_px N / FOV_read
 };
 
@@ -89,6 +93,13 @@ class FastScanner {
   void set_object_center(std::size_t index, const Eigen::Vector3d& center_m);
   // The image with the objects where they are now: cached tissue plus the re-simulated region.
   mri::Image image();
+  // The image of objects moving during the acquisition: the lines are split by acquisition time into
+  // `segments` equal windows, each imaged (tissue cache + region) with the objects at
+  // `centers(t_mid)` of its window, and each line taken from its window's k-space. The approximation:
+  // positions piecewise constant per window (segments = lines: per line, exact for that model).
+  // Leaves the objects at the last window's position.
+  mri::Image image_during(const std::function<std::vector<Eigen::Vector3d>(double t_s)>& centers,
+                          std::size_t segments);
   // Every spin recomputed in the full field (no cache, no region cut-off): the reference for both.
   mri::Image full_image();
   mri::Image tissue_image() const { return grid_image(tissue_k_); }
@@ -115,6 +126,7 @@ class FastScanner {
 
  private:
   void deposit(std::size_t spin, double f_Hz, double sign);
+  std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
 

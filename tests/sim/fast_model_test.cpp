@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -18,6 +19,7 @@
 #include "sim/band_limited_grid.hpp"
 #include "sim/fast_model.hpp"
 #include "sim/image_noise.hpp"
+#include "mri/kspace_trajectory.hpp"
 #include "sim/scan.hpp"
 
 namespace mrnav::sim {
@@ -274,6 +276,65 @@ TEST(FastScanner, ProjectionsMatchTheImageAlongReadAndShiftAlongTheirOwnReadout)
     }
     }
   }
+}
+
+TEST(FastScanner, SphereMovingDuringTheScanMatchesTheExactEngineLineByLine) {
+  // A steel sphere moving at 10 mm/s along read during a 2D axial GRE (48 lines, TR 30 ms: 14 mm over the
+  // scan, linear order): the artifact smears along read as its position changes from line to line. Both
+  // sides hold the position piecewise constant over 8 windows of 6 lines: the exact engine scans the
+  // scene once per window position and each readout is taken from its window's scan, the fast model
+  // does the same with its k-space. Bounds as for the static GRE (5 %); and the motion matters: the static
+  // image differs from the moving one by far more.
+  const std::string name = "gre";
+  const mri::BuiltSequence built = mri::build_sequence(name, small_params(name, mri::Plane::kAxial));
+  SpinSampling sampling;
+  sampling.jitter = 0.0;
+  sampling.slab_factor = 1.0;
+  const Scene scene = phantom_with(kSteelSphere);
+  const Eigen::Vector3d start = scene.objects[0].shape.center_m + Eigen::Vector3d(-0.007, 0, 0);
+  const Eigen::Vector3d velocity(0.010, 0.0, 0.0);
+  const FastSequence fs = fast_sequence(name, built);
+  const double t0 = *std::min_element(fs.line_time_s.begin(), fs.line_time_s.end());
+  auto at = [&](double t) { return start + velocity * (t - t0); };
+  const std::size_t segments = 8;
+  FastScanner scanner(scene, fs, sampling);
+  const mri::Image moving = scanner.image_during([&](double t) { return std::vector<Eigen::Vector3d>{at(t)}; }, segments);
+  // The exact engine, window by window.
+  const double t1 = *std::max_element(fs.line_time_s.begin(), fs.line_time_s.end());
+  const double window = (t1 - t0) / segments;
+  CompileOptions compile;
+  compile.ideal_spoiling = true;
+  mri::RawData raw;
+  for (std::size_t seg = 0; seg < segments; ++seg) {
+    Scene moved = scene;
+    const Eigen::Vector3d c = at(t0 + (seg + 0.5) * window);
+    moved.objects[0].shape.center_m = c;
+    const mri::RawData r = run_scan(moved, built.sequence, built.encoding, sampling, {}, compile).raw;
+    if (raw.readouts.empty()) raw = r;
+    for (std::size_t i = 0; i < r.readouts.size(); ++i) {
+      const mri::Readout& ro = r.readouts[i];
+      const double t = ro.time_s[ro.time_s.size() / 2];
+      const std::size_t s = std::min(segments - 1, static_cast<std::size_t>((t - t0 + 1e-6) / window));
+      if (s == seg) raw.readouts[i] = ro;
+    }
+  }
+  const Volume<float> exact =
+      mri::reconstruct_cartesian(raw, mri::kspace_trajectory(built.sequence), built.encoding).magnitude();
+  scanner.set_object_center(0, at(0.5 * (t0 + t1)));
+  const Volume<float> fast = moving.magnitude(), still = scanner.image().magnitude();
+  double e = 0, r = 0, m = 0;
+  const auto& g = exact.geometry();
+  for (std::size_t j = 0; j < 48; ++j)
+    for (std::size_t i = 0; i < 48; ++i) {
+      if (!in_phantom(g.index_to_patient(Eigen::Vector3d(i, j, 0)))) continue;
+      e += std::pow(exact(i, j, 0) - fast(i, j, 0), 2);
+      m += std::pow(still(i, j, 0) - fast(i, j, 0), 2);
+      r += std::pow(exact(i, j, 0), 2);
+    }
+  std::printf("moving sphere: NRMSE fast vs exact %.4f; static (mid-scan position) vs moving %.4f\n",
+              std::sqrt(e / r), std::sqrt(m / r));
+  EXPECT_LT(std::sqrt(e / r), 0.05);
+  EXPECT_GT(std::sqrt(m / r), 3.0 * std::sqrt(e / r));
 }
 
 TEST(ImageNoise, MagnitudeIsRicianAtTheGivenSnr) {
