@@ -98,6 +98,16 @@ void BandLimitedGrid::clear() {
     }
 }
 
+void BandLimitedGrid::absorb(BandLimitedGrid& other) {
+  if (other.m_ != m_) throw Error(ErrorCode::kInvalidInput, "band-limited grid: absorbing a grid of another size");
+  for (std::size_t row = 0; row < touched_.size(); ++row)
+    if (other.touched_[row]) {
+      touched_[row] = 1;
+      for (std::size_t i = m_[0] * row; i < m_[0] * (row + 1); ++i) grid_[i] += other.grid_[i];
+    }
+  other.clear();
+}
+
 std::vector<std::complex<double>> BandLimitedGrid::take_kspace() {
   fft::transform(grid_, m_, fft::Direction::kForward);
   std::vector<std::complex<double>> k(n_[0] * n_[1] * n_[2]);

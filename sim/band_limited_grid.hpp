@@ -34,6 +34,9 @@ class BandLimitedGrid {
   // encoding centre along read, phase and slice/partition [m] (the slice coordinate is ignored in 2D).
   void deposit(const Eigen::Vector3d& u_m, std::complex<double> value);
   void clear();  // zeroes the oversampled grid (only the rows deposits touched)
+  // Adds the deposits of `other` (same encoding and options: threads deposit into their own grids)
+  // and clears it.
+  void absorb(BandLimitedGrid& other);
 
   // The acquired k-space (N per axis, sample n at k = (n - floor(N/2)) / FOV, demodulated to the
   // FOV centre) of everything deposited since the last clear or take; leaves the grid empty.

@@ -315,13 +315,25 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
     t2_s_[j] = static_cast<float>(1.0 / s.r2_per_s[i]);
   }
   lap("spins");
-  for (std::size_t i = 0; i < n; ++i) deposit(i, f_base_Hz_[i], 1.0);
+  deposit_parallel(n, [&](BandLimitedGrid& g, std::size_t a, std::size_t b) {
+    for (std::size_t i = a; i < b; ++i) deposit(g, i, f_base_Hz_[i], 1.0);
+  });
   lap("simulate");
   tissue_k_ = grid_.take_kspace();
   lap("reconstruct");
 }
 
-void FastScanner::deposit(std::size_t i, double f_Hz, double sign) {
+void FastScanner::deposit_parallel(std::size_t n,
+                                   const std::function<void(BandLimitedGrid&, std::size_t, std::size_t)>& work) {
+  if (n < 20000 || std::thread::hardware_concurrency() < 2) return work(grid_, 0, n);
+  if (!grid2_) grid2_ = std::make_unique<BandLimitedGrid>(seq_.encoding, opt_.grid);
+  std::thread second(work, std::ref(*grid2_), n / 2, n);
+  work(grid_, 0, n / 2);
+  second.join();
+  grid_.absorb(*grid2_);
+}
+
+void FastScanner::deposit(BandLimitedGrid& grid, std::size_t i, double f_Hz, double sign) const {
   Eigen::Vector3d u(u_[0][i], u_[1][i], u_[2][i]);
   if (seq_.slice_selective) {
     const double z_eff = u[2] + f_Hz / seq_.slice_gradient_Hz_per_m;
@@ -333,7 +345,7 @@ void FastScanner::deposit(std::size_t i, double f_Hz, double sign) {
       seq_.hard_excitation ? double(m0_[i]) * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i]);
   v *= sign / spins_per_voxel_;
   if (gre) v *= std::polar(1.0, -2.0 * kPi * f_Hz * seq_.te_s);
-  grid_.deposit(u, v);
+  grid.deposit(u, v);
 }
 
 double FastScanner::region_radius_m(std::size_t index) const {
@@ -408,17 +420,20 @@ std::vector<std::complex<double>> FastScanner::kspace_now() {
     }
   });
   for (std::size_t c = 0; c < candidates.size(); ++c) {
-    const std::size_t s = candidates[c];
     const bool inside = std::isnan(df[c]);
     if (!inside && std::abs(df[c]) <= cut_Hz) continue;
     ++stats_.region_spins;
-    deposit(s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
-    if (inside) {
-      ++stats_.removed_spins;
-      continue;
-    }
-    deposit(s, f_base_Hz_[s] + df[c], 1.0);
+    stats_.removed_spins += inside;
   }
+  deposit_parallel(candidates.size(), [&](BandLimitedGrid& g, std::size_t a, std::size_t b) {
+    for (std::size_t c = a; c < b; ++c) {
+      const std::size_t s = candidates[c];
+      const bool inside = std::isnan(df[c]);
+      if (!inside && std::abs(df[c]) <= cut_Hz) continue;
+      deposit(g, s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
+      if (!inside) deposit(g, s, f_base_Hz_[s] + df[c], 1.0);
+    }
+  });
   std::vector<std::complex<double>> k = grid_.take_kspace();
   for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
   return k;

@@ -125,7 +125,11 @@ class FastScanner {
   double region_cutoff_Hz() const;
 
  private:
-  void deposit(std::size_t spin, double f_Hz, double sign);
+  void deposit(std::size_t spin, double f_Hz, double sign) { deposit(grid_, spin, f_Hz, sign); }
+  void deposit(BandLimitedGrid& grid, std::size_t spin, double f_Hz, double sign) const;
+  // Runs work(grid, begin, end) on two halves of [0, n) in two threads, each into its own grid, and
+  // gathers the second grid into grid_ (the machine has 2 cores).
+  void deposit_parallel(std::size_t n, const std::function<void(BandLimitedGrid&, std::size_t, std::size_t)>& work);
   std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
@@ -137,6 +141,7 @@ class FastScanner {
   std::vector<std::shared_ptr<ObjectFieldTable>> tables_;  // per object, or null
   std::vector<std::shared_ptr<FieldModel>> single_fields_;  // per object not tabulated
   BandLimitedGrid grid_;
+  std::unique_ptr<BandLimitedGrid> grid2_;  // the second thread's deposits
   Eigen::Vector3d axis_[3];
   // Spins (structure of arrays): position relative to the encoding centre along read, phase, slice;
   // off-resonance without the objects (background field + T2' spread); steady-state amplitude.
