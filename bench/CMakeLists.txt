@@ -26,3 +26,9 @@ target_include_directories(localize_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_include_directories(localize_bench SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(localize_bench PRIVATE mrnav::mri mrnav::classify mrnav::core benchmark::benchmark ${ITK_LIBRARIES})
 mrnav_warnings(localize_bench)
+
+# The fast artifact model: frames per second, cold and cached, beside the exact engine.
+add_executable(fast_model_bench fast_model_bench.cpp)
+target_include_directories(fast_model_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fast_model_bench PRIVATE mrnav::sim)
+mrnav_warnings(fast_model_bench)

@@ -1,0 +1,521 @@
+#include "sim/fast_model.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <thread>
+
+#include "core/constants.hpp"
+#include "core/error.hpp"
+#include "sim/rotation.hpp"
+
+namespace mrnav::sim {
+namespace {
+
+// Transverse magnetisation right after an excitation at phase 0: +z goes to +y (Mxy = +i,
+// docs/simulator.md). The builders' ADC phase follows the RF spoiling phase, and their spin echo
+// comes back at +i too (tested against the exact engine), so this is what the reconstruction sees.
+const std::complex<double> kEchoPhase(0.0, 1.0);
+
+FastSequence::HardPulse hard_pulse(const mri::RfPulse& rf) {
+  FastSequence::HardPulse h;
+  h.duration_s = rf.shape_duration_s;
+  h.b1_Hz = std::polar(rf.amplitude_Hz * (rf.magnitude.empty() ? 0.0 : rf.magnitude.front()),
+                       rf.phase_offset_rad + (rf.phase_rad.empty() ? 0.0 : rf.phase_rad.front()));
+  return h;
+}
+
+bool is_constant(const mri::RfPulse& rf) {
+  for (std::size_t i = 0; i < rf.magnitude.size(); ++i)
+    if (rf.magnitude[i] != rf.magnitude.front() || rf.phase_rad[i] != rf.phase_rad.front()) return false;
+  return !rf.magnitude.empty();
+}
+
+double flip_of(const mri::RfPulse& rf) {
+  std::complex<double> area = 0.0;
+  for (std::size_t i = 0; i < rf.magnitude.size(); ++i) area += std::polar(rf.magnitude[i], rf.phase_rad[i]);
+  return std::abs(2.0 * kPi * rf.amplitude_Hz * area * rf.raster_s);
+}
+
+Scene without_objects(const Scene& s) {
+  Scene e = s;
+  e.objects.clear();
+  return e;
+}
+
+Scene objects_only(const Scene& s) {
+  Scene e = s;
+  e.susceptibility_field = false;
+  return e;
+}
+
+void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& work) {
+  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+  if (threads == 1 || n < 4096) return work(0, n);
+  std::vector<std::thread> pool;
+  const std::size_t chunk = (n + threads - 1) / threads;
+  for (unsigned t = 1; t < threads; ++t)
+    pool.emplace_back(work, std::min(n, t * chunk), std::min(n, (t + 1) * chunk));
+  work(0, std::min(n, chunk));
+  for (auto& th : pool) th.join();
+}
+
+double dipole_dbz_T(double mu0_moment, const Eigen::Vector3d& d) {
+  const double r2 = d.squaredNorm();
+  if (r2 < 1e-18) return 0.0;
+  return mu0_moment / (4.0 * kPi * r2 * std::sqrt(r2)) * (3.0 * d.z() * d.z() / r2 - 1.0);
+}
+
+}  // namespace
+
+// An object's field in its own frame (it moves rigidly): the dipole of its moment, exact and cheap,
+// plus the rest (the near field of its shape), tabulated once on two nested grids and interpolated
+// trilinearly. That rest is smooth and small away from the object, so the interpolation costs little
+// accuracy where the spins keep their signal; beyond 10 half-extents FieldModel itself uses the dipole.
+class ObjectFieldTable {
+ public:
+  ObjectFieldTable(const Scene& scene, std::size_t index) {
+    Scene one = scene;
+    one.susceptibility_field = false;
+    one.objects = {scene.objects[index]};
+    field_ = std::make_shared<FieldModel>(one);
+    const FieldModel& field = *field_;
+    const Shape& shape = one.objects[0].magnetic_shape();
+    center_ = shape.center_m;
+    mu0_moment_ = kMu0_T_m_per_A * one.objects[0].moment_A_m2(scene.b0_T);
+    const double half = 0.5 * (shape.max_corner_m() - shape.min_corner_m()).maxCoeff();
+    // Within 2.4 half-extents the field is evaluated directly (its hundreds of kHz need relative accuracy
+    // far below what interpolation gives, and few spins lie there); beyond, up to 10 half-extents, the rest
+    // is tabulated at half-extent / 2.5.
+    inner_half_m_ = 2.4 * half;
+    levels_[0] = {10.0 * half, half / 2.5, 0, {}};
+    for (Level& l : levels_) {
+      l.n = static_cast<long>(std::ceil(2.0 * l.half_m / l.step_m)) + 1;
+      l.values.resize(static_cast<std::size_t>(l.n * l.n * l.n));
+      parallel_for(static_cast<std::size_t>(l.n), [&](std::size_t k0, std::size_t k1) {
+        for (std::size_t k = k0; k < k1; ++k)
+          for (long j = 0; j < l.n; ++j)
+            for (long i = 0; i < l.n; ++i) {
+              const Eigen::Vector3d d(-l.half_m + i * l.step_m, -l.half_m + j * l.step_m,
+                                      -l.half_m + static_cast<double>(k) * l.step_m);
+              l.values[static_cast<std::size_t>(i + l.n * (j + l.n * static_cast<long>(k)))] =
+                  static_cast<float>(field.object_dbz_T(center_ + d) - dipole_dbz_T(mu0_moment_, d));
+            }
+      });
+    }
+  }
+
+  void set_center(const Eigen::Vector3d& c) {
+    center_ = c;
+    field_->set_object_center(0, c);
+  }
+
+  double dbz_T(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d d = p - center_;
+    if (d.cwiseAbs().maxCoeff() < inner_half_m_) return field_->object_dbz_T(p);
+    double v = dipole_dbz_T(mu0_moment_, d);
+    for (const Level& l : levels_) {
+      if (d.cwiseAbs().maxCoeff() >= l.half_m - l.step_m) continue;
+      double f[3];
+      long i0[3];
+      for (int a = 0; a < 3; ++a) {
+        const double t = (d[a] + l.half_m) / l.step_m;
+        i0[a] = static_cast<long>(std::floor(t));
+        f[a] = t - static_cast<double>(i0[a]);
+      }
+      double sum = 0.0;
+      for (int c = 0; c < 8; ++c) {
+        const long i = i0[0] + (c & 1), j = i0[1] + ((c >> 1) & 1), k = i0[2] + ((c >> 2) & 1);
+        const double w = ((c & 1) ? f[0] : 1 - f[0]) * ((c & 2) ? f[1] : 1 - f[1]) * ((c & 4) ? f[2] : 1 - f[2]);
+        sum += w * l.values[static_cast<std::size_t>(i + l.n * (j + l.n * k))];
+      }
+      return v + sum;
+    }
+    return v;
+  }
+
+ private:
+  struct Level {
+    double half_m = 0.0, step_m = 0.0;
+    long n = 0;
+    std::vector<float> values;
+  };
+  std::shared_ptr<FieldModel> field_;
+  Eigen::Vector3d center_;
+  double mu0_moment_ = 0.0, inner_half_m_ = 0.0;
+  Level levels_[1];
+};
+
+double FastSequence::read_gradient_Hz_per_m() const {
+  return bandwidth_Hz_per_px * static_cast<double>(encoding.matrix[0]) / encoding.fov_m[0];
+}
+
+std::string fast_model_unsupported_reason(const std::string& name) {
+  if (name == "gre" || name == "se") return "";
+  if (name == "ssfse")
+    return "the fast model does not yet represent ssfse (its echo train gives every k-space line its own T2 "
+           "weighting and off-resonance evolution)";
+  if (name == "bssfp")
+    return "the fast model does not yet represent bssfp (its off-resonance profile and banding need the balanced "
+           "steady state per spin)";
+  if (name.size() > 4 && name.substr(name.size() - 4) == ".seq")
+    return "the fast model does not read Pulseq files (their contrast, k-space order and timing are arbitrary; it "
+           "models the builders' Cartesian gre and se)";
+  return "the fast model knows no sequence named '" + name + "'";
+}
+
+FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& built) {
+  if (const std::string why = fast_model_unsupported_reason(name); !why.empty())
+    throw Error(ErrorCode::kInvalidInput, "fast model: " + why + "; use the exact engine");
+  FastSequence f;
+  f.kind = name == "gre" ? FastSequence::Kind::kGradientEcho : FastSequence::Kind::kSpinEcho;
+  f.encoding = built.encoding;
+  f.te_s = built.te_s;
+  f.tr_s = built.tr_s;
+  f.bandwidth_Hz_per_px = built.bandwidth_Hz_per_px;
+  const mri::PlaneAxes ax = mri::plane_axes(built.encoding.plane);
+  for (const mri::Block& b : built.sequence.blocks) {
+    if (!b.rf || mri::rf_role(*b.rf) != 'e') continue;
+    f.flip_rad = flip_of(*b.rf);
+    double g = 0.0;  // the slice gradient on the excitation's flat top (the builders' trapezoids)
+    for (int a = 0; a < 3; ++a)
+      if (b.gradient(a)) g += ax.slice[a] * b.gradient(a)->amplitude_Hz_per_m;
+    f.slice_selective = !built.encoding.is_3d() && std::abs(g) > 0.0;
+    f.slice_gradient_Hz_per_m = g;
+    if (!f.slice_selective && is_constant(*b.rf)) f.hard_excitation = hard_pulse(*b.rf);
+    break;
+  }
+  for (const mri::Block& b : built.sequence.blocks)
+    if (b.rf && mri::rf_role(*b.rf) == 'r') {
+      if (f.hard_excitation && is_constant(*b.rf)) f.hard_refocusing = hard_pulse(*b.rf);
+      break;
+    }
+  if (!(f.flip_rad > 0.0)) throw Error(ErrorCode::kInvalidInput, "fast model: the sequence has no excitation pulse");
+  const std::size_t ny = built.encoding.matrix[1], nz = built.encoding.matrix[2];
+  f.line_time_s.assign(ny * nz, -1.0);
+  double t = 0.0;
+  for (const mri::Block& b : built.sequence.blocks) {
+    if (b.adc) {
+      long lin = -1, par = 0;
+      for (const mri::Label& l : b.labels) {
+        if (l.name == "LIN") lin = l.value;
+        if (l.name == "PAR") par = l.value;
+      }
+      const std::size_t idx = static_cast<std::size_t>(lin) + ny * static_cast<std::size_t>(par);
+      if (lin >= 0 && idx < f.line_time_s.size())
+        f.line_time_s[idx] = t + b.adc->delay_s + 0.5 * static_cast<double>(b.adc->num_samples) * b.adc->dwell_s;
+    }
+    t += b.duration_s;
+  }
+  return f;
+}
+
+double steady_state_signal(const FastSequence& s, double t1_s, double t2_s) {
+  const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
+  const double c = std::cos(s.flip_rad), sn = std::sin(s.flip_rad);
+  if (s.kind == FastSequence::Kind::kGradientEcho) return sn * (1.0 - e1) / (1.0 - c * e1) * e2;
+  // Spin echo with an ideal 180 at TE/2 and ideal spoiling before each excitation: Mz before the
+  // excitation M = (1 - 2 exp(-(TR - TE/2)/T1) + exp(-TR/T1)) / (1 + cos a exp(-TR/T1)).
+  const double rest = std::exp(-(s.tr_s - s.te_s / 2.0) / t1_s);
+  return sn * (1.0 - 2.0 * rest + e1) / (1.0 + c * e1) * e2;
+}
+
+std::complex<double> echo_magnetisation(const FastSequence& s, double t1_s, double t2_s, double f_Hz) {
+  if (!s.hard_excitation) return kEchoPhase * steady_state_signal(s, t1_s, t2_s);
+  // The rotation of each pulse about its effective field (B1, f), sim/rotation.hpp; relaxation during the
+  // pulses neglected. Mz after the excitation is c_e Mz, the transverse part t_e Mz.
+  const Rotation re = bloch_rotation(s.hard_excitation->b1_Hz, f_Hz, s.hard_excitation->duration_s);
+  const double c_e = re[8];
+  const std::complex<double> t_e(re[2], re[5]);
+  const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
+  // The rotation includes the precession over the whole pulse, TE counts from its centre: the gradient
+  // echo's exp(-i 2 pi f TE) is undone for the pulse's second half; the spin echo keeps its first half.
+  const std::complex<double> half = std::polar(1.0, kPi * f_Hz * s.hard_excitation->duration_s);
+  if (s.kind == FastSequence::Kind::kGradientEcho) return t_e * half * (1.0 - e1) / (1.0 - c_e * e1) * e2;
+  if (!s.hard_refocusing) return kEchoPhase * steady_state_signal(s, t1_s, t2_s);
+  const Rotation rr = bloch_rotation(s.hard_refocusing->b1_Hz, f_Hz, s.hard_refocusing->duration_s);
+  const double c_r = rr[8];
+  // The refocusing rotation maps M+ to a M+ + b conj(M+): b is the echo.
+  const std::complex<double> b(0.5 * (rr[0] - rr[4]), 0.5 * (rr[3] + rr[1]));
+  const double eh = std::exp(-0.5 * s.te_s / t1_s), rest = std::exp(-(s.tr_s - 0.5 * s.te_s) / t1_s);
+  // Mz before the excitation in the steady state (spoiled before each excitation):
+  const double mz = (1.0 - rest + c_r * rest * (1.0 - eh)) / (1.0 - c_r * c_e * e1);
+  return b * std::conj(t_e * half) * mz * e2;
+}
+
+FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const SpinSampling& sampling,
+                         const FastOptions& opt)
+    : scene_(scene), seq_(seq), opt_(opt), objects_field_(objects_only(scene)), grid_(seq.encoding, opt.grid) {
+  const mri::Encoding& enc = seq.encoding;
+  const mri::PlaneAxes ax = mri::plane_axes(enc.plane);
+  axis_[0] = ax.read;
+  axis_[1] = ax.phase;
+  axis_[2] = ax.slice;
+  auto last = std::chrono::steady_clock::now();
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const bool tabulate = opt.field_table && scene.objects[o].magnetic_shape().kind != Shape::Kind::kSphere;
+    tables_.push_back(tabulate ? std::make_shared<ObjectFieldTable>(scene, o) : nullptr);
+    Scene one = objects_only(scene);
+    one.objects = {scene.objects[o]};
+    single_fields_.push_back(tabulate ? nullptr : std::make_shared<FieldModel>(one));
+  }
+  auto lap = [&](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    setup_wall_s_.emplace_back(stage, std::chrono::duration<double>(now - last).count());
+    last = now;
+  };
+  const Scene tissue = without_objects(scene);
+  const FieldModel background(tissue);
+  lap("field");
+  SampledSpins sampled = sample_spins(tissue, background, enc, sampling);
+  spins_per_voxel_ = sampled.spins_per_voxel;
+  const SpinSet& s = sampled.spins;
+  const std::size_t n = s.size();
+  // Spatial index: cells of 4 voxels along the encoded axes, the whole slab across a 2D slice.
+  const int dims = enc.is_3d() ? 3 : 2;
+  for (int a = 0; a < 3; ++a) {
+    const double extent = a < dims ? enc.fov_m[a] : sampling.slab_factor * enc.slice_thickness_m;
+    cells_[a] = a < dims ? std::max<long>(1, static_cast<long>(enc.matrix[a] / 4)) : 1;
+    cell_m_[a] = extent / static_cast<double>(cells_[a]);
+    lo_m_[a] = -extent / 2.0;
+  }
+  auto cell_of = [&](const double u[3]) {
+    long c[3];
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<long>(std::floor((u[a] - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
+    return static_cast<std::size_t>(c[0] + cells_[0] * (c[1] + cells_[1] * c[2]));
+  };
+  const std::size_t ncell = static_cast<std::size_t>(cells_[0] * cells_[1] * cells_[2]);
+  std::vector<std::size_t> cell(n), count(ncell + 1, 0);
+  std::vector<double> u3(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = Eigen::Vector3d(s.x_m[i], s.y_m[i], s.z_m[i]) - enc.center_m;
+    for (int a = 0; a < 3; ++a) u3[3 * i + a] = d.dot(axis_[a]);
+    cell[i] = cell_of(&u3[3 * i]);
+    ++count[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
+  cell_start_ = count;
+  for (auto& v : u_) v.resize(n);
+  f_base_Hz_.resize(n);
+  amplitude_.resize(n);
+  m0_.resize(n);
+  t1_s_.resize(n);
+  t2_s_.resize(n);
+  std::vector<std::size_t> next(count.begin(), count.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = next[cell[i]]++;
+    for (int a = 0; a < 3; ++a) u_[a][j] = static_cast<float>(u3[3 * i + a]);
+    f_base_Hz_[j] = static_cast<float>(s.off_resonance_Hz[i]);
+    amplitude_[j] = static_cast<float>(s.m0[i] * steady_state_signal(seq, 1.0 / s.r1_per_s[i], 1.0 / s.r2_per_s[i]));
+    m0_[j] = static_cast<float>(s.m0[i]);
+    t1_s_[j] = static_cast<float>(1.0 / s.r1_per_s[i]);
+    t2_s_[j] = static_cast<float>(1.0 / s.r2_per_s[i]);
+  }
+  lap("spins");
+  deposit_parallel(n, [&](BandLimitedGrid& g, std::size_t a, std::size_t b) {
+    for (std::size_t i = a; i < b; ++i) deposit(g, i, f_base_Hz_[i], 1.0);
+  });
+  lap("simulate");
+  tissue_k_ = grid_.take_kspace();
+  lap("reconstruct");
+}
+
+void FastScanner::deposit_parallel(std::size_t n,
+                                   const std::function<void(BandLimitedGrid&, std::size_t, std::size_t)>& work) {
+  if (n < 20000 || std::thread::hardware_concurrency() < 2) return work(grid_, 0, n);
+  if (!grid2_) grid2_ = std::make_unique<BandLimitedGrid>(seq_.encoding, opt_.grid);
+  std::thread second(work, std::ref(*grid2_), n / 2, n);
+  work(grid_, 0, n / 2);
+  second.join();
+  grid_.absorb(*grid2_);
+}
+
+void FastScanner::deposit(BandLimitedGrid& grid, std::size_t i, double f_Hz, double sign) const {
+  Eigen::Vector3d u(u_[0][i], u_[1][i], u_[2][i]);
+  if (seq_.slice_selective) {
+    const double z_eff = u[2] + f_Hz / seq_.slice_gradient_Hz_per_m;
+    if (std::abs(z_eff) > 0.5 * seq_.encoding.slice_thickness_m) return;  // ideal rectangular profile
+  }
+  u[0] += f_Hz / seq_.read_gradient_Hz_per_m();
+  const bool gre = seq_.kind == FastSequence::Kind::kGradientEcho;
+  std::complex<double> v =
+      seq_.hard_excitation ? double(m0_[i]) * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i]);
+  v *= sign / spins_per_voxel_;
+  if (gre) v *= std::polar(1.0, -2.0 * kPi * f_Hz * seq_.te_s);
+  grid.deposit(u, v);
+}
+
+double FastScanner::region_radius_m(std::size_t index) const {
+  const MagneticObject& o = scene_.objects.at(index);
+  const double mu0_m = kMu0_T_m_per_A * std::abs(o.moment_A_m2(scene_.b0_T));
+  const double cut_T = region_cutoff_Hz() / kGammaBarProton_Hz_per_T;
+  if (!(cut_T > 0.0)) return 1e9;  // every spin
+  const Eigen::Vector3d half = 0.5 * (o.shape.max_corner_m() - o.shape.min_corner_m());
+  // The dipole's largest |dBz| at r is 2 mu0 m / (4 pi r^3); a factor 2 on the moment covers the near
+  // field of elongated cores (a capsule's end is nearer its charges than its centre is).
+  return half.norm() + std::cbrt(2.0 * 2.0 * mu0_m / (4.0 * kPi * cut_T));
+}
+
+double FastScanner::region_cutoff_Hz() const {
+  // A fraction of a pixel's shift and, for gradient echoes, of a cycle of phase at TE.
+  double cut = seq_.bandwidth_Hz_per_px;
+  if (seq_.kind == FastSequence::Kind::kGradientEcho) cut = std::min(cut, 1.0 / seq_.te_s);
+  return opt_.region_cutoff_px * cut;
+}
+
+void FastScanner::set_object_center(std::size_t index, const Eigen::Vector3d& c) {
+  MagneticObject& o = scene_.objects.at(index);
+  const Eigen::Vector3d d = c - o.magnetic_shape().center_m;
+  o.shape.center_m += d;
+  if (o.core) o.core->center_m += d;
+  objects_field_.set_object_center(index, o.magnetic_shape().center_m);
+  if (tables_[index]) tables_[index]->set_center(o.magnetic_shape().center_m);
+  if (single_fields_[index]) single_fields_[index]->set_object_center(0, o.magnetic_shape().center_m);
+}
+
+double FastScanner::object_dbz_T(const Eigen::Vector3d& p) const {
+  double sum = 0.0;
+  for (std::size_t o = 0; o < tables_.size(); ++o) sum += tables_[o] ? tables_[o]->dbz_T(p) : single_fields_[o]->object_dbz_T(p);
+  return sum;
+}
+
+std::vector<std::complex<double>> FastScanner::kspace_now() {
+  stats_ = {};
+  const double cut_Hz = region_cutoff_Hz();
+  std::vector<char> seen;  // cells already visited (objects with overlapping regions)
+  seen.assign(cell_start_.size() - 1, 0);
+  std::vector<std::size_t> candidates;
+  for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
+    const Eigen::Vector3d c = scene_.objects[o].magnetic_shape().center_m - seq_.encoding.center_m;
+    const double r = region_radius_m(o);
+    long lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      const double uc = c.dot(axis_[a]);
+      const double big = 1e6;  // cells; keeps the casts defined for an unbounded radius
+      lo[a] = std::clamp(static_cast<long>(std::clamp(std::floor((uc - r - lo_m_[a]) / cell_m_[a]), -big, big)), 0L,
+                         cells_[a] - 1);
+      hi[a] = std::clamp(static_cast<long>(std::clamp(std::floor((uc + r - lo_m_[a]) / cell_m_[a]), -big, big)), 0L,
+                         cells_[a] - 1);
+    }
+    for (long k = lo[2]; k <= hi[2]; ++k)
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long i = lo[0]; i <= hi[0]; ++i) {
+          const std::size_t cell = static_cast<std::size_t>(i + cells_[0] * (j + cells_[1] * k));
+          if (seen[cell]) continue;
+          seen[cell] = 1;
+          for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) candidates.push_back(s);
+        }
+  }
+  // The objects' field at the candidates in parallel (the costly part), then the deposits in order.
+  std::vector<float> df(candidates.size());
+  parallel_for(candidates.size(), [&](std::size_t a, std::size_t b) {
+    for (std::size_t c = a; c < b; ++c) {
+      const std::size_t s = candidates[c];
+      const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+      df[c] = scene_.inside_object(p) ? std::numeric_limits<float>::quiet_NaN()
+                                      : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
+    }
+  });
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const bool inside = std::isnan(df[c]);
+    if (!inside && std::abs(df[c]) <= cut_Hz) continue;
+    ++stats_.region_spins;
+    stats_.removed_spins += inside;
+  }
+  deposit_parallel(candidates.size(), [&](BandLimitedGrid& g, std::size_t a, std::size_t b) {
+    for (std::size_t c = a; c < b; ++c) {
+      const std::size_t s = candidates[c];
+      const bool inside = std::isnan(df[c]);
+      if (!inside && std::abs(df[c]) <= cut_Hz) continue;
+      deposit(g, s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
+      if (!inside) deposit(g, s, f_base_Hz_[s] + df[c], 1.0);
+    }
+  });
+  std::vector<std::complex<double>> k = grid_.take_kspace();
+  for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
+  return k;
+}
+
+mri::Image FastScanner::image() {
+  const auto t0 = std::chrono::steady_clock::now();
+  mri::Image img = grid_image(kspace_now());
+  stats_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return img;
+}
+
+mri::Image FastScanner::image_during(const std::function<std::vector<Eigen::Vector3d>(double)>& centers,
+                                     std::size_t segments) {
+  const std::vector<double>& lt = seq_.line_time_s;
+  if (segments < 1 || std::any_of(lt.begin(), lt.end(), [](double t) { return t < 0.0; }))
+    throw Error(ErrorCode::kInvalidInput, "fast model: moving objects need segments >= 1 and every line's time");
+  const double first = *std::min_element(lt.begin(), lt.end()), last = *std::max_element(lt.begin(), lt.end());
+  const double window = (last - first) / static_cast<double>(segments);
+  auto segment_of = [&](double t) {
+    return window > 0.0 ? std::min(segments - 1, static_cast<std::size_t>((t - first) / window)) : 0;
+  };
+  const std::size_t nx = seq_.encoding.matrix[0];
+  std::vector<std::complex<double>> k(tissue_k_.size(), 0.0);
+  for (std::size_t seg = 0; seg < segments; ++seg) {
+    bool used = false;
+    for (double t : lt) used = used || segment_of(t) == seg;
+    if (!used) continue;
+    const std::vector<Eigen::Vector3d> c = centers(first + (static_cast<double>(seg) + 0.5) * window);
+    if (c.size() != scene_.objects.size())
+      throw Error(ErrorCode::kInvalidInput, "fast model: the trajectory gives " + std::to_string(c.size()) +
+                                                " centres for " + std::to_string(scene_.objects.size()) + " objects");
+    for (std::size_t o = 0; o < c.size(); ++o) set_object_center(o, c[o]);
+    const std::vector<std::complex<double>> ks = kspace_now();
+    for (std::size_t line = 0; line < lt.size(); ++line)
+      if (segment_of(lt[line]) == seg)
+        std::copy_n(ks.begin() + static_cast<std::ptrdiff_t>(nx * line), nx, k.begin() + static_cast<std::ptrdiff_t>(nx * line));
+  }
+  return grid_image(k);
+}
+
+mri::Image FastScanner::full_image() {
+  for (std::size_t s = 0; s < amplitude_.size(); ++s) {
+    const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+    if (scene_.inside_object(p)) continue;
+    deposit(s, f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p), 1.0);
+  }
+  return grid_image(grid_.take_kspace());
+}
+
+std::vector<std::complex<double>> FastScanner::projection(int axis) {
+  const mri::Encoding& enc = seq_.encoding;
+  const int dims = enc.is_3d() ? 3 : 2;
+  if (axis < 0 || axis >= dims)
+    throw Error(ErrorCode::kInvalidInput, "projection: axis " + std::to_string(axis) + " is not encoded");
+  // A 1D readout along `axis`: a grid of N x 2 (a second, unused axis at u = 0, whose ky = 0 line is
+  // recovered by summing the image over it), read gradient BW_px N / FOV along `axis`.
+  mri::Encoding e1;
+  e1.matrix = {enc.matrix[axis], 2, 1};
+  e1.fov_m = {enc.fov_m[axis], 1.0, enc.slice_thickness_m};
+  BandLimitedGrid grid(e1, opt_.grid);
+  const double g_Hz_per_m = seq_.bandwidth_Hz_per_px * static_cast<double>(enc.matrix[axis]) / enc.fov_m[axis];
+  const bool gre = seq_.kind == FastSequence::Kind::kGradientEcho;
+  for (std::size_t s = 0; s < amplitude_.size(); ++s) {
+    const Eigen::Vector3d p = enc.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+    if (scene_.inside_object(p)) continue;
+    const double f = f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p);
+    if (seq_.slice_selective &&
+        std::abs(u_[2][s] + f / seq_.slice_gradient_Hz_per_m) > 0.5 * enc.slice_thickness_m)
+      continue;
+    std::complex<double> v = seq_.hard_excitation ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
+                                                  : kEchoPhase * double(amplitude_[s]);
+    if (gre) v *= std::polar(1.0, -2.0 * kPi * f * seq_.te_s);
+    grid.deposit(Eigen::Vector3d(u_[axis][s] + f / g_Hz_per_m, 0.0, 0.0), v / spins_per_voxel_);
+  }
+  const mri::Image img = grid.image(grid.take_kspace());
+  std::vector<std::complex<double>> out(enc.matrix[axis]);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = std::complex<double>(img.complex(i, 0, 0)) + std::complex<double>(img.complex(i, 1, 0));
+  return out;
+}
+
+mri::Image FastScanner::grid_image(const std::vector<std::complex<double>>& k) const { return grid_.image(k); }
+
+}  // namespace mrnav::sim
