@@ -97,6 +97,20 @@ struct Lanes {
   SpinState m[kLanes];
 };
 
+// 2 pi (moment . r + df dt): the phase lane b gains over one precession step of `op`.
+inline double precession_phase(const ProgramOp& op, const Lanes& l, std::size_t b) {
+  return kTwoPi * (op.moment.x() * l.x[b] + op.moment.y() * l.y[b] + op.moment.z() * l.z[b] + l.df[b] * op.dt_s);
+}
+
+// E1 = exp(-t1_span R1) and E2 = exp(-t2_span R2) of a tissue, recomputed only when the tissue changes.
+inline void tissue_factors(OpCache& c, double r1, double r2, double t1_span_s, double t2_span_s) {
+  if (c.r1 == r1 && c.r2 == r2) return;
+  c.r1 = r1;
+  c.r2 = r2;
+  c.e1 = std::exp(-t1_span_s * r1);
+  c.e2 = std::exp(-t2_span_s * r2);
+}
+
 void run_lanes(const SequenceProgram& prog, const std::vector<std::unique_ptr<RfTable>>& tables, Lanes& l,
                std::complex<double>* acc, OpCache* cache) {
   for (std::size_t o = 0; o < prog.ops.size(); ++o) {
@@ -105,16 +119,9 @@ void run_lanes(const SequenceProgram& prog, const std::vector<std::unique_ptr<Rf
     switch (op.kind) {
       case ProgramOp::Kind::kPrecess:
         for (std::size_t b = 0; b < kLanes; ++b) {
-          const double phase =
-              kTwoPi * (op.moment.x() * l.x[b] + op.moment.y() * l.y[b] + op.moment.z() * l.z[b] + l.df[b] * op.dt_s);
-          if (c.r1 != l.r1[b] || c.r2 != l.r2[b]) {
-            c.r1 = l.r1[b];
-            c.r2 = l.r2[b];
-            c.e1 = std::exp(-op.dt_s * c.r1);
-            c.e2 = std::exp(-op.dt_s * c.r2);
-          }
+          tissue_factors(c, l.r1[b], l.r2[b], op.dt_s, op.dt_s);
           relax(l.m[b], l.m0[b], c.e1, c.e2);
-          rotate_transverse(l.m[b], -phase);
+          rotate_transverse(l.m[b], -precession_phase(op, l, b));
         }
         break;
       case ProgramOp::Kind::kSampleRun: {
@@ -132,16 +139,10 @@ void run_lanes(const SequenceProgram& prog, const std::vector<std::unique_ptr<Rf
         out[1] += si;
         if (op.count == 1) break;
         for (std::size_t b = 0; b < kLanes; ++b) {
-          const double phase =
-              kTwoPi * (op.moment.x() * l.x[b] + op.moment.y() * l.y[b] + op.moment.z() * l.z[b] + l.df[b] * op.dt_s);
-          if (c.r1 != l.r1[b] || c.r2 != l.r2[b]) {
-            c.r1 = l.r1[b];
-            c.r2 = l.r2[b];
-            c.e1 = std::exp(-op.dt_s * static_cast<double>(op.count - 1) * c.r1);
-            c.e2 = std::exp(-op.dt_s * c.r2);
-          }
+          // T1 over the whole run (Mz is only needed after it), T2 per sample.
+          tissue_factors(c, l.r1[b], l.r2[b], op.dt_s * static_cast<double>(op.count - 1), op.dt_s);
           double sn, cs;
-          sin_cos(phase, sn, cs);
+          sin_cos(precession_phase(op, l, b), sn, cs);
           wr[b] = c.e2 * cs;
           wi[b] = -c.e2 * sn;
           e1[b] = c.e1;
