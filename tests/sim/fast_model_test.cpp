@@ -91,6 +91,24 @@ mri::SequenceParams small_params(const std::string& name, mri::Plane plane) {
   return p;
 }
 
+// The GRE of small_params, or a 32 x 32 x 8 partition-encoded one for dims == 3.
+mri::SequenceParams small_gre_params(int dims, mri::Plane plane) {
+  mri::SequenceParams p = small_params("gre", plane);
+  if (dims == 3) {
+    p.encoding.matrix = {32, 32, 8};
+    p.encoding.fov_m = {0.064, 0.064, 0.016};
+  }
+  return p;
+}
+
+// A regular lattice over a one-slice slab: ideal spoiling leaves no spoiler moment to alias on it.
+SpinSampling lattice_sampling() {
+  SpinSampling sampling;
+  sampling.jitter = 0.0;
+  sampling.slab_factor = 1.0;
+  return sampling;
+}
+
 Scene phantom_with(const std::string& object_json) {
   const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
     "bodies": [{"shape": "box", "size_mm": [60, 60, 60], "center_mm": [0, 0, 0], "material": "water"}],
@@ -113,9 +131,7 @@ bool in_phantom(const Eigen::Vector3d& p) { return p.cwiseAbs().maxCoeff() < 0.0
 
 Compared compare(const Scene& scene, const std::string& name, mri::Plane plane) {
   const mri::BuiltSequence built = mri::build_sequence(name, small_params(name, plane));
-  SpinSampling sampling;
-  sampling.jitter = 0.0;  // ideal spoiling: no spoiler moment to alias on the lattice
-  sampling.slab_factor = 1.0;
+  SpinSampling sampling = lattice_sampling();
   sampling.per_slice = std::max(3, crusher_resolving_per_slice(built.sequence, built.encoding));
   // SE: 3 x 3 spins per voxel keep the exact engine's void count (threshold crossings in the ripple
   // described at expect_agreement) steady.
@@ -200,15 +216,8 @@ TEST(FastScanner, TissueCacheAndObjectRegionMatchTheFullRecomputation) {
   // < 2 pi 0.05 = 0.31 rad, smoothly over many voxels far from the object, so the magnitude hardly
   // changes: measured <= 2e-3 (3D; 0 in 2D where the region is the whole slice), bound 1 %.
   for (int dims : {2, 3}) {
-    mri::SequenceParams p = small_params("gre", mri::Plane::kAxial);
-    if (dims == 3) {
-      p.encoding.matrix = {32, 32, 8};
-      p.encoding.fov_m = {0.064, 0.064, 0.016};
-    }
-    const mri::BuiltSequence built = mri::build_gre(p);
-    SpinSampling sampling;
-    sampling.jitter = 0.0;
-    sampling.slab_factor = 1.0;
+    const mri::BuiltSequence built = mri::build_gre(small_gre_params(dims, mri::Plane::kAxial));
+    const SpinSampling sampling = lattice_sampling();
     const Scene scene = phantom_with(kSteelSphere);
     FastScanner scanner(scene, fast_sequence("gre", built), sampling);
     const Eigen::Vector3d start = scene.objects[0].shape.center_m;
@@ -234,45 +243,38 @@ TEST(FastScanner, ProjectionsMatchTheImageAlongReadAndShiftAlongTheirOwnReadout)
   // accuracy and float rounding, bound 1e-3). Along phase (and partition) the projection's own readout
   // moves the sphere's dipole lobes along that axis, so it differs from the image's sum, measurably.
   for (int dims : {2, 3}) {
-    mri::SequenceParams p = small_params("gre", mri::Plane::kCoronal);
-    if (dims == 3) {
-      p.encoding.matrix = {32, 32, 8};
-      p.encoding.fov_m = {0.064, 0.064, 0.016};
-    }
-    const mri::BuiltSequence built = mri::build_gre(p);
-    SpinSampling sampling;
-    sampling.jitter = 0.0;
-    sampling.slab_factor = 1.0;
+    const mri::BuiltSequence built = mri::build_gre(small_gre_params(dims, mri::Plane::kCoronal));
+    const SpinSampling sampling = lattice_sampling();
     for (bool object : {true, false}) {
-    Scene scene = phantom_with(kSteelSphere);
-    if (!object) scene.objects.clear();
-    FastScanner scanner(scene, fast_sequence("gre", built), sampling);
-    const mri::Image img = scanner.full_image();
-    const auto& d = img.complex.geometry().dims;
-    for (int axis = 0; axis < dims; ++axis) {
-      const std::vector<std::complex<double>> proj = scanner.projection(axis);
-      ASSERT_EQ(proj.size(), d[axis]);
-      double err = 0, ref = 0;
-      for (std::size_t q = 0; q < d[axis]; ++q) {
-        std::complex<double> sum = 0.0;
-        for (std::size_t c = 0; c < d[2]; ++c)
-          for (std::size_t b = 0; b < d[1]; ++b)
-            for (std::size_t a = 0; a < d[0]; ++a) {
-              const std::size_t idx[3] = {a, b, c};
-              if (idx[axis] == q) sum += std::complex<double>(img.complex(a, b, c));
-            }
-        err += std::norm(proj[q] - sum);
-        ref += std::norm(sum);
-      }
-      const double nrmse = std::sqrt(err / ref);
-      std::printf("%dD %s projection along axis %d vs image sum: NRMSE %.2e\n", dims, object ? "sphere" : "tissue",
-                  axis, nrmse);
-      if (axis == 0 || !object) {
-        // Without the object only the T2' spread (a few Hz: < 0.02 px) is shifted along that axis.
-        EXPECT_LT(nrmse, axis == 0 ? 1e-3 : 1e-2);
-      } else {
-        EXPECT_GT(nrmse, 1e-2);  // the projection's own readout shift of the dipole lobes along this axis
-      }
+      Scene scene = phantom_with(kSteelSphere);
+      if (!object) scene.objects.clear();
+      FastScanner scanner(scene, fast_sequence("gre", built), sampling);
+      const mri::Image img = scanner.full_image();
+      const auto& d = img.complex.geometry().dims;
+      for (int axis = 0; axis < dims; ++axis) {
+        const std::vector<std::complex<double>> proj = scanner.projection(axis);
+        ASSERT_EQ(proj.size(), d[axis]);
+        double err = 0, ref = 0;
+        for (std::size_t q = 0; q < d[axis]; ++q) {
+          std::complex<double> sum = 0.0;
+          for (std::size_t c = 0; c < d[2]; ++c)
+            for (std::size_t b = 0; b < d[1]; ++b)
+              for (std::size_t a = 0; a < d[0]; ++a) {
+                const std::size_t idx[3] = {a, b, c};
+                if (idx[axis] == q) sum += std::complex<double>(img.complex(a, b, c));
+              }
+          err += std::norm(proj[q] - sum);
+          ref += std::norm(sum);
+        }
+        const double nrmse = std::sqrt(err / ref);
+        std::printf("%dD %s projection along axis %d vs image sum: NRMSE %.2e\n", dims, object ? "sphere" : "tissue",
+                    axis, nrmse);
+        if (axis == 0 || !object) {
+          // Without the object only the T2' spread (a few Hz: < 0.02 px) is shifted along that axis.
+          EXPECT_LT(nrmse, axis == 0 ? 1e-3 : 1e-2);
+        } else {
+          EXPECT_GT(nrmse, 1e-2);  // the projection's own readout shift of the dipole lobes along this axis
+        }
     }
     }
   }
@@ -287,9 +289,7 @@ TEST(FastScanner, SphereMovingDuringTheScanMatchesTheExactEngineLineByLine) {
   // image differs from the moving one by far more.
   const std::string name = "gre";
   const mri::BuiltSequence built = mri::build_sequence(name, small_params(name, mri::Plane::kAxial));
-  SpinSampling sampling;
-  sampling.jitter = 0.0;
-  sampling.slab_factor = 1.0;
+  const SpinSampling sampling = lattice_sampling();
   const Scene scene = phantom_with(kSteelSphere);
   const Eigen::Vector3d start = scene.objects[0].shape.center_m + Eigen::Vector3d(-0.007, 0, 0);
   const Eigen::Vector3d velocity(0.010, 0.0, 0.0);
