@@ -187,8 +187,9 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
     f.planar = planar;
     f.voxel_count = comp.voxel_count;
     const double n = static_cast<double>(comp.voxel_count);
+    // A 2D frame is a slab: its artifact volume is the pixels times the slice thickness.
     if (planar) f.area_m2 = n * cell;
-    else f.volume_m3 = n * cell;
+    f.volume_m3 = planar ? n * cell * g.spacing_m[2] : n * cell;
 
     // Moments in index space and the bounding box, in closed form per run;
     // boundary crossings per direction from run overlaps with neighbour rows.

@@ -38,7 +38,7 @@ struct IntensityStatistics {
 struct ObjectFeatures {
   bool planar = false;            // a one-slice image: area, perimeter, R2D
   std::size_t voxel_count = 0;
-  double volume_m3 = 0.0;         // 3D: voxel count x voxel volume
+  double volume_m3 = 0.0;         // voxel count x voxel volume (2D: pixel area x slice thickness)
   double area_m2 = 0.0;           // 2D: pixel count x pixel area
   double surface_area_m2 = 0.0;   // 3D boundary (Crofton)
   double perimeter_m = 0.0;       // 2D boundary (Crofton)

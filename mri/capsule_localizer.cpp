@@ -17,10 +17,12 @@ namespace {
 
 constexpr double kMmPerM = 1e3;
 
-// The component holding the voxel nearest to a patient point, or -1.
+// The component holding the voxel nearest to a patient point, or -1. In a one-slice frame the
+// point is projected onto the slice (a capsule above or below a 2D slice labels its artifact there).
 int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m) {
   const VolumeGeometry& g = r.components.geometry;
-  const Eigen::Vector3d ijk = g.patient_to_index(p_patient_m).array().round();
+  Eigen::Vector3d ijk = g.patient_to_index(p_patient_m).array().round();
+  if (g.dims[2] == 1) ijk.z() = 0.0;
   if (!g.contains_index(ijk)) return -1;
   return r.components.component_at(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()), static_cast<std::size_t>(ijk.z()));
 }
@@ -56,7 +58,7 @@ std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& vo
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const classify::ObjectFeatures& f = r.objects[i];
     CapsuleDetection d;
-    d.centroid_patient_m = f.centroid_patient_m;
+    d.centroid_patient_m = f.centroid_patient_m - position_bias_m_;
     d.volume_m3 = f.volume_m3;
     d.mean_intensity = f.intensity.mean;
     d.score = r.predictions.at(i).decision_value;

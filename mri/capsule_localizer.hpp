@@ -3,7 +3,8 @@
 // pipeline (3D EM segmentation on the raw values, 26-connected objects,
 // artifact volume and relative mean intensity) and an SVM that tells
 // capsule artifacts from air and anatomy. Positions are artifact centroids
-// in patient coordinates (LPS); no readout-bias correction yet.
+// in patient coordinates (LPS), less a position bias that calibration on
+// labelled frames measures (mri/localizer_calibration.hpp).
 //
 // Object classes: "capsule" when the SVM says so; otherwise "background"
 // when the object reaches the edge of the volume (the air around the body),
@@ -47,9 +48,16 @@ class CapsuleLocalizer {
   // empty list. Bad volumes (empty, constant, NaN) throw kInvalidInput.
   std::vector<CapsuleDetection> localize(const Volume<float>& volume) const;
 
+  // The artifact centroid's offset from the capsule centre (readout misregistration, the lobes'
+  // asymmetry, a 2D slice beside the capsule), subtracted from every reported centroid.
+  void set_position_bias(const Eigen::Vector3d& bias_m) { position_bias_m_ = bias_m; }
+  const Eigen::Vector3d& position_bias() const { return position_bias_m_; }
+  const classify::SvmClassifier& model() const { return model_; }
+
  private:
   classify::Pipeline pipeline_;
   classify::SvmClassifier model_;
+  Eigen::Vector3d position_bias_m_ = Eigen::Vector3d::Zero();
 };
 
 json::Json detections_json(const std::vector<CapsuleDetection>& detections);
