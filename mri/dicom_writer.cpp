@@ -72,10 +72,30 @@ struct Rescale {
   bool written = false;
 };
 
-// The stored 16-bit voxels of the grid `g`, whatever type they came from.
-WrittenSeries write_series(const VolumeGeometry& g, const std::vector<std::uint16_t>& stored, const Rescale& rescale,
-                           double window_low, double window_high, const fs::path& folder,
-                           const DicomWriteOptions& options) {
+// A frame of a dynamic series: its temporal position (1-based) of `count`, at `time_s` after the first.
+struct TimePoint {
+  std::size_t position = 0, count = 0;
+  double time_s = 0.0;
+};
+
+// TM text (HHMMSS.FFFFFF) of a base HHMMSS plus seconds, wrapping at midnight.
+std::string time_after(const std::string& hhmmss, double seconds) {
+  const int base = std::stoi(hhmmss.substr(0, 2)) * 3600 + std::stoi(hhmmss.substr(2, 2)) * 60 + std::stoi(hhmmss.substr(4, 2));
+  double t = std::fmod(base + seconds, 86400.0);
+  const int h = static_cast<int>(t / 3600);
+  t -= h * 3600;
+  const int m = static_cast<int>(t / 60);
+  t -= m * 60;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%02d%02d%09.6f", h, m, t);
+  return buf;
+}
+
+// One file per slice of the grid `g` (the stored 16-bit voxels, whatever type they came from) into
+// the staging folder; files are listed under `folder`, their final place.
+void write_slice_files(const VolumeGeometry& g, const std::uint16_t* stored, const Rescale& rescale, double window_low,
+                       double window_high, const fs::path& staging, const fs::path& folder, const SeriesConstants& c,
+                       const DicomWriteOptions& options, const TimePoint* time_point, WrittenSeries& written) {
   if (g.voxel_count() == 0) throw Error(ErrorCode::kInvalidInput, folder.string() + ": cannot write an empty volume");
   if (g.dims[0] > 65535 || g.dims[1] > 65535) throw Error(ErrorCode::kInvalidInput, folder.string() + ": slices larger than 65535 pixels");
   const Eigen::Vector3d row = g.direction.col(0), col = g.direction.col(1);
@@ -83,18 +103,14 @@ WrittenSeries write_series(const VolumeGeometry& g, const std::vector<std::uint1
     throw Error(ErrorCode::kInvalidInput, folder.string() + ": the first two voxel axes must be orthonormal for DICOM");
   }
   const DicomMetadata& meta = options.meta;
-  const SeriesConstants c = series_constants(meta);
   const Eigen::Vector3d step = g.direction.col(2) * g.spacing_m[2];
   const Eigen::Vector3d normal = row.cross(col);
-  StagedPath staged(folder, StagedPath::Kind::kDirectory);
-  WrittenSeries written;
-  written.folder = folder;
-  written.series_uid = c.series_uid;
   const std::size_t slice_voxels = g.dims[0] * g.dims[1];
   for (std::size_t k = 0; k < g.dims[2]; ++k) {
-    char name[32];
-    std::snprintf(name, sizeof name, "slice_%04zu.dcm", k + 1);
-    const fs::path file = staged.staging() / name;
+    char name[48];
+    if (time_point) std::snprintf(name, sizeof name, "frame_%04zu_slice_%04zu.dcm", time_point->position, k + 1);
+    else std::snprintf(name, sizeof name, "slice_%04zu.dcm", k + 1);
+    const fs::path file = staging / name;
     DcmFileFormat ff;
     DcmDataset& ds = *ff.getDataset();
     auto set = [&](const DcmTagKey& tag, const std::string& value) { put(ds, tag, value, file); };
@@ -118,12 +134,21 @@ WrittenSeries write_series(const VolumeGeometry& g, const std::vector<std::uint1
     set(DCM_ContentTime, c.time);
     // acquisition_time may hold a DT (YYYYMMDDhhmmss...) from AcquisitionDateTime: TM wants the time part.
     const std::string& t = meta.acquisition_time;
-    set(DCM_AcquisitionTime, t.empty() ? c.time : (t.size() > 8 && t.find('.') != 6 ? t.substr(8) : t));
+    if (time_point) {
+      // A dynamic series: the frames share positions and differ in time (read back split by it).
+      set(DCM_AcquisitionTime, time_after(c.time, time_point->time_s));
+      set(DCM_ContentTime, time_after(c.time, time_point->time_s));
+      set(DCM_TemporalPositionIdentifier, std::to_string(time_point->position));
+      set(DCM_NumberOfTemporalPositions, std::to_string(time_point->count));
+      set(DCM_TriggerTime, format_decimal_string(units::s_to_ms(time_point->time_s)));
+    } else {
+      set(DCM_AcquisitionTime, t.empty() ? c.time : (t.size() > 8 && t.find('.') != 6 ? t.substr(8) : t));
+    }
     set(DCM_ReferringPhysicianName, "");
     set(DCM_StudyID, "1");
     set(DCM_AccessionNumber, "");
     set(DCM_SeriesNumber, std::to_string(meta.series_number > 0 ? meta.series_number : 1));
-    set(DCM_InstanceNumber, std::to_string(k + 1));
+    set(DCM_InstanceNumber, std::to_string(written.files.size() + 1));
     set(DCM_SeriesDescription, meta.series_description.empty() ? "mrnav" : meta.series_description);
     set(DCM_ScanningSequence, "RM");  // research mode: no vendor sequence class applies
     set(DCM_SequenceVariant, "NONE");
@@ -165,34 +190,80 @@ WrittenSeries write_series(const VolumeGeometry& g, const std::vector<std::uint1
     }
     set(DCM_WindowCenter, format_decimal_string(0.5 * (window_low + window_high)));
     set(DCM_WindowWidth, format_decimal_string(std::max(1.0, window_high - window_low)));
-    const OFCondition pix = ds.putAndInsertUint16Array(DCM_PixelData, stored.data() + k * slice_voxels,
+    const OFCondition pix = ds.putAndInsertUint16Array(DCM_PixelData, stored + k * slice_voxels,
                                                        static_cast<unsigned long>(slice_voxels));
     if (pix.bad()) throw Error(ErrorCode::kInternal, file.string() + ": cannot set pixel data (" + pix.text() + ")");
     const OFCondition cond = ff.saveFile(file.c_str(), EXS_LittleEndianExplicit);
     if (cond.bad()) throw Error(ErrorCode::kInvalidInput, file.string() + ": cannot write (" + cond.text() + ")");
     written.files.push_back(folder / name);
   }
+}
+
+WrittenSeries write_series(const VolumeGeometry& g, const std::vector<std::uint16_t>& stored, const Rescale& rescale,
+                           double window_low, double window_high, const fs::path& folder,
+                           const DicomWriteOptions& options) {
+  const SeriesConstants c = series_constants(options.meta);
+  StagedPath staged(folder, StagedPath::Kind::kDirectory);
+  WrittenSeries written{folder, {}, c.series_uid};
+  write_slice_files(g, stored.data(), rescale, window_low, window_high, staged.staging(), folder, c, options, nullptr,
+                    written);
   staged.commit();
   return written;
+}
+
+// Stored values of finite floats over [lo, hi] in 16 bits.
+Rescale float_rescale(double lo, double hi) { return {hi > lo ? (hi - lo) / 65535.0 : 1.0, lo, true}; }
+
+std::vector<std::uint16_t> store(const std::vector<float>& v, const Rescale& rescale) {
+  std::vector<std::uint16_t> stored(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double s = std::round((v[i] - rescale.intercept) / rescale.slope);
+    stored[i] = static_cast<std::uint16_t>(std::clamp(s, 0.0, 65535.0));
+  }
+  return stored;
+}
+
+void require_finite(const std::vector<float>& v, const fs::path& folder) {
+  if (v.empty()) throw Error(ErrorCode::kInvalidInput, folder.string() + ": cannot write an empty volume");
+  for (float x : v)
+    if (!std::isfinite(x)) throw Error(ErrorCode::kInvalidInput, folder.string() + ": volume holds NaN or infinite voxels");
 }
 
 }  // namespace
 
 WrittenSeries write_dicom_series(const Volume<float>& volume, const fs::path& folder, const DicomWriteOptions& options) {
   const auto& v = volume.voxels();
-  if (v.empty()) throw Error(ErrorCode::kInvalidInput, folder.string() + ": cannot write an empty volume");
-  for (float x : v) {
-    if (!std::isfinite(x)) throw Error(ErrorCode::kInvalidInput, folder.string() + ": volume holds NaN or infinite voxels");
-  }
+  require_finite(v, folder);
   const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
-  const double lo = *lo_it, hi = *hi_it;
-  Rescale rescale{hi > lo ? (hi - lo) / 65535.0 : 1.0, lo, true};
-  std::vector<std::uint16_t> stored(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    const double s = std::round((v[i] - rescale.intercept) / rescale.slope);
-    stored[i] = static_cast<std::uint16_t>(std::clamp(s, 0.0, 65535.0));
+  const Rescale rescale = float_rescale(*lo_it, *hi_it);
+  return write_series(volume.geometry(), store(v, rescale), rescale, *lo_it, *hi_it, folder, options);
+}
+
+WrittenSeries write_dicom_time_series(const std::vector<Volume<float>>& frames, const std::vector<double>& times_s,
+                                      const fs::path& folder, const DicomWriteOptions& options) {
+  if (frames.empty()) throw Error(ErrorCode::kInvalidInput, folder.string() + ": no frames to write");
+  if (times_s.size() != frames.size())
+    throw Error(ErrorCode::kInvalidInput, folder.string() + ": " + std::to_string(times_s.size()) + " times for " +
+                                              std::to_string(frames.size()) + " frames");
+  double lo = INFINITY, hi = -INFINITY;
+  for (const Volume<float>& f : frames) {
+    require_finite(f.voxels(), folder);
+    if (f.dims() != frames.front().dims())
+      throw Error(ErrorCode::kInvalidInput, folder.string() + ": frames of different sizes in one series");
+    const auto [a, b] = std::minmax_element(f.voxels().begin(), f.voxels().end());
+    lo = std::min<double>(lo, *a), hi = std::max<double>(hi, *b);
   }
-  return write_series(volume.geometry(), stored, rescale, lo, hi, folder, options);
+  const Rescale rescale = float_rescale(lo, hi);  // one scale for all frames: their values compare
+  const SeriesConstants c = series_constants(options.meta);
+  StagedPath staged(folder, StagedPath::Kind::kDirectory);
+  WrittenSeries written{folder, {}, c.series_uid};
+  for (std::size_t n = 0; n < frames.size(); ++n) {
+    const TimePoint tp{n + 1, frames.size(), times_s[n] - times_s.front()};
+    write_slice_files(frames[n].geometry(), store(frames[n].voxels(), rescale).data(), rescale, lo, hi, staged.staging(),
+                      folder, c, options, &tp, written);
+  }
+  staged.commit();
+  return written;
 }
 
 WrittenSeries write_dicom_series(const Volume<std::uint16_t>& volume, const fs::path& folder,

@@ -13,6 +13,7 @@
 
 #include "core/error.hpp"
 
+#include "mri/dicom_series.hpp"
 #include "mri/phantom_volume.hpp"
 #include "tests/testing/test_paths.hpp"
 
@@ -44,6 +45,36 @@ TEST(DicomWriter, WritesIntoPlaceOnlyWhenComplete) {
   EXPECT_THROW(write_dicom_series(bad, dir / "series"), Error);
   EXPECT_FALSE(fs::exists(dir / "series"));
   EXPECT_TRUE(fs::is_empty(dir)) << "staging left behind";
+}
+
+TEST(DicomWriter, TimeSeriesReadsBackOneVolumePerFrameInTimeOrder) {
+  // Three 2D frames at the same place: the reader must split them by temporal position, each with
+  // its own voxels (one rescale for all: values within one 16-bit step of the largest range).
+  VolumeGeometry g = centred_geometry({8, 6, 1}, {1e-3, 1e-3, 5e-3}, 0.0);
+  std::vector<Volume<float>> frames;
+  for (int n = 0; n < 3; ++n) {
+    Volume<float> f(g, 0.0f);
+    for (std::size_t i = 0; i < f.voxels().size(); ++i) f.voxels()[i] = static_cast<float>(i + 100 * n);
+    frames.push_back(f);
+  }
+  const auto dir = testing::scratch_dir() / "dyn";
+  const WrittenSeries w = write_dicom_time_series(frames, {10.0, 11.25, 12.5}, dir);
+  ASSERT_EQ(w.files.size(), 3u);
+  const DicomScan scan = scan_dicom(dir);
+  ASSERT_EQ(scan.series.size(), 3u);
+  std::vector<int> positions;
+  for (const DicomSeries& s : scan.series) {
+    ASSERT_TRUE(s.readable()) << s.name();
+    const int tp = s.frames.front().temporal_position;
+    positions.push_back(tp);
+    const Volume<float> v = read_volume(s);
+    const double step = (247.0) / 65535.0;  // the shared range 0..247 over 16 bits
+    for (std::size_t i = 0; i < v.voxels().size(); ++i)
+      EXPECT_NEAR(v.voxels()[i], frames[static_cast<std::size_t>(tp - 1)].voxels()[i], step) << tp;
+  }
+  std::sort(positions.begin(), positions.end());
+  EXPECT_EQ(positions, (std::vector<int>{1, 2, 3}));
+  EXPECT_THROW(write_dicom_time_series(frames, {0.0, 1.0}, testing::scratch_dir() / "bad"), Error);
 }
 
 TEST(DicomWriter, DcmdumpReadsTheGeometry) {
