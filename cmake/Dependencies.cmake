@@ -53,6 +53,8 @@ endif()
 # no CMake config for it, only pkg-config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# PLplot (Debian libplplot-dev, PNG through plplot-driver-cairo): the run reports' plots.
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 # register/: SIFT and MSER (features2d), FLANN matching and, for the bench's
 # peer, findHomography (calib3d). A second lookup leaves mrnav::opencv as it is.
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs features2d flann calib3d)
