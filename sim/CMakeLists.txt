@@ -2,5 +2,6 @@ mrnav_module(sim
   SOURCES bloch_engine.cpp field_model.cpp magnet_field.cpp material.cpp rf_table.cpp scan.cpp scene.cpp
           bloch_ode.cpp sequence_program.cpp shape.cpp spin_sampler.cpp spin_set.cpp
           band_limited_grid.cpp fast_model.cpp image_noise.cpp
+          fluid_flow.cpp world.cpp capsule_dynamics.cpp
   LINKS PUBLIC mrnav::mri mrnav::core PRIVATE Threads::Threads SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsoldense_shared SUNDIALS::sunmatrixdense_shared)
 target_compile_options(mrnav_sim PRIVATE -fno-math-errno)  # lets sin/cos fuse to sincos; errno is never read
