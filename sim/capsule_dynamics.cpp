@@ -292,12 +292,17 @@ struct CapsuleDynamics::Impl {
     }
   }
 
+  // Restarts the integration at t. The forces may have jumped (a breakpoint of
+  // the gradient, a new advance): contacts the force no longer presses are left
+  // and the friction state is decided anew, since a root cannot fire on a
+  // function that is already past zero at the start.
   void reinit() {
     for (std::size_t i = 0; i < p.size(); ++i) {
       CapsuleMode& mode = modes[i];
-      if (mode.contacts.empty() || mode.stuck) continue;
-      const Vector3d vt = tangential(mode, v[i]);
-      if (vt.norm() > kStopSpeed_m_s) mode.slide_dir = vt.normalized();
+      if (mode.contacts.empty()) continue;
+      const Vector3d a_free = free_acceleration(i, t, p[i], v[i]);
+      std::erase_if(mode.contacts, [&](const Contact& c) { return a_free.dot(c.normal) >= 0.0; });
+      update_friction_mode(i);
     }
     load_state();
     if (!initialised) {

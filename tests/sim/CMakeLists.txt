@@ -10,3 +10,6 @@ mrnav_test(sim_jemris_test LABEL golden
 mrnav_test(sim_fast_model_test LABEL physics
   SOURCES fast_model_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_dynamics_test LABEL physics
+  SOURCES capsule_dynamics_test.cpp
+  LINKS mrnav::sim mrnav::mri)
