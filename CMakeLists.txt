@@ -27,6 +27,7 @@ add_subdirectory(core)
 add_subdirectory(classify)
 add_subdirectory(mri)
 add_subdirectory(sim)
+add_subdirectory(control)
 add_subdirectory(register)
 add_subdirectory(tools)
 

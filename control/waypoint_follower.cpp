@@ -1,0 +1,57 @@
+#include "control/waypoint_follower.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace mrnav::control {
+
+WaypointFollower::WaypointFollower(std::vector<Eigen::Vector3d> waypoints_m, double acceptance_radius_m,
+                                   std::array<bool, 3> controlled_axes)
+    : waypoints_m_(std::move(waypoints_m)), acceptance_radius_m_(acceptance_radius_m) {
+  if (waypoints_m_.empty()) throw Error(ErrorCode::kInvalidInput, "waypoints_m: at least one waypoint is needed");
+  for (std::size_t i = 0; i < waypoints_m_.size(); ++i)
+    if (!waypoints_m_[i].allFinite())
+      throw Error(ErrorCode::kInvalidInput, "waypoints_m[" + std::to_string(i) + "]: must be finite");
+  if (!std::isfinite(acceptance_radius_m_) || acceptance_radius_m_ <= 0.0)
+    throw Error(ErrorCode::kInvalidInput, "acceptance_radius_m: must be positive");
+  for (int a = 0; a < 3; ++a) mask_[a] = controlled_axes[static_cast<std::size_t>(a)] ? 1.0 : 0.0;
+  if (mask_.sum() == 0.0) throw Error(ErrorCode::kInvalidInput, "controlled_axes: at least one axis must be controlled");
+}
+
+double WaypointFollower::distance_m(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  return (a - b).cwiseProduct(mask_).norm();
+}
+
+bool WaypointFollower::advance(const Eigen::Vector3d& position_m) {
+  if (done() || distance_m(position_m, waypoints_m_[index_]) > acceptance_radius_m_) return false;
+  ++index_;
+  return true;
+}
+
+const Eigen::Vector3d& WaypointFollower::current() const {
+  return waypoints_m_[std::min(index_, waypoints_m_.size() - 1)];
+}
+
+std::vector<Eigen::Vector3d> planned_path(const Eigen::Vector3d& start_m, const std::vector<Eigen::Vector3d>& waypoints_m) {
+  std::vector<Eigen::Vector3d> path{start_m};
+  path.insert(path.end(), waypoints_m.begin(), waypoints_m.end());
+  return path;
+}
+
+double distance_to_polyline(const Eigen::Vector3d& point_m, const std::vector<Eigen::Vector3d>& vertices_m) {
+  if (vertices_m.empty()) return std::numeric_limits<double>::infinity();
+  double best = (point_m - vertices_m.front()).norm();
+  for (std::size_t i = 1; i < vertices_m.size(); ++i) {
+    const Eigen::Vector3d a = vertices_m[i - 1], ab = vertices_m[i] - a;
+    const double len2 = ab.squaredNorm();
+    const double u = len2 > 0.0 ? std::clamp((point_m - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (point_m - (a + u * ab)).norm());
+  }
+  return best;
+}
+
+}  // namespace mrnav::control
