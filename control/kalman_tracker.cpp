@@ -1,6 +1,7 @@
 #include "control/kalman_tracker.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -1,0 +1,6 @@
+mrnav_test(control_kalman_tracker_test LABEL unit SOURCES kalman_tracker_test.cpp LINKS mrnav::control)
+mrnav_test(control_pi_controller_test LABEL unit SOURCES pi_controller_test.cpp LINKS mrnav::control)
+mrnav_test(control_gradient_limiter_test LABEL unit SOURCES gradient_limiter_test.cpp LINKS mrnav::control)
+mrnav_test(control_scheduler_test LABEL unit SOURCES scheduler_test.cpp LINKS mrnav::control)
+mrnav_test(control_watchdog_test LABEL unit SOURCES watchdog_test.cpp LINKS mrnav::control)
+mrnav_test(control_navigator_test LABEL unit SOURCES navigator_test.cpp LINKS mrnav::control)
