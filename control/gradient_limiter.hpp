@@ -75,7 +75,8 @@ class GradientLimiter {
   LimitedGradient shape(const Eigen::Vector3d& requested_T_per_m, double lobe_flat_s, std::size_t count, double period_s,
                         double t_start_s);
 
-  // duty(t) of everything issued, exactly (trapezoids integrated in closed form).
+  // duty(t) of everything issued, exactly (trapezoids integrated in closed form); the history
+  // is kept back to two windows before the latest shape, so t should not be earlier than that.
   double duty_used(double t_s) const;
 
  private:
