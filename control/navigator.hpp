@@ -1,0 +1,65 @@
+#pragma once
+// The closed-loop runner (issue 6; thesis 6.3.4, figure 6.12): every cycle
+//   acquire (interleaved: the current limited command played as the lobe after
+//   every TR; block-wise: the frame, then the propulsion block) -> localise ->
+//   track at the frame's k-space centre time -> advance the waypoint -> PI on
+//   (waypoint - estimate predicted to the middle of the next actuation: the next
+//   frame when interleaved, the block when block-wise) -> limiter -> watchdog
+//   (any fault: zero propulsion for the next actuation) -> record.
+// The first frame is acquired without propulsion; the tracks start at the
+// capsule detections nearest expected_start_m (the run waits, without
+// propulsion, until the target is seen). The run stops when every waypoint is
+// reached (completed) or at max_time_s of scanner time.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+#include "control/navigator_config.hpp"
+#include "core/volume.hpp"
+#include "mri/capsule_localizer.hpp"
+#include "mri/scanner.hpp"
+
+namespace mrnav::control {
+
+struct CycleRecord {
+  std::size_t cycle = 0;
+  double start_s = 0.0, end_s = 0.0;        // scanner clock, the whole cycle (frame and block)
+  double k_center_s = 0.0, arrival_s = 0.0;  // of the frame (0 when it is missing)
+  std::vector<Eigen::Vector3d> detections_m;  // capsule detections only
+  std::vector<Track> tracks;                  // after the update, at k_center_s
+  std::size_t waypoint_index = 0;             // current waypoint after this cycle's acceptance
+  Eigen::Vector3d command_T_per_m = Eigen::Vector3d::Zero();  // lobe amplitude played in this cycle
+  double duty_cycle = 0.0;                    // over the sliding window, at the end of the cycle
+  std::vector<Event> events;
+  struct {
+    double acquire_s = 0.0, localize_s = 0.0, track_s = 0.0, control_s = 0.0;
+  } wall;  // steady_clock seconds per stage
+};
+
+struct RunRecord {
+  std::vector<CycleRecord> cycles;
+  std::vector<Event> events;
+  bool completed = false;
+  std::size_t waypoints_reached = 0;
+  double lap_time_s = 0.0;  // from the run start to the last acceptance (to the last one so far if not completed)
+};
+
+class Navigator {
+ public:
+  // Validates the configuration (validate_navigator_config, where "navigator"): nothing runs on bad input.
+  explicit Navigator(NavigatorConfig config);
+  const NavigatorConfig& config() const { return config_; }
+
+  using Localize = std::function<std::vector<mri::CapsuleDetection>(const Volume<float>&)>;
+  using Observer = std::function<void(const CycleRecord&, const mri::AcquiredFrame&)>;
+  // Runs the loop against the scanner. Exceptions from acquire and localize are faults (watchdog
+  // events), not errors; the observer sees every cycle that has a frame.
+  RunRecord run(mri::Scanner& scanner, const Localize& localize, const Observer& observer = {}) const;
+
+ private:
+  NavigatorConfig config_;
+};
+
+}  // namespace mrnav::control
