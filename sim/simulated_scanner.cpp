@@ -46,6 +46,12 @@ mri::GradientWaveform SimulatedScanner::frame_waveform(const PlayedSequence& pla
   return w;
 }
 
+void SimulatedScanner::record_history() {
+  for (auto& sample : dynamics_.last_trajectory())
+    if (history_.empty() || sample.first >= history_.back().first + history_step_s) history_.push_back(std::move(sample));
+  if (history_.empty() || dynamics_.time_s() > history_.back().first) history_.emplace_back(dynamics_.time_s(), dynamics_.positions_m());
+}
+
 mri::AcquiredFrame SimulatedScanner::acquire(const mri::ImagingRequest& request) {
   const auto t0 = std::chrono::steady_clock::now();
   const PlayedSequence& played = imager_.prepare(request);
@@ -61,6 +67,8 @@ mri::AcquiredFrame SimulatedScanner::acquire(const mri::ImagingRequest& request)
     dynamics_.advance(frame_waveform(played, *request.propulsion_per_tr));
   else
     dynamics_.advance_zero(played.duration_s);
+  record_history();
+  truth_at_k_center_ = dynamics_.positions_at(start_dynamics_s + played.k_center_s);
   dynamics_wall_s_ += seconds_since(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
@@ -70,7 +78,10 @@ mri::AcquiredFrame SimulatedScanner::acquire(const mri::ImagingRequest& request)
   frame.end_s = clock_s_;
   frame.k_center_s = frame.start_s + played.k_center_s;
   clock_s_ += options_.reconstruction_s;
-  if (options_.reconstruction_s > 0.0) dynamics_.advance_zero(options_.reconstruction_s);
+  if (options_.reconstruction_s > 0.0) {
+    dynamics_.advance_zero(options_.reconstruction_s);
+    record_history();
+  }
   frame.arrival_s = clock_s_;
   return frame;
 }
@@ -78,6 +89,7 @@ mri::AcquiredFrame SimulatedScanner::acquire(const mri::ImagingRequest& request)
 void SimulatedScanner::apply(const mri::GradientWaveform& waveform) {
   const auto t0 = std::chrono::steady_clock::now();
   dynamics_.advance(waveform);
+  record_history();
   clock_s_ += waveform.duration_s();
   dynamics_wall_s_ += seconds_since(t0);
 }

@@ -7,6 +7,7 @@
 // their net force is negligible next to a propulsion lobe (thesis 6.3.1).
 
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "mri/scanner.hpp"
@@ -36,6 +37,11 @@ class SimulatedScanner : public mri::Scanner {
   FrameImager& imager() { return imager_; }
   // The propulsion waveform of a whole frame: the lobe after each TR's imaging block.
   static mri::GradientWaveform frame_waveform(const PlayedSequence& played, const mri::GradientWaveform& lobe);
+  // Ground truth: the capsules at the last frame's k-space centre, and their path so far
+  // (the dynamics' samples, at least every `history_step_s`).
+  const std::vector<Eigen::Vector3d>& truth_at_last_k_center() const { return truth_at_k_center_; }
+  using Sample = std::pair<double, std::vector<Eigen::Vector3d>>;
+  const std::vector<Sample>& history() const { return history_; }
   // Wall time spent imaging and in the dynamics so far.
   double imaging_wall_s() const { return imaging_wall_s_; }
   double dynamics_wall_s() const { return dynamics_wall_s_; }
@@ -44,7 +50,12 @@ class SimulatedScanner : public mri::Scanner {
   CapsuleDynamics dynamics_;
   FrameImager imager_;
   SimulatedScannerOptions options_;
+  void record_history();
+
   double clock_s_ = 0.0;  // scanner clock; the dynamics' time runs with it
+  std::vector<Eigen::Vector3d> truth_at_k_center_;
+  std::vector<Sample> history_;
+  static constexpr double history_step_s = 0.02;
   std::size_t frames_ = 0;
   double imaging_wall_s_ = 0.0, dynamics_wall_s_ = 0.0;
 };

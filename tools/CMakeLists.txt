@@ -6,3 +6,10 @@ mrnav_warnings(mrnav)
 # mrnav register (register/ module)
 target_sources(mrnav PRIVATE cmd_register.cpp registration_report.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::register)
+# mrnav simulate (issue 6): the closed loop wired to the simulated scanner; the parcours built in.
+file(READ ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json MRNAV_DEFAULT_SCENARIO_TEXT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json)
+configure_file(default_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp @ONLY)
+target_sources(mrnav PRIVATE cmd_simulate.cpp scenario.cpp navigation_run.cpp navigation_report.cpp plot.cpp
+                             ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
+target_link_libraries(mrnav PRIVATE mrnav::control PkgConfig::PLPLOT)

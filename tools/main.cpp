@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   mrnav::tools::add_register_command(app);
   mrnav::tools::add_localize_command(app);
   mrnav::tools::add_train_command(app);
+  mrnav::tools::add_simulate_command(app);
   if (argc == 1) {  // no command: show what there is
     std::cerr << app.help();
     return 2;

@@ -1,0 +1,405 @@
+#include "tools/navigation_report.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "control/waypoint_follower.hpp"
+#include "core/error.hpp"
+#include "mri/dicom_writer.hpp"
+#include "tools/plot.hpp"
+
+namespace mrnav::tools {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kMm = 1e3;
+
+struct Stat {
+  double sum = 0.0, sum2 = 0.0, max = 0.0;
+  std::size_t n = 0;
+  void add(double v) { sum += v, sum2 += v * v, max = std::max(max, v), ++n; }
+  double mean() const { return n ? sum / static_cast<double>(n) : 0.0; }
+  double rms() const { return n ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0; }
+};
+
+json::Json stat_json(const Stat& s, double scale) { return {{"mean", s.mean() * scale}, {"max", s.max * scale}, {"count", s.n}}; }
+
+std::vector<Eigen::Vector3d> planned(const Scenario& s) {
+  std::vector<Eigen::Vector3d> w = s.navigator.waypoints_m;
+  if (s.navigator.loop_back_to_start) w.push_back(s.navigator.expected_start_m[s.navigator.target]);
+  return control::planned_path(s.navigator.expected_start_m[s.navigator.target], w);
+}
+
+// The detection of a frame nearest to the target's true position, if any.
+const Eigen::Vector3d* nearest(const std::vector<Eigen::Vector3d>& detections, const Eigen::Vector3d& truth) {
+  const Eigen::Vector3d* best = nullptr;
+  for (const Eigen::Vector3d& d : detections)
+    if (!best || (d - truth).norm() < (*best - truth).norm()) best = &d;
+  return best;
+}
+
+const control::CycleRecord& cycle_of(const NavigationResult& r, const FrameRecord& f) { return r.run.cycles.at(f.cycle); }
+
+// The two axes of the top view: the controlled plane in 2D, the horizontal plane in 3D.
+std::array<int, 2> view_axes(const Scenario& s) {
+  std::vector<int> axes;
+  for (int a = 0; a < 3; ++a)
+    if (s.navigator.controlled_axes[a]) axes.push_back(a);
+  if (axes.size() != 2) {
+    axes.clear();
+    const Eigen::Vector3d up = s.world.up().cwiseAbs();
+    int vertical = 0;
+    up.maxCoeff(&vertical);
+    for (int a = 0; a < 3; ++a)
+      if (a != vertical) axes.push_back(a);
+  }
+  return {axes[0], axes[1]};
+}
+
+const char* axis_name(int a) { return a == 0 ? "x" : a == 1 ? "y" : "z"; }
+
+void write_text(const fs::path& file, const std::string& text) {
+  std::ofstream out(file);
+  out << text;
+  if (!out) throw Error(ErrorCode::kUnavailable, file.string() + ": write failed");
+}
+
+// ---- trajectory.csv --------------------------------------------------------------------------
+
+std::string trajectory_csv(const Scenario& s, const NavigationResult& r) {
+  const std::size_t target = s.navigator.target;
+  std::map<std::size_t, const FrameRecord*> frame_of_cycle;
+  for (const FrameRecord& f : r.frames) frame_of_cycle[f.cycle] = &f;
+  std::ostringstream out;
+  out << "cycle,time_s,true_x_mm,true_y_mm,true_z_mm,est_x_mm,est_y_mm,est_z_mm,detected,det_x_mm,det_y_mm,det_z_mm,"
+         "gx_mT_per_m,gy_mT_per_m,gz_mT_per_m,duty_cycle,waypoint,track_status,events\n";
+  char buf[512];
+  for (const control::CycleRecord& c : r.run.cycles) {
+    const auto it = frame_of_cycle.find(c.cycle);
+    const FrameRecord* f = it == frame_of_cycle.end() ? nullptr : it->second;
+    std::string truth = ",,", est = ",,", det = ",,", status = "none";
+    bool detected = false;
+    if (f) {
+      const Eigen::Vector3d t = f->truth_m.at(target) * kMm;
+      std::snprintf(buf, sizeof buf, "%.3f,%.3f,%.3f", t.x(), t.y(), t.z());
+      truth = buf;
+      if (const Eigen::Vector3d* d = nearest(c.detections_m, f->truth_m[target])) {
+        std::snprintf(buf, sizeof buf, "%.3f,%.3f,%.3f", d->x() * kMm, d->y() * kMm, d->z() * kMm);
+        det = buf;
+        detected = true;
+      }
+    }
+    if (target < c.tracks.size()) {
+      const Eigen::Vector3d e = c.tracks[target].position_m() * kMm;
+      std::snprintf(buf, sizeof buf, "%.3f,%.3f,%.3f", e.x(), e.y(), e.z());
+      est = buf;
+      status = std::string(control::to_string(c.tracks[target].status));
+    }
+    std::string events;
+    for (const control::Event& e : c.events) events += (events.empty() ? "" : ";") + e.kind;
+    const Eigen::Vector3d g = c.command_T_per_m * kMm;
+    std::snprintf(buf, sizeof buf, "%zu,%.4f,%s,%s,%d,%s,%.4f,%.4f,%.4f,%.4f,%zu,%s,%s\n", c.cycle, f ? f->k_center_s : c.end_s,
+                  truth.c_str(), est.c_str(), detected ? 1 : 0, det.c_str(), g.x(), g.y(), g.z(), c.duty_cycle, c.waypoint_index,
+                  status.c_str(), events.c_str());
+    out << buf;
+  }
+  return out.str();
+}
+
+// ---- plots --------------------------------------------------------------------------------------
+
+PlotPanel top_view(const Scenario& s, const NavigationResult& r) {
+  const auto [a, b] = view_axes(s);
+  const sim::World& w = s.world;
+  PlotPanel p;
+  p.title = s.name + ": top view";
+  p.x_label = std::string(axis_name(a)) + " (mm)";
+  p.y_label = std::string(axis_name(b)) + " (mm)";
+  const double pad = 10.0;
+  p.x_min = w.container.min_m[a] * kMm - pad, p.x_max = w.container.max_m[a] * kMm + pad;
+  p.y_min = w.container.min_m[b] * kMm - pad, p.y_max = w.container.max_m[b] * kMm + pad;
+  p.equal_aspect = true;
+  p.rects.push_back({w.container.min_m[a] * kMm, w.container.max_m[a] * kMm, w.container.min_m[b] * kMm,
+                     w.container.max_m[b] * kMm, PlotColour::kBlack, false});
+  for (const sim::Obstacle& o : w.obstacles)
+    p.rects.push_back({o.min_m[a] * kMm, o.max_m[a] * kMm, o.min_m[b] * kMm, o.max_m[b] * kMm, PlotColour::kLightGrey, true});
+  PlotSeries path{"planned path", {}, {}, PlotColour::kGrey, false, true, 1.5};
+  for (const Eigen::Vector3d& v : planned(s)) path.x.push_back(v[a] * kMm), path.y.push_back(v[b] * kMm);
+  PlotSeries waypoints{"waypoints", {}, {}, PlotColour::kOrange, true, false, 2.0};
+  for (const Eigen::Vector3d& v : s.navigator.waypoints_m) waypoints.x.push_back(v[a] * kMm), waypoints.y.push_back(v[b] * kMm);
+  p.series.push_back(path);
+  p.series.push_back(waypoints);
+  const PlotColour truth_colours[] = {PlotColour::kGreen, PlotColour::kPurple};
+  for (std::size_t c = 0; c < w.capsules.size(); ++c) {
+    PlotSeries truth{c == s.navigator.target ? "true track" : "true track (" + w.capsules[c].name + ")", {}, {},
+                     truth_colours[std::min<std::size_t>(c == s.navigator.target ? 0 : 1, 1)], false, false, 2.0};
+    for (const auto& [t, pos] : r.history) truth.x.push_back(pos[c][a] * kMm), truth.y.push_back(pos[c][b] * kMm);
+    p.series.push_back(truth);
+  }
+  PlotSeries estimate{"estimated (Kalman)", {}, {}, PlotColour::kBlue, true, false, 1.0};
+  PlotSeries detections{"detections", {}, {}, PlotColour::kRed, true, false, 1.0};
+  for (const control::CycleRecord& c : r.run.cycles) {
+    if (s.navigator.target < c.tracks.size()) {
+      const Eigen::Vector3d e = c.tracks[s.navigator.target].position_m();
+      estimate.x.push_back(e[a] * kMm), estimate.y.push_back(e[b] * kMm);
+    }
+    for (const Eigen::Vector3d& d : c.detections_m) detections.x.push_back(d[a] * kMm), detections.y.push_back(d[b] * kMm);
+  }
+  p.series.push_back(detections);
+  p.series.push_back(estimate);
+  return p;
+}
+
+Plot timeline(const Scenario& s, const NavigationResult& r) {
+  const double t_end = std::max(1.0, r.simulated_s);
+  PlotPanel g{"propulsion command (lobe amplitude)", "time (s)", "G (mT/m)", 0.0, t_end, 0, 0, false, {}, {}};
+  const double gmax = s.navigator.limits.max_amplitude_T_per_m * kMm;
+  g.y_min = -1.1 * gmax, g.y_max = 1.1 * gmax;
+  const PlotColour colours[] = {PlotColour::kRed, PlotColour::kGreen, PlotColour::kBlue};
+  for (int a = 0; a < 3; ++a) {
+    PlotSeries line{std::string("G") + axis_name(a), {}, {}, colours[a], false, false, 1.5};
+    for (const control::CycleRecord& c : r.run.cycles) {  // held over each cycle
+      line.x.push_back(c.start_s), line.y.push_back(c.command_T_per_m[a] * kMm);
+      line.x.push_back(c.end_s), line.y.push_back(c.command_T_per_m[a] * kMm);
+    }
+    g.series.push_back(line);
+  }
+  g.series.push_back({"limit", {0.0, t_end}, {gmax, gmax}, PlotColour::kGrey, false, true, 1.0});
+  g.series.push_back({"", {0.0, t_end}, {-gmax, -gmax}, PlotColour::kGrey, false, true, 1.0});
+  PlotPanel d{"duty cycle (sliding " + std::to_string(static_cast<int>(s.navigator.limits.duty_window_s)) + " s window)",
+              "time (s)", "duty", 0.0, t_end, 0.0, 1.0, false, {}, {}};
+  PlotSeries used{"used", {}, {}, PlotColour::kBlue, false, false, 1.5};
+  for (const control::CycleRecord& c : r.run.cycles) used.x.push_back(c.end_s), used.y.push_back(c.duty_cycle);
+  d.series.push_back(used);
+  d.series.push_back({"budget", {0.0, t_end}, {s.navigator.limits.max_duty_cycle, s.navigator.limits.max_duty_cycle},
+                      PlotColour::kGrey, false, true, 1.0});
+  PlotPanel e{"localisation error of the target", "time (s)", "error (mm)", 0.0, t_end, 0.0, 1.0, false, {}, {}};
+  PlotSeries err{"detection", {}, {}, PlotColour::kRed, true, false, 1.0};
+  PlotSeries est{"Kalman estimate", {}, {}, PlotColour::kBlue, false, false, 1.5};
+  double worst = 1.0;
+  for (const FrameRecord& f : r.frames) {
+    const control::CycleRecord& c = cycle_of(r, f);
+    const Eigen::Vector3d& truth = f.truth_m.at(s.navigator.target);
+    if (const Eigen::Vector3d* det = nearest(c.detections_m, truth)) {
+      err.x.push_back(f.k_center_s), err.y.push_back((*det - truth).norm() * kMm);
+      worst = std::max(worst, err.y.back());
+    }
+    if (s.navigator.target < c.tracks.size()) {
+      est.x.push_back(f.k_center_s), est.y.push_back((c.tracks[s.navigator.target].position_m() - truth).norm() * kMm);
+      worst = std::max(worst, est.y.back());
+    }
+  }
+  e.y_max = std::min(worst * 1.1, 100.0);
+  e.series.push_back(err);
+  e.series.push_back(est);
+  return {{g, d, e}, 900, 1000};
+}
+
+// ---- frames -----------------------------------------------------------------------------------
+
+cv::Point pixel(const VolumeGeometry& g, const Eigen::Vector3d& p, double scale) {
+  const Eigen::Vector3d ijk = g.patient_to_index(p);
+  return {static_cast<int>(std::lround((ijk.x() + 0.5) * scale)), static_cast<int>(std::lround((ijk.y() + 0.5) * scale))};
+}
+
+cv::Mat overlay_frame(const Scenario& s, const FrameRecord& f, const control::CycleRecord& c) {
+  // The central partition of a 3D frame; a 2D frame as it is.
+  const std::size_t k = f.image.dims()[2] / 2;
+  const VolumeGeometry& g = f.image.geometry();
+  cv::Mat slice(static_cast<int>(g.dims[1]), static_cast<int>(g.dims[0]), CV_32F, const_cast<float*>(f.image.slice_data(k)));
+  std::vector<float> v(f.image.slice_data(k), f.image.slice_data(k) + g.dims[0] * g.dims[1]);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(0.995 * static_cast<double>(v.size() - 1)), v.end());
+  const double high = std::max(1e-12, static_cast<double>(v[static_cast<std::size_t>(0.995 * static_cast<double>(v.size() - 1))]));
+  cv::Mat grey;
+  slice.convertTo(grey, CV_8U, 255.0 / high);
+  const double scale = std::max(1.0, std::round(512.0 / static_cast<double>(std::max(g.dims[0], g.dims[1]))));
+  cv::Mat big;
+  cv::resize(grey, big, cv::Size(), scale, scale, cv::INTER_NEAREST);
+  cv::Mat out;
+  cv::cvtColor(big, out, cv::COLOR_GRAY2BGR);
+  const std::vector<Eigen::Vector3d> path = planned(s);
+  for (std::size_t i = 1; i < path.size(); ++i)
+    cv::line(out, pixel(g, path[i - 1], scale), pixel(g, path[i], scale), cv::Scalar(160, 160, 160), 1, cv::LINE_AA);
+  for (std::size_t i = 0; i < s.navigator.waypoints_m.size(); ++i)
+    cv::circle(out, pixel(g, s.navigator.waypoints_m[i], scale), 6, cv::Scalar(14, 127, 255),
+               i == c.waypoint_index ? cv::FILLED : 2, cv::LINE_AA);
+  for (const Eigen::Vector3d& d : c.detections_m)
+    cv::circle(out, pixel(g, d, scale), static_cast<int>(2.5 * scale), cv::Scalar(40, 39, 214), 2, cv::LINE_AA);
+  for (const Eigen::Vector3d& t : f.truth_m)
+    cv::drawMarker(out, pixel(g, t, scale), cv::Scalar(44, 160, 44), cv::MARKER_CROSS, 14, 2, cv::LINE_AA);
+  for (const control::Track& t : c.tracks) {
+    const cv::Point p = pixel(g, t.position_m(), scale);
+    cv::drawMarker(out, p, cv::Scalar(180, 119, 31), cv::MARKER_TILTED_CROSS, 12, 2, cv::LINE_AA);
+    cv::line(out, p, pixel(g, t.position_m() + t.velocity_m_per_s() * 1.0, scale), cv::Scalar(180, 119, 31), 1, cv::LINE_AA);
+  }
+  char label[160];
+  std::snprintf(label, sizeof label, "t %.2f s  cycle %zu  waypoint %zu  G (%.1f, %.1f, %.1f) mT/m", f.k_center_s, c.cycle,
+                c.waypoint_index, c.command_T_per_m.x() * kMm, c.command_T_per_m.y() * kMm, c.command_T_per_m.z() * kMm);
+  cv::putText(out, label, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+  cv::putText(out, "green +: truth  red o: detection  blue x: track  orange: waypoints", {6, out.rows - 8},
+              cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+  return out;
+}
+
+// ---- report.html ------------------------------------------------------------------------------
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char ch : s) out += ch == '<' ? "&lt;" : ch == '>' ? "&gt;" : ch == '&' ? "&amp;" : std::string(1, ch);
+  return out;
+}
+
+std::string report_html(const Scenario& s, const json::Json& metrics, const std::vector<std::string>& frame_files) {
+  std::ostringstream h;
+  const json::Json& o = metrics.at("outcome");
+  const json::Json& m = metrics.at("metrics");
+  h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>mrnav simulate: " << html_escape(s.name)
+    << "</title>\n<style>body{font-family:sans-serif;max-width:1000px;margin:auto}td,th{padding:2px 10px;text-align:left}"
+       "img{max-width:100%}.frames img{width:240px;margin:2px}</style></head><body>\n";
+  h << "<h1>" << html_escape(s.name) << "</h1>\n<p>" << html_escape(s.description) << "</p>\n";
+  h << "<h2>Outcome</h2>\n<table>\n";
+  auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << html_escape(v) << "</td></tr>\n"; };
+  row("completed", o.at("completed").get<bool>() ? "yes" : "no");
+  row("waypoints reached", std::to_string(o.at("waypoints_reached").get<int>()) + " of " + std::to_string(o.at("waypoints").get<int>()));
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%.1f s (thesis 6.3.4: 37 s)", o.at("lap_time_s").get<double>());
+  row("lap time", buf);
+  row("collisions", std::to_string(o.at("collisions").get<int>()));
+  std::snprintf(buf, sizeof buf, "RMS %.1f mm, max %.1f mm", m["path_error_mm"]["rms"].get<double>(), m["path_error_mm"]["max"].get<double>());
+  row("distance from the planned path", buf);
+  std::snprintf(buf, sizeof buf, "mean %.1f mm, max %.1f mm (Kalman estimate: mean %.1f mm)",
+                m["localization_error_mm"]["mean"].get<double>(), m["localization_error_mm"]["max"].get<double>(),
+                m["estimate_error_mm"]["mean"].get<double>());
+  row("localisation error", buf);
+  std::snprintf(buf, sizeof buf, "%.0f %%", 100.0 * m["detection_rate"].get<double>());
+  row("detection rate", buf);
+  std::snprintf(buf, sizeof buf, "max %.2f (budget %.2f)", m["duty_cycle"]["max"].get<double>(), s.navigator.limits.max_duty_cycle);
+  row("duty cycle", buf);
+  std::snprintf(buf, sizeof buf, "%.1f", metrics.at("realtime_factor").get<double>());
+  row("realtime factor (simulated / wall time)", buf);
+  h << "</table>\n<h2>Trajectory</h2>\n<img src=\"trajectory.png\" alt=\"top view\">\n";
+  h << "<h2>Timeline</h2>\n<img src=\"timeline.png\" alt=\"commands and duty cycle\">\n";
+  h << "<h2>Frames</h2>\n<p>The acquired frames with the detections (red), the truth (green), the track (blue) and the "
+       "waypoints (orange); all frames are in frames/, the DICOM series in dicom/.</p>\n<div class=\"frames\">\n";
+  const std::size_t step = std::max<std::size_t>(1, frame_files.size() / 12);
+  for (std::size_t i = 0; i < frame_files.size(); i += step) h << "<img src=\"frames/" << frame_files[i] << "\" alt=\"frame\">\n";
+  h << "</div>\n<h2>Events</h2>\n<pre>" << html_escape(metrics.at("outcome").at("events").dump(1)) << "</pre>\n";
+  h << "<p>Everything as data: <a href=\"run.json\">run.json</a>, <a href=\"trajectory.csv\">trajectory.csv</a>.</p>\n";
+  h << "</body></html>\n";
+  return h.str();
+}
+
+}  // namespace
+
+json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
+  const std::size_t target = s.navigator.target;
+  const std::vector<Eigen::Vector3d> path = planned(s);
+  // Distance of the true target from the planned path, up to the end of the lap (or the run).
+  const double lap_end = r.run.completed ? r.run.lap_time_s : r.simulated_s;
+  Stat path_error;
+  for (const auto& [t, pos] : r.history)
+    if (t <= lap_end + 1e-9) path_error.add(control::distance_to_polyline(pos.at(target), path));
+  Stat localization, estimate;
+  std::size_t detected = 0;
+  for (const FrameRecord& f : r.frames) {
+    const control::CycleRecord& c = cycle_of(r, f);
+    const Eigen::Vector3d& truth = f.truth_m.at(target);
+    if (const Eigen::Vector3d* d = nearest(c.detections_m, truth); d && (*d - truth).norm() <= s.localizer.match_radius_m) {
+      localization.add((*d - truth).norm());
+      ++detected;
+    }
+    if (target < c.tracks.size() && c.tracks[target].status != control::TrackStatus::kLost)
+      estimate.add((c.tracks[target].position_m() - truth).norm());
+  }
+  Stat duty, acquire, localize, track, control_stage, age;
+  for (const control::CycleRecord& c : r.run.cycles) {
+    duty.add(c.duty_cycle);
+    acquire.add(c.wall.acquire_s), localize.add(c.wall.localize_s), track.add(c.wall.track_s), control_stage.add(c.wall.control_s);
+    if (c.arrival_s > 0.0) age.add(c.end_s - c.k_center_s);
+  }
+  std::map<std::string, int> event_counts;
+  for (const control::Event& e : r.run.events) ++event_counts[e.kind];
+  json::Json events = json::Json::array();
+  for (const control::Event& e : r.run.events) events.push_back({{"time_s", e.time_s}, {"kind", e.kind}, {"detail", e.detail}});
+  const std::size_t waypoints = s.navigator.waypoints_m.size() + (s.navigator.loop_back_to_start ? 1 : 0);
+  json::Json outcome = {{"completed", r.run.completed},
+                        {"waypoints_reached", r.run.waypoints_reached},
+                        {"waypoints", waypoints},
+                        {"lap_time_s", r.run.lap_time_s},
+                        {"collisions", r.collisions},
+                        {"cycles", r.run.cycles.size()},
+                        {"frames", r.frames.size()},
+                        {"simulated_s", r.simulated_s},
+                        {"event_counts", event_counts},
+                        {"events", events}};
+  json::Json metrics = {
+      {"path_error_mm", {{"rms", path_error.rms() * kMm}, {"max", path_error.max * kMm}, {"samples", path_error.n}}},
+      {"localization_error_mm", stat_json(localization, kMm)},
+      {"estimate_error_mm", stat_json(estimate, kMm)},
+      {"detection_rate", r.frames.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(r.frames.size())},
+      {"duty_cycle", {{"mean", duty.mean()}, {"max", duty.max}, {"budget", s.navigator.limits.max_duty_cycle}}},
+      {"latency_ms",
+       {{"acquire_wall", stat_json(acquire, 1e3)},
+        {"localize_wall", stat_json(localize, 1e3)},
+        {"track_wall", stat_json(track, 1e3)},
+        {"control_wall", stat_json(control_stage, 1e3)},
+        {"image_age_at_command", stat_json(age, 1e3)}}}};
+  return {{"outcome", outcome},
+          {"metrics", metrics},
+          {"realtime_factor", r.realtime_factor()},
+          {"wall_s",
+           {{"setup", r.wall.setup_s},
+            {"localizer_calibration", r.wall.calibration_s},
+            {"loop", r.wall.loop_s},
+            {"imaging", r.wall.imaging_s},
+            {"dynamics", r.wall.dynamics_s}}},
+          {"localizer", r.localizer}};
+}
+
+void write_navigation_outputs(const Scenario& s, const NavigationResult& r, const json::Json& metrics, const fs::path& folder) {
+  json::Json run = metrics;
+  run["scenario"] = scenario_to_json(s);
+  run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"}};
+  write_text(folder / "trajectory.csv", trajectory_csv(s, r));
+  write_plot_png({{top_view(s, r)}, 900, 900}, folder / "trajectory.png");
+  write_plot_png(timeline(s, r), folder / "timeline.png");
+  std::vector<std::string> frame_files;
+  if (s.outputs.frames) {
+    fs::create_directories(folder / "frames");
+    for (const FrameRecord& f : r.frames) {
+      if (f.image.voxels().empty()) continue;
+      char name[32];
+      std::snprintf(name, sizeof name, "%04zu.png", f.cycle);
+      if (!cv::imwrite((folder / "frames" / name).string(), overlay_frame(s, f, cycle_of(r, f))))
+        throw Error(ErrorCode::kUnavailable, (folder / "frames" / name).string() + ": write failed");
+      frame_files.push_back(name);
+    }
+    run["outputs"]["frames"] = "frames/";
+  }
+  if (s.outputs.dicom && !r.frames.empty() && !r.frames.front().image.voxels().empty()) {
+    std::vector<Volume<float>> images;
+    std::vector<double> times;
+    for (const FrameRecord& f : r.frames) images.push_back(f.image), times.push_back(f.k_center_s);
+    mri::DicomWriteOptions w;
+    w.meta.series_description = "mrnav simulate " + s.name;
+    w.meta.sequence_name = s.navigator.imaging.sequence;
+    w.meta.manufacturer = "mrnav";
+    w.meta.field_strength_T = s.scanner.b0_T;
+    w.meta.echo_time_s = s.navigator.imaging.params.te_s > 0 ? s.navigator.imaging.params.te_s : w.meta.echo_time_s;
+    w.meta.flip_angle_rad = s.navigator.imaging.params.flip_rad;
+    mri::write_dicom_time_series(images, times, folder / "dicom", w);
+    run["outputs"]["dicom"] = "dicom/";
+  }
+  run["outputs"]["report"] = "report.html";
+  write_text(folder / "run.json", run.dump(2) + "\n");
+  write_text(folder / "report.html", report_html(s, metrics, frame_files));
+}
+
+}  // namespace mrnav::tools

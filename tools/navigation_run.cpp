@@ -1,0 +1,144 @@
+#include "tools/navigation_run.hpp"
+
+#include <chrono>
+#include <random>
+
+#include "classify/pipeline.hpp"
+#include "classify/region_of_interest.hpp"
+#include "control/scheduler.hpp"
+#include "core/error.hpp"
+#include "mri/localizer_calibration.hpp"
+#include "sim/calibration_frames.hpp"
+
+namespace mrnav::tools {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Random rest positions of every capsule in the fluid, clear of the container walls and obstacles by
+// its radius plus `clearance_m` (the artifact of a capsule against a wall is cut by the ROI); floating
+// capsules at the surface; in a 2D frame the capsule stays at its start height along the slice normal.
+std::vector<Eigen::Vector3d> random_places(const sim::World& w, const mri::ImagingRequest& imaging, double clearance_m,
+                                           std::mt19937_64& rng) {
+  const Eigen::Vector3d up = w.up();
+  const bool planar = !imaging.params.encoding.is_3d();
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t i = 0; i < w.capsules.size(); ++i) {
+    const double margin = w.capsules[i].radius_m + clearance_m;
+    Eigen::Vector3d lo = w.container.min_m.array() + margin, hi = w.container.max_m.array() - margin;
+    // Stay inside the imaged field of view (read, phase, and the slab of a 3D frame).
+    const mri::Encoding& e = imaging.params.encoding;
+    const mri::PlaneAxes ax = mri::plane_axes(e.plane);
+    const Eigen::Vector3d logical[3] = {ax.read, ax.phase, ax.slice};
+    for (int l = 0; l < (planar ? 2 : 3); ++l)
+      for (int a = 0; a < 3; ++a)
+        if (std::abs(logical[l][a]) > 0.5) {
+          lo[a] = std::max(lo[a], e.center_m[a] - 0.5 * e.fov_m[l] + margin);
+          hi[a] = std::min(hi[a], e.center_m[a] + 0.5 * e.fov_m[l] - margin);
+        }
+    Eigen::Vector3d p;
+    for (int attempt = 0;; ++attempt) {
+      if (attempt > 10000) throw Error(ErrorCode::kInvalidInput, "localizer calibration: no free place for capsule " + std::to_string(i));
+      for (int a = 0; a < 3; ++a) p[a] = std::uniform_real_distribution<double>(lo[a], std::max(lo[a], hi[a]))(rng);
+      if (w.capsules[i].floating) p += (w.container.water_surface_m - p.dot(up)) * up;
+      else if (planar) p += (w.start_positions_m[i].dot(up) - p.dot(up)) * up;
+      bool free = true;
+      for (const sim::Obstacle& o : w.obstacles) free = free && (o.nearest_point_m(p) - p).norm() > margin;
+      if (free) break;
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+// The request as the loop plays it with no propulsion (the lobe's time, zero amplitude): the contrast
+// of the loop's frames, and the one model build the loop and the calibration share.
+mri::ImagingRequest loop_request(const Scenario& s) {
+  const control::NavigatorConfig& n = s.navigator;
+  const control::Scheduler scheduler(n.imaging, control::parse_scheduling(n.scheduling), n.duty_cycle, n.limits);
+  control::GradientLimiter limiter(n.limits);
+  return scheduler.request(scheduler.shape(limiter, Eigen::Vector3d::Zero(), 0.0));
+}
+
+mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& scanner, const Volume<std::uint8_t>& roi,
+                                     json::Json& report) {
+  const classify::Pipeline pipeline = classify::pipeline_from_name_or_file("capsule-mri");
+  if (s.localizer.model == "builtin") {
+    report = {{"model", "builtin"}};
+    return mri::CapsuleLocalizer::with_default_model();
+  }
+  if (s.localizer.model != "calibrate") {
+    report = {{"model", s.localizer.model}};
+    return mri::CapsuleLocalizer(pipeline, classify::SvmClassifier::load(s.localizer.model));
+  }
+  const mri::ImagingRequest still = loop_request(s);
+  std::vector<mri::LabelledVolume> frames = sim::calibration_frames(
+      scanner.imager(), still,
+      [&](std::mt19937_64& rng) { return random_places(s.world, still, 0.015, rng); },
+      s.localizer.calibration_frames, s.scanner.seed + 1000);
+  for (mri::LabelledVolume& f : frames) classify::fill_outside_roi(f.volume, roi);
+  mri::CalibrationOptions options;
+  options.match_radius_m = s.localizer.match_radius_m;
+  options.training.grid.log2_c_step = 4;  // a coarse grid: C 2^-5..2^15, gamma 2^-15..2^1 in steps of 16x
+  options.training.grid.log2_gamma_step = 4;
+  mri::LocalizerCalibration cal = mri::calibrate_capsule_localizer(pipeline, frames, options);
+  report = cal.report;
+  report["model"] = "calibrate";
+  return std::move(cal.localizer);
+}
+
+}  // namespace
+
+NavigationResult run_navigation(const Scenario& s, bool keep_frames,
+                                const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress) {
+  NavigationResult result;
+  auto t0 = std::chrono::steady_clock::now();
+  sim::SimulatedScannerOptions so;
+  so.b0_T = s.scanner.b0_T;
+  so.field_grid_mm = s.scanner.field_grid_mm;
+  so.reconstruction_s = s.scanner.reconstruction_s;
+  so.imaging.snr = s.scanner.snr;
+  so.imaging.motion_segments = s.scanner.motion_segments;
+  so.imaging.sampling.per_voxel_inplane = s.scanner.spins_per_voxel;
+  so.imaging.sampling.per_slice = s.scanner.spins_per_slice;
+  so.imaging.seed = s.scanner.seed;
+  sim::SimulatedScanner scanner(s.world, so);
+  const control::Navigator navigator(s.navigator);
+  scanner.imager().prepare(loop_request(s));  // the susceptibility field and tissue cache, once
+  const Volume<std::uint8_t> roi = scanner.imager().material_roi("water", s.localizer.roi_margin_voxels);
+  result.wall.setup_s = seconds_since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const mri::CapsuleLocalizer localizer = make_localizer(s, scanner, roi, result.localizer);
+  result.wall.calibration_s = seconds_since(t0);
+
+  auto localize = [&](const Volume<float>& frame) {
+    Volume<float> inside = frame;
+    classify::fill_outside_roi(inside, roi);
+    return localizer.localize(inside);
+  };
+  auto observe = [&](const control::CycleRecord& cycle, const mri::AcquiredFrame& frame) {
+    FrameRecord f;
+    f.cycle = cycle.cycle;
+    f.k_center_s = frame.k_center_s;
+    f.truth_m = scanner.truth_at_last_k_center();
+    if (keep_frames) f.image = frame.image;
+    if (progress) progress(cycle, f);
+    result.frames.push_back(std::move(f));
+  };
+  const double start_s = scanner.time_s();
+  t0 = std::chrono::steady_clock::now();
+  result.run = navigator.run(scanner, localize, observe);
+  result.wall.loop_s = seconds_since(t0);
+  result.simulated_s = scanner.time_s() - start_s;
+  result.wall.imaging_s = scanner.imaging_wall_s();
+  result.wall.dynamics_s = scanner.dynamics_wall_s();
+  result.history = scanner.history();
+  result.contacts = scanner.dynamics().take_events();
+  result.collisions = scanner.dynamics().collisions();
+  return result;
+}
+
+}  // namespace mrnav::tools
