@@ -143,8 +143,8 @@ PlotPanel top_view(const Scenario& s, const NavigationResult& r) {
     for (const auto& [t, pos] : r.history) truth.x.push_back(pos[c][a] * kMm), truth.y.push_back(pos[c][b] * kMm);
     p.series.push_back(truth);
   }
-  PlotSeries estimate{"estimated (Kalman)", {}, {}, PlotColour::kBlue, true, false, 1.0};
-  PlotSeries detections{"detections", {}, {}, PlotColour::kRed, true, false, 1.0};
+  PlotSeries estimate{"estimated (Kalman)", {}, {}, PlotColour::kBlue, true, false, 0.9};
+  PlotSeries detections{"detections", {}, {}, PlotColour::kRed, true, false, 1.8};
   for (const control::CycleRecord& c : r.run.cycles) {
     if (s.navigator.target < c.tracks.size()) {
       const Eigen::Vector3d e = c.tracks[s.navigator.target].position_m();
@@ -181,7 +181,7 @@ Plot timeline(const Scenario& s, const NavigationResult& r) {
   d.series.push_back({"budget", {0.0, t_end}, {s.navigator.limits.max_duty_cycle, s.navigator.limits.max_duty_cycle},
                       PlotColour::kGrey, false, true, 1.0});
   PlotPanel e{"localisation error of the target", "time (s)", "error (mm)", 0.0, t_end, 0.0, 1.0, false, {}, {}};
-  PlotSeries err{"detection", {}, {}, PlotColour::kRed, true, false, 1.0};
+  PlotSeries err{"detection", {}, {}, PlotColour::kRed, true, false, 1.5};
   PlotSeries est{"Kalman estimate", {}, {}, PlotColour::kBlue, false, false, 1.5};
   double worst = 1.0;
   for (const FrameRecord& f : r.frames) {

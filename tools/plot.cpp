@@ -45,7 +45,10 @@ void draw_panel(const PlotPanel& p) {
     plcol0(static_cast<PLINT>(s.colour));
     plwidth(s.width);
     pllsty(s.dashed ? 2 : 1);
-    if (s.markers) plstring(static_cast<PLINT>(x.size()), x.data(), y.data(), "#(210)");
+    if (s.markers) {
+      plssym(0.0, s.width);  // markers: width is the symbol scale
+      plpoin(static_cast<PLINT>(x.size()), x.data(), y.data(), 17);  // a filled dot
+    }
     else plline(static_cast<PLINT>(x.size()), x.data(), y.data());
     pllsty(1);
     if (s.label.empty()) continue;
@@ -54,8 +57,8 @@ void draw_panel(const PlotPanel& p) {
     line_styles.push_back(s.dashed ? 2 : 1);
     widths.push_back(s.width);
     symbol_colours.push_back(static_cast<PLINT>(s.colour));
-    symbol_scales.push_back(1.0);
-    symbol_numbers.push_back(1);
+    symbol_scales.push_back(2.0 * s.width);
+    symbol_numbers.push_back(3);
     texts.push_back(s.label);
   }
   if (texts.empty()) return;

@@ -17,7 +17,7 @@ struct PlotSeries {
   PlotColour colour = PlotColour::kBlue;
   bool markers = false;  // points instead of a line
   bool dashed = false;
-  double width = 1.5;
+  double width = 1.5;  // line width; for markers their scale
 };
 
 struct PlotRect {

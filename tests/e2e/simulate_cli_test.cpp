@@ -1,0 +1,159 @@
+// mrnav simulate as a user runs it: the built-in thesis parcours end to end
+// (the lap completes within the stated time and errors, every output is there
+// and readable), and the scenario refusals (exit 2, nothing written).
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "mri/dicom_series.hpp"
+#include "tests/testing/test_paths.hpp"
+
+namespace mrnav {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::run_command;
+
+std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+json default_scenario() {
+  const auto r = run_command(mrnav_cmd("simulate --print-default-scenario"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return json::parse(r.out);
+}
+
+bool is_png(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  char sig[8] = {};
+  in.read(sig, 8);
+  return in && std::string(sig + 1, 3) == "PNG";
+}
+
+std::size_t lines_of(const fs::path& p) {
+  std::ifstream in(p);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) ++n;
+  return n;
+}
+
+// The parcours once for the whole suite (about 4 s of wall time for ~37 s of scanner time).
+class SimulateParcours : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    out_ = new fs::path(testing::scratch_dir() / "run");
+    const auto r = run_command(mrnav_cmd("simulate --out " + q(*out_) + " -q"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    stdout_ = new std::string(r.out);
+  }
+  static void TearDownTestSuite() {
+    delete out_;
+    delete stdout_;
+  }
+  static json run_json() {
+    std::ifstream in(*out_ / "run.json");
+    return json::parse(in);
+  }
+  static fs::path* out_;
+  static std::string* stdout_;
+};
+fs::path* SimulateParcours::out_ = nullptr;
+std::string* SimulateParcours::stdout_ = nullptr;
+
+TEST_F(SimulateParcours, CompletesTheLapLikeTheThesis) {
+  const json run = run_json();
+  const json& o = run.at("outcome");
+  EXPECT_TRUE(o.at("completed").get<bool>());
+  EXPECT_EQ(o.at("waypoints_reached").get<int>(), 4);
+  // The thesis lapped its parcours in 37 s; the scenario's capsule and duty cycle are sized for it.
+  // 20 % either way allows other seeds of the noise and a different localiser calibration draw.
+  EXPECT_GT(o.at("lap_time_s").get<double>(), 0.8 * 37.0);
+  EXPECT_LT(o.at("lap_time_s").get<double>(), 1.2 * 37.0);
+  EXPECT_EQ(o.at("collisions").get<int>(), 0) << "the path keeps 60 mm from every wall";
+  const json& m = run.at("metrics");
+  // The frames have 5 mm pixels: a mean localisation error below one pixel, a path within two
+  // pixels RMS (the PI controller corners with one frame of delay), every frame detected bar two.
+  EXPECT_LT(m.at("localization_error_mm").at("mean").get<double>(), 5.0);
+  EXPECT_LT(m.at("path_error_mm").at("rms").get<double>(), 10.0);
+  EXPECT_LT(m.at("path_error_mm").at("max").get<double>(), 30.0);
+  const double frames = o.at("frames").get<double>();
+  EXPECT_GE(m.at("detection_rate").get<double>(), (frames - 2.0) / frames);
+  EXPECT_LE(m.at("duty_cycle").at("max").get<double>(), m.at("duty_cycle").at("budget").get<double>() + 1e-9);
+  EXPECT_GT(run.at("realtime_factor").get<double>(), 0.0);
+  for (const char* stage : {"acquire_wall", "localize_wall", "track_wall", "control_wall", "image_age_at_command"})
+    EXPECT_TRUE(m.at("latency_ms").contains(stage)) << stage;
+  EXPECT_EQ(run.at("scenario").at("name"), "parcours");
+  EXPECT_NE(stdout_->find("completed"), std::string::npos) << *stdout_;
+}
+
+TEST_F(SimulateParcours, WritesEveryOutput) {
+  const json run = run_json();
+  const std::size_t cycles = run.at("outcome").at("cycles").get<std::size_t>();
+  const std::size_t frames = run.at("outcome").at("frames").get<std::size_t>();
+  EXPECT_EQ(lines_of(*out_ / "trajectory.csv"), cycles + 1);
+  std::ifstream csv(*out_ / "trajectory.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* col : {"time_s", "true_x_mm", "est_x_mm", "gx_mT_per_m", "events"})
+    EXPECT_NE(header.find(col), std::string::npos) << col;
+  EXPECT_TRUE(is_png(*out_ / "trajectory.png"));
+  EXPECT_TRUE(is_png(*out_ / "timeline.png"));
+  std::size_t pngs = 0;
+  for (const auto& e : fs::directory_iterator(*out_ / "frames")) pngs += is_png(e.path());
+  EXPECT_EQ(pngs, frames);
+  // dicom/: one dynamic series, read back split into one volume per temporal position.
+  const mri::DicomScan scan = mri::scan_dicom(*out_ / "dicom");
+  EXPECT_EQ(scan.series.size(), frames);
+  for (const mri::DicomSeries& s : scan.series) EXPECT_TRUE(s.readable()) << s.name();
+  std::ifstream html(*out_ / "report.html");
+  std::stringstream text;
+  text << html.rdbuf();
+  for (const char* ref : {"trajectory.png", "timeline.png", "frames/", "run.json"})
+    EXPECT_NE(text.str().find(ref), std::string::npos) << ref;
+}
+
+// A bad scenario is refused before anything runs: exit 2, the message names the key, no output.
+void expect_refused(const json& scenario, const std::string& message_part) {
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "s.json") << scenario.dump(1);
+  const auto r = run_command(mrnav_cmd("simulate " + q(dir / "s.json") + " --out " + q(dir / "out") + " -q"));
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find(message_part), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(SimulateCli, RefusesBadScenarios) {
+  const json base = default_scenario();
+  json s = base;
+  s["colour"] = "red";
+  expect_refused(s, "colour");
+  s = base;
+  s["navigator"]["waypoints_mm"][1] = {400, -20, 0};
+  expect_refused(s, "waypoints_mm[1]: outside the phantom");
+  s = base;
+  s["navigator"]["waypoints_mm"][2] = {0, -20, 0};
+  expect_refused(s, "waypoints_mm[2]: inside or touching obstacle 0");
+  s = base;
+  s["navigator"]["gains"]["kp_mT_per_m_per_mm"] = -1;
+  expect_refused(s, "kp_mT_per_m_per_mm");
+  s = base;
+  s["navigator"]["duty_cycle"] = 1.5;
+  expect_refused(s, "duty_cycle");
+  s = base;  // contradictory limits: the ramps at this slew do not fit the lobe the duty cycle leaves
+  s["navigator"]["limits"]["max_slew_T_per_m_per_s"] = 0.5;
+  expect_refused(s, "navigator");
+  s = base;  // a capsule heavier than water on the floor that 20 mT/m cannot push past friction
+  s["world"]["capsules"][0]["floating"] = false;
+  s["world"]["capsules"][0]["mass_g"] = 1.0;
+  s["world"]["capsules"][0]["position_mm"] = {-90, 17, -90};
+  for (json& w : s["navigator"]["waypoints_mm"]) w[1] = 17;  // on the floor, where it lies
+  expect_refused(s, "cannot");
+  const auto r = run_command(mrnav_cmd("simulate /nonexistent/s.json -q"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
+}  // namespace
+}  // namespace mrnav
