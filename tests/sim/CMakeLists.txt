@@ -13,3 +13,6 @@ mrnav_test(sim_fast_model_test LABEL physics
 mrnav_test(sim_dynamics_test LABEL physics
   SOURCES capsule_dynamics_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_world_test LABEL unit
+  SOURCES world_test.cpp
+  LINKS mrnav::sim mrnav::mri)
