@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
@@ -55,13 +56,17 @@ struct CapsuleMode {
   }
 };
 
+// CVODE's last error message (its handler would print to stderr otherwise);
+// flags are checked at the call sites and the message goes into the exception.
+thread_local std::string g_cvode_message;
+
 void check(int flag, const char* what) {
   if (flag < 0)
     throw Error(ErrorCode::kInternal, std::string("capsule dynamics: CVODE ") + what + " failed with flag " +
-                                          std::to_string(flag));
+                                          std::to_string(flag) + (g_cvode_message.empty() ? "" : ": " + g_cvode_message));
 }
 
-void quiet_errors(int, const char*, const char*, char*, void*) {}  // flags are checked at the call sites
+void keep_error_message(int, const char*, const char*, char* message, void*) { g_cvode_message = message; }
 
 }  // namespace
 
@@ -227,9 +232,9 @@ struct CapsuleDynamics::Impl {
     double load = 0.0;
     const Vector3d a = constrain(mode, free_acceleration(i, t, p[i], Vector3d::Zero()), load);
     v[i] = Vector3d::Zero();  // in every contact plane at rest (the normals' components are zero too)
-    if (a.norm() > world.capsules[i].friction * load) {
+    if (!(load > 0.0) || a.norm() > world.capsules[i].friction * load) {  // nothing holds it, or the force wins
       mode.stuck = false;
-      mode.slide_dir = a.normalized();
+      if (a.norm() > 0.0) mode.slide_dir = a.normalized();
     } else {
       mode.stuck = true;
     }
@@ -448,7 +453,7 @@ CapsuleDynamics::Impl::Impl(World w) : world(std::move(w)) {
   mem = CVodeCreate(CV_ADAMS, ctx);
   if (y == nullptr || abstol == nullptr || mem == nullptr)
     throw Error(ErrorCode::kInternal, "capsule dynamics: CVODE allocation failed");
-  check(CVodeSetErrHandlerFn(mem, quiet_errors, nullptr), "CVodeSetErrHandlerFn");
+  check(CVodeSetErrHandlerFn(mem, keep_error_message, nullptr), "CVodeSetErrHandlerFn");
   jac = SUNDenseMatrix(size, size, ctx);
   ls = SUNLinSol_Dense(y, jac, ctx);
   root_info.resize(n * roots_per_capsule);

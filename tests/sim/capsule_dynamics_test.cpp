@@ -364,6 +364,59 @@ TEST(CapsuleDynamics, WaveformBreakpointsAreFollowed) {
   }
 }
 
+TEST(CapsuleDynamics, TwoCapsulesMoveAsEachWouldAlone) {
+  // One CVODE system for both: the shared error control changes the steps, not the
+  // answer beyond the tolerance (1e-9 relative): 1e-6 relative on the positions.
+  const Fluid water;
+  World both = open_world(3e-3, 500.0, 1e5, water, {-0.05, 0.0, 0.0});
+  both.container.min_m = Vector3d::Constant(-0.15);
+  both.container.max_m = Vector3d::Constant(0.15);
+  both.container.water_surface_m = 0.1;
+  both.capsules[0].floating = true;
+  CapsuleBody sinker = both.capsules[0];
+  sinker.floating = false;
+  sinker.mass_kg = 3000.0 * sinker.volume_m3();
+  both.capsules.push_back(sinker);
+  both.start_positions_m.push_back({0.05, 0.0, 0.0});
+  World first = both, second = both;
+  first.capsules.pop_back();
+  first.start_positions_m.pop_back();
+  second.capsules.erase(second.capsules.begin());
+  second.start_positions_m.erase(second.start_positions_m.begin());
+  CapsuleDynamics a(both), b(first), c(second);
+  const auto lobe = mri::GradientWaveform::trapezoid({0.02, 0.0, 0.01}, 1e-3, 8e-3);
+  for (int k = 0; k < 100; ++k) {
+    for (CapsuleDynamics* d : {&a, &b, &c}) {
+      d->advance(lobe);
+      d->advance_zero(5e-3);
+    }
+  }
+  EXPECT_NEAR((a.positions_m()[0] - b.positions_m()[0]).norm(), 0.0, 1e-6 * 0.1);
+  EXPECT_NEAR((a.positions_m()[1] - c.positions_m()[0]).norm(), 0.0, 1e-6 * 0.1);
+  EXPECT_GT(a.positions_m()[1].y(), 0.1);  // the sinker went down (+y) ...
+  EXPECT_EQ(a.contacts(1), std::vector<std::string>{"floor"});  // ... and rests on the floor
+  EXPECT_DOUBLE_EQ(a.positions_m()[0].y(), -0.1);
+}
+
+TEST(CapsuleDynamics, BuoyantSubmergedCapsuleStopsUnderTheSurface) {
+  // Not floating but lighter than water: it rises to the surface, which holds it like a frictionless ceiling.
+  const Fluid water;
+  World w = open_world(3e-3, 500.0, 1e5, water, {0.0, 0.0, 0.0});
+  w.container.min_m = Vector3d::Constant(-0.15);
+  w.container.max_m = Vector3d::Constant(0.15);
+  w.container.water_surface_m = 0.1;
+  CapsuleDynamics dyn(w);
+  dyn.advance_zero(5.0);
+  EXPECT_NEAR(dyn.positions_m()[0].y(), -0.1 + 3e-3, 1e-12);
+  EXPECT_EQ(dyn.contacts(0), std::vector<std::string>{"surface"});
+  const auto events = dyn.take_events();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().what, "surface");
+  // The surface has no friction: a small sideways gradient moves it at once.
+  dyn.advance(constant_gradient({1e-4, 0.0, 0.0}, 1.0));
+  EXPECT_GT(dyn.positions_m()[0].x(), 0.0);
+}
+
 void expect_refused(const World& w, const std::string& fragment) {
   try {
     CapsuleDynamics dyn(w);
