@@ -214,8 +214,8 @@ struct CapsuleDynamics::Impl {
     }
   }
 
-  // After any change of the contacts: stuck, sliding along the velocity, or
-  // starting to slide along the net tangential force.
+  // After any change of the contacts or forces: stuck, sliding along the
+  // velocity, or starting to slide along the net tangential force.
   void update_friction_mode(std::size_t i) {
     CapsuleMode& mode = modes[i];
     if (mode.contacts.empty()) {
@@ -229,15 +229,26 @@ struct CapsuleDynamics::Impl {
       mode.slide_dir = vt.normalized();
       return;
     }
+    v[i] -= vt;  // stopped in the contact planes; a separating normal speed stays
     double load = 0.0;
-    const Vector3d a = constrain(mode, free_acceleration(i, t, p[i], Vector3d::Zero()), load);
-    v[i] = Vector3d::Zero();  // in every contact plane at rest (the normals' components are zero too)
+    const Vector3d a = constrain(mode, free_acceleration(i, t, p[i], v[i]), load);
     if (!(load > 0.0) || a.norm() > world.capsules[i].friction * load) {  // nothing holds it, or the force wins
       mode.stuck = false;
       if (a.norm() > 0.0) mode.slide_dir = a.normalized();
     } else {
       mode.stuck = true;
+      v[i] = Vector3d::Zero();
     }
+  }
+
+  // Puts capsule i on surface s: a unilateral constraint that only takes
+  // pressing forces, kept until the gap opens beyond kReleaseGap_m. Ending it
+  // only at a positive gap keeps the gap root of the next approach a true sign change.
+  void land(std::size_t i, std::size_t s, const Vector3d& n) {
+    const double g = gap(i, s, p[i]);
+    if (g < 0.0) p[i] -= g * n;
+    v[i] -= v[i].dot(n) * n;  // no approach and no rebound: it rests
+    if (!modes[i].in_contact(s)) modes[i].contacts.push_back({s, n, surfaces[s].frictionless});
   }
 
   // The gap to surface s closed: an impact, or a resting contact if slow.
@@ -256,13 +267,16 @@ struct CapsuleDynamics::Impl {
       v[i] = (vt_norm > 0.0 ? Vector3d(vt * (1.0 - dvt / vt_norm)) : Vector3d::Zero()) - b.restitution * vn * n;
       events.push_back({t, i, surfaces[s].name, -vn, true});
       ++collisions;
+      if (b.restitution * -vn > world.resting_speed_m_s) {
+        const double g = gap(i, s, p[i]);
+        if (g < 0.0) p[i] -= g * n;
+        return;
+      }
+      land(i, s, n);  // the rebound is slower than a resting approach: it stays on
       return;
     }
-    // Slow: land on the surface and stay if pressed against it.
-    p[i] -= gap(i, s, p[i]) * n;
-    v[i] -= std::min(0.0, vn) * n;
     events.push_back({t, i, surfaces[s].name, std::max(0.0, -vn), false});
-    if (free_acceleration(i, t, p[i], v[i]).dot(n) < 0.0) modes[i].contacts.push_back({s, n, surfaces[s].frictionless});
+    land(i, s, n);
   }
 
   void handle_roots() {
@@ -271,21 +285,25 @@ struct CapsuleDynamics::Impl {
     for (std::size_t i = 0; i < p.size(); ++i) {
       const int* info = root_info.data() + i * roots_per_capsule;
       CapsuleMode& mode = modes[i];
-      bool contacts_changed = false;
-      // Lift-off (the force pulls away) or the gap opened (slid off an obstacle's edge).
+      bool changed = false;
+      std::vector<char> released(ns, 0);
       for (std::size_t s = 0; s < ns; ++s) {
-        if ((info[ns + s] != 0 || info[s] != 0) && mode.in_contact(s)) {
+        if (!mode.in_contact(s)) continue;
+        if (info[s] != 0) {  // the gap opened: lifted off, or slid off an obstacle's edge
           std::erase_if(mode.contacts, [s](const Contact& c) { return c.surface == s; });
-          contacts_changed = true;
+          released[s] = 1;
+          changed = true;
+        } else if (info[ns + s] != 0) {
+          changed = true;  // the force stopped pressing: friction no longer holds
         }
       }
       for (std::size_t s = 0; s < ns; ++s) {
-        if (info[s] != 0 && !mode.in_contact(s) && gap(i, s, p[i]) < kReleaseGap_m) {
+        if (info[s] != 0 && !released[s] && !mode.in_contact(s)) {
           touch(i, s);
-          contacts_changed = true;
+          changed = true;
         }
       }
-      if (contacts_changed) {
+      if (changed) {
         update_friction_mode(i);
       } else if (info[2 * ns] != 0) {
         if (mode.stuck) {
@@ -301,17 +319,10 @@ struct CapsuleDynamics::Impl {
   }
 
   // Restarts the integration at t. The forces may have jumped (a breakpoint of
-  // the gradient, a new advance): contacts the force no longer presses are left
-  // and the friction state is decided anew, since a root cannot fire on a
-  // function that is already past zero at the start.
+  // the gradient, a new advance): the friction state is decided anew, since a
+  // root cannot fire on a function that is already past zero at the start.
   void reinit() {
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      CapsuleMode& mode = modes[i];
-      if (mode.contacts.empty()) continue;
-      const Vector3d a_free = free_acceleration(i, t, p[i], v[i]);
-      std::erase_if(mode.contacts, [&](const Contact& c) { return a_free.dot(c.normal) >= 0.0; });
-      update_friction_mode(i);
-    }
+    for (std::size_t i = 0; i < p.size(); ++i) update_friction_mode(i);
     load_state();
     if (!initialised) {
       check(CVodeInit(mem, rhs, t, y), "CVodeInit");
@@ -432,15 +443,13 @@ CapsuleDynamics::Impl::Impl(World w) : world(std::move(w)) {
     for (std::size_t s = 0; s < surfaces.size(); ++s)
       if (b.floating && surfaces[s].plane && std::abs(surfaces[s].normal.dot(up)) > 0.99) modes[i].applicable[s] = 0;
   }
-  // Capsules that start on a surface and are pressed against it rest on it.
+  // Capsules that start touching a surface (and not leaving it) rest on it.
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t s = 0; s < surfaces.size(); ++s) {
       if (!modes[i].applicable[s] || gap(i, s, p[i]) > kTouchGap_m) continue;
       const Vector3d nrm = normal(i, s, p[i]);
       if (nrm.isZero() || v[i].dot(nrm) > 0.0) continue;
-      if (free_acceleration(i, t, p[i], v[i]).dot(nrm) >= 0.0) continue;
-      p[i] -= gap(i, s, p[i]) * nrm;
-      modes[i].contacts.push_back({s, nrm, surfaces[s].frictionless});
+      land(i, s, nrm);
     }
     update_friction_mode(i);
   }

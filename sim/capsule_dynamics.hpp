@@ -33,7 +33,7 @@ class CapsuleDynamics {
  public:
   // Validates the world (validate_world: throws mrnav::Error kInvalidInput naming
   // the field). Floating capsules start at the surface height. Capsules that
-  // start touching a surface they are pressed against start in resting contact.
+  // start touching a surface (not moving away from it) start in resting contact.
   explicit CapsuleDynamics(World world);
   ~CapsuleDynamics();
   CapsuleDynamics(CapsuleDynamics&&) noexcept;

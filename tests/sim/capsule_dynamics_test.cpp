@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
@@ -268,7 +270,10 @@ TEST(CapsuleDynamics, SinkingCapsuleLandsOnTheFloorAndRests) {
   const auto events = dyn.take_events();
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.front().what, "floor");
-  EXPECT_FALSE(events.back().impact);
+  // It stayed after an approach slower than the resting speed, or a rebound that would have been.
+  const ContactEvent& last = events.back();
+  EXPECT_LE(last.impact ? w.capsules[0].restitution * last.normal_speed_m_s : last.normal_speed_m_s,
+            w.resting_speed_m_s);
 }
 
 TEST(CapsuleDynamics, FloatingCapsuleStaysOnTheSurface) {
@@ -415,6 +420,47 @@ TEST(CapsuleDynamics, BuoyantSubmergedCapsuleStopsUnderTheSurface) {
   // The surface has no friction: a small sideways gradient moves it at once.
   dyn.advance(constant_gradient({1e-4, 0.0, 0.0}, 1.0));
   EXPECT_GT(dyn.positions_m()[0].x(), 0.0);
+}
+
+TEST(CapsuleDynamics, RandomCommandsNeverLeaveTheContainerOrEnterAnObstacle) {
+  // 20 s of random 10 ms lobes up to 40 mT/m on a floating and a sinking capsule among
+  // upright walls: at every trajectory sample the spheres stay inside the water and
+  // outside the obstacles to 1e-6 m (the root location and the release gap are far smaller).
+  const Fluid water;
+  World w = open_world(4e-3, 500.0, 3e5, water, {-0.1, 0.0, -0.1});
+  w.container.min_m = Vector3d::Constant(-0.15);
+  w.container.max_m = Vector3d::Constant(0.15);
+  w.container.water_surface_m = 0.1;
+  w.obstacles = {{{-0.03, -0.15, -0.15}, {-0.02, 0.15, 0.05}}, {{0.02, -0.15, -0.05}, {0.03, 0.15, 0.15}},
+                 {{-0.08, 0.05, 0.05}, {-0.06, 0.15, 0.07}}};
+  w.capsules[0].floating = true;
+  CapsuleBody sinker = w.capsules[0];
+  sinker.floating = false;
+  sinker.mass_kg = 1500.0 * sinker.volume_m3();
+  sinker.restitution = 0.8;
+  w.capsules.push_back(sinker);
+  w.start_positions_m.push_back({0.1, 0.1, 0.1});
+  CapsuleDynamics dyn(w);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> g(-0.04, 0.04);
+  double worst = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    dyn.advance(mri::GradientWaveform::trapezoid({g(rng), g(rng), g(rng)}, 5e-4, 9e-3));
+    for (const auto& [t, ps] : dyn.last_trajectory()) {
+      for (std::size_t i = 0; i < ps.size(); ++i) {
+        const double r = w.capsules[i].radius_m;
+        for (int e = 0; e < 3; ++e) {
+          if (i == 0 && e == 1) continue;  // the floating capsule's height is the surface's
+          worst = std::max({worst, w.container.min_m[e] + r - ps[i][e], ps[i][e] + r - w.container.max_m[e]});
+        }
+        if (i == 1) worst = std::max(worst, ps[i].dot(w.up()) + r - w.container.water_surface_m);
+        for (const Obstacle& o : w.obstacles) worst = std::max(worst, r - (ps[i] - o.nearest_point_m(ps[i])).norm());
+      }
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(dyn.collisions(), 0u);
+  EXPECT_DOUBLE_EQ(dyn.positions_m()[0].y(), -0.1);
 }
 
 void expect_refused(const World& w, const std::string& fragment) {
