@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
@@ -268,7 +270,10 @@ TEST(CapsuleDynamics, SinkingCapsuleLandsOnTheFloorAndRests) {
   const auto events = dyn.take_events();
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.front().what, "floor");
-  EXPECT_FALSE(events.back().impact);
+  // It stayed after an approach slower than the resting speed, or a rebound that would have been.
+  const ContactEvent& last = events.back();
+  EXPECT_LE(last.impact ? w.capsules[0].restitution * last.normal_speed_m_s : last.normal_speed_m_s,
+            w.resting_speed_m_s);
 }
 
 TEST(CapsuleDynamics, FloatingCapsuleStaysOnTheSurface) {
@@ -362,6 +367,100 @@ TEST(CapsuleDynamics, WaveformBreakpointsAreFollowed) {
     EXPECT_GT(trajectory[k].first, trajectory[k - 1].first);
     EXPECT_LE(trajectory[k].first - trajectory[k - 1].first, 5e-3 + 1e-12);
   }
+}
+
+TEST(CapsuleDynamics, TwoCapsulesMoveAsEachWouldAlone) {
+  // One CVODE system for both: the shared error control changes the steps, not the
+  // answer beyond the tolerance (1e-9 relative): 1e-6 relative on the positions.
+  const Fluid water;
+  World both = open_world(3e-3, 500.0, 1e5, water, {-0.05, 0.0, 0.0});
+  both.container.min_m = Vector3d::Constant(-0.15);
+  both.container.max_m = Vector3d::Constant(0.15);
+  both.container.water_surface_m = 0.1;
+  both.capsules[0].floating = true;
+  CapsuleBody sinker = both.capsules[0];
+  sinker.floating = false;
+  sinker.mass_kg = 3000.0 * sinker.volume_m3();
+  both.capsules.push_back(sinker);
+  both.start_positions_m.push_back({0.05, 0.0, 0.0});
+  World first = both, second = both;
+  first.capsules.pop_back();
+  first.start_positions_m.pop_back();
+  second.capsules.erase(second.capsules.begin());
+  second.start_positions_m.erase(second.start_positions_m.begin());
+  CapsuleDynamics a(both), b(first), c(second);
+  const auto lobe = mri::GradientWaveform::trapezoid({0.02, 0.0, 0.01}, 1e-3, 8e-3);
+  for (int k = 0; k < 100; ++k) {
+    for (CapsuleDynamics* d : {&a, &b, &c}) {
+      d->advance(lobe);
+      d->advance_zero(5e-3);
+    }
+  }
+  EXPECT_NEAR((a.positions_m()[0] - b.positions_m()[0]).norm(), 0.0, 1e-6 * 0.1);
+  EXPECT_NEAR((a.positions_m()[1] - c.positions_m()[0]).norm(), 0.0, 1e-6 * 0.1);
+  EXPECT_GT(a.positions_m()[1].y(), 0.1);  // the sinker went down (+y) ...
+  EXPECT_EQ(a.contacts(1), std::vector<std::string>{"floor"});  // ... and rests on the floor
+  EXPECT_DOUBLE_EQ(a.positions_m()[0].y(), -0.1);
+}
+
+TEST(CapsuleDynamics, BuoyantSubmergedCapsuleStopsUnderTheSurface) {
+  // Not floating but lighter than water: it rises to the surface, which holds it like a frictionless ceiling.
+  const Fluid water;
+  World w = open_world(3e-3, 500.0, 1e5, water, {0.0, 0.0, 0.0});
+  w.container.min_m = Vector3d::Constant(-0.15);
+  w.container.max_m = Vector3d::Constant(0.15);
+  w.container.water_surface_m = 0.1;
+  CapsuleDynamics dyn(w);
+  dyn.advance_zero(5.0);
+  EXPECT_NEAR(dyn.positions_m()[0].y(), -0.1 + 3e-3, 1e-12);
+  EXPECT_EQ(dyn.contacts(0), std::vector<std::string>{"surface"});
+  const auto events = dyn.take_events();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().what, "surface");
+  // The surface has no friction: a small sideways gradient moves it at once.
+  dyn.advance(constant_gradient({1e-4, 0.0, 0.0}, 1.0));
+  EXPECT_GT(dyn.positions_m()[0].x(), 0.0);
+}
+
+TEST(CapsuleDynamics, RandomCommandsNeverLeaveTheContainerOrEnterAnObstacle) {
+  // 20 s of random 10 ms lobes up to 40 mT/m on a floating and a sinking capsule among
+  // upright walls: at every trajectory sample the spheres stay inside the water and
+  // outside the obstacles to 1e-6 m (the root location and the release gap are far smaller).
+  const Fluid water;
+  World w = open_world(4e-3, 500.0, 3e5, water, {-0.1, 0.0, -0.1});
+  w.container.min_m = Vector3d::Constant(-0.15);
+  w.container.max_m = Vector3d::Constant(0.15);
+  w.container.water_surface_m = 0.1;
+  w.obstacles = {{{-0.03, -0.15, -0.15}, {-0.02, 0.15, 0.05}}, {{0.02, -0.15, -0.05}, {0.03, 0.15, 0.15}},
+                 {{-0.08, 0.05, 0.05}, {-0.06, 0.15, 0.07}}};
+  w.capsules[0].floating = true;
+  CapsuleBody sinker = w.capsules[0];
+  sinker.floating = false;
+  sinker.mass_kg = 1500.0 * sinker.volume_m3();
+  sinker.restitution = 0.8;
+  w.capsules.push_back(sinker);
+  w.start_positions_m.push_back({0.1, 0.1, 0.1});
+  CapsuleDynamics dyn(w);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> g(-0.04, 0.04);
+  double worst = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    dyn.advance(mri::GradientWaveform::trapezoid({g(rng), g(rng), g(rng)}, 5e-4, 9e-3));
+    for (const auto& [t, ps] : dyn.last_trajectory()) {
+      for (std::size_t i = 0; i < ps.size(); ++i) {
+        const double r = w.capsules[i].radius_m;
+        for (int e = 0; e < 3; ++e) {
+          if (i == 0 && e == 1) continue;  // the floating capsule's height is the surface's
+          worst = std::max({worst, w.container.min_m[e] + r - ps[i][e], ps[i][e] + r - w.container.max_m[e]});
+        }
+        if (i == 1) worst = std::max(worst, ps[i].dot(w.up()) + r - w.container.water_surface_m);
+        for (const Obstacle& o : w.obstacles) worst = std::max(worst, r - (ps[i] - o.nearest_point_m(ps[i])).norm());
+      }
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(dyn.collisions(), 0u);
+  EXPECT_DOUBLE_EQ(dyn.positions_m()[0].y(), -0.1);
 }
 
 void expect_refused(const World& w, const std::string& fragment) {
