@@ -79,6 +79,12 @@ mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& s
       [&](std::mt19937_64& rng) { return random_places(s.world, still, 0.015, rng); },
       s.localizer.calibration_frames, s.scanner.seed + 1000);
   for (mri::LabelledVolume& f : frames) classify::fill_outside_roi(f.volume, roi);
+  // Inside the region of interest there may be nothing but capsule artifacts; the phantom's own
+  // structures (walls, the air beyond them), imaged without the ROI and without capsules (moved far
+  // out of view), are the negatives the classifier learns to reject.
+  const std::vector<Eigen::Vector3d> away(s.world.capsules.size(), Eigen::Vector3d(0.0, 0.0, 100.0));
+  for (std::size_t n = 0; n < std::max<std::size_t>(2, frames.size() / 10); ++n)
+    frames.push_back({"phantom_" + std::to_string(n), scanner.imager().image_at(away), {}});
   mri::CalibrationOptions options;
   options.match_radius_m = s.localizer.match_radius_m;
   options.training.grid.log2_c_step = 4;  // a coarse grid: C 2^-5..2^15, gamma 2^-15..2^1 in steps of 16x
