@@ -1,0 +1,269 @@
+#include "control/navigator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <set>
+#include <stdexcept>
+
+#include "core/error.hpp"
+#include "mri/sequence_builders.hpp"
+
+namespace mrnav::control {
+namespace {
+
+double integral_T_per_m_s(const mri::GradientWaveform& w, int axis) {
+  double sum = 0.0;
+  for (std::size_t i = 1; i < w.time_s.size(); ++i)
+    sum += (w.time_s[i] - w.time_s[i - 1]) * (w.gradient_T_per_m[i - 1][axis] + w.gradient_T_per_m[i][axis]) / 2.0;
+  return sum;
+}
+
+Eigen::Vector3d integral(const mri::GradientWaveform& w) {
+  return {integral_T_per_m_s(w, 0), integral_T_per_m_s(w, 1), integral_T_per_m_s(w, 2)};
+}
+
+// A point mass whose velocity is mobility x gradient (overdamped), imaged in empty frames.
+class PointMassScanner : public mri::Scanner {
+ public:
+  PointMassScanner(const Eigen::Vector3d& start_m, double mobility_m_per_s_per_T_per_m)
+      : position_m_(start_m), mobility_(mobility_m_per_s_per_T_per_m) {}
+
+  mri::AcquiredFrame acquire(const mri::ImagingRequest& r) override {
+    const std::size_t index = index_++;
+    if (missing_frames.count(index)) throw std::runtime_error("no frame from the scanner");
+    const mri::BuiltSequence b = mri::build_sequence(r.sequence, r.params);
+    const double n = std::round(b.sequence.duration_s() / b.tr_s);
+    const double lobe_s = r.propulsion_per_tr ? r.propulsion_per_tr->duration_s() : 0.0;
+    const Eigen::Vector3d lobe_integral = r.propulsion_per_tr ? integral(*r.propulsion_per_tr) : Eigen::Vector3d::Zero();
+    mri::AcquiredFrame f;
+    f.index = index;
+    f.start_s = time_s_;
+    f.repetition_s = b.tr_s + lobe_s;
+    const double duration = n * f.repetition_s;
+    const Eigen::Vector3d displacement = mobility_ * n * lobe_integral;
+    truth_at_k_center_m = position_m_ + displacement / 2.0;  // uniform pushes: the midpoint
+    position_m_ += displacement;
+    time_s_ += duration;
+    f.end_s = time_s_;
+    f.k_center_s = f.start_s + duration / 2.0;
+    f.arrival_s = f.end_s + (late_frames.count(index) ? 0.2 : 1e-3);
+    VolumeGeometry g;
+    g.dims = {4, 4, 1};
+    f.image = Volume<float>(g, 0.0f);
+    return f;
+  }
+  void apply(const mri::GradientWaveform& w) override {
+    truth_at_k_center_m = position_m_ + mobility_ * integral(w) / 2.0;
+    position_m_ += mobility_ * integral(w);
+    time_s_ += w.duration_s();
+  }
+  double time_s() const override { return time_s_; }
+  const Eigen::Vector3d& position_m() const { return position_m_; }
+
+  Eigen::Vector3d truth_at_k_center_m = Eigen::Vector3d::Zero();
+  std::set<std::size_t> late_frames, missing_frames;
+
+ private:
+  Eigen::Vector3d position_m_;
+  double mobility_;
+  double time_s_ = 0.0;
+  std::size_t index_ = 0;
+};
+
+// The true position plus noise, a background object to ignore; throws or sees nothing on chosen frames.
+struct FakeLocalizer {
+  explicit FakeLocalizer(PointMassScanner* s) : scanner(s) {}
+  PointMassScanner* scanner;
+  std::set<std::size_t> throw_on, blind_on;
+  std::mt19937 rng{11};
+  std::size_t call = 0;
+  std::vector<mri::CapsuleDetection> operator()(const Volume<float>&) {
+    const std::size_t k = call++;
+    if (throw_on.count(k)) throw Error(ErrorCode::kInvalidInput, "constant volume");
+    std::vector<mri::CapsuleDetection> out;
+    out.push_back({Eigen::Vector3d(0.14, 0.0, 0.14), 1e-6, 0.0, "background", -1.0});
+    if (blind_on.count(k)) return out;
+    std::normal_distribution<double> noise(0.0, 0.5e-3);
+    out.push_back({scanner->truth_at_k_center_m + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)), 1e-7, 0.0, "capsule", 1.0});
+    return out;
+  }
+};
+
+NavigatorConfig square_lap(const std::string& scheduling) {
+  NavigatorConfig c;
+  c.imaging.params.encoding.matrix = {16, 16, 1};
+  c.scheduling = scheduling;
+  c.duty_cycle = 0.5;
+  c.gains = {2.0, 0.1};  // 10 mm of error saturates at 20 mT/m
+  c.waypoints_m = {{0.03, 0.0, 0.0}, {0.03, 0.0, 0.03}, {0.0, 0.0, 0.03}};
+  c.loop_back_to_start = true;
+  c.acceptance_radius_m = 3e-3;
+  c.tracker.measurement_sigma_m = Eigen::Vector3d::Constant(0.5e-3);
+  c.tracker.lost_after_misses = 3;
+  c.expected_start_m = {Eigen::Vector3d::Zero()};
+  c.max_time_s = 60.0;
+  return c;
+}
+
+struct Outcome {
+  RunRecord run;
+  Eigen::Vector3d final_position_m;
+};
+
+Outcome lap(const NavigatorConfig& c, PointMassScanner& scanner, FakeLocalizer& localizer) {
+  const Navigator navigator(c);
+  std::size_t observed = 0;
+  RunRecord run = navigator.run(
+      scanner, [&](const Volume<float>& v) { return localizer(v); },
+      [&](const CycleRecord&, const mri::AcquiredFrame&) { ++observed; });
+  EXPECT_EQ(observed, run.cycles.size() - scanner.missing_frames.size());
+  return {run, scanner.position_m()};
+}
+
+void expect_within_limits(const RunRecord& run, const PropulsionLimits& limits) {
+  for (const CycleRecord& r : run.cycles) {
+    EXPECT_LE(r.command_T_per_m.norm(), limits.max_amplitude_T_per_m * (1.0 + 1e-12));
+    EXPECT_LE(r.duty_cycle, limits.max_duty_cycle * (1.0 + 1e-9));
+  }
+}
+
+TEST(Navigator, ReachesItsWaypointsInterleaved) {
+  const NavigatorConfig c = square_lap("interleaved");
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);  // 20 mm/s at 20 mT/m
+  FakeLocalizer localizer{&scanner};
+  const Outcome o = lap(c, scanner, localizer);
+  EXPECT_TRUE(o.run.completed);
+  EXPECT_EQ(o.run.waypoints_reached, 4u);
+  EXPECT_TRUE(o.run.events.empty());
+  std::printf("interleaved lap: %.2f s in %zu cycles\n", o.run.lap_time_s, o.run.cycles.size());
+  // 120 mm at half the time pushing at up to 20 mm/s: at least 12 s; the approach to each
+  // waypoint slows down, so allow three times that.
+  EXPECT_GT(o.run.lap_time_s, 12.0);
+  EXPECT_LT(o.run.lap_time_s, 36.0);
+  EXPECT_EQ(o.run.cycles.front().command_T_per_m, Eigen::Vector3d::Zero());  // the first frame has no propulsion
+  // Back at the start within the acceptance radius plus what one cycle travels.
+  EXPECT_LT(o.final_position_m.norm(), 3e-3 + 20e-3 * o.run.cycles.back().end_s / o.run.cycles.size());
+  expect_within_limits(o.run, c.limits);
+  for (const CycleRecord& r : o.run.cycles) {
+    EXPECT_EQ(r.detections_m.size(), 1u);  // the background object is not a capsule
+    EXPECT_EQ(r.command_T_per_m.y(), 0.0);  // y is not controlled
+    EXPECT_GT(r.end_s, r.start_s);
+  }
+}
+
+TEST(Navigator, ReachesItsWaypointsBlockwise) {
+  const NavigatorConfig c = square_lap("blockwise");
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  FakeLocalizer localizer{&scanner};
+  const Outcome o = lap(c, scanner, localizer);
+  EXPECT_TRUE(o.run.completed);
+  EXPECT_EQ(o.run.waypoints_reached, 4u);
+  expect_within_limits(o.run, c.limits);
+}
+
+bool has_event(const CycleRecord& r, const std::string& kind) {
+  for (const Event& e : r.events)
+    if (e.kind == kind) return true;
+  return false;
+}
+
+TEST(Navigator, InjectedFaultsZeroPropulsionInTheNextCycle) {
+  const NavigatorConfig c = square_lap("interleaved");
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  FakeLocalizer localizer{&scanner};
+  localizer.throw_on = {5};
+  scanner.late_frames = {10};
+  scanner.missing_frames = {15};
+  localizer.blind_on = {20, 21, 22};  // the localiser calls lag the frames by one after the missing frame 15
+  const Outcome o = lap(c, scanner, localizer);
+  const std::vector<CycleRecord>& cy = o.run.cycles;
+  ASSERT_GT(cy.size(), 30u);
+  auto expect_fault = [&](std::size_t cycle, const std::string& kind) {
+    EXPECT_TRUE(has_event(cy[cycle], kind)) << kind << " in cycle " << cycle;
+    EXPECT_GT(cy[cycle - 1].command_T_per_m.norm(), 1e-3) << "cycle " << cycle - 1 << " was pushing";
+    EXPECT_EQ(cy[cycle + 1].command_T_per_m, Eigen::Vector3d::Zero()) << "after " << kind;
+  };
+  expect_fault(5, "localizer_failure");
+  expect_fault(10, "late_frame");
+  expect_fault(15, "missing_frame");
+  // Blind on localiser calls 20..22 = cycles 21..23 (cycle 15 had no frame): lost after the 3rd miss.
+  EXPECT_EQ(cy[21].tracks[0].status, TrackStatus::kCoasting);
+  EXPECT_NE(cy[22].command_T_per_m, Eigen::Vector3d::Zero());  // coasting keeps steering
+  expect_fault(23, "lost_target");
+  EXPECT_EQ(cy[23].tracks[0].status, TrackStatus::kLost);
+  EXPECT_EQ(cy[24].tracks[0].status, TrackStatus::kTracking);  // re-acquired
+  EXPECT_EQ(o.run.events.size(), 4u);
+  EXPECT_TRUE(o.run.completed);  // and the lap still ends
+}
+
+std::string error_of(const NavigatorConfig& c) {
+  try {
+    Navigator{c};
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Navigator, RejectsBadConfigurationsNamingTheKey) {
+  NavigatorConfig c = square_lap("interleaved");
+  c.waypoints_m.clear();
+  EXPECT_NE(error_of(c).find("waypoints_mm"), std::string::npos);
+  c = square_lap("interleaved");
+  c.duty_cycle = 1.0;
+  EXPECT_NE(error_of(c).find("duty_cycle"), std::string::npos);
+  c = square_lap("interleaved");
+  c.gains.kp_T_per_m_per_m = -1.0;
+  EXPECT_NE(error_of(c).find("gains.kp_mT_per_m_per_mm"), std::string::npos);
+  c = square_lap("interleaved");
+  c.limits.max_duty_cycle = 2.0;
+  EXPECT_NE(error_of(c).find("limits.max_duty_cycle"), std::string::npos);
+  c = square_lap("interleaved");
+  c.limits.max_slew_T_per_m_per_s = 0.5;  // 40 ms ramps in a few-ms lobe
+  EXPECT_NE(error_of(c).find("ramps"), std::string::npos);
+  c = square_lap("interleaved");
+  c.target = 1;
+  EXPECT_NE(error_of(c).find("target"), std::string::npos);
+  c = square_lap("sometimes");
+  EXPECT_NE(error_of(c).find("scheduling"), std::string::npos);
+}
+
+TEST(NavigatorConfig, JsonRoundTripAndStrictKeys) {
+  const NavigatorConfig c = square_lap("blockwise");
+  const json::Json j = navigator_config_to_json(c);
+  EXPECT_EQ(j["waypoints_mm"][1][2].get<double>(), 30.0);
+  EXPECT_EQ(j["limits"]["max_gradient_mT_per_m"].get<double>(), 20.0);
+  const NavigatorConfig back = read_navigator_config(j, "scenario.json: navigator");
+  EXPECT_EQ(navigator_config_to_json(back), j);
+  EXPECT_NEAR(back.waypoints_m[1].z(), 0.03, 1e-15);
+  EXPECT_NEAR(back.tracker.measurement_sigma_m.x(), 0.5e-3, 1e-15);
+
+  json::Json unknown = j;
+  unknown["gains"]["kd_mT_per_m_per_mm"] = 1.0;
+  try {
+    read_navigator_config(unknown, "scenario.json: navigator");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("kd_mT_per_m_per_mm"), std::string::npos);
+  }
+  json::Json minimal = {{"waypoints_mm", {{10, 0, 0}}}, {"expected_start_mm", {{0, 0, 0}}}};
+  EXPECT_NO_THROW(read_navigator_config(minimal, "n"));
+  minimal["tracker"] = {{"measurement_sigma_mm", 1.5}};
+  EXPECT_NEAR(read_navigator_config(minimal, "n").tracker.measurement_sigma_m.z(), 1.5e-3, 1e-15);
+  json::Json bad = minimal;
+  bad["gains"] = {{"ki_mT_per_m_per_mm_s", -0.1}};
+  try {
+    read_navigator_config(bad, "n");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("n.gains.ki_mT_per_m_per_mm_s"), std::string::npos);
+  }
+  EXPECT_THROW(read_navigator_config(json::Json{{"expected_start_mm", {{0, 0, 0}}}}, "n"), Error);
+}
+
+}  // namespace
+}  // namespace mrnav::control
