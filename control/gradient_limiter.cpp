@@ -4,24 +4,19 @@
 #include <cmath>
 #include <vector>
 
-#include "core/error.hpp"
+#include "control/value_checks.hpp"
 
 namespace mrnav::control {
-namespace {
 
-void bad(const std::string& field, const std::string& what) { throw Error(ErrorCode::kInvalidInput, field + ": " + what); }
-
-void require_positive(double value, const std::string& field) {
-  if (!std::isfinite(value) || value <= 0.0) bad(field, std::to_string(value) + " must be positive and finite");
-}
-
-}  // namespace
+using detail::bad_value;
+using detail::format_number;
+using detail::require_positive;
 
 void validate_limits(const PropulsionLimits& limits, const std::string& where) {
   require_positive(limits.max_amplitude_T_per_m, where + ".max_amplitude_T_per_m");
   require_positive(limits.max_slew_T_per_m_per_s, where + ".max_slew_T_per_m_per_s");
   require_positive(limits.max_duty_cycle, where + ".max_duty_cycle");
-  if (limits.max_duty_cycle > 1.0) bad(where + ".max_duty_cycle", std::to_string(limits.max_duty_cycle) + " exceeds 1");
+  if (limits.max_duty_cycle > 1.0) bad_value(where + ".max_duty_cycle", format_number(limits.max_duty_cycle) + " exceeds 1");
   require_positive(limits.duty_window_s, where + ".duty_window_s");
 }
 
@@ -62,15 +57,15 @@ double GradientLimiter::energy_between(const Issued& lobe, double a_s, double b_
 
 LimitedGradient GradientLimiter::shape(const Eigen::Vector3d& requested_T_per_m, double lobe_flat_s, std::size_t count,
                                        double period_s, double t_start_s) {
-  if (!std::isfinite(lobe_flat_s) || lobe_flat_s < 0.0) bad("lobe_flat_s", std::to_string(lobe_flat_s) + " must be >= 0");
-  if (!std::isfinite(t_start_s)) bad("t_start_s", "must be finite");
-  if (!requested_T_per_m.allFinite()) bad("requested_T_per_m", "must be finite");
+  if (!std::isfinite(lobe_flat_s) || lobe_flat_s < 0.0) bad_value("lobe_flat_s", format_number(lobe_flat_s) + " must be >= 0");
+  if (!std::isfinite(t_start_s)) bad_value("t_start_s", "must be finite");
+  if (!requested_T_per_m.allFinite()) bad_value("requested_T_per_m", "must be finite");
   const double ramp = limits_.ramp_s(), length = 2.0 * ramp + lobe_flat_s;
   if (count > 1 && !(period_s >= length * (1.0 - 1e-12)))
-    bad("period_s", std::to_string(period_s) + " s is shorter than the lobe (" + std::to_string(length) + " s)");
+    bad_value("period_s", format_number(period_s) + " s is shorter than the lobe (" + format_number(length) + " s)");
   if (!issued_.empty() && t_start_s < issued_.back().end_s() - 1e-9)
-    bad("t_start_s", std::to_string(t_start_s) + " s is before the end of the last issued lobe (" +
-                         std::to_string(issued_.back().end_s()) + " s)");
+    bad_value("t_start_s", format_number(t_start_s) + " s is before the end of the last issued lobe (" +
+                               format_number(issued_.back().end_s()) + " s)");
 
   const double gmax = limits_.max_amplitude_T_per_m, window = limits_.duty_window_s;
   Eigen::Vector3d amplitude = requested_T_per_m;

@@ -8,6 +8,7 @@
 #include <string>
 #include <tuple>
 
+#include "control/value_checks.hpp"
 #include "core/error.hpp"
 
 namespace mrnav::control {
@@ -22,21 +23,17 @@ Matrix36 observation() {
   return h;
 }
 
-void positive(double value, const std::string& field) {
-  if (!std::isfinite(value) || value <= 0.0)
-    throw Error(ErrorCode::kInvalidInput, field + ": " + std::to_string(value) + " must be positive and finite");
-}
-
 }  // namespace
 
 void validate_tracker_options(const TrackerOptions& o, const std::string_view where) {
+  using detail::require_positive;
   const std::string w(where);
-  positive(o.accel_sigma_m_per_s2_per_rtHz, w + ".accel_sigma_m_per_s2_per_rtHz");
-  for (int a = 0; a < 3; ++a) positive(o.measurement_sigma_m[a], w + ".measurement_sigma_m");
-  positive(o.initial_velocity_sigma_m_per_s, w + ".initial_velocity_sigma_m_per_s");
-  positive(o.gate_chi2, w + ".gate_chi2");
+  require_positive(o.accel_sigma_m_per_s2_per_rtHz, w + ".accel_sigma_m_per_s2_per_rtHz");
+  for (int a = 0; a < 3; ++a) require_positive(o.measurement_sigma_m[a], w + ".measurement_sigma_m");
+  require_positive(o.initial_velocity_sigma_m_per_s, w + ".initial_velocity_sigma_m_per_s");
+  require_positive(o.gate_chi2, w + ".gate_chi2");
   if (o.lost_after_misses == 0) throw Error(ErrorCode::kInvalidInput, w + ".lost_after_misses: must be at least 1");
-  positive(o.reacquire_radius_m, w + ".reacquire_radius_m");
+  require_positive(o.reacquire_radius_m, w + ".reacquire_radius_m");
 }
 
 std::string_view to_string(TrackStatus status) {

@@ -1,31 +1,22 @@
 #include "control/navigator_config.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "control/scheduler.hpp"
+#include "control/value_checks.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 
 namespace mrnav::control {
 namespace {
 
-[[noreturn]] void bad(const std::string& key, const std::string& what) {
-  throw Error(ErrorCode::kInvalidInput, key + ": " + what);
-}
-
-std::string number(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-void positive(double v, const std::string& key) {
-  if (!std::isfinite(v) || v <= 0.0) bad(key, number(v) + " must be positive and finite");
-}
+using detail::bad_value;
+using detail::format_number;
+using detail::require_non_negative;
+using detail::require_positive;
 
 Eigen::Vector3d vec3(const std::vector<double>& v, const std::string& key, double to_si) {
-  if (v.size() != 3) bad(key, "expected 3 numbers [x, y, z], got " + std::to_string(v.size()));
+  if (v.size() != 3) bad_value(key, "expected 3 numbers [x, y, z], got " + std::to_string(v.size()));
   return Eigen::Vector3d(v[0], v[1], v[2]) * to_si;
 }
 
@@ -56,7 +47,7 @@ mri::ImagingRequest read_imaging(const json::Json& object, const std::string& wh
   e.plane = mri::parse_plane(plane);
   std::vector<std::size_t> matrix{e.matrix[0], e.matrix[1], e.matrix[2]};
   r.optional("matrix", matrix);
-  if (matrix.size() < 2 || matrix.size() > 3) bad(where + ".matrix", "expected [read, phase] or [read, phase, partitions]");
+  if (matrix.size() < 2 || matrix.size() > 3) bad_value(where + ".matrix", "expected [read, phase] or [read, phase, partitions]");
   e.matrix = {matrix[0], matrix[1], matrix.size() == 3 ? matrix[2] : 1};
   std::vector<double> fov{units::m_to_mm(e.fov_m[0]), units::m_to_mm(e.fov_m[1]), units::m_to_mm(e.fov_m[2])};
   r.optional("fov_mm", fov);
@@ -74,16 +65,16 @@ mri::ImagingRequest read_imaging(const json::Json& object, const std::string& wh
   r.optional("dummy_scans", p.dummy_scans);
   std::string rf = p.rf_shape == mri::RfShape::kHard ? "hard" : "sinc";
   r.optional("rf", rf);
-  if (rf != "sinc" && rf != "hard") bad(where + ".rf", "\"" + rf + "\": expected sinc or hard");
+  if (rf != "sinc" && rf != "hard") bad_value(where + ".rf", "\"" + rf + "\": expected sinc or hard");
   p.rf_shape = rf == "hard" ? mri::RfShape::kHard : mri::RfShape::kSinc;
   double gmax = units::T_per_m_to_mT_per_m(p.limits.max_amplitude_T_per_m);
   r.optional("max_gradient_mT_per_m", gmax);
   r.optional("max_slew_T_per_m_per_s", p.limits.max_slew_T_per_m_per_s);
   r.finish();
-  positive(slice_mm, where + ".slice_thickness_mm");
-  if (!(te_ms >= 0.0)) bad(where + ".te_ms", "must be >= 0 (0: the minimum)");
-  if (!(tr_ms >= 0.0)) bad(where + ".tr_ms", "must be >= 0 (0: the minimum)");
-  positive(gmax, where + ".max_gradient_mT_per_m");
+  require_positive(slice_mm, where + ".slice_thickness_mm");
+  if (!(te_ms >= 0.0)) bad_value(where + ".te_ms", "must be >= 0 (0: the minimum)");
+  if (!(tr_ms >= 0.0)) bad_value(where + ".tr_ms", "must be >= 0 (0: the minimum)");
+  require_positive(gmax, where + ".max_gradient_mT_per_m");
   e.slice_thickness_m = e.is_3d() ? e.fov_m[2] / static_cast<double>(e.matrix[2]) : units::mm_to_m(slice_mm);
   p.te_s = units::ms_to_s(te_ms);
   p.tr_s = units::ms_to_s(tr_ms);
@@ -114,7 +105,7 @@ json::Json imaging_to_json(const mri::ImagingRequest& req) {
 std::array<bool, 3> parse_axes(const std::vector<std::string>& names, const std::string& key) {
   std::array<bool, 3> axes{false, false, false};
   for (const std::string& n : names) {
-    if (n != "x" && n != "y" && n != "z") bad(key, "\"" + n + "\": expected axis names x, y, z");
+    if (n != "x" && n != "y" && n != "z") bad_value(key, "\"" + n + "\": expected axis names x, y, z");
     axes[static_cast<std::size_t>(n[0] - 'x')] = true;
   }
   return axes;
@@ -137,40 +128,39 @@ mri::ImagingRequest NavigatorConfig::default_imaging() {
 void validate_navigator_config(const NavigatorConfig& c, const std::string& where) {
   const std::string w = where + ".";
   parse_scheduling(c.scheduling);
-  if (!(c.duty_cycle > 0.0 && c.duty_cycle < 1.0)) bad(w + "duty_cycle", number(c.duty_cycle) + " must be in (0, 1)");
-  positive(c.limits.max_amplitude_T_per_m, w + "limits.max_gradient_mT_per_m");
-  positive(c.limits.max_slew_T_per_m_per_s, w + "limits.max_slew_T_per_m_per_s");
-  positive(c.limits.max_duty_cycle, w + "limits.max_duty_cycle");
-  if (c.limits.max_duty_cycle > 1.0) bad(w + "limits.max_duty_cycle", number(c.limits.max_duty_cycle) + " exceeds 1");
-  positive(c.limits.duty_window_s, w + "limits.duty_window_s");
+  if (!(c.duty_cycle > 0.0 && c.duty_cycle < 1.0)) bad_value(w + "duty_cycle", format_number(c.duty_cycle) + " must be in (0, 1)");
+  require_positive(c.limits.max_amplitude_T_per_m, w + "limits.max_gradient_mT_per_m");
+  require_positive(c.limits.max_slew_T_per_m_per_s, w + "limits.max_slew_T_per_m_per_s");
+  require_positive(c.limits.max_duty_cycle, w + "limits.max_duty_cycle");
+  if (c.limits.max_duty_cycle > 1.0) bad_value(w + "limits.max_duty_cycle", format_number(c.limits.max_duty_cycle) + " exceeds 1");
+  require_positive(c.limits.duty_window_s, w + "limits.duty_window_s");
   for (const auto& [value, key] : {std::pair{c.gains.kp_T_per_m_per_m, "kp_mT_per_m_per_mm"},
                                    std::pair{c.gains.ki_T_per_m_per_m_s, "ki_mT_per_m_per_mm_s"}})
-    if (!std::isfinite(value) || value < 0.0) bad(w + "gains." + key, number(value) + " must be >= 0 and finite");
+    require_non_negative(value, w + "gains." + key);
   if (c.gains.kp_T_per_m_per_m == 0.0 && c.gains.ki_T_per_m_per_m_s == 0.0)
-    bad(w + "gains.kp_mT_per_m_per_mm", "kp and ki are both zero (no control)");
+    bad_value(w + "gains.kp_mT_per_m_per_mm", "kp and ki are both zero (no control)");
   if (!c.controlled_axes[0] && !c.controlled_axes[1] && !c.controlled_axes[2])
-    bad(w + "controlled_axes", "at least one of x, y, z");
-  if (!c.feedforward_T_per_m.allFinite()) bad(w + "feedforward_mT_per_m", "must be finite");
+    bad_value(w + "controlled_axes", "at least one of x, y, z");
+  if (!c.feedforward_T_per_m.allFinite()) bad_value(w + "feedforward_mT_per_m", "must be finite");
   if (c.feedforward_T_per_m.norm() > c.limits.max_amplitude_T_per_m)
-    bad(w + "feedforward_mT_per_m", "exceeds limits.max_gradient_mT_per_m: nothing would be left to steer with");
-  if (c.waypoints_m.empty()) bad(w + "waypoints_mm", "at least one waypoint is needed");
+    bad_value(w + "feedforward_mT_per_m", "exceeds limits.max_gradient_mT_per_m: nothing would be left to steer with");
+  if (c.waypoints_m.empty()) bad_value(w + "waypoints_mm", "at least one waypoint is needed");
   for (std::size_t i = 0; i < c.waypoints_m.size(); ++i)
-    if (!c.waypoints_m[i].allFinite()) bad(w + "waypoints_mm[" + std::to_string(i) + "]", "must be finite");
-  positive(c.acceptance_radius_m, w + "acceptance_radius_mm");
-  if (c.expected_start_m.empty()) bad(w + "expected_start_mm", "one position per capsule is needed");
+    if (!c.waypoints_m[i].allFinite()) bad_value(w + "waypoints_mm[" + std::to_string(i) + "]", "must be finite");
+  require_positive(c.acceptance_radius_m, w + "acceptance_radius_mm");
+  if (c.expected_start_m.empty()) bad_value(w + "expected_start_mm", "one position per capsule is needed");
   if (c.target >= c.expected_start_m.size())
-    bad(w + "target", std::to_string(c.target) + " has no entry in expected_start_mm (" +
+    bad_value(w + "target", std::to_string(c.target) + " has no entry in expected_start_mm (" +
                           std::to_string(c.expected_start_m.size()) + " capsules)");
-  positive(c.max_time_s, w + "max_time_s");
+  require_positive(c.max_time_s, w + "max_time_s");
   const TrackerOptions& t = c.tracker;
-  positive(t.accel_sigma_m_per_s2_per_rtHz, w + "tracker.accel_sigma_mm_per_s2_per_rtHz");
-  for (int a = 0; a < 3; ++a) positive(t.measurement_sigma_m[a], w + "tracker.measurement_sigma_mm");
-  positive(t.initial_velocity_sigma_m_per_s, w + "tracker.initial_velocity_sigma_mm_per_s");
-  positive(t.gate_chi2, w + "tracker.gate_chi2");
-  if (t.lost_after_misses == 0) bad(w + "tracker.lost_after_misses", "must be at least 1");
-  positive(t.reacquire_radius_m, w + "tracker.reacquire_radius_mm");
-  if (!std::isfinite(c.watchdog.late_tolerance_s) || c.watchdog.late_tolerance_s < 0.0)
-    bad(w + "watchdog.late_tolerance_ms", "must be >= 0 and finite");
+  require_positive(t.accel_sigma_m_per_s2_per_rtHz, w + "tracker.accel_sigma_mm_per_s2_per_rtHz");
+  for (int a = 0; a < 3; ++a) require_positive(t.measurement_sigma_m[a], w + "tracker.measurement_sigma_mm");
+  require_positive(t.initial_velocity_sigma_m_per_s, w + "tracker.initial_velocity_sigma_mm_per_s");
+  require_positive(t.gate_chi2, w + "tracker.gate_chi2");
+  if (t.lost_after_misses == 0) bad_value(w + "tracker.lost_after_misses", "must be at least 1");
+  require_positive(t.reacquire_radius_m, w + "tracker.reacquire_radius_mm");
+  require_non_negative(c.watchdog.late_tolerance_s, w + "watchdog.late_tolerance_ms");
   try {  // contradictions between the limits and the timing (a lobe shorter than its ramps), bad imaging
     Scheduler(c.imaging, parse_scheduling(c.scheduling), c.duty_cycle, c.limits);
   } catch (const Error& e) {

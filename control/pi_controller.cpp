@@ -3,18 +3,15 @@
 #include <cmath>
 #include <string>
 
+#include "control/value_checks.hpp"
 #include "core/error.hpp"
 
 namespace mrnav::control {
 
 void validate_gains(const PiGains& gains, std::string_view where) {
   const std::string w(where);
-  auto check = [&](double value, const char* field) {
-    if (!std::isfinite(value) || value < 0.0)
-      throw Error(ErrorCode::kInvalidInput, w + "." + field + ": " + std::to_string(value) + " must be >= 0 and finite");
-  };
-  check(gains.kp_T_per_m_per_m, "kp_T_per_m_per_m");
-  check(gains.ki_T_per_m_per_m_s, "ki_T_per_m_per_m_s");
+  detail::require_non_negative(gains.kp_T_per_m_per_m, w + ".kp_T_per_m_per_m");
+  detail::require_non_negative(gains.ki_T_per_m_per_m_s, w + ".ki_T_per_m_per_m_s");
   if (gains.kp_T_per_m_per_m == 0.0 && gains.ki_T_per_m_per_m_s == 0.0)
     throw Error(ErrorCode::kInvalidInput, w + ".kp_T_per_m_per_m: kp and ki are both zero (no control)");
 }
@@ -25,8 +22,7 @@ PiController::PiController(PiGains gains, std::array<bool, 3> controlled_axes, d
   validate_gains(gains_);
   if (!controlled_axes[0] && !controlled_axes[1] && !controlled_axes[2])
     throw Error(ErrorCode::kInvalidInput, "controlled_axes: at least one axis must be controlled");
-  if (!std::isfinite(max_amplitude_T_per_m) || max_amplitude_T_per_m <= 0.0)
-    throw Error(ErrorCode::kInvalidInput, "max_amplitude_T_per_m: must be positive");
+  detail::require_positive(max_amplitude_T_per_m, "max_amplitude_T_per_m");
   if (!feedforward_T_per_m.allFinite()) throw Error(ErrorCode::kInvalidInput, "feedforward_T_per_m: must be finite");
   for (int a = 0; a < 3; ++a) mask_[a] = controlled_axes[static_cast<std::size_t>(a)] ? 1.0 : 0.0;
 }

@@ -2,18 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
-#include "core/error.hpp"
+#include "control/value_checks.hpp"
 
 namespace mrnav::control {
 namespace {
 
-std::string number(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using detail::format_number;
 
 // Integral of |G|^2 over [a, b] of a piecewise-linear waveform (zero outside it).
 double energy_between(const mri::GradientWaveform& w, double a_s, double b_s) {
@@ -39,24 +34,24 @@ std::optional<std::string> limit_violation(const mri::GradientWaveform& w, const
   }
   const double peak = w.peak_T_per_m().norm();
   if (peak > limits.max_amplitude_T_per_m * (1.0 + kSlack))
-    return "amplitude " + number(peak * 1e3) + " mT/m exceeds " + number(limits.max_amplitude_T_per_m * 1e3) + " mT/m";
+    return "amplitude " + format_number(peak * 1e3) + " mT/m exceeds " + format_number(limits.max_amplitude_T_per_m * 1e3) + " mT/m";
   const double slew = w.max_slew_T_per_m_per_s();
   if (slew > limits.max_slew_T_per_m_per_s * (1.0 + kSlack))
-    return "slew " + number(slew) + " T/m/s exceeds " + number(limits.max_slew_T_per_m_per_s) + " T/m/s";
+    return "slew " + format_number(slew) + " T/m/s exceeds " + format_number(limits.max_slew_T_per_m_per_s) + " T/m/s";
   const double window = limits.duty_window_s;
   const double budget = limits.max_duty_cycle * limits.max_amplitude_T_per_m * limits.max_amplitude_T_per_m * window;
+  if (w.energy_T2_per_m2_s() <= budget) return std::nullopt;  // no window can hold more than all of it
   for (double t : w.time_s) {
     const double worst = std::max(energy_between(w, t - window, t), energy_between(w, t, t + window));
     if (worst > budget * (1.0 + kSlack))
-      return "duty " + number(worst / budget * limits.max_duty_cycle) + " over " + number(window) + " s exceeds " +
-             number(limits.max_duty_cycle);
+      return "duty " + format_number(worst / budget * limits.max_duty_cycle) + " over " + format_number(window) + " s exceeds " +
+             format_number(limits.max_duty_cycle);
   }
   return std::nullopt;
 }
 
 Watchdog::Watchdog(WatchdogOptions options, PropulsionLimits limits) : options_(options), limits_(limits) {
-  if (!std::isfinite(options_.late_tolerance_s) || options_.late_tolerance_s < 0.0)
-    throw Error(ErrorCode::kInvalidInput, "watchdog.late_tolerance_s: must be >= 0 and finite");
+  detail::require_non_negative(options_.late_tolerance_s, "watchdog.late_tolerance_s");
   validate_limits(limits_);
 }
 
@@ -68,8 +63,8 @@ WatchdogVerdict Watchdog::check(const CycleObservation& o) const {
   } else {
     const double delay = o.frame_timing->arrival_s - o.frame_timing->end_s;
     if (delay > options_.late_tolerance_s)
-      raise("late_frame", "frame " + std::to_string(o.frame_timing->index) + " arrived " + number(delay * 1e3) +
-                              " ms after its end (tolerance " + number(options_.late_tolerance_s * 1e3) + " ms)");
+      raise("late_frame", "frame " + std::to_string(o.frame_timing->index) + " arrived " + format_number(delay * 1e3) +
+                              " ms after its end (tolerance " + format_number(options_.late_tolerance_s * 1e3) + " ms)");
   }
   if (o.localizer_error) raise("localizer_failure", *o.localizer_error);
   if (o.target_lost) raise("lost_target", "the target's track is lost");
