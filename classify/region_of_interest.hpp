@@ -1,6 +1,6 @@
 #pragma once
 // Region of interest (thesis 4.2, preprocessing): only voxels inside a mask
-// take part in segmentation. Outside voxels are set to the median inside, so
+// take part in segmentation. Outside voxels take typical values of the inside, so
 // the histogram-based segmentation sees them as the dominant (background)
 // class and no object reaches across the mask's edge: a capsule artifact near
 // a phantom wall does not merge with the air beyond it.

@@ -1,8 +1,10 @@
 #include "tools/navigation_run.hpp"
 
 #include <chrono>
+#include <optional>
 #include <random>
 
+#include "classify/background_subtraction.hpp"
 #include "classify/pipeline.hpp"
 #include "classify/region_of_interest.hpp"
 #include "control/scheduler.hpp"
@@ -53,6 +55,41 @@ std::vector<Eigen::Vector3d> random_places(const sim::World& w, const mri::Imagi
   return out;
 }
 
+// What the localiser sees of a frame: the empty-phantom reference subtracted (flat where nothing
+// changed) and everything outside the fluid's region of interest set to the tissue level.
+struct Preprocessing {
+  Volume<std::uint8_t> roi;
+  std::optional<Volume<float>> reference;
+  float level = 0.0f;
+
+  Volume<float> operator()(const Volume<float>& frame) const {
+    Volume<float> out = frame;
+    if (reference) classify::subtract_background(out, *reference, level);
+    classify::fill_outside_roi(out, roi);
+    return out;
+  }
+};
+
+std::vector<Eigen::Vector3d> out_of_view(const sim::World& w) {
+  return std::vector<Eigen::Vector3d>(w.capsules.size(), Eigen::Vector3d(0.0, 0.0, 100.0));  // 100 m away
+}
+
+Preprocessing make_preprocessing(const Scenario& s, sim::SimulatedScanner& scanner) {
+  Preprocessing p;
+  p.roi = scanner.imager().material_roi("water", s.localizer.roi_margin_voxels);
+  if (s.localizer.reference_frames == 0) return p;
+  std::vector<Volume<float>> empty;
+  for (std::size_t n = 0; n < s.localizer.reference_frames; ++n) empty.push_back(scanner.imager().image_at(out_of_view(s.world)));
+  p.reference = classify::average_frames(empty);
+  std::vector<float> inside;
+  for (std::size_t i = 0; i < p.roi.voxels().size(); ++i)
+    if (p.roi.voxels()[i]) inside.push_back(p.reference->voxels()[i]);
+  if (inside.empty()) throw Error(ErrorCode::kInvalidInput, "localizer.roi_margin_voxels: no voxel of the frame is left in the fluid");
+  std::nth_element(inside.begin(), inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2), inside.end());
+  p.level = inside[inside.size() / 2];
+  return p;
+}
+
 // The request as the loop plays it with no propulsion (the lobe's time, zero amplitude): the contrast
 // of the loop's frames, and the one model build the loop and the calibration share.
 mri::ImagingRequest loop_request(const Scenario& s) {
@@ -62,7 +99,7 @@ mri::ImagingRequest loop_request(const Scenario& s) {
   return scheduler.request(scheduler.shape(limiter, Eigen::Vector3d::Zero(), 0.0));
 }
 
-mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& scanner, const Volume<std::uint8_t>& roi,
+mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& scanner, const Preprocessing& preprocess,
                                      json::Json& report) {
   const classify::Pipeline pipeline = classify::pipeline_from_name_or_file("capsule-mri");
   if (s.localizer.model == "builtin") {
@@ -78,13 +115,12 @@ mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& s
       scanner.imager(), still,
       [&](std::mt19937_64& rng) { return random_places(s.world, still, 0.015, rng); },
       s.localizer.calibration_frames, s.scanner.seed + 1000);
-  for (mri::LabelledVolume& f : frames) classify::fill_outside_roi(f.volume, roi);
-  // Inside the region of interest there may be nothing but capsule artifacts; the phantom's own
-  // structures (walls, the air beyond them), imaged without the ROI and without capsules (moved far
-  // out of view), are the negatives the classifier learns to reject.
-  const std::vector<Eigen::Vector3d> away(s.world.capsules.size(), Eigen::Vector3d(0.0, 0.0, 100.0));
+  for (mri::LabelledVolume& f : frames) f.volume = preprocess(f.volume);
+  // After preprocessing there may be nothing but capsule artifacts; the phantom's own structures
+  // (walls, the air beyond them), imaged as they are without capsules, are the negatives the
+  // classifier learns to reject.
   for (std::size_t n = 0; n < std::max<std::size_t>(2, frames.size() / 10); ++n)
-    frames.push_back({"phantom_" + std::to_string(n), scanner.imager().image_at(away), {}});
+    frames.push_back({"phantom_" + std::to_string(n), scanner.imager().image_at(out_of_view(s.world)), {}});
   mri::CalibrationOptions options;
   options.match_radius_m = s.localizer.match_radius_m;
   options.training.grid.log2_c_step = 4;  // a coarse grid: C 2^-5..2^15, gamma 2^-15..2^1 in steps of 16x
@@ -113,18 +149,14 @@ NavigationResult run_navigation(const Scenario& s, bool keep_frames,
   sim::SimulatedScanner scanner(s.world, so);
   const control::Navigator navigator(s.navigator);
   scanner.imager().prepare(loop_request(s));  // the susceptibility field and tissue cache, once
-  const Volume<std::uint8_t> roi = scanner.imager().material_roi("water", s.localizer.roi_margin_voxels);
+  const Preprocessing preprocess = make_preprocessing(s, scanner);
   result.wall.setup_s = seconds_since(t0);
 
   t0 = std::chrono::steady_clock::now();
-  const mri::CapsuleLocalizer localizer = make_localizer(s, scanner, roi, result.localizer);
+  const mri::CapsuleLocalizer localizer = make_localizer(s, scanner, preprocess, result.localizer);
   result.wall.calibration_s = seconds_since(t0);
 
-  auto localize = [&](const Volume<float>& frame) {
-    Volume<float> inside = frame;
-    classify::fill_outside_roi(inside, roi);
-    return localizer.localize(inside);
-  };
+  auto localize = [&](const Volume<float>& frame) { return localizer.localize(preprocess(frame)); };
   auto observe = [&](const control::CycleRecord& cycle, const mri::AcquiredFrame& frame) {
     FrameRecord f;
     f.cycle = cycle.cycle;

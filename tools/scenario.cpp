@@ -40,6 +40,7 @@ LocalizerSettings read_localizer(const json::Json& j, const std::string& where) 
   r.optional("model", s.model);
   r.optional("calibration_frames", s.calibration_frames);
   r.optional("roi_margin_voxels", s.roi_margin_voxels);
+  r.optional("reference_frames", s.reference_frames);
   double match_mm = s.match_radius_m * 1e3;
   r.optional("match_radius_mm", match_mm);
   s.match_radius_m = match_mm * 1e-3;
@@ -49,6 +50,7 @@ LocalizerSettings read_localizer(const json::Json& j, const std::string& where) 
     invalid(where, ".calibration_frames: must lie in 4..1000");
   if (s.roi_margin_voxels < 0 || s.roi_margin_voxels > 10) invalid(where, ".roi_margin_voxels: must lie in 0..10");
   if (!(s.match_radius_m > 0.0)) invalid(where, ".match_radius_mm: must be > 0");
+  if (s.reference_frames > 64) invalid(where, ".reference_frames: must lie in 0..64");
   return s;
 }
 
@@ -144,6 +146,7 @@ json::Json scenario_to_json(const Scenario& s) {
            {{"model", s.localizer.model},
             {"calibration_frames", s.localizer.calibration_frames},
             {"roi_margin_voxels", s.localizer.roi_margin_voxels},
+            {"reference_frames", s.localizer.reference_frames},
             {"match_radius_mm", s.localizer.match_radius_m * 1e3}}},
           {"outputs", {{"frames", s.outputs.frames}, {"dicom", s.outputs.dicom}}}};
 }

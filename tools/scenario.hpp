@@ -32,6 +32,9 @@ struct LocalizerSettings {
   std::string model = "calibrate";
   std::size_t calibration_frames = 40;
   int roi_margin_voxels = 2;     // the fluid region, eroded: walls and what lies beyond are left out
+  // Frames of the empty phantom averaged into the background reference subtracted from every frame
+  // before localisation (0: no background subtraction).
+  std::size_t reference_frames = 4;
   double match_radius_m = 20e-3; // calibration hits
 };
 
