@@ -16,3 +16,6 @@ mrnav_test(sim_dynamics_test LABEL physics
 mrnav_test(sim_world_test LABEL unit
   SOURCES world_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_simulated_scanner_test LABEL unit
+  SOURCES simulated_scanner_test.cpp
+  LINKS mrnav::sim mrnav::mri)
