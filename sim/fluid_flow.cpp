@@ -5,6 +5,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "sim/vector_json.hpp"
 #include "core/units.hpp"
 
 namespace mrnav::sim {
@@ -12,17 +13,6 @@ namespace {
 
 [[noreturn]] void invalid(const std::string& where, const std::string& what) {
   throw Error(ErrorCode::kInvalidInput, where + what);
-}
-
-Eigen::Vector3d read_vec3(json::ObjectReader& r, const std::string& key, const std::string& where, double scale) {
-  const std::vector<double> v = r.required<std::vector<double>>(key);
-  if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
-    invalid(where, "." + key + ": expected three finite numbers [x, y, z]");
-  return Eigen::Vector3d(v[0], v[1], v[2]) * scale;
-}
-
-json::Json vec3_json(const Eigen::Vector3d& v, double scale) {
-  return json::Json::array({v.x() * scale, v.y() * scale, v.z() * scale});
 }
 
 }  // namespace

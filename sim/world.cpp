@@ -5,6 +5,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "sim/vector_json.hpp"
 #include "core/units.hpp"
 
 namespace mrnav::sim {
@@ -24,17 +25,6 @@ std::string mm(const Eigen::Vector3d& p_m) {
 }
 
 bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
-
-Eigen::Vector3d read_vec3(json::ObjectReader& r, const std::string& key, const std::string& where, double scale) {
-  const std::vector<double> v = r.required<std::vector<double>>(key);
-  if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
-    invalid(where + "." + key + ": expected three finite numbers [x, y, z]");
-  return Eigen::Vector3d(v[0], v[1], v[2]) * scale;
-}
-
-json::Json vec3_json(const Eigen::Vector3d& v, double scale) {
-  return json::Json::array({v.x() * scale, v.y() * scale, v.z() * scale});
-}
 
 const json::Json& array_child(json::ObjectReader& r, const std::string& key, const std::string& where) {
   const json::Json& a = r.child(key);
