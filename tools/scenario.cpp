@@ -1,5 +1,6 @@
 #include "tools/scenario.hpp"
 
+#include "control/scheduler.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
 
@@ -88,6 +89,21 @@ void check_waypoints(const Scenario& s, const std::string& where) {
   }
 }
 
+// "feedforward_mT_per_m": "gravity": the lobe whose mean force over a cycle holds the target's
+// weight less its buoyancy, (m - rho_f V) g = V_m Ms G_mean, with G_mean = G_lobe x (flat top + one
+// ramp) / period, the period being the played TR (interleaved) or the cycle (block-wise).
+Eigen::Vector3d gravity_feedforward(const sim::World& w, const control::NavigatorConfig& n) {
+  const sim::CapsuleBody& c = w.capsules.at(n.target);
+  const Eigen::Vector3d weight_N = (c.mass_kg - w.fluid.density_kg_m3 * c.volume_m3()) * w.gravity_m_s2;
+  const control::Scheduler scheduler(n.imaging, control::parse_scheduling(n.scheduling), n.duty_cycle, n.limits);
+  const control::CycleTiming& t = scheduler.timing();
+  const double ramp_s = n.limits.ramp_s();
+  const double mean_fraction = scheduler.scheduling() == control::Scheduling::kInterleaved
+                                   ? (t.lobe_s - ramp_s) / t.played_tr_s
+                                   : (t.propulsion_block_s - ramp_s) / t.cycle_s;
+  return -weight_N / (c.magnetic_volume_m3 * c.saturation_A_per_m * mean_fraction);
+}
+
 }  // namespace
 
 Scenario read_scenario(const json::Json& j, const std::string& where) {
@@ -105,7 +121,13 @@ Scenario read_scenario(const json::Json& j, const std::string& where) {
     for (const Eigen::Vector3d& p : s.world.start_positions_m) starts.push_back({p.x() * 1e3, p.y() * 1e3, p.z() * 1e3});
     nav["expected_start_mm"] = starts;
   }
+  const bool gravity_ff = nav.is_object() && nav.contains("feedforward_mT_per_m") && nav["feedforward_mT_per_m"] == "gravity";
+  if (gravity_ff) nav.erase("feedforward_mT_per_m");
   s.navigator = control::read_navigator_config(nav, where + ".navigator");
+  if (gravity_ff) {
+    s.navigator.feedforward_T_per_m = gravity_feedforward(s.world, s.navigator);
+    control::validate_navigator_config(s.navigator, where + ".navigator");  // the limit still applies
+  }
   if (r.has("scanner")) s.scanner = read_scanner(r.child("scanner"), where + ".scanner");
   if (r.has("localizer")) s.localizer = read_localizer(r.child("localizer"), where + ".localizer");
   if (r.has("outputs")) s.outputs = read_outputs(r.child("outputs"), where + ".outputs");

@@ -115,6 +115,53 @@ TEST_F(SimulateParcours, WritesEveryOutput) {
     EXPECT_NE(text.str().find(ref), std::string::npos) << ref;
 }
 
+// The true vertical position of the target (mm) at every cycle of a run of `scenario`.
+std::vector<double> true_y_mm(const json& scenario) {
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "s.json") << scenario.dump(1);
+  const auto r = run_command(mrnav_cmd("simulate " + q(dir / "s.json") + " --out " + q(dir / "out") + " -q"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream csv(dir / "out" / "trajectory.csv");
+  std::string line;
+  std::getline(csv, line);  // header
+  std::vector<double> y;
+  while (std::getline(csv, line)) {
+    std::stringstream fields(line);
+    std::string cell;
+    for (int column = 0; column < 4; ++column) std::getline(fields, cell, ',');  // cycle, time_s, true_x, true_y
+    y.push_back(std::stod(cell));
+  }
+  return y;
+}
+
+TEST(SimulateCli, GravityFeedForwardHoldsASinkingCapsule) {
+  // rise-3d's capsule is denser than water (floor at y = 40 mm, +y is down; resting, its centre is
+  // at 37 mm). The first frame is played without propulsion, so it starts sinking; from then on the
+  // "gravity" feed-forward alone must stop it (drag takes the speed it gained), while without it
+  // it settles on the floor.
+  std::ifstream in(fs::path(MRNAV_SOURCE_DIR) / "examples" / "scenarios" / "rise-3d.json");
+  json s = json::parse(in);
+  // Feedback only in the horizontal plane, weak, towards a waypoint it cannot reach in the run:
+  // the vertical command is the feed-forward alone.
+  s["navigator"]["controlled_axes"] = {"x", "z"};
+  s["navigator"]["gains"] = {{"kp_mT_per_m_per_mm", 0.001}, {"ki_mT_per_m_per_mm_s", 0.0}};
+  s["navigator"]["waypoints_mm"] = {{15, 0, 15}};
+  s["navigator"]["max_time_s"] = 14;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  s["localizer"]["calibration_frames"] = 12;
+  const std::vector<double> held = true_y_mm(s);
+  s["navigator"]["feedforward_mT_per_m"] = {0, 0, 0};
+  const std::vector<double> free = true_y_mm(s);
+  ASSERT_GE(held.size(), 5u);
+  ASSERT_GE(free.size(), 5u);
+  EXPECT_GT(free.back(), 36.5) << "without the feed-forward it lies on the floor";
+  EXPECT_LT(held.back(), 35.5) << "with it, it stays off the floor";
+  // Once the speed gained in the first frame has decayed (three cycles, ~7 s: the drag time constant
+  // m_eff / (6 pi mu r Schiller-Naumann factor) is ~1 s at these speeds), it is held within 1.5 mm
+  // over the rest of the run; the pulsed lobes ripple by a few 0.1 mm.
+  EXPECT_LT(std::abs(held.back() - held[3]), 1.5) << held[3] << " -> " << held.back() << " mm";
+}
+
 // A bad scenario is refused before anything runs: exit 2, the message names the key, no output.
 void expect_refused(const json& scenario, const std::string& message_part) {
   const auto dir = testing::scratch_dir();
