@@ -66,11 +66,12 @@ struct Rates {
   std::size_t spins = 0, region = 0;
 };
 
-Rates fast_rates(const sim::Scene& scene, const mri::BuiltSequence& built, int frames, bool table) {
+Rates fast_rates(const sim::Scene& scene, const mri::BuiltSequence& built, int frames, bool table, bool kernel = false) {
   Rates r;
   const double t0 = now_s();
   sim::FastOptions opt;
   opt.field_table = table;
+  opt.translation_kernel = kernel;
   sim::FastScanner scanner(scene, sim::fast_sequence("gre", built), sampling(false), opt);
   scanner.image();
   r.cold_s = now_s() - t0;
@@ -128,6 +129,14 @@ int main(int argc, char** argv) {
     std::printf("3D 128x128x32 GRE (%s), %zu spins: cold %.3f s; cached %.1f ms/volume = %.2f volumes/s (target 5), "
                 "region %zu spins\n", t, r3.spins, r3.cold_s, r3.frame_s * 1e3, 1.0 / r3.frame_s, r3.region);
   }
+  // The translation kernel (uniform water around the capsule, motion in the axial plane): the region
+  // once, then one reconstruction per frame.
+  const Rates k2 = fast_rates(scene, gre(256, 1, false), frames, false, true);
+  std::printf("2D 256x256 GRE (translation kernel): cold %.3f s; %.1f ms/frame = %.1f frames/s (target 100)\n", k2.cold_s,
+              k2.frame_s * 1e3, 1.0 / k2.frame_s);
+  const Rates k3 = fast_rates(scene, gre(128, 32, false), std::max(1, frames / 4), false, true);
+  std::printf("3D 128x128x32 GRE (translation kernel): cold %.3f s; %.1f ms/volume = %.2f volumes/s (target 5)\n",
+              k3.cold_s, k3.frame_s * 1e3, 1.0 / k3.frame_s);
   compare_exact("2D GRE", scene, gre(exact2d, 1, true));
   compare_exact("3D GRE", scene, gre(exact3d, std::max<std::size_t>(2, exact3d / 4), true));
   return 0;

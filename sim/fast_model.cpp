@@ -383,6 +383,45 @@ double FastScanner::object_dbz_T(const Eigen::Vector3d& p) const {
 }
 
 std::vector<std::complex<double>> FastScanner::kspace_now() {
+  return opt_.translation_kernel && scene_.objects.size() == 1 ? kspace_translated() : kspace_region();
+}
+
+std::vector<std::complex<double>> FastScanner::kspace_translated() {
+  const Eigen::Vector3d c = scene_.objects[0].magnetic_shape().center_m - seq_.encoding.center_m;
+  const Eigen::Vector3d u(c.dot(axis_[0]), c.dot(axis_[1]), c.dot(axis_[2]));
+  if (kernel_k_.empty() || std::abs(u[2] - kernel_u_[2]) > opt_.kernel_slice_tolerance_m) {
+    kernel_k_ = kspace_region();
+    for (std::size_t i = 0; i < kernel_k_.size(); ++i) kernel_k_[i] -= tissue_k_[i];
+    kernel_u_ = u;
+    std::vector<std::complex<double>> k = kernel_k_;
+    for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
+    return k;
+  }
+  stats_ = {};
+  stats_.translated = true;
+  // Sample i of N along an axis is k = (i - N/2) / FOV (the builders' convention); a shift d of
+  // everything the object changed multiplies its k-space by exp(-i 2 pi k . d).
+  const std::array<std::size_t, 3>& n = seq_.encoding.matrix;
+  const Eigen::Vector3d d(u[0] - kernel_u_[0], u[1] - kernel_u_[1], 0.0);
+  std::array<std::vector<std::complex<double>>, 3> ramp;
+  for (int a = 0; a < 3; ++a) {
+    ramp[a].resize(n[a]);
+    for (std::size_t i = 0; i < n[a]; ++i) {
+      const double k = (static_cast<double>(i) - static_cast<double>(n[a] / 2)) / seq_.encoding.fov_m[a];
+      ramp[a][i] = std::polar(1.0, -2.0 * kPi * k * d[a]);
+    }
+  }
+  std::vector<std::complex<double>> k(tissue_k_.size());
+  for (std::size_t p = 0; p < n[2]; ++p)
+    for (std::size_t j = 0; j < n[1]; ++j) {
+      const std::complex<double> line = ramp[1][j] * ramp[2][p];
+      const std::size_t base = n[0] * (j + n[1] * p);
+      for (std::size_t i = 0; i < n[0]; ++i) k[base + i] = tissue_k_[base + i] + kernel_k_[base + i] * ramp[0][i] * line;
+    }
+  return k;
+}
+
+std::vector<std::complex<double>> FastScanner::kspace_region() {
   stats_ = {};
   const double cut_Hz = region_cutoff_Hz();
   std::vector<char> seen;  // cells already visited (objects with overlapping regions)

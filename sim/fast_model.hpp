@@ -81,6 +81,17 @@ struct FastOptions {
   // their own frame tabulated once (dipole exact plus the trilinearly interpolated near-field rest).
   // Off by default: 3.7x faster frames for a capsule, but NRMSE against the exact engine 2 % -> 4.5-7 %.
   bool field_table = false;
+  // One object in a uniform medium: its contribution (the re-simulated region less its tissue) is the
+  // same wherever it is, shifted. With this on, the region is simulated once and later frames add it
+  // shifted by the object's displacement along read and phase (a linear phase in k-space: a frame
+  // costs one reconstruction). Re-simulated when its offset along the slice axis changes by more than
+  // `kernel_slice_tolerance_m`: neither a 2D slice profile nor a 3D slab (which truncates the region)
+  // is shift-invariant. Exact for shifts by whole voxels in a uniform medium (the sub-voxel T2'
+  // spread is keyed by place in the voxel); between them it differs from the re-simulated region by
+  // the model's own lattice sampling. Wrong where the surroundings differ (walls or other tissue
+  // within the region): off by default.
+  bool translation_kernel = false;
+  double kernel_slice_tolerance_m = 0.25e-3;
 };
 
 class ObjectFieldTable;
@@ -113,6 +124,7 @@ class FastScanner {
   struct FrameStats {
     std::size_t region_spins = 0;   // spins re-simulated in the last image()
     std::size_t removed_spins = 0;  // of them, inside an object
+    bool translated = false;        // the frame is the shifted translation kernel
     double wall_s = 0.0;
   };
   const FrameStats& last_frame() const { return stats_; }
@@ -130,7 +142,9 @@ class FastScanner {
   // Runs work(grid, begin, end) on two halves of [0, n) in two threads, each into its own grid, and
   // gathers the second grid into grid_ (the machine has 2 cores).
   void deposit_parallel(std::size_t n, const std::function<void(BandLimitedGrid&, std::size_t, std::size_t)>& work);
-  std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region
+  std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region (or the shifted kernel)
+  std::vector<std::complex<double>> kspace_region();
+  std::vector<std::complex<double>> kspace_translated();
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
 
@@ -152,6 +166,9 @@ class FastScanner {
   std::array<double, 3> cell_m_{1, 1, 1}, lo_m_{0, 0, 0};
   std::vector<std::size_t> cell_start_;
   std::vector<std::complex<double>> tissue_k_;
+  // Translation kernel: the object's k-space contribution and where (read, phase, slice) it was made.
+  std::vector<std::complex<double>> kernel_k_;
+  Eigen::Vector3d kernel_u_ = Eigen::Vector3d::Zero();
   FrameStats stats_;
   std::vector<std::pair<std::string, double>> setup_wall_s_;
 };

@@ -146,6 +146,7 @@ NavigationResult run_navigation(const Scenario& s, bool keep_frames,
   so.imaging.sampling.per_voxel_inplane = s.scanner.spins_per_voxel;
   so.imaging.sampling.per_slice = s.scanner.spins_per_slice;
   so.imaging.seed = s.scanner.seed;
+  so.imaging.fast.translation_kernel = s.scanner.translation_kernel;
   sim::SimulatedScanner scanner(s.world, so);
   const control::Navigator navigator(s.navigator);
   scanner.imager().prepare(loop_request(s));  // the susceptibility field and tissue cache, once

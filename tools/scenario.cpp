@@ -24,6 +24,7 @@ ScannerSettings read_scanner(const json::Json& j, const std::string& where) {
   r.optional("reconstruction_ms", reconstruction_ms);
   s.reconstruction_s = reconstruction_ms * 1e-3;
   r.optional("seed", s.seed);
+  r.optional("translation_kernel", s.translation_kernel);
   r.finish();
   if (!(s.b0_T > 0.0)) invalid(where, ".b0_T: must be > 0");
   if (!(s.snr >= 0.0)) invalid(where, ".snr: must be >= 0 (0: no noise)");
@@ -163,7 +164,8 @@ json::Json scenario_to_json(const Scenario& s) {
             {"spins_per_voxel", s.scanner.spins_per_voxel},
             {"spins_per_slice", s.scanner.spins_per_slice},
             {"reconstruction_ms", s.scanner.reconstruction_s * 1e3},
-            {"seed", s.scanner.seed}}},
+            {"seed", s.scanner.seed},
+            {"translation_kernel", s.scanner.translation_kernel}}},
           {"localizer",
            {{"model", s.localizer.model},
             {"calibration_frames", s.localizer.calibration_frames},

@@ -23,6 +23,7 @@ struct ScannerSettings {
   int spins_per_voxel = 2;           // in plane, per axis
   int spins_per_slice = 3;
   double reconstruction_s = 0.0;     // frame delay after the last line
+  bool translation_kernel = false;   // sim::FastOptions::translation_kernel (uniform surroundings only)
   std::uint64_t seed = 1;
 };
 

@@ -19,3 +19,6 @@ mrnav_test(sim_world_test LABEL unit
 mrnav_test(sim_simulated_scanner_test LABEL unit
   SOURCES simulated_scanner_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_translation_kernel_test LABEL physics
+  SOURCES translation_kernel_test.cpp
+  LINKS mrnav::sim mrnav::mri)

@@ -1,0 +1,99 @@
+// The fast model's translation kernel (FastOptions::translation_kernel): in a
+// uniform medium, an object's contribution shifted in k-space equals the
+// region re-simulated at the new place.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/constants.hpp"
+#include "sim/fast_model.hpp"
+
+namespace mrnav::sim {
+namespace {
+
+Scene water_with_sphere() {
+  return read_scene(json::Json::parse(R"({"b0_T": 3.0, "susceptibility_field": false,
+    "bodies": [{"shape": "box", "size_mm": [300, 300, 300], "material": "water"}],
+    "objects": [{"shape": "sphere", "radius_mm": 1.5, "center_mm": [3.3, -2.1, 0.4], "material": "ferrofluid"}]})"),
+                    "test");
+}
+
+FastSequence axial_gre(std::size_t n, std::size_t partitions) {
+  mri::SequenceParams p;
+  p.encoding.plane = mri::Plane::kAxial;
+  p.encoding.matrix = {n, n, partitions};
+  p.encoding.fov_m = {0.128, 0.128, partitions > 1 ? 0.032 : 0.005};
+  p.encoding.slice_thickness_m = partitions > 1 ? 0.032 / static_cast<double>(partitions) : 0.005;
+  p.te_s = 0.006;
+  p.tr_s = 0.020;
+  p.flip_rad = 20.0 * kPi / 180.0;
+  return fast_sequence("gre", mri::build_gre(p));
+}
+
+// NRMSE of the magnitude images over the whole field of view.
+double nrmse(const mri::Image& a, const mri::Image& b) {
+  const Volume<float> ma = a.magnitude(), mb = b.magnitude();
+  double e = 0.0, r = 0.0;
+  for (std::size_t i = 0; i < ma.voxels().size(); ++i) {
+    e += std::pow(ma.voxels()[i] - mb.voxels()[i], 2);
+    r += std::pow(mb.voxels()[i], 2);
+  }
+  return std::sqrt(e / r);
+}
+
+// A shift by whole voxels moves the object onto the same sub-voxel sampling (lattice and T2' spread):
+// the kernel must then equal the re-simulated region up to float rounding. Between cells the re-simulated
+// region samples the object's field at other sub-voxel places: that difference is the model's own
+// lattice noise (the artifact covers ~5 % of the field of view), and the bound `tolerance` for it.
+void expect_kernel_matches_region(std::size_t partitions, const Eigen::Vector3d& shift_m, double tolerance) {
+  const Scene scene = water_with_sphere();
+  const FastSequence seq = axial_gre(64, partitions);
+  SpinSampling sampling;
+  sampling.jitter = 0.0;
+  FastOptions kernel_options;
+  kernel_options.translation_kernel = true;
+  FastScanner kernel(scene, seq, sampling, kernel_options);
+  FastScanner region(scene, seq, sampling);
+  kernel.image();  // makes the kernel at the start position
+  const Eigen::Vector3d start = scene.objects[0].shape.center_m;
+  kernel.set_object_center(0, start + shift_m);
+  region.set_object_center(0, start + shift_m);
+  const mri::Image shifted = kernel.image();
+  EXPECT_TRUE(kernel.last_frame().translated);
+  const mri::Image simulated = region.image();
+  EXPECT_LT(nrmse(shifted, simulated), tolerance);
+  // A kernel shifted the wrong way (or not at all) is far off: the test can tell.
+  FastScanner stale(scene, seq, sampling);
+  EXPECT_GT(nrmse(stale.image(), simulated), 0.05);
+}
+
+TEST(TranslationKernel, A2DFrameShiftedInPlaneEqualsTheResimulatedRegion) {
+  // Whole voxels (2 mm): 0.5 %, of which two thirds at the edge of the field of view, where the
+  // region the kernel was made of was cut and the shifted cut now lies inside.
+  expect_kernel_matches_region(1, {0.008, -0.004, 0.0}, 0.006);
+  expect_kernel_matches_region(1, {0.0073, -0.0041, 0.0}, 0.04);  // between them
+}
+
+TEST(TranslationKernel, A3DVolumeShiftsInPlane) {
+  expect_kernel_matches_region(8, {-0.006, 0.004, 0.0}, 0.002);
+  expect_kernel_matches_region(8, {-0.0052, 0.0061, 0.0}, 0.04);
+}
+
+TEST(TranslationKernel, AMoveThroughTheSliceResimulates) {
+  const Scene scene = water_with_sphere();
+  FastOptions o;
+  o.translation_kernel = true;
+  FastScanner scanner(scene, axial_gre(32, 1), SpinSampling{}, o);
+  scanner.image();
+  scanner.set_object_center(0, scene.objects[0].shape.center_m + Eigen::Vector3d(0.004, 0.0, 0.0));
+  scanner.image();
+  EXPECT_TRUE(scanner.last_frame().translated);
+  scanner.set_object_center(0, scene.objects[0].shape.center_m + Eigen::Vector3d(0.004, 0.0, 0.001));
+  scanner.image();
+  EXPECT_FALSE(scanner.last_frame().translated) << "1 mm along the slice normal: the profile changed";
+  EXPECT_GT(scanner.last_frame().region_spins, 0u);
+}
+
+}  // namespace
+}  // namespace mrnav::sim
