@@ -5,3 +5,4 @@ mrnav_test(classify_object_features_test LABEL unit SOURCES object_features_test
 mrnav_test(classify_filters_test LABEL unit SOURCES filters_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_svm_classifier_test LABEL unit SOURCES svm_classifier_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_pipeline_test LABEL physics SOURCES pipeline_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_preprocessing_test LABEL unit SOURCES preprocessing_test.cpp LINKS mrnav::classify)
