@@ -1,9 +1,9 @@
 #pragma once
-// Colour images and RGB -> HSV conversion (thesis 4.2.1, preprocessing: hue
-// separates a stained or coloured object from its background independently
-// of the illumination level). A colour image is three planes on one grid,
-// each a one-slice Volume<float>, so every grey-level operation (filters,
-// thresholds, features) runs on a single plane.
+// Colour images from OpenCV and RGB -> HSV conversion (thesis 4.2.1,
+// preprocessing: hue separates a stained or coloured object from its
+// background independently of the illumination level).
+//
+// The planes are ColorImage (color_image.hpp).
 //
 // HSV follows OpenCV's definitions (cv::cvtColor, COLOR_RGB2HSV on float
 // data) with R, G, B in [0, 1]:
@@ -16,16 +16,10 @@
 // (8-bit OpenCV output would halve H to 0..180 and stretch S, V to 0..255;
 // mrnav keeps the float ranges above for every input depth.)
 
-#include <array>
-
+#include "classify/color_image.hpp"
 #include "core/opencv_adapt.hpp"
-#include "core/volume.hpp"
 
 namespace mrnav::classify {
-
-struct ColorImage {
-  std::array<Volume<float>, 3> planes;  // R, G, B in [0, 1], or H [deg], S, V after rgb_to_hsv
-};
 
 enum class ChannelOrder { kRgb, kBgr };  // kBgr: as cv::imread delivers colour images
 

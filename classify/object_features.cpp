@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "classify/contour.hpp"
 #include "core/error.hpp"
 
 namespace mrnav::classify {
@@ -166,6 +167,15 @@ double sum_of_squares_to(double m) { return m * (m + 1) * (2 * m + 1) / 6.0; }  
 }  // namespace
 
 std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, const Volume<float>& image, bool entropy) {
+  FeatureOptions o;
+  o.entropy = entropy;
+  o.bending_energy = false;
+  return compute_object_features(set, image, o);
+}
+
+std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, const Volume<float>& image, const FeatureOptions& options) {
+  const bool entropy = options.entropy;
+  if (!(options.magnification > 0.0)) throw Error(ErrorCode::kInvalidInput, "object features: magnification must be > 0");
   const auto& d = image.dims();
   if (set.geometry.dims != d) {
     throw Error(ErrorCode::kInvalidInput, "object features: the label grid differs from the image grid");
@@ -272,6 +282,18 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
     f.endpoint_first_patient_m = f.centroid_patient_m + t_min * axis;
     f.endpoint_second_patient_m = f.centroid_patient_m + t_max * axis;
     f.intensity = intensity_statistics(comp, image, entropy);
+    if (planar) {
+      f.projected_size_m = std::sqrt(n * cell) / options.magnification;
+      if (options.bending_energy) f.bending_energy_per_m2 = bending_energy_per_length(comp, g, options.bending_smoothing);
+    }
+  }
+  if (options.glcm) {
+    const std::vector<GlcmTexture> t = glcm_texture(set, image, *options.glcm);
+    for (std::size_t c = 0; c < out.size(); ++c) out[c].texture = t[c];
+  }
+  if (options.hsv) {
+    const std::vector<HsvStatistics> h = hsv_statistics(set, *options.hsv);
+    for (std::size_t c = 0; c < out.size(); ++c) out[c].color = h[c];
   }
   return out;
 }
@@ -279,8 +301,16 @@ const std::vector<std::string>& feature_names() {
   static const std::vector<std::string> names{
       "voxel_count", "volume_mm3",     "log10_volume_mm3",   "area_mm2",      "surface_area_mm2",
       "perimeter_mm", "roundness",     "pc_e",               "mean_intensity", "mean_intensity_rel",
-      "std_intensity", "skewness",     "kurtosis",           "entropy_bits"};
+      "std_intensity", "skewness",     "kurtosis",           "entropy_bits",
+      "bending_energy_per_mm2", "projected_size_mm",
+      "glcm_contrast", "glcm_correlation", "glcm_energy", "glcm_homogeneity",
+      "hue_mean_deg", "hue_std_deg", "saturation_mean", "saturation_std", "value_mean", "value_std"};
   return names;
+}
+
+bool is_texture_feature(std::string_view name) { return name.starts_with("glcm_"); }
+bool is_color_feature(std::string_view name) {
+  return name.starts_with("hue_") || name.starts_with("saturation_") || name.starts_with("value_");
 }
 
 void check_feature_names(const std::vector<std::string>& names, std::string_view where) {
@@ -315,6 +345,24 @@ double feature_value(const ObjectFeatures& f, std::string_view name) {
   if (name == "skewness") return f.intensity.skewness;
   if (name == "kurtosis") return f.intensity.excess_kurtosis;
   if (name == "entropy_bits") return f.intensity.entropy_bits;
+  if (name == "bending_energy_per_mm2") return f.bending_energy_per_m2 / kMm2PerM2;
+  if (name == "projected_size_mm") return f.projected_size_m * kMmPerM;
+  if (is_texture_feature(name)) {
+    if (!f.texture) throw Error(ErrorCode::kInvalidInput, "feature " + std::string(name) + ": no GLCM texture was computed");
+    if (name == "glcm_contrast") return f.texture->contrast;
+    if (name == "glcm_correlation") return f.texture->correlation;
+    if (name == "glcm_energy") return f.texture->energy;
+    if (name == "glcm_homogeneity") return f.texture->homogeneity;
+  }
+  if (is_color_feature(name)) {
+    if (!f.color) throw Error(ErrorCode::kInvalidInput, "feature " + std::string(name) + ": no HSV planes were given");
+    if (name == "hue_mean_deg") return f.color->hue_mean_deg;
+    if (name == "hue_std_deg") return f.color->hue_std_deg;
+    if (name == "saturation_mean") return f.color->saturation_mean;
+    if (name == "saturation_std") return f.color->saturation_std;
+    if (name == "value_mean") return f.color->value_mean;
+    if (name == "value_std") return f.color->value_std;
+  }
   check_feature_names({std::string(name)}, "features");
   return 0.0;
 }

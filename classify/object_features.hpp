@@ -16,11 +16,15 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "classify/color_image.hpp"
+#include "classify/color_statistics.hpp"
 #include "classify/connected_components.hpp"
+#include "classify/texture.hpp"
 #include "core/volume.hpp"
 
 namespace mrnav::classify {
@@ -58,13 +62,36 @@ struct ObjectFeatures {
   bool touches_border = false;  // the bounding box reaches the edge of the image
   // Signal level of the surroundings (set by the segmentation) for mean_intensity_rel; 0 when unknown.
   double reference_intensity = 0.0;
+  // Mean squared curvature of the outer contour (contour.hpp), 2D only; 0 in 3D
+  // or when not requested.
+  double bending_energy_per_m2 = 0.0;
+  // Thesis eq. 6.3, P_A = k sqrt(n) / M: k the pixel side at magnification 1
+  // (sqrt of the pixel area of the geometry), n the pixel count, M the
+  // magnification. When the geometry already holds the object-plane pixel
+  // size, M = 1 and P_A = sqrt(area). 2D only; 0 in 3D.
+  double projected_size_m = 0.0;
+  std::optional<GlcmTexture> texture;  // when requested (FeatureOptions::glcm)
+  std::optional<HsvStatistics> color;  // when HSV planes were given
+};
+
+struct FeatureOptions {
+  bool entropy = true;                // the histogram pass behind entropy_bits
+  bool bending_energy = true;         // 2D contour tracing
+  double bending_smoothing = 0.8;     // see contour.hpp
+  double magnification = 1.0;         // M of P_A, > 0
+  std::optional<GlcmOptions> glcm;    // texture when set
+  const ColorImage* hsv = nullptr;    // HSV planes on the image's grid for colour statistics
 };
 
 // Features of every component, measured on `image` (same grid as the labels).
 // Throws mrnav::Error(kInvalidInput) when the grids differ.
 // `entropy` false skips the histogram pass behind entropy_bits (left 0).
+// This overload computes neither bending energy nor texture nor colour.
 std::vector<ObjectFeatures> compute_object_features(const ComponentSet& components, const Volume<float>& image,
                                                     bool entropy = true);
+// The same with every option; also throws kInvalidInput for magnification <= 0.
+std::vector<ObjectFeatures> compute_object_features(const ComponentSet& components, const Volume<float>& image,
+                                                    const FeatureOptions& options);
 
 // Named scalar features for classifiers, with units in the names:
 // voxel_count, volume_mm3, log10_volume_mm3, area_mm2, surface_area_mm2,
@@ -72,9 +99,11 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& componen
 // (mean / reference_intensity), std_intensity, skewness, kurtosis,
 // entropy_bits.
 const std::vector<std::string>& feature_names();
-// Throws mrnav::Error(kInvalidInput) for an unknown name or a relative
-// intensity without a reference.
+// Throws mrnav::Error(kInvalidInput) for an unknown name, a relative
+// intensity without a reference, or a texture / colour feature that was not computed.
 double feature_value(const ObjectFeatures& features, std::string_view name);
 void check_feature_names(const std::vector<std::string>& names, std::string_view where);
+bool is_texture_feature(std::string_view name);  // glcm_*
+bool is_color_feature(std::string_view name);    // hue_*, saturation_*, value_*
 
 }  // namespace mrnav::classify
