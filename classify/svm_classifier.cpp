@@ -132,7 +132,7 @@ LibsvmParameter to_libsvm(const SvmParameters& p, std::size_t feature_count) {
   s.weight_label = out.weight_labels.data();
   s.weight = out.weights.data();
   s.shrinking = 1;
-  s.probability = 0;
+  s.probability = p.probability ? 1 : 0;
   return out;
 }
 
@@ -153,6 +153,56 @@ void validate(const TrainingSet& set) {
   if (std::set<int>(set.labels.begin(), set.labels.end()).size() < 2) {
     throw Error(ErrorCode::kInvalidInput, "SVM training: the samples hold fewer than two classes");
   }
+  if (!set.weights.empty()) {
+    if (set.weights.size() != set.samples.size()) throw Error(ErrorCode::kInvalidInput, "SVM training: weights and samples differ in count");
+    for (std::size_t i = 0; i < set.weights.size(); ++i) {
+      if (!(set.weights[i] >= 0.0 && std::isfinite(set.weights[i]))) {
+        throw Error(ErrorCode::kInvalidInput, "SVM training: sample " + std::to_string(i) + " has a negative or non-finite weight");
+      }
+    }
+  }
+}
+
+// Replication for per-sample weights (see the header): the sample indices,
+// each as often as its copies, and the divisor q of C.
+struct Replication {
+  std::vector<std::size_t> rows;
+  int q = 1;
+};
+
+Replication replicate(const TrainingSet& set, int resolution) {
+  Replication out;
+  if (set.weights.empty()) {
+    out.rows.resize(set.samples.size());
+    for (std::size_t i = 0; i < out.rows.size(); ++i) out.rows[i] = i;
+    return out;
+  }
+  resolution = std::max(1, resolution);
+  out.q = resolution;
+  for (int q = 1; q <= resolution; ++q) {
+    const bool integral = std::all_of(set.weights.begin(), set.weights.end(), [&](double w) {
+      return std::abs(w * q - std::round(w * q)) <= 1e-9 * std::max(1.0, w * q);
+    });
+    if (integral) {
+      out.q = q;
+      break;
+    }
+  }
+  constexpr double kMaxRows = 1e6;
+  double total = 0.0;
+  for (double w : set.weights) total += std::round(w * out.q);
+  if (total > kMaxRows) {
+    throw Error(ErrorCode::kInvalidInput, "SVM training: the sample weights replicate to " + std::to_string(static_cast<long long>(total)) +
+                                              " rows (more than 10^6); lower the weights or sample_weight_resolution");
+  }
+  for (std::size_t i = 0; i < set.samples.size(); ++i) {
+    const auto copies = static_cast<std::size_t>(std::round(set.weights[i] * out.q));
+    out.rows.insert(out.rows.end(), copies, i);
+  }
+  std::set<int> classes;
+  for (std::size_t i : out.rows) classes.insert(set.labels[i]);
+  if (classes.size() < 2) throw Error(ErrorCode::kInvalidInput, "SVM training: the samples of nonzero weight hold fewer than two classes");
+  return out;
 }
 
 std::string join(const std::vector<std::string>& v) {
@@ -189,9 +239,11 @@ SvmKernel kernel_from_string(std::string_view name) {
   throw Error(ErrorCode::kInvalidInput, "SVM kernel \"" + std::string(name) + "\": expected linear, polynomial or rbf");
 }
 
-void TrainingSet::add(std::vector<double> sample, int label) {
+void TrainingSet::add(std::vector<double> sample, int label, double weight) {
+  if (weight != 1.0 && weights.size() < samples.size()) weights.resize(samples.size(), 1.0);
   samples.push_back(std::move(sample));
   labels.push_back(label);
+  if (!weights.empty()) weights.push_back(weight);
 }
 
 FeatureScaling FeatureScaling::learn(const std::vector<std::vector<double>>& samples) {
@@ -239,10 +291,10 @@ SvmClassifier SvmClassifier::train(const TrainingSet& set, const SvmParameters& 
   state->scaling = FeatureScaling::learn(set.samples);
   state->parameters = parameters;
   if (state->parameters.gamma <= 0.0) state->parameters.gamma = 1.0 / static_cast<double>(set.feature_names.size());
-  std::vector<std::size_t> all(set.samples.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-  const auto problem = make_problem(set.samples, set.labels, state->scaling, all);
+  const Replication rep = replicate(set, parameters.sample_weight_resolution);
+  const auto problem = make_problem(set.samples, set.labels, state->scaling, rep.rows);
   LibsvmParameter lp = to_libsvm(state->parameters, set.feature_names.size());
+  lp.param.C = state->parameters.C / rep.q;
   if (const char* bad = svm_check_parameter(&problem->problem, &lp.param)) {
     throw Error(ErrorCode::kInvalidInput, std::string("SVM training: ") + bad);
   }
@@ -281,12 +333,22 @@ SvmPrediction SvmClassifier::predict(std::span<const double> sample) const {
     const auto winner = std::find(model_labels.begin(), model_labels.end(), p.label) - model_labels.begin();
     p.decision_value = static_cast<double>(votes[static_cast<std::size_t>(winner)]) / (nr_class - 1);
   }
+  if (svm_check_probability_model(s.model.get())) {
+    std::vector<double> prob(static_cast<std::size_t>(nr_class));
+    svm_predict_probability(s.model.get(), nodes.data(), prob.data());
+    p.probabilities.assign(s.classes.size(), 0.0);
+    for (int c = 0; c < nr_class; ++c) {
+      const auto at = std::lower_bound(s.classes.begin(), s.classes.end(), model_labels[static_cast<std::size_t>(c)]) - s.classes.begin();
+      p.probabilities[static_cast<std::size_t>(at)] = prob[static_cast<std::size_t>(c)];
+    }
+  }
   return p;
 }
 
 const std::vector<std::string>& SvmClassifier::feature_names() const { return state_->feature_names; }
 const SvmParameters& SvmClassifier::parameters() const { return state_->parameters; }
 const std::vector<int>& SvmClassifier::classes() const { return state_->classes; }
+bool SvmClassifier::has_probabilities() const { return svm_check_probability_model(state_->model.get()) != 0; }
 const json::Json& SvmClassifier::training_report() const { return state_->report; }
 
 void SvmClassifier::set_training_report(json::Json report) {
@@ -322,6 +384,7 @@ json::Json SvmClassifier::to_json() const {
           {"degree", s.parameters.degree},
           {"coef0", s.parameters.coef0},
           {"class_weights", weights},
+          {"probability", s.parameters.probability},
           {"classes", s.classes},
           {"training", s.report},
           {"libsvm_model", s.libsvm_text}};
@@ -352,11 +415,15 @@ SvmClassifier SvmClassifier::from_json(const json::Json& model, std::string_view
   for (const auto& pair : r.required<std::vector<std::pair<int, double>>>("class_weights")) {
     state->parameters.class_weights.push_back(pair);
   }
+  r.optional("probability", state->parameters.probability);  // absent in models from before probabilities
   state->classes = r.required<std::vector<int>>("classes");
   r.optional("training", state->report);
   state->libsvm_text = r.required<std::string>("libsvm_model");
   r.finish();
   state->model = model_from_text(state->libsvm_text, w);
+  if (state->parameters.probability != (svm_check_probability_model(state->model.get()) != 0)) {
+    throw Error(ErrorCode::kInvalidInput, w + ": \"probability\" disagrees with the libsvm model (probA/probB)");
+  }
   const int nr_class = svm_get_nr_class(state->model.get());
   std::vector<int> labels(static_cast<std::size_t>(nr_class));
   svm_get_labels(state->model.get(), labels.data());
@@ -391,14 +458,14 @@ CrossValidation cross_validate(const TrainingSet& set, const SvmParameters& para
   };
   std::size_t correct = 0;
   for (std::size_t f = 0; f < folds; ++f) {
-    TrainingSet train{set.feature_names, {}, {}};
+    TrainingSet train{set.feature_names, {}, {}, {}};
     std::vector<std::size_t> test;
     for (std::size_t i = 0; i < set.samples.size(); ++i) {
       if (fold_of[i] == f) test.push_back(i);
-      else train.add(set.samples[i], set.labels[i]);
+      else train.add(set.samples[i], set.labels[i], set.weights.empty() ? 1.0 : set.weights[i]);
     }
     if (test.empty()) continue;
-    if (std::set<int>(train.labels.begin(), train.labels.end()).size() < 2) {
+    if (std::set<int>(train.labels.begin(), train.labels.end()).size() < 2) {  // (zero weights: replicate() refuses)
       throw Error(ErrorCode::kInvalidInput, "cross-validation: a fold leaves fewer than two classes to train on (too few samples)");
     }
     const SvmClassifier model = SvmClassifier::train(train, parameters);

@@ -6,6 +6,20 @@
 // (libsvm's guide: C = 2^-5..2^15, gamma = 2^-15..2^3, 5 folds). A model file
 // holds the feature names, scaling, kernel, parameters, the training report
 // and libsvm's own model text; loading it against another feature list fails.
+//
+// Per-sample weights: Debian's libsvm (3.24) has no weighted-instance
+// variant, and class weights cannot weight single samples, so a sample of
+// weight w is replicated m = round(w q) times and C becomes C / q. For the
+// C-SVC primal, m copies of a sample are exactly one sample with penalty m C
+// (the copies' slacks are equal at the optimum), so integer weights (q = 1)
+// are exact and others are rounded to multiples of 1/q: q is the smallest
+// integer up to sample_weight_resolution that makes every w q integral,
+// else sample_weight_resolution. Weight 0 (or below 1/2q) drops a sample.
+// The cost is the replicated set's size (refused above 10^6 rows).
+//
+// Probabilities: libsvm's -b 1 (Platt scaling fitted by an internal 5-fold
+// cross-validation; pairwise coupling for more classes). The sigmoid is part
+// of libsvm's model text, so the model file keeps it.
 // libsvm types stay in the .cpp (STYLE.md).
 
 #include <cstddef>
@@ -32,13 +46,17 @@ struct SvmParameters {
   int degree = 3;      // polynomial kernel
   double coef0 = 0.0;  // polynomial kernel
   std::vector<std::pair<int, double>> class_weights;  // C of class `label` is weight x C
+  bool probability = false;  // fit Platt scaling (libsvm -b 1): SvmPrediction::probabilities
+  // Largest q of the per-sample weight rounding (see above); training only, not stored.
+  int sample_weight_resolution = 8;
 };
 
 struct TrainingSet {
   std::vector<std::string> feature_names;
   std::vector<std::vector<double>> samples;  // one row per object, in feature_names order
   std::vector<int> labels;
-  void add(std::vector<double> sample, int label);
+  std::vector<double> weights;  // per sample, >= 0; empty: all 1
+  void add(std::vector<double> sample, int label, double weight = 1.0);
 };
 
 // Min/max of each feature on the training set, mapped to [-1, 1]; a feature
@@ -54,6 +72,10 @@ struct SvmPrediction {
   // Two classes: libsvm's decision value oriented so that > 0 means the
   // larger label. More classes: the share of one-vs-one votes won by `label`.
   double decision_value = 0.0;
+  // P(class | sample) in classes() order (sum 1) from a model trained with
+  // probability; empty otherwise. libsvm takes `label` from the decision
+  // values, so near the boundary the most probable class may differ from it.
+  std::vector<double> probabilities;
 };
 
 struct CrossValidation {
@@ -92,6 +114,7 @@ class SvmClassifier {
   const std::vector<std::string>& feature_names() const;
   const SvmParameters& parameters() const;
   const std::vector<int>& classes() const;
+  bool has_probabilities() const;
   // Throws mrnav::Error(kInvalidInput) naming both lists when the model was trained on other features.
   void require_features(const std::vector<std::string>& expected, std::string_view where) const;
 
@@ -111,7 +134,8 @@ class SvmClassifier {
 };
 
 // Stratified k-fold cross-validation: the i-th sample of each class (in input
-// order) goes to fold i mod k, so the result is deterministic.
+// order) goes to fold i mod k, so the result is deterministic. Sample weights
+// act in training only (copies never straddle folds); accuracy counts samples.
 CrossValidation cross_validate(const TrainingSet& set, const SvmParameters& parameters, std::size_t folds);
 
 // The (C, gamma) of highest cross-validated accuracy (ties: the smaller C, then
