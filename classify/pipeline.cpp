@@ -6,7 +6,10 @@
 #include <set>
 #include <variant>
 
+#include "classify/color_space.hpp"
+#include "classify/edges.hpp"
 #include "classify/filters.hpp"
+#include "classify/ground_plane.hpp"
 #include "classify/histogram.hpp"
 #include "classify/threshold.hpp"
 #include "core/error.hpp"
@@ -46,15 +49,39 @@ struct FillParams {
 };
 struct FeatureParams {
   std::vector<std::string> features;
+  double magnification = 1.0;
+  double bending_smoothing = 0.8;
+  GlcmOptions glcm;
 };
 struct SvmParams {};
+struct HsvChannelParams {
+  std::size_t channel = 2;  // h, s, v
+};
+struct GroundPlaneParams {
+  int order = 2;
+  bool fit_outside_mask = true;
+};
+struct RunningBackgroundParams {
+  double alpha = 0.05;
+  double level = 0.0;
+};
+struct CannyParams {
+  CannyOptions options;
+};
 
 using Params = std::variant<InputParams, GaussianParams, MedianParams, ThresholdParams, EmParams, ComponentParams,
-                            FillParams, FeatureParams, SvmParams>;
+                            FillParams, FeatureParams, SvmParams, HsvChannelParams, GroundPlaneParams,
+                            RunningBackgroundParams, CannyParams>;
+
+struct PortSpec {
+  std::string name;
+  PortType type;
+  bool optional = false;
+};
 
 struct OpSpec {
   std::string name;
-  std::vector<std::pair<std::string, PortType>> inputs;
+  std::vector<PortSpec> inputs;
   PortType output;
 };
 
@@ -67,8 +94,14 @@ const std::vector<OpSpec>& op_specs() {
       {"em_segment", {{"image", PortType::kImage}}, PortType::kMask},
       {"fill_holes", {{"mask", PortType::kMask}}, PortType::kMask},
       {"connected_components", {{"mask", PortType::kMask}}, PortType::kObjects},
-      {"features", {{"objects", PortType::kObjects}, {"image", PortType::kImage}}, PortType::kFeatures},
+      {"features", {{"objects", PortType::kObjects}, {"image", PortType::kImage}, {"hsv", PortType::kHsv, true}}, PortType::kFeatures},
       {"svm", {{"features", PortType::kFeatures}}, PortType::kDetections},
+      {"rgb_input", {}, PortType::kRgb},
+      {"hsv", {{"rgb", PortType::kRgb}}, PortType::kHsv},
+      {"hsv_channel", {{"hsv", PortType::kHsv}}, PortType::kImage},
+      {"ground_plane", {{"image", PortType::kImage}, {"mask", PortType::kMask, true}}, PortType::kImage},
+      {"running_background", {{"image", PortType::kImage}}, PortType::kImage},
+      {"canny", {{"image", PortType::kImage}}, PortType::kMask},
   };
   return specs;
 }
@@ -147,6 +180,59 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     FeatureParams p;
     p.features = r.required<std::vector<std::string>>("features");
     check_feature_names(p.features, where + ".features");
+    r.optional("magnification", p.magnification);
+    r.optional("bending_smoothing", p.bending_smoothing);
+    r.optional("glcm_levels", p.glcm.levels);
+    std::vector<std::vector<int>> offsets;
+    if (r.has("glcm_offsets")) {
+      r.optional("glcm_offsets", offsets);
+      p.glcm.offsets.clear();
+      for (const auto& o : offsets) {
+        if ((o.size() != 2 && o.size() != 3) || std::all_of(o.begin(), o.end(), [](int v) { return v == 0; })) {
+          throw Error(ErrorCode::kInvalidInput, where + ".glcm_offsets: each offset is a nonzero [dx, dy] or [dx, dy, dz]");
+        }
+        p.glcm.offsets.push_back({o[0], o[1], o.size() == 3 ? o[2] : 0});
+      }
+      if (p.glcm.offsets.empty()) throw Error(ErrorCode::kInvalidInput, where + ".glcm_offsets: no offsets");
+    }
+    if (!(p.magnification > 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".magnification: must be > 0");
+    if (!(p.bending_smoothing > 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".bending_smoothing: must be > 0");
+    if (p.glcm.levels < 2 || p.glcm.levels > 256) throw Error(ErrorCode::kInvalidInput, where + ".glcm_levels: must be 2..256");
+    out = p;
+  } else if (op == "rgb_input") {
+    out = InputParams{};
+  } else if (op == "hsv") {
+    out = InputParams{};
+  } else if (op == "hsv_channel") {
+    HsvChannelParams p;
+    std::string channel = "v";
+    r.optional("channel", channel);
+    one_of<std::string>(channel, {"h", "s", "v"}, where + ".channel");
+    p.channel = channel == "h" ? 0 : channel == "s" ? 1 : 2;
+    out = p;
+  } else if (op == "ground_plane") {
+    GroundPlaneParams p;
+    std::string fit = "outside_mask";
+    r.optional("order", p.order);
+    r.optional("fit", fit);
+    if (p.order != 1 && p.order != 2) throw Error(ErrorCode::kInvalidInput, where + ".order: must be 1 or 2");
+    one_of<std::string>(fit, {"outside_mask", "inside_mask"}, where + ".fit");
+    p.fit_outside_mask = fit == "outside_mask";
+    out = p;
+  } else if (op == "running_background") {
+    RunningBackgroundParams p;
+    r.optional("alpha", p.alpha);
+    r.optional("level", p.level);
+    if (!(p.alpha > 0.0 && p.alpha <= 1.0)) throw Error(ErrorCode::kInvalidInput, where + ".alpha: must be in (0, 1]");
+    out = p;
+  } else if (op == "canny") {
+    CannyParams p;
+    p.options.low = r.required<double>("low");
+    p.options.high = r.required<double>("high");
+    r.optional("l2_gradient", p.options.l2_gradient);
+    if (!(p.options.low >= 0.0 && p.options.high >= p.options.low)) {
+      throw Error(ErrorCode::kInvalidInput, where + ": need 0 <= low <= high");
+    }
     out = p;
   } else {
     out = SvmParams{};
@@ -187,7 +273,24 @@ IntensityHistogram histogram_of(const ImageValue& in, std::size_t bins, const st
   if (bins < 2) throw Error(ErrorCode::kInvalidInput, where + ": histogram needs at least 2 bins, got " + std::to_string(bins));
   return make_histogram_in_range(in.image->voxels(), bins, in.range->first, in.range->second);
 }
-using Value = std::variant<ImageValue, MaskValue, ObjectsValue, FeaturesValue>;
+// Colour planes: RGB from the caller (borrowed) or HSV made by a node.
+struct ColorValue {
+  std::shared_ptr<const ColorImage> planes;
+};
+using Value = std::variant<ImageValue, MaskValue, ObjectsValue, FeaturesValue, ColorValue>;
+
+MaskValue run_canny(const Volume<float>& image, const CannyParams& p) {
+  MaskValue out{canny_edges(image, p.options), {}};
+  out.summary.method = "canny";
+  double outside_sum = 0.0;
+  for (std::size_t i = 0; i < image.voxels().size(); ++i) {
+    out.summary.masked_voxels += out.mask.voxels()[i];
+    outside_sum += out.mask.voxels()[i] ? 0.0 : image.voxels()[i];
+  }
+  const std::size_t outside = image.voxels().size() - out.summary.masked_voxels;
+  out.summary.reference_intensity = outside ? outside_sum / static_cast<double>(outside) : 0.0;
+  return out;
+}
 
 // Sets mask voxel i to masked_bin[bin of voxel i]; the summary gets the
 // count and the mean of the unmasked voxels (the reference intensity).
@@ -211,10 +314,18 @@ void apply_bin_mask(const Volume<float>& image, const IntensityHistogram& h, con
 
 MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const std::string& where) {
   const Volume<float>& image = *in.image;
-  const IntensityHistogram h = histogram_of(in, p.bins, where);
-  const ThresholdResult t = p.method == "fixed"   ? fixed_threshold(h, p.value)
-                            : p.method == "otsu" ? otsu_threshold(h)
-                                                 : kapur_threshold(h);
+  // A fixed threshold needs no histogram, so it also takes a constant image
+  // (a running_background's first frame is flat at its level).
+  ThresholdResult t;
+  if (p.method == "fixed") {
+    for (float v : image.voxels()) {
+      if (!std::isfinite(v)) throw Error(ErrorCode::kInvalidInput, where + ": the image holds a non-finite value");
+    }
+    t.threshold = p.value;
+  } else {
+    const IntensityHistogram h = histogram_of(in, p.bins, where);
+    t = p.method == "otsu" ? otsu_threshold(h) : kapur_threshold(h);
+  }
   MaskValue out{Mask(image.geometry(), 0), {}};
   out.summary.method = p.method;
   out.summary.threshold = t.threshold;
@@ -271,6 +382,8 @@ std::string to_string(PortType type) {
     case PortType::kObjects: return "objects";
     case PortType::kFeatures: return "features";
     case PortType::kDetections: return "detections";
+    case PortType::kRgb: return "rgb";
+    case PortType::kHsv: return "hsv";
   }
   return "?";
 }
@@ -280,6 +393,7 @@ struct Pipeline::Graph {
   std::vector<Node> nodes;  // topological order
   std::vector<std::string> feature_names;
   bool has_svm = false;
+  bool color_input = false;  // rgb_input instead of input
 };
 
 Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_view) {
@@ -315,16 +429,27 @@ Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_vie
     n.params_json = json::Json::object();
     nr.optional("params", n.params_json);
     nr.finish();
-    for (const auto& [port, type] : spec->inputs) {
-      auto it = given.find(port);
-      if (it == given.end()) throw Error(ErrorCode::kInvalidInput, node_where + ": missing input \"" + port + "\" (" + to_string(type) + ")");
-      n.inputs.emplace_back(port, it->second);
+    for (const PortSpec& port : spec->inputs) {
+      auto it = given.find(port.name);
+      if (it == given.end()) {
+        if (port.optional) continue;
+        throw Error(ErrorCode::kInvalidInput, node_where + ": missing input \"" + port.name + "\" (" + to_string(port.type) + ")");
+      }
+      n.inputs.emplace_back(port.name, it->second);
       given.erase(it);
     }
     if (!given.empty()) {
       throw Error(ErrorCode::kInvalidInput, node_where + ": op " + n.op + " has no input \"" + given.begin()->first + "\"");
     }
     n.params = parse_params(n.op, n.params_json, node_where + ".params");
+    if (n.op == "features") {
+      const bool has_hsv = std::any_of(n.inputs.begin(), n.inputs.end(), [](const auto& in) { return in.first == "hsv"; });
+      for (const auto& f : std::get<FeatureParams>(n.params).features) {
+        if (is_color_feature(f) && !has_hsv) {
+          throw Error(ErrorCode::kInvalidInput, node_where + ": feature \"" + f + "\" needs the \"hsv\" input (an hsv node)");
+        }
+      }
+    }
     if (!by_name.emplace(n.name, nodes.size()).second) throw Error(ErrorCode::kInvalidInput, node_where + ": duplicate node name");
     nodes.push_back(std::move(n));
   }
@@ -332,24 +457,25 @@ Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_vie
   std::size_t inputs = 0, features = 0, svms = 0;
   for (const Node& n : nodes) {
     const OpSpec& spec = *find_op(n.op);
-    inputs += n.op == "input";
+    inputs += n.op == "input" || n.op == "rgb_input";
     features += n.op == "features";
     svms += n.op == "svm";
-    for (std::size_t p = 0; p < n.inputs.size(); ++p) {
-      const auto& [port, source] = n.inputs[p];
+    for (const auto& [port, source] : n.inputs) {
       auto it = by_name.find(source);
       if (it == by_name.end()) {
         throw Error(ErrorCode::kInvalidInput, where + ": node \"" + n.name + "\" input \"" + port + "\" names unknown node \"" + source + "\"");
       }
+      const PortType wanted = std::find_if(spec.inputs.begin(), spec.inputs.end(), [&](const PortSpec& ps) { return ps.name == port; })->type;
       const PortType produced = find_op(nodes[it->second].op)->output;
-      if (produced != spec.inputs[p].second) {
+      if (produced != wanted) {
         throw Error(ErrorCode::kInvalidInput, where + ": node \"" + n.name + "\" input \"" + port + "\" wants " +
-                                                  to_string(spec.inputs[p].second) + " but node \"" + source + "\" gives " +
-                                                  to_string(produced));
+                                                  to_string(wanted) + " but node \"" + source + "\" gives " + to_string(produced));
       }
     }
   }
-  if (inputs != 1) throw Error(ErrorCode::kInvalidInput, where + ": a pipeline has exactly one input node, this one has " + std::to_string(inputs));
+  if (inputs != 1) {
+    throw Error(ErrorCode::kInvalidInput, where + ": a pipeline has exactly one input or rgb_input node, this one has " + std::to_string(inputs));
+  }
   if (features > 1 || svms > 1) throw Error(ErrorCode::kInvalidInput, where + ": at most one features node and one svm node");
   if (svms == 1 && features == 0) throw Error(ErrorCode::kInvalidInput, where + ": a svm node needs a features node");
   // Kahn's algorithm: a node whose inputs are all placed comes next; what is left is a cycle.
@@ -377,6 +503,7 @@ Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_vie
   for (const Node& n : g->nodes) {
     if (n.op == "features") g->feature_names = std::get<FeatureParams>(n.params).features;
     if (n.op == "svm") g->has_svm = true;
+    if (n.op == "rgb_input") g->color_input = true;
   }
   return Pipeline(std::move(g));
 }
@@ -402,54 +529,127 @@ const std::string& Pipeline::name() const { return graph_->name; }
 const std::vector<std::string>& Pipeline::feature_names() const { return graph_->feature_names; }
 bool Pipeline::has_classifier() const { return graph_->has_svm; }
 
-PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* model) const {
+PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* model, PipelineState* state) const {
+  if (graph_->color_input) {
+    throw Error(ErrorCode::kInvalidInput, "pipeline " + graph_->name + ": reads a colour image (rgb_input), given a grey one");
+  }
+  return run_graph(&image, nullptr, model, state);
+}
+
+PipelineResult Pipeline::run(const ColorImage& rgb, const SvmClassifier* model, PipelineState* state) const {
+  if (!graph_->color_input) {
+    throw Error(ErrorCode::kInvalidInput, "pipeline " + graph_->name + ": reads a grey image (input), given a colour one");
+  }
+  return run_graph(nullptr, &rgb, model, state);
+}
+
+PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* rgb, const SvmClassifier* model, PipelineState* state) const {
   const std::string where = "pipeline " + graph_->name;
-  if (image.voxels().empty()) throw Error(ErrorCode::kInvalidInput, where + ": empty image (no voxels)");
+  if (grey && grey->voxels().empty()) throw Error(ErrorCode::kInvalidInput, where + ": empty image (no voxels)");
   if (model && graph_->has_svm) model->require_features(graph_->feature_names, where);
   std::map<std::string, Value> values;
   PipelineResult result;
-  auto input = [&](const Node& n, std::size_t port) -> Value& { return values.at(n.inputs[port].second); };
-  auto image_in = [&](const Node& n, std::size_t port) -> const Volume<float>& { return *std::get<ImageValue>(input(n, port)).image; };
+  auto source = [](const Node& n, std::string_view port) -> const std::string* {
+    for (const auto& in : n.inputs) {
+      if (in.first == port) return &in.second;
+    }
+    return nullptr;
+  };
+  auto input = [&](const Node& n, std::string_view port) -> Value& { return values.at(*source(n, port)); };
+  auto image_in = [&](const Node& n, std::string_view port) -> const Volume<float>& { return *std::get<ImageValue>(input(n, port)).image; };
   for (const Node& n : graph_->nodes) {
     const std::string node_where = where + ": node \"" + n.name + "\"";
     if (n.op == "input") {
       // Refuses empty, constant and non-finite images.
-      const auto range = require_segmentable(image.voxels(), node_where);
-      values.emplace(n.name, ImageValue{std::shared_ptr<const Volume<float>>(&image, [](const Volume<float>*) {}), range});
+      const auto range = require_segmentable(grey->voxels(), node_where);
+      values.emplace(n.name, ImageValue{std::shared_ptr<const Volume<float>>(grey, [](const Volume<float>*) {}), range});
+    } else if (n.op == "rgb_input") {
+      const auto& d = rgb->planes[0].dims();
+      if (rgb->planes[0].voxels().empty()) throw Error(ErrorCode::kInvalidInput, node_where + ": empty image (no pixels)");
+      for (const auto& plane : rgb->planes) {
+        if (plane.dims() != d) throw Error(ErrorCode::kInvalidInput, node_where + ": the R, G, B planes differ in size");
+        for (float v : plane.voxels()) {
+          if (!(v >= 0.0f && v <= 1.0f)) throw Error(ErrorCode::kInvalidInput, node_where + ": a colour value outside [0, 1] (or NaN)");
+        }
+      }
+      values.emplace(n.name, ColorValue{std::shared_ptr<const ColorImage>(rgb, [](const ColorImage*) {})});
+    } else if (n.op == "hsv") {
+      values.emplace(n.name, ColorValue{std::make_shared<const ColorImage>(rgb_to_hsv(*std::get<ColorValue>(input(n, "rgb")).planes))});
+    } else if (n.op == "hsv_channel") {
+      const ColorImage& hsv = *std::get<ColorValue>(input(n, "hsv")).planes;
+      values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(hsv.planes[std::get<HsvChannelParams>(n.params).channel]),
+                                        std::nullopt});
+    } else if (n.op == "ground_plane") {
+      const auto& p = std::get<GroundPlaneParams>(n.params);
+      const Volume<float>& img = image_in(n, "image");
+      std::optional<Mask> fit;
+      if (source(n, "mask")) {
+        const Mask& m = std::get<MaskValue>(input(n, "mask")).mask;
+        if (m.dims() != img.dims()) throw Error(ErrorCode::kInvalidInput, node_where + ": mask and image grids differ");
+        fit = m;
+        for (auto& v : fit->voxels()) v = (v != 0) != p.fit_outside_mask ? 1 : 0;
+      }
+      const GroundPlane plane = fit_ground_plane(img, p.order, fit ? &*fit : nullptr);
+      values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(subtract_ground_plane(img, plane)), std::nullopt});
+    } else if (n.op == "running_background") {
+      if (!state) throw Error(ErrorCode::kInvalidInput, node_where + ": running_background keeps frames between runs: run() needs a PipelineState");
+      const auto& p = std::get<RunningBackgroundParams>(n.params);
+      auto it = state->running_backgrounds.try_emplace(n.name, p.alpha).first;
+      const Volume<float>& img = image_in(n, "image");
+      if (!it->second.empty() && it->second.background().dims() != img.dims()) {
+        throw Error(ErrorCode::kInvalidInput, node_where + ": the frame's dims differ from the earlier frames'");
+      }
+      values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(it->second.subtract_and_update(img, static_cast<float>(p.level))),
+                                        std::nullopt});
+    } else if (n.op == "canny") {
+      values.emplace(n.name, run_canny(image_in(n, "image"), std::get<CannyParams>(n.params)));
     } else if (n.op == "gaussian") {
       values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
-                                            gaussian_filter(image_in(n, 0), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)),
+                                            gaussian_filter(image_in(n, "image"), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)),
                                         std::nullopt});
     } else if (n.op == "median") {
       values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
-                                            median_filter(image_in(n, 0), std::get<MedianParams>(n.params).radius_voxels)),
+                                            median_filter(image_in(n, "image"), std::get<MedianParams>(n.params).radius_voxels)),
                                         std::nullopt});
     } else if (n.op == "threshold") {
-      values.emplace(n.name, run_threshold(std::get<ImageValue>(input(n, 0)), std::get<ThresholdParams>(n.params), node_where));
+      values.emplace(n.name, run_threshold(std::get<ImageValue>(input(n, "image")), std::get<ThresholdParams>(n.params), node_where));
     } else if (n.op == "em_segment") {
-      values.emplace(n.name, run_em(std::get<ImageValue>(input(n, 0)), std::get<EmParams>(n.params), node_where));
+      values.emplace(n.name, run_em(std::get<ImageValue>(input(n, "image")), std::get<EmParams>(n.params), node_where));
     } else if (n.op == "fill_holes") {
-      const MaskValue& m = std::get<MaskValue>(input(n, 0));
+      const MaskValue& m = std::get<MaskValue>(input(n, "mask"));
       MaskValue filled{fill_holes(m.mask, std::get<FillParams>(n.params).connectivity), m.summary};
       filled.summary.masked_voxels = static_cast<std::size_t>(std::count(filled.mask.voxels().begin(), filled.mask.voxels().end(), 1));
       values.emplace(n.name, std::move(filled));
     } else if (n.op == "connected_components") {
       const auto& p = std::get<ComponentParams>(n.params);
-      const MaskValue& m = std::get<MaskValue>(input(n, 0));
+      const MaskValue& m = std::get<MaskValue>(input(n, "mask"));
       const VolumeGeometry& g = m.mask.geometry();
       const double cell_mm = g.dims[2] == 1 ? g.spacing_m[0] * g.spacing_m[1] * 1e6 : g.spacing_m.prod() * 1e9;
       const auto by_volume = static_cast<std::size_t>(std::ceil(p.min_volume_mm3 / cell_mm - 1e-9));
       values.emplace(n.name, ObjectsValue{label_components(m.mask, p.connectivity, std::max(p.min_voxels, by_volume)), m.summary});
     } else if (n.op == "features") {
       // The only features node is the only consumer of its objects: take them.
-      ObjectsValue& o = std::get<ObjectsValue>(input(n, 0));
-      const Volume<float>& img = image_in(n, 1);
+      ObjectsValue& o = std::get<ObjectsValue>(input(n, "objects"));
+      const Volume<float>& img = image_in(n, "image");
       if (img.dims() != o.components.geometry.dims) throw Error(ErrorCode::kInvalidInput, node_where + ": objects and image grids differ");
       FeaturesValue fv;
       fv.result.segmentation = o.summary;
-      const auto& wanted = std::get<FeatureParams>(n.params).features;
-      const bool entropy = std::find(wanted.begin(), wanted.end(), "entropy_bits") != wanted.end();
-      fv.result.objects = compute_object_features(o.components, img, entropy);
+      const FeatureParams& fp = std::get<FeatureParams>(n.params);
+      const auto& wanted = fp.features;
+      const auto wants = [&](auto pred) { return std::any_of(wanted.begin(), wanted.end(), pred); };
+      FeatureOptions options;
+      options.entropy = wants([](const std::string& f) { return f == "entropy_bits"; });
+      options.bending_energy = wants([](const std::string& f) { return f == "bending_energy_per_mm2"; });
+      options.bending_smoothing = fp.bending_smoothing;
+      options.magnification = fp.magnification;
+      if (wants([](const std::string& f) { return is_texture_feature(f); })) options.glcm = fp.glcm;
+      if (source(n, "hsv")) {
+        options.hsv = std::get<ColorValue>(input(n, "hsv")).planes.get();
+        if (options.hsv->planes[0].dims() != o.components.geometry.dims) {
+          throw Error(ErrorCode::kInvalidInput, node_where + ": objects and hsv grids differ");
+        }
+      }
+      fv.result.objects = compute_object_features(o.components, img, options);
       fv.result.components = std::move(o.components);
       fv.result.feature_names = std::get<FeatureParams>(n.params).features;
       for (auto& f : fv.result.objects) {
@@ -461,7 +661,7 @@ PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* mo
       values.emplace(n.name, std::move(fv));
     } else if (n.op == "svm") {
       if (!model) continue;
-      FeaturesValue fv = std::move(std::get<FeaturesValue>(input(n, 0)));  // the svm node is its only consumer
+      FeaturesValue fv = std::move(std::get<FeaturesValue>(input(n, "features")));  // the svm node is its only consumer
       for (const auto& row : fv.result.feature_rows) fv.result.predictions.push_back(model->predict(row));
       values.emplace(n.name, std::move(fv));
     }

@@ -28,6 +28,20 @@
 //                                                        min_volume_mm3 (0; area in mm^2 for 2D)
 //   features   objects[objects] image[image] -> [features] features [names] (see object_features.hpp)
 //   svm        features[features]           -> [detections] (the model is given to run())
+//   rgb_input                               -> [rgb]     R, G, B planes in [0, 1] (run() with a ColorImage)
+//   hsv        rgb[rgb]                     -> [hsv]     OpenCV's HSV (color_space.hpp): H [deg], S, V
+//   hsv_channel hsv[hsv]                    -> [image]   channel h|s|v (v)
+//   ground_plane image[image] mask[mask]?   -> [image]   order 1|2 (2), fit outside_mask|inside_mask
+//                                                        (outside_mask: the mask marks objects, the fit
+//                                                        uses the rest); no mask: all voxels
+//   running_background image[image]         -> [image]   alpha (0.05), level (0): frame - running average
+//                                                        + level; the average lives in the PipelineState
+//   canny      image[image]                 -> [mask]    low, high (required; Sobel units, edges.hpp),
+//                                                        l2_gradient (true)
+//   features also takes an optional hsv[hsv] input (needed by the hue_/saturation_/value_ features) and
+//   params magnification (1.0, M of projected_size_mm), bending_smoothing (0.8, contour.hpp),
+//   glcm_levels (8), glcm_offsets ([[1,0],[0,1],[1,1],[-1,1]]; [dx,dy] or [dx,dy,dz]).
+//   Exactly one input or rgb_input node; a port marked ? is optional.
 //
 // em_segment fits the mixture, takes a reference class (the heaviest, or
 // with heaviest_signal the heaviest above the lowest class, for MRI where air
@@ -47,6 +61,8 @@
 #include <string_view>
 #include <vector>
 
+#include "classify/background_subtraction.hpp"
+#include "classify/color_image.hpp"
 #include "classify/connected_components.hpp"
 #include "classify/gaussian_mixture.hpp"
 #include "classify/object_features.hpp"
@@ -56,7 +72,7 @@
 
 namespace mrnav::classify {
 
-enum class PortType { kImage, kMask, kObjects, kFeatures, kDetections };
+enum class PortType { kImage, kMask, kObjects, kFeatures, kDetections, kRgb, kHsv };
 std::string to_string(PortType type);
 
 struct SegmentationSummary {
@@ -77,6 +93,14 @@ struct PipelineResult {
   std::vector<SvmPrediction> predictions;         // one per component when there is a svm node and a model
 };
 
+// What a pipeline carries from one run to the next (running_background
+// nodes' averages, by node name). The Pipeline stays an immutable value; the
+// caller owns the state and resets it (clear()) when it swaps pipelines or scenes.
+struct PipelineState {
+  std::map<std::string, RunningBackground> running_backgrounds;
+  void clear() { running_backgrounds.clear(); }
+};
+
 class Pipeline {
  public:
   // Throws mrnav::Error(kInvalidInput) naming `where` and the node for every graph problem.
@@ -92,10 +116,14 @@ class Pipeline {
   // Runs the graph on an image (a 2D image is a one-slice volume). A svm
   // node needs `model` (its features must match, else kInvalidInput); with
   // no model the svm node is skipped (training). Bad images (empty,
-  // constant, NaN) throw kInvalidInput.
-  PipelineResult run(const Volume<float>& image, const SvmClassifier* model = nullptr) const;
+  // constant, NaN) throw kInvalidInput. A running_background node needs
+  // `state` (kInvalidInput without). A pipeline with rgb_input runs only on a
+  // ColorImage (planes in [0, 1]), one with input only on a grey image.
+  PipelineResult run(const Volume<float>& image, const SvmClassifier* model = nullptr, PipelineState* state = nullptr) const;
+  PipelineResult run(const ColorImage& rgb, const SvmClassifier* model = nullptr, PipelineState* state = nullptr) const;
 
  private:
+  PipelineResult run_graph(const Volume<float>* grey, const ColorImage* rgb, const SvmClassifier* model, PipelineState* state) const;
   struct Graph;
   explicit Pipeline(std::shared_ptr<const Graph> graph) : graph_(std::move(graph)) {}
   std::shared_ptr<const Graph> graph_;

@@ -8,3 +8,4 @@ mrnav_test(classify_pipeline_test LABEL physics SOURCES pipeline_test.cpp LINKS 
 mrnav_test(classify_preprocessing_test LABEL unit SOURCES preprocessing_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_shape_texture_color_test LABEL unit SOURCES shape_texture_color_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_svm_weights_probability_test LABEL unit SOURCES svm_weights_probability_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_pipeline_nodes_test LABEL unit SOURCES pipeline_nodes_test.cpp LINKS mrnav::classify)
