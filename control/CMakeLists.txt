@@ -3,4 +3,5 @@ mrnav_module(control
     navigator_config.cpp navigator.cpp
   LINKS PUBLIC mrnav::mri mrnav::core)
 # OpenIGTLink (issue 7): the codec, the TCP link and the mri::Scanner adapter over it.
-target_sources(mrnav_control PRIVATE igtl_message.cpp igtl_types.cpp)
+target_sources(mrnav_control PRIVATE igtl_message.cpp igtl_types.cpp igtl_connection.cpp igtl_protocol.cpp igtl_scanner.cpp
+  igtl_scanner_server.cpp)

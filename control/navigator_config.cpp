@@ -113,6 +113,9 @@ std::array<bool, 3> parse_axes(const std::vector<std::string>& names, const std:
 
 }  // namespace
 
+mri::ImagingRequest read_imaging_request(const json::Json& object, const std::string& where) { return read_imaging(object, where); }
+json::Json imaging_request_to_json(const mri::ImagingRequest& request) { return imaging_to_json(request); }
+
 mri::ImagingRequest NavigatorConfig::default_imaging() {
   mri::ImagingRequest r;
   r.sequence = "gre";

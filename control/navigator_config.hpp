@@ -62,5 +62,9 @@ void validate_navigator_config(const NavigatorConfig& config, const std::string&
 // Strict (unknown keys are errors, named with `where`), validated.
 NavigatorConfig read_navigator_config(const json::Json& object, const std::string& where);
 json::Json navigator_config_to_json(const NavigatorConfig& config);
+// The "imaging" object alone (its keys as above; the per-TR propulsion lobe is not part of it): what a
+// network scanner is told to play (control/igtl_protocol.hpp).
+mri::ImagingRequest read_imaging_request(const json::Json& object, const std::string& where);
+json::Json imaging_request_to_json(const mri::ImagingRequest& request);
 
 }  // namespace mrnav::control

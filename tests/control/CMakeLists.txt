@@ -5,3 +5,4 @@ mrnav_test(control_scheduler_test LABEL unit SOURCES scheduler_test.cpp LINKS mr
 mrnav_test(control_watchdog_test LABEL unit SOURCES watchdog_test.cpp LINKS mrnav::control)
 mrnav_test(control_navigator_test LABEL unit SOURCES navigator_test.cpp LINKS mrnav::control)
 mrnav_test(control_igtl_codec_test LABEL unit SOURCES igtl_codec_test.cpp LINKS mrnav::control)
+mrnav_test(control_igtl_link_test LABEL unit SOURCES igtl_link_test.cpp LINKS mrnav::control)

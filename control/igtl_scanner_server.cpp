@@ -1,0 +1,192 @@
+#include "control/igtl_scanner_server.hpp"
+
+#include <chrono>
+#include <thread>
+
+#include "control/igtl_protocol.hpp"
+#include "control/igtl_types.hpp"
+#include "control/navigator_config.hpp"
+#include "core/error.hpp"
+#include "core/log.hpp"
+
+namespace mrnav::control::igtl {
+namespace {
+
+void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::microseconds(static_cast<long long>(s * 1e6))); }
+
+struct Disconnect {};  // the injected fault: drop the link now
+
+}  // namespace
+
+ScannerServer::ScannerServer(mri::Scanner& scanner, mri::ImagingRequest imaging, ScannerServerOptions options, Truth truth,
+                             Summary summary)
+    : scanner_(scanner), imaging_(std::move(imaging)), options_(std::move(options)), truth_(std::move(truth)), summary_(std::move(summary)) {
+  imaging_.propulsion_per_tr.reset();
+  listener_ = std::make_unique<Listener>(options_.bind_host, options_.port);
+  port_ = listener_->port();
+}
+
+ScannerServer::~ScannerServer() = default;
+
+void ScannerServer::serve(const std::function<bool()>& keep_going) {
+  for (;;) {
+    if (keep_going && !keep_going()) return;
+    std::optional<Connection> link = listener_->accept(0.2);
+    if (!link) continue;
+    log::info("scanner server: client connected");
+    bool stop = false;
+    try {
+      stop = session(*link);
+    } catch (const Disconnect&) {
+      link->close();
+      listener_.reset();  // nobody can connect during the outage
+      log::info("scanner server: injected disconnect for ", options_.faults.disconnect_for_s, " s");
+      sleep_s(options_.faults.disconnect_for_s);
+      listener_ = std::make_unique<Listener>(options_.bind_host, port_);
+      continue;
+    }
+    if (stop && options_.once) return;
+  }
+}
+
+bool ScannerServer::session(Connection& link) {
+  for (;;) {
+    std::optional<Message> m;
+    try {
+      m = link.receive(options_.idle_timeout_s, options_.limits);
+    } catch (const Error& e) {
+      ++dropped_[e.code() == ErrorCode::kUnavailable ? "link" : "bad message"];
+      if (!link.is_open()) {
+        log::info("scanner server: client gone: ", e.what());
+        return false;
+      }
+      continue;  // a bad CRC: dropped, the stream is intact
+    }
+    if (!m) {
+      log::info("scanner server: client idle for ", options_.idle_timeout_s, " s, dropped");
+      return false;
+    }
+    const std::string& type = m->header.type;
+    std::string name;
+    json::Json body;
+    try {
+      if (type == "STRING" || type == "COMMAND") {
+        std::string text;
+        if (type == "STRING") {
+          name = m->header.device;
+          text = decode_string(*m);
+        } else {
+          const Command c = decode_command(*m);
+          name = c.name;
+          text = c.text;
+        }
+        body = json::parse_text(text, "igtl " + name);
+      } else if (type == "POINT" || type == "TRAJ" || type == "TRANSFORM") {
+        if (type == "POINT") decode_points(*m);  // checked, then only counted: the scanner console would show them
+        else if (type == "TRAJ") decode_trajectory(*m);
+        else decode_transform(*m);
+        ++received_[type + " " + m->header.device];
+        continue;
+      } else {
+        ++dropped_["unknown type " + type];
+        continue;
+      }
+    } catch (const Error& e) {
+      ++dropped_["bad message"];
+      log::info("scanner server: dropped ", type, " \"", m->header.device, "\": ", e.what());
+      if (name.empty()) continue;
+      body = nullptr;  // a command we cannot read: refused below
+    }
+    ++received_[type + " " + name];
+    const json::Json id = body.is_object() && body.contains("id") ? body["id"] : json::Json(nullptr);
+    bool stop = false;
+    json::Json ack;
+    try {
+      if (!body.is_object()) throw Error(ErrorCode::kInvalidInput, "igtl " + name + ": the text is not a JSON object");
+      json::Json args = body;
+      args.erase("id");
+      ack = handle(name, args, link, stop);
+      ack["ok"] = true;
+    } catch (const Disconnect&) {
+      throw;
+    } catch (const std::exception& e) {
+      ack = {{"ok", false}, {"error", e.what()}};
+    }
+    ack["command"] = name;
+    ack["id"] = id;
+    ack["time_s"] = scanner_.time_s();
+    try {
+      link.send(encode_message("STRING", device::kAck, encode_string(ack.dump()), wall_clock_s()), 5.0);
+    } catch (const Error&) {
+      return stop;
+    }
+    if (stop) return true;
+  }
+}
+
+json::Json ScannerServer::handle(const std::string& name, const json::Json& body, Connection& link, bool& stop) {
+  const ServerFaults& f = options_.faults;
+  if (f.disconnect_at_s >= 0.0 && !disconnected_ && scanner_.time_s() >= f.disconnect_at_s) {
+    disconnected_ = true;
+    throw Disconnect{};
+  }
+  if (name == "START") {
+    json::ObjectReader r(body, "igtl START");
+    if (r.has("imaging")) imaging_ = read_imaging_request(r.child("imaging"), "igtl START.imaging");
+    r.finish();
+    return json::Json::object();
+  }
+  if (name == "ACQUIRE") {
+    json::ObjectReader r(body, "igtl ACQUIRE");
+    mri::ImagingRequest request = imaging_;
+    if (r.has("imaging")) request = read_imaging_request(r.child("imaging"), "igtl ACQUIRE.imaging");
+    json::Json lobe;
+    r.optional("propulsion_per_tr", lobe);
+    r.finish();
+    if (!lobe.is_null()) request.propulsion_per_tr = waveform_from_json(lobe, "igtl ACQUIRE.propulsion_per_tr");
+    mri::AcquiredFrame frame = scanner_.acquire(request);
+    ++frames_;
+    if (f.drop_every > 0 && frames_ % f.drop_every == 0) throw Error(ErrorCode::kUnavailable, "frame dropped (injected fault)");
+    if (f.stall_at_s >= 0.0 && !stalled_ && frame.end_s >= f.stall_at_s) {
+      stalled_ = true;
+      sleep_s(f.stall_s);
+      scanner_.apply(mri::GradientWaveform::zero(f.stall_s));
+      frame.arrival_s += f.stall_s;
+    }
+    const double t = wall_clock_s();
+    link.send(encode_message("STRING", device::kFrameTiming, encode_string(frame_timing_to_json(frame).dump()), t), 5.0);
+    link.send(encode_message("IMAGE", device::kFrame, encode_image(frame.image), t), 5.0);
+    if (truth_) {
+      std::vector<PointElement> points;
+      for (const Eigen::Vector3d& p : truth_()) {
+        PointElement e;
+        e.name = "capsule " + std::to_string(points.size());
+        e.group = "GroundTruth";
+        e.owner = "emulator";
+        e.position_m = p;
+        points.push_back(e);
+      }
+      link.send(encode_message("POINT", device::kGroundTruth, encode_points(points), t), 5.0);
+    }
+    return {{"frame", frame.index}};
+  }
+  if (name == "PROPULSION") {
+    scanner_.apply(waveform_from_json(body, "igtl PROPULSION"));
+    return json::Json::object();
+  }
+  if (name == "DUTY_CYCLE") {
+    json::ObjectReader r(body, "igtl DUTY_CYCLE");
+    duty_cycle_ = r.required<double>("duty_cycle");
+    r.finish();
+    return json::Json::object();
+  }
+  if (name == "STOP") {
+    stop = true;
+    json::Json ack = json::Json::object();
+    if (summary_) ack["summary"] = summary_();
+    return ack;
+  }
+  throw Error(ErrorCode::kInvalidInput, "igtl: unknown command \"" + name + "\"");
+}
+
+}  // namespace mrnav::control::igtl
