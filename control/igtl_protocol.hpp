@@ -13,7 +13,8 @@
 //   client -> server  TRANSFORM PLANE_0..2 (a scan plane), POINT "Capsule" (the estimates), TRAJ "Track"
 //   server -> client  for ACQUIRE: STRING "FrameTiming" {"index", "start_s", "end_s", "k_center_s",
 //     "arrival_s", "repetition_s"} (scanner clock), IMAGE "Frame", POINT "GroundTruth" (emulator only);
-//     for every command: STRING "ACK" {"command", "ok", "time_s", "error"?, ...}.
+//     for every command: STRING "ACK" {"command", "id", "ok", "time_s", "error"?, ...} (an ACK over 65535
+//     bytes travels as COMMAND "ACK" on device "ACK"); "id" echoes the command's "id" (stale replies are skipped).
 // Gradients on the wire are in mT/m along LPS axes like the loop (the scanner's physical axes);
 // positions in POINT/TRAJ/TRANSFORM/IMAGE are RAS mm as OpenIGTLink defines.
 

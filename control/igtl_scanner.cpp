@@ -80,8 +80,8 @@ json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::A
     try {
       const std::string& type = m->header.type;
       const std::string& dev = m->header.device;
-      if (type == "STRING" && dev == device::kAck) {
-        const json::Json ack = json::parse_text(decode_string(*m), "igtl ACK");
+      if ((type == "STRING" || type == "COMMAND") && dev == device::kAck) {
+        const json::Json ack = json::parse_text(type == "STRING" ? decode_string(*m) : decode_command(*m).text, "igtl ACK");
         if (!ack.is_object() || !ack.contains("id") || ack["id"] != id) continue;  // a stale reply
         if (ack.contains("time_s") && ack["time_s"].is_number()) clock_s_ = ack["time_s"].get<double>();
         if (!ack.value("ok", false))

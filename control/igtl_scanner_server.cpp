@@ -116,7 +116,11 @@ bool ScannerServer::session(Connection& link) {
     ack["id"] = id;
     ack["time_s"] = scanner_.time_s();
     try {
-      link.send(encode_message("STRING", device::kAck, encode_string(ack.dump()), wall_clock_s()), 5.0);
+      // A STRING holds 65535 bytes; a longer ACK (STOP's summary) goes as a COMMAND named ACK.
+      const std::string text = ack.dump();
+      link.send(text.size() <= 65535 ? encode_message("STRING", device::kAck, encode_string(text), wall_clock_s())
+                                     : encode_message("COMMAND", device::kAck, encode_command({0, device::kAck, text, kUtf8}), wall_clock_s()),
+                5.0);
     } catch (const Error&) {
       return stop;
     }

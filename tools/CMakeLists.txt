@@ -13,3 +13,5 @@ configure_file(default_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_scena
 target_sources(mrnav PRIVATE cmd_simulate.cpp scenario.cpp navigation_run.cpp navigation_report.cpp plot.cpp
                              ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::control PkgConfig::PLPLOT)
+# mrnav scanner-emulator and mrnav navigate (issue 7): the loop over OpenIGTLink.
+target_sources(mrnav PRIVATE cmd_scanner_emulator.cpp cmd_navigate.cpp)

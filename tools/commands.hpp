@@ -13,5 +13,7 @@ void add_register_command(CLI::App& app);
 void add_localize_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
+void add_scanner_emulator_command(CLI::App& app);
+void add_navigate_command(CLI::App& app);
 
 }  // namespace mrnav::tools

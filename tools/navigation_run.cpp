@@ -1,6 +1,8 @@
 #include "tools/navigation_run.hpp"
 
 #include <chrono>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <random>
 
@@ -133,10 +135,7 @@ mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& s
 
 }  // namespace
 
-NavigationResult run_navigation(const Scenario& s, bool keep_frames,
-                                const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress) {
-  NavigationResult result;
-  auto t0 = std::chrono::steady_clock::now();
+std::unique_ptr<sim::SimulatedScanner> make_simulated_scanner(const Scenario& s) {
   sim::SimulatedScannerOptions so;
   so.b0_T = s.scanner.b0_T;
   so.field_grid_mm = s.scanner.field_grid_mm;
@@ -146,36 +145,69 @@ NavigationResult run_navigation(const Scenario& s, bool keep_frames,
   so.imaging.sampling.per_voxel_inplane = s.scanner.spins_per_voxel;
   so.imaging.sampling.per_slice = s.scanner.spins_per_slice;
   so.imaging.seed = s.scanner.seed;
-  sim::SimulatedScanner scanner(s.world, so);
-  const control::Navigator navigator(s.navigator);
-  scanner.imager().prepare(loop_request(s));  // the susceptibility field and tissue cache, once
-  const Preprocessing preprocess = make_preprocessing(s, scanner);
-  result.wall.setup_s = seconds_since(t0);
+  auto scanner = std::make_unique<sim::SimulatedScanner>(s.world, so);
+  const control::Navigator validated(s.navigator);  // nothing is prepared for a configuration that cannot run
+  scanner->imager().prepare(loop_request(s));  // the susceptibility field and tissue cache, once
+  return scanner;
+}
 
+struct NavigationLocalizer::Impl {
+  Preprocessing preprocess;
+  std::optional<mri::CapsuleLocalizer> localizer;
+};
+
+NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanner& world_scanner) : impl_(std::make_shared<Impl>()) {
+  auto t0 = std::chrono::steady_clock::now();
+  impl_->preprocess = make_preprocessing(s, world_scanner);
+  preprocessing_wall_s_ = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
-  const mri::CapsuleLocalizer localizer = make_localizer(s, scanner, preprocess, result.localizer);
-  result.wall.calibration_s = seconds_since(t0);
+  impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
+  calibration_wall_s_ = seconds_since(t0);
+}
 
-  auto localize = [&](const Volume<float>& frame) { return localizer.localize(preprocess(frame)); };
+std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<float>& frame) const {
+  return impl_->localizer->localize(impl_->preprocess(frame));
+}
+
+NavigationResult run_navigation_on(const Scenario& s, mri::Scanner& scanner, const NavigationLocalizer& localizer,
+                                   const std::function<std::vector<Eigen::Vector3d>()>& truth, bool keep_frames,
+                                   const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress) {
+  NavigationResult result;
+  const control::Navigator navigator(s.navigator);
+  result.localizer = localizer.report();
   auto observe = [&](const control::CycleRecord& cycle, const mri::AcquiredFrame& frame) {
     FrameRecord f;
     f.cycle = cycle.cycle;
     f.k_center_s = frame.k_center_s;
-    f.truth_m = scanner.truth_at_last_k_center();
+    f.truth_m = truth();
     if (keep_frames) f.image = frame.image;
     if (progress) progress(cycle, f);
     result.frames.push_back(std::move(f));
   };
   const double start_s = scanner.time_s();
-  t0 = std::chrono::steady_clock::now();
-  result.run = navigator.run(scanner, localize, observe);
+  const auto t0 = std::chrono::steady_clock::now();
+  result.run = navigator.run(scanner, std::cref(localizer), observe);
   result.wall.loop_s = seconds_since(t0);
   result.simulated_s = scanner.time_s() - start_s;
-  result.wall.imaging_s = scanner.imaging_wall_s();
-  result.wall.dynamics_s = scanner.dynamics_wall_s();
-  result.history = scanner.history();
-  result.contacts = scanner.dynamics().take_events();
-  result.collisions = scanner.dynamics().collisions();
+  return result;
+}
+
+NavigationResult run_navigation(const Scenario& s, bool keep_frames,
+                                const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress) {
+  auto t0 = std::chrono::steady_clock::now();
+  const std::unique_ptr<sim::SimulatedScanner> scanner = make_simulated_scanner(s);
+  const NavigationLocalizer localizer(s, *scanner);
+  const double setup_s = seconds_since(t0) - localizer.calibration_wall_s();
+
+  NavigationResult result = run_navigation_on(s, *scanner, localizer, [&] { return scanner->truth_at_last_k_center(); },
+                                              keep_frames, progress);
+  result.wall.setup_s = setup_s;
+  result.wall.calibration_s = localizer.calibration_wall_s();
+  result.wall.imaging_s = scanner->imaging_wall_s();
+  result.wall.dynamics_s = scanner->dynamics_wall_s();
+  result.history = scanner->history();
+  result.contacts = scanner->dynamics().take_events();
+  result.collisions = scanner->dynamics().collisions();
   return result;
 }
 

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "control/navigator.hpp"
@@ -38,6 +39,34 @@ struct NavigationResult {
   } wall;
   double realtime_factor() const { return simulated_s / (wall.setup_s + wall.calibration_s + wall.loop_s); }
 };
+
+// The simulated scanner of the scenario's world, prepared for the loop's sequence.
+std::unique_ptr<sim::SimulatedScanner> make_simulated_scanner(const Scenario& scenario);
+
+// The localiser of the loop with its preprocessing (the empty-phantom reference subtracted, the
+// fluid's region of interest): set up on frames of the scenario's world imaged by `world_scanner`
+// (the loop's own scanner in `mrnav simulate`; a local model of the world for `mrnav navigate`).
+class NavigationLocalizer {
+ public:
+  NavigationLocalizer(const Scenario& scenario, sim::SimulatedScanner& world_scanner);
+  std::vector<mri::CapsuleDetection> operator()(const Volume<float>& frame) const;
+  const json::Json& report() const { return report_; }
+  double preprocessing_wall_s() const { return preprocessing_wall_s_; }
+  double calibration_wall_s() const { return calibration_wall_s_; }
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+  json::Json report_;
+  double preprocessing_wall_s_ = 0.0, calibration_wall_s_ = 0.0;
+};
+
+// The loop against any scanner: `truth()` gives every capsule at the last frame's k-space centre
+// (the frames' truth_m). Fills run, frames, localizer, simulated_s and wall.loop_s; the caller
+// fills what only it knows (history, contacts, collisions, the other wall times).
+NavigationResult run_navigation_on(const Scenario& scenario, mri::Scanner& scanner, const NavigationLocalizer& localizer,
+                                   const std::function<std::vector<Eigen::Vector3d>()>& truth, bool keep_frames,
+                                   const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress = {});
 
 // `progress(cycle, frame)` is called after every cycle that has a frame. keep_frames: hold the
 // images for the outputs (frames/ and dicom/).
