@@ -8,3 +8,5 @@ mrnav_test(e2e_localize_cli_test LABEL e2e SOURCES localize_cli_test.cpp LINKS m
 add_dependencies(e2e_localize_cli_test mrnav)
 mrnav_test(e2e_simulate_cli_test LABEL e2e SOURCES simulate_cli_test.cpp LINKS mrnav::mri)
 add_dependencies(e2e_simulate_cli_test mrnav)
+mrnav_test(e2e_navigate_cli_test LABEL e2e SOURCES navigate_cli_test.cpp)
+add_dependencies(e2e_navigate_cli_test mrnav)

@@ -1,0 +1,156 @@
+// mrnav scanner-emulator + mrnav navigate on loopback (issue 7): the parcours
+// through the network completes like `mrnav simulate` (lap within 10 %) with every
+// output; with injected faults (a dropped frame every 9, a 500 ms stall, a 1.5 s
+// disconnect in the middle) it stays safe -- zero propulsion after every fault,
+// the watchdog's events recorded -- reconnects and completes; bad addresses are
+// refused with nothing written.
+
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "tests/testing/test_paths.hpp"
+
+namespace mrnav {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::run_command;
+
+std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+// The emulator in the background (its output in a log), its port once it listens; killed at the end
+// if a failed navigate left it waiting.
+class Emulator {
+ public:
+  Emulator(const fs::path& dir, const std::string& args) : dir_(dir) {
+    const auto r = run_command(mrnav_cmd("scanner-emulator --port 0 --port-file " + q(dir / "port") + " " + args) + " > " +
+                               q(dir / "emulator.log") + " 2>&1 & echo $! > " + q(dir / "pid"));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    for (int i = 0; i < 300 && !fs::exists(dir / "port"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::ifstream(dir / "port") >> port_;
+    std::ifstream(dir / "pid") >> pid_;
+  }
+  ~Emulator() {
+    if (pid_ > 0) ::kill(pid_, SIGTERM);  // no-op when it ended after STOP
+  }
+  int port() const { return port_; }
+  std::string log() const {
+    std::ifstream in(dir_ / "emulator.log");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+
+ private:
+  fs::path dir_;
+  int port_ = 0;
+  pid_t pid_ = 0;
+};
+
+double simulate_lap_s() {
+  const fs::path out = testing::scratch_dir() / "sim";
+  const auto r = run_command(mrnav_cmd("simulate --out " + q(out) + " -q"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return read_json(out / "run.json").at("outcome").at("lap_time_s").get<double>();
+}
+
+TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
+  const fs::path dir = testing::scratch_dir();
+  const double sim_lap_s = simulate_lap_s();
+  Emulator emulator(dir, "");
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const auto r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) + " --out " +
+                                       q(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << emulator.log();
+  const json run = read_json(dir / "out" / "run.json");
+  const json& o = run.at("outcome");
+  EXPECT_TRUE(o.at("completed").get<bool>());
+  EXPECT_EQ(o.at("waypoints_reached").get<int>(), 4);
+  // Same world, seed and localiser calibration as simulate; the emulator's imager has not drawn the
+  // calibration frames first, so its noise differs: the issue's 10 %.
+  EXPECT_NEAR(o.at("lap_time_s").get<double>(), sim_lap_s, 0.1 * sim_lap_s);
+  EXPECT_EQ(o.at("collisions").get<int>(), 0);
+  // Ground truth came over the GroundTruth device: the localisation error is measured, under a 5 mm pixel.
+  EXPECT_LT(run.at("metrics").at("localization_error_mm").at("mean").get<double>(), 5.0);
+  for (const char* f : {"run.json", "trajectory.csv", "trajectory.png", "timeline.png", "frames", "dicom", "report.html", "network.json"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  const json net = read_json(dir / "out" / "network.json");
+  EXPECT_EQ(net.at("watchdog_events").size(), 0u);
+  EXPECT_EQ(net.at("frame_round_trip").at("count").get<std::size_t>(), o.at("frames").get<std::size_t>());
+  EXPECT_NE(emulator.log().find("session ended"), std::string::npos) << emulator.log();
+}
+
+TEST(NavigateCli, FaultsStaySafeAndResume) {
+  const fs::path dir = testing::scratch_dir();
+  Emulator emulator(dir, "--fault-disconnect-at-s 12 --fault-disconnect-s 1.5 --fault-stall-at-s 20 --fault-stall-ms 500 --fault-drop-every 9");
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const auto r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) + " --out " +
+                                       q(dir / "out") + " -q --max-time-s 90"));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << emulator.log();
+  const json run = read_json(dir / "out" / "run.json");
+  EXPECT_TRUE(run.at("outcome").at("completed").get<bool>()) << "it resumes after every fault";
+  const json net = read_json(dir / "out" / "network.json");
+  std::set<std::string> watchdog, link;
+  for (const json& e : net.at("watchdog_events")) watchdog.insert(e.at("kind").get<std::string>());
+  for (const json& e : net.at("link_events")) link.insert(e.at("kind").get<std::string>() + (e.at("detail").get<std::string>().find("reconnected") != std::string::npos ? " again" : ""));
+  EXPECT_TRUE(watchdog.count("missing_frame")) << net.dump(1);
+  EXPECT_TRUE(watchdog.count("late_frame")) << net.dump(1);
+  EXPECT_TRUE(link.count("disconnected")) << net.dump(1);
+  EXPECT_TRUE(link.count("connect_failed")) << "the outage outlasts the first attempts";
+  EXPECT_TRUE(link.count("connected again")) << net.dump(1);
+  // Safe: the cycle after every fault plays zero propulsion (the command columns of the next row).
+  std::ifstream csv(dir / "out" / "trajectory.csv");
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(csv, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  ASSERT_GT(rows.size(), 2u);
+  const auto col = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  const std::size_t events = col("events"), gx = col("gx_mT_per_m"), gz = col("gz_mT_per_m");
+  std::size_t faults = 0;
+  for (std::size_t i = 1; i + 1 < rows.size(); ++i) {
+    if (rows[i].size() <= events || rows[i][events].empty()) continue;
+    ++faults;
+    EXPECT_EQ(std::stod(rows[i + 1][gx]), 0.0) << "cycle after row " << i << " (" << rows[i][events] << ")";
+    EXPECT_EQ(std::stod(rows[i + 1][gz]), 0.0) << "cycle after row " << i;
+  }
+  EXPECT_GE(faults, 3u);
+}
+
+TEST(NavigateCli, RefusesBadAddressesAndAbsentScanners) {
+  const fs::path dir = testing::scratch_dir();
+  auto r = run_command(mrnav_cmd("navigate --scanner tcp://x:1 --out " + q(dir / "a") + " -q"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--scanner"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "a"));
+  // A port nobody listens on: not bad input (exit 1), nothing written.
+  r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:1 --out " + q(dir / "b") + " -q --connect-timeout-s 0.2"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("no scanner"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "b"));
+  // The emulator warns when told to bind beyond loopback.
+  Emulator wide(dir, "--bind 0.0.0.0 --idle-timeout-s 1");
+  EXPECT_NE(wide.log().find("warning: binding 0.0.0.0"), std::string::npos) << wide.log();
+}
+
+}  // namespace
+}  // namespace mrnav
