@@ -88,8 +88,8 @@ std::vector<std::uint8_t> encode_image(const Volume<float>& image) {
     center += g.direction.col(a) * g.spacing_m[a] * (static_cast<double>(g.dims[static_cast<std::size_t>(a)]) - 1.0) / 2.0;
   }
   put_mm(w, center);
-  for (std::size_t d : g.dims) w.u16(static_cast<std::uint16_t>(d));  // the whole volume as one subvolume
-  for (int a = 0; a < 3; ++a) w.u16(0);
+  for (int a = 0; a < 3; ++a) w.u16(0);  // the whole volume as one subvolume: offset 0, then its size
+  for (std::size_t d : g.dims) w.u16(static_cast<std::uint16_t>(d));
   std::vector<std::uint8_t>& out = w.bytes();
   out.reserve(out.size() + 4 * image.voxels().size());
   for (float v : image.voxels()) w.f32(v);
@@ -112,8 +112,8 @@ Volume<float> decode_image(const Message& m) {
   for (Eigen::Vector3d& a : axes) a = get_mm(r, coord == 1);
   const Eigen::Vector3d center = get_mm(r, coord == 1);
   std::array<std::size_t, 3> sub{}, offset{};
+  for (std::size_t& o : offset) o = r.u16();  // the subvolume: offset first, then size (igtl_image.h)
   for (std::size_t& s : sub) s = r.u16();
-  for (std::size_t& o : offset) o = r.u16();
   for (int a = 0; a < 3; ++a) {
     const std::size_t ua = static_cast<std::size_t>(a);
     if (g.dims[ua] == 0) throw Error(ErrorCode::kInvalidInput, where(m) + ": a zero image dimension");

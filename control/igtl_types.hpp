@@ -3,7 +3,8 @@
 // COMMAND is version 3's body, sent here under a version-2 header), as plain
 // structs in mrnav's frame: positions in metres, LPS. The wire is RAS in mm;
 // flip_ras_lps() is the one place x and y are negated.
-//   IMAGE     72-byte image header (4x4 geometry as t, s, n = axes x spacing, p = the volume's centre) + pixels
+//   IMAGE     72-byte image header (4x4 geometry as t, s, n = axes x spacing, p = the volume's centre;
+//             subvolume offset[3], then size[3]) + pixels
 //   TRANSFORM 12 float32: the rotation column by column, then the translation (mm)
 //   POINT     136 bytes per point: name[64], group[32], rgba, position (mm), diameter (mm), owner[20]
 //   TRAJ      150 bytes per element: name[64], group[32], type, reserved, rgba, entry, target (mm), radius, owner[20]

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 
 #include "control/igtl_bytes.hpp"
@@ -16,6 +17,14 @@ namespace mrnav::control::igtl {
 namespace {
 
 std::vector<std::uint8_t> bytes_of(const std::string& s) { return {s.begin(), s.end()}; }
+
+// Header then body (memcpy: GCC 12 misreports an insert after a std::array range as out of bounds).
+std::vector<std::uint8_t> joined(const std::array<std::uint8_t, kHeaderSize>& head, const std::vector<std::uint8_t>& body) {
+  std::vector<std::uint8_t> out(kHeaderSize + body.size());
+  std::memcpy(out.data(), head.data(), kHeaderSize);
+  if (!body.empty()) std::memcpy(out.data() + kHeaderSize, body.data(), body.size());
+  return out;
+}
 
 ErrorCode code_of(const std::function<void()>& f) {
   try {
@@ -111,17 +120,13 @@ TEST(IgtlHeader, Version3ExtendedHeaderAndMetadataAreStripped) {
   h.device = "d";
   h.body_size = body.bytes().size();
   h.crc = crc64(body.bytes());
-  const auto head = encode_header(h);
-  std::vector<std::uint8_t> all(head.begin(), head.end());
-  all.insert(all.end(), body.bytes().begin(), body.bytes().end());
+  const std::vector<std::uint8_t> all = joined(encode_header(h), body.bytes());
   EXPECT_EQ(decode_string(decode_message(all)), "v3");
   // Extended sizes that do not fit the body.
   std::vector<std::uint8_t> bad = body.bytes();
   bad[7] = 200;
   h.crc = crc64(bad);
-  const auto head2 = encode_header(h);
-  std::vector<std::uint8_t> all2(head2.begin(), head2.end());
-  all2.insert(all2.end(), bad.begin(), bad.end());
+  const std::vector<std::uint8_t> all2 = joined(encode_header(h), bad);
   EXPECT_EQ(code_of([&] { decode_message(all2); }), ErrorCode::kDataLoss);
 }
 
@@ -151,7 +156,7 @@ TEST(IgtlImage, HandBuiltRasMessageDecodesToLps) {
   w.u16(1), w.u8(1), w.u8(5), w.u8(2), w.u8(1);
   w.u16(2), w.u16(1), w.u16(1);
   for (float f : {1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 10.f, 20.f, 30.f}) w.f32(f);
-  w.u16(2), w.u16(1), w.u16(1), w.u16(0), w.u16(0), w.u16(0);
+  w.u16(0), w.u16(0), w.u16(0), w.u16(2), w.u16(1), w.u16(1);  // subvolume offset, then size
   w.raw(std::vector<std::uint8_t>{0x34, 0x12, 0xff, 0xff});
   const Message m = decode_message(encode_message("IMAGE", "Frame", w.bytes()));
   const Volume<float> v = decode_image(m);
@@ -188,10 +193,10 @@ TEST(IgtlImage, Refusals) {
   EXPECT_EQ(code_of([&] { decode(comps); }), ErrorCode::kInvalidInput);
   auto big_dims = good;  // 65535 x 3 x 2 voxels declared: refused by the size check, not allocated
   big_dims[6] = big_dims[7] = 0xff;
-  big_dims[60] = big_dims[61] = 0xff;
+  big_dims[66] = big_dims[67] = 0xff;  // the subvolume size too
   EXPECT_EQ(code_of([&] { decode(big_dims); }), ErrorCode::kDataLoss);
   auto sub = good;
-  sub[67] = 1;  // subvolume offset
+  sub[61] = 1;  // subvolume offset
   EXPECT_EQ(code_of([&] { decode(sub); }), ErrorCode::kInvalidInput);
   EXPECT_EQ(code_of([&] { decode(std::vector<std::uint8_t>(good.begin(), good.begin() + 10)); }), ErrorCode::kDataLoss);
   EXPECT_EQ(code_of([&] { decode_image(decode_message(encode_message("STRING", "f", good))); }), ErrorCode::kInvalidInput);
