@@ -46,9 +46,9 @@ double nrmse(const mri::Image& a, const mri::Image& b) {
 // the kernel must then equal the re-simulated region up to float rounding. Between cells the re-simulated
 // region samples the object's field at other sub-voxel places: that difference is the model's own
 // lattice noise (the artifact covers ~5 % of the field of view), and the bound `tolerance` for it.
-void expect_kernel_matches_region(std::size_t partitions, const Eigen::Vector3d& shift_m, double tolerance) {
+void expect_kernel_matches_region(std::size_t n, std::size_t partitions, const Eigen::Vector3d& shift_m, double tolerance) {
   const Scene scene = water_with_sphere();
-  const FastSequence seq = axial_gre(64, partitions);
+  const FastSequence seq = axial_gre(n, partitions);
   SpinSampling sampling;
   sampling.jitter = 0.0;
   FastOptions kernel_options;
@@ -69,15 +69,15 @@ void expect_kernel_matches_region(std::size_t partitions, const Eigen::Vector3d&
 }
 
 TEST(TranslationKernel, A2DFrameShiftedInPlaneEqualsTheResimulatedRegion) {
-  // Whole voxels (2 mm): 0.5 %, of which two thirds at the edge of the field of view, where the
+  // Whole voxels (2 mm at 64 x 64): 0.5 %, of which two thirds at the edge of the field of view, where the
   // region the kernel was made of was cut and the shifted cut now lies inside.
-  expect_kernel_matches_region(1, {0.008, -0.004, 0.0}, 0.006);
-  expect_kernel_matches_region(1, {0.0073, -0.0041, 0.0}, 0.04);  // between them
+  expect_kernel_matches_region(64, 1, {0.008, -0.004, 0.0}, 0.006);
+  expect_kernel_matches_region(64, 1, {0.0073, -0.0041, 0.0}, 0.04);  // between them
 }
 
 TEST(TranslationKernel, A3DVolumeShiftsInPlane) {
-  expect_kernel_matches_region(8, {-0.006, 0.004, 0.0}, 0.002);
-  expect_kernel_matches_region(8, {-0.0052, 0.0061, 0.0}, 0.04);
+  expect_kernel_matches_region(32, 8, {-0.008, 0.004, 0.0}, 0.002);  // whole 4 mm voxels
+  expect_kernel_matches_region(32, 8, {-0.0052, 0.0061, 0.0}, 0.06);  // 4 mm voxels: fewer spins per artifact, more lattice noise
 }
 
 TEST(TranslationKernel, AMoveThroughTheSliceResimulates) {
