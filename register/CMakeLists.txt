@@ -3,7 +3,8 @@ set(MRNAV_REGISTER_SOURCES
   tiff_tags.cpp gwy_reader.cpp nanoscope_reader.cpp sem_tiff_reader.cpp scan_reader.cpp levelling.cpp
   detectors.cpp patch_sampler.cpp descriptors.cpp matching.cpp prior_window.cpp
   transform_model.cpp robust_fit.cpp nelder_mead.cpp area_refine.cpp
-  transfer_error.cpp synthetic.cpp fusion.cpp pipeline.cpp integral_image.cpp surf.cpp repeatability.cpp)
+  transfer_error.cpp synthetic.cpp fusion.cpp pipeline.cpp integral_image.cpp surf.cpp repeatability.cpp
+  ibr_detector.cpp salient_detector.cpp)
 mrnav_module(register
   SOURCES ${MRNAV_REGISTER_SOURCES}
   LINKS PUBLIC mrnav::core mrnav::opencv_features Eigen3::Eigen)

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "register/region_detectors.hpp"
 #include "register/surf.hpp"
 
 #ifdef MRNAV_HAVE_VLFEAT
@@ -182,7 +183,7 @@ class CovdetDetector final : public Detector {
 }  // namespace
 
 std::vector<std::string> detector_names() {
-  std::vector<std::string> names = {"sift", "surf", "mser", "random"};
+  std::vector<std::string> names = {"sift", "surf", "mser", "ibr", "salient", "random"};
 #ifdef MRNAV_HAVE_VLFEAT
   for (const char* n : {"hessian-laplace", "hesaff", "harris-laplace", "haraff"}) names.emplace_back(n);
 #endif
@@ -194,6 +195,8 @@ std::unique_ptr<Detector> make_detector(std::string_view name, const DetectorOpt
   if (name == "mser") return std::make_unique<MserDetector>(options);
   if (name == "surf") return make_surf_detector(options);
   if (name == "random") return std::make_unique<RandomDetector>(options);
+  if (name == "ibr") return make_ibr_detector(options);
+  if (name == "salient") return make_salient_detector(options);
   const bool covdet = name == "hessian-laplace" || name == "hesaff" || name == "harris-laplace" || name == "haraff";
 #ifdef MRNAV_HAVE_VLFEAT
   if (name == "hessian-laplace") return std::make_unique<CovdetDetector>("hessian-laplace", VL_COVDET_METHOD_HESSIAN_LAPLACE, false, options);

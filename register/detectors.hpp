@@ -6,6 +6,7 @@
 //   "mser"            OpenCV MSER regions with their second-moment ellipse
 //   "hessian-laplace" VLFeat covdet Hessian-Laplace; "hesaff" adds affine shape
 //   "harris-laplace"  VLFeat covdet Harris-Laplace; "haraff" adds affine shape
+//   "ibr", "salient"  intensity-based and salient regions (register/region_detectors.hpp)
 //   "random"          uniformly random positions and log-uniform scales (the baseline)
 
 #include <memory>

@@ -6,3 +6,4 @@ mrnav_test(register_registration_test LABEL physics SOURCES registration_test.cp
 mrnav_test(register_features_test LABEL unit SOURCES features_test.cpp LINKS mrnav::register)
 mrnav_test(register_surf_test LABEL unit SOURCES surf_test.cpp LINKS mrnav::register)
 mrnav_test(register_repeatability_test LABEL physics SOURCES repeatability_test.cpp LINKS mrnav::register)
+mrnav_test(register_region_detectors_test LABEL unit SOURCES region_detectors_test.cpp LINKS mrnav::register)
