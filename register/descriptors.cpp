@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "register/patch_sampler.hpp"
+#include "register/region_descriptors.hpp"
 #include "register/surf.hpp"
 
 namespace mrnav::reg {
@@ -122,16 +123,30 @@ DescribedFeatures sift_detect_and_describe(const cv::Mat& image, int max_feature
   return out;
 }
 
-std::vector<std::string> descriptor_names() { return {"sift", "surf64", "surf128", "ncc"}; }
+std::vector<std::string> descriptor_names() {
+  return {"sift",   "surf64",    "surf128", "ncc",    "gloh",   "gloh272", "shape-context", "shape-context4",
+          "spin",   "steerable", "complex", "moments"};
+}
 
 std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {
+  constexpr std::string_view kInverted = "+inverted";
+  if (name.size() > kInverted.size() && name.substr(name.size() - kInverted.size()) == kInverted)
+    return make_inverted_copies(make_descriptor(name.substr(0, name.size() - kInverted.size())));
+  if (name == "gloh") return make_gloh_descriptor(true);
+  if (name == "gloh272") return make_gloh_descriptor(false);
+  if (name == "shape-context") return make_shape_context_descriptor(false);
+  if (name == "shape-context4") return make_shape_context_descriptor(true);
+  if (name == "spin") return make_spin_image_descriptor();
+  if (name == "steerable") return make_steerable_descriptor();
+  if (name == "complex") return make_complex_filter_descriptor();
+  if (name == "moments") return make_moment_invariant_descriptor();
   if (name == "sift") return std::make_unique<SiftDescriptor>();
   if (name == "ncc") return std::make_unique<NccDescriptor>();
   if (name == "surf64" || name == "surf") return make_surf_descriptor(false);
   if (name == "surf128") return make_surf_descriptor(true);
   std::string known;
   for (const auto& n : descriptor_names()) known += (known.empty() ? "" : ", ") + n;
-  throw Error(ErrorCode::kInvalidInput, "unknown descriptor '" + std::string(name) + "' (known: " + known + ")");
+  throw Error(ErrorCode::kInvalidInput, "unknown descriptor '" + std::string(name) + "' (known: " + known + ", each also as NAME+inverted)");
 }
 
 }  // namespace mrnav::reg

@@ -6,6 +6,8 @@
 //   "ncc"  a normalised cross-correlation patch: 15 x 15 samples over +-5 sigma
 //          along the feature's shape and orientation, zero mean and unit norm, so
 //          that the Euclidean distance is sqrt(2 - 2 NCC)
+//   "gloh", "gloh272", "shape-context", "shape-context4", "spin", "steerable", "complex",
+//   "moments", and NAME+"+inverted": see register/region_descriptors.hpp
 // Every descriptor is normalised per region (contrast and offset invariance).
 
 #include <Eigen/Core>

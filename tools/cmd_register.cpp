@@ -129,12 +129,12 @@ void add_register_command(CLI::App& app) {
   cmd->add_option("--prior-scale-tol", o->prior_scale_tol, "relative half width of the scale window")->default_val(0.25);
   cmd->add_option("--prior-rot-deg", o->prior_rot_deg, "expected rotation (deg) target -> base (window on orientation differences)");
   cmd->add_option("--prior-rot-tol-deg", o->prior_rot_tol_deg, "half width of the rotation window (deg)")->default_val(11.25);
-  cmd->add_option("--detectors", o->detectors, "comma-separated detector union (sift, surf, mser, random, hessian-laplace, "
+  cmd->add_option("--detectors", o->detectors, "comma-separated detector union (sift, surf, mser, ibr, salient, random, hessian-laplace, "
                                                "hesaff, harris-laplace, haraff), or 'auto' for ranked profiles")
       ->default_val("sift");
-  cmd->add_option("--descriptor", o->descriptor, "sift | surf64 | surf128 | ncc")
-      ->default_val("sift")
-      ->check(CLI::IsMember({"sift", "surf64", "surf128", "ncc"}));
+  cmd->add_option("--descriptor", o->descriptor, "sift | surf64 | surf128 | ncc | gloh | gloh272 | shape-context | shape-context4 | "
+                                                 "spin | steerable | complex | moments; NAME+inverted adds contrast-inverted copies")
+      ->default_val("sift");
   cmd->add_option("--model", o->model, "sra (S.R + t, anisotropic scale) | similarity | affine | translation | homography")
       ->default_val("sra")
       ->check(CLI::IsMember({"sra", "similarity", "affine", "translation", "homography"}));

@@ -7,3 +7,4 @@ mrnav_test(register_features_test LABEL unit SOURCES features_test.cpp LINKS mrn
 mrnav_test(register_surf_test LABEL unit SOURCES surf_test.cpp LINKS mrnav::register)
 mrnav_test(register_repeatability_test LABEL physics SOURCES repeatability_test.cpp LINKS mrnav::register)
 mrnav_test(register_region_detectors_test LABEL unit SOURCES region_detectors_test.cpp LINKS mrnav::register)
+mrnav_test(register_region_descriptors_test LABEL unit SOURCES region_descriptors_test.cpp LINKS mrnav::register)

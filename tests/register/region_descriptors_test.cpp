@@ -1,0 +1,161 @@
+// The region descriptors against their defining properties on synthetic
+// patches: a region rotated (with its orientation turned alike, or for the
+// rotation-invariant ones without) or with its intensities scaled keeps its
+// descriptor, measured as how often the nearest descriptor in the transformed
+// image is the region's own. Also the GLOH PCA basis and the inverted copies.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.hpp"
+#include "register/descriptors.hpp"
+#include "register/detectors.hpp"
+#include "register/gloh_pca.hpp"
+#include "register/matching.hpp"
+#include "register/patch_sampler.hpp"
+#include "register/synthetic.hpp"
+
+namespace mrnav::reg {
+namespace {
+
+cv::Mat scene_u8() {
+  SceneOptions o;
+  o.width_px = o.height_px = 400;
+  o.objects_per_side = 10;
+  cv::Mat f = render_scene(o), u8;
+  f.convertTo(u8, CV_8U, 100.0, 128.0);
+  cv::Mat noise(u8.size(), CV_32F), sum;
+  cv::randn(noise, 0, 6);
+  cv::GaussianBlur(noise, noise, cv::Size(), 1.5);  // texture, so that object interiors differ
+  u8.convertTo(sum, CV_32F);
+  sum += noise;
+  sum.convertTo(u8, CV_8U);
+  return u8;
+}
+
+// SIFT regions away from the border, each tagged with its index (Feature::detector).
+Features regions(const cv::Mat& img) {
+  DetectorOptions o;
+  o.max_features = 150;
+  Features all = make_detector("sift", o)->detect(img), out;
+  for (const Feature& f : all) {
+    const double m = 7.5 * f.scale_px;  // the patch's +-5 sigma, rotated, stays inside
+    if (f.position_px.x() > m && f.position_px.y() > m && f.position_px.x() < img.cols - 1 - m && f.position_px.y() < img.rows - 1 - m &&
+        f.scale_px > 2.0) {
+      out.push_back(f);
+      out.back().detector = static_cast<int>(out.size()) - 1;
+    }
+  }
+  return out;
+}
+
+// The image rotated by angle_deg (counter-clockwise on the screen) and scaled by s about
+// its centre, with the regions mapped exactly (position, shape and orientation).
+cv::Mat rotate(const cv::Mat& img, double angle_deg, double s, const Features& in, Features& out) {
+  const cv::Point2f c((img.cols - 1) / 2.0f, (img.rows - 1) / 2.0f);
+  const cv::Mat r = cv::getRotationMatrix2D(c, angle_deg, s);
+  Eigen::Matrix2d a;
+  a << r.at<double>(0, 0), r.at<double>(0, 1), r.at<double>(1, 0), r.at<double>(1, 1);
+  const Eigen::Vector2d t(r.at<double>(0, 2), r.at<double>(1, 2));
+  out = in;
+  for (Feature& f : out) {
+    f.position_px = a * f.position_px + t;
+    f.shape = a * f.shape * a.transpose();
+    f.scale_px *= s;
+    f.orientation_rad -= angle_deg * M_PI / 180.0;  // y down: counter-clockwise on the screen is negative
+  }
+  cv::Mat dst;
+  cv::warpAffine(img, dst, r, img.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return dst;
+}
+
+// Fraction of the transformed regions whose nearest base descriptor is their own region.
+double identified(const std::string& descriptor, const cv::Mat& base, Features fb, const cv::Mat& target, Features ft) {
+  const auto d = make_descriptor(descriptor);
+  const DescriptorMatrix db = d->compute(base, fb), dt = d->compute(target, ft);
+  EXPECT_GT(fb.size(), 40u) << descriptor;
+  MatchOptions mo;
+  mo.ratio = 1.0;
+  int hits = 0, direct = 0;
+  const std::size_t half = ft.size() / (descriptor.find("+inverted") != std::string::npos ? 2 : 1);
+  for (const Match& m : match_descriptors(db, dt, mo)) {
+    if (static_cast<std::size_t>(m.target) >= half) continue;  // an inverted copy of the target: its twin is counted
+    ++direct;
+    hits += fb[static_cast<std::size_t>(m.base)].detector == ft[static_cast<std::size_t>(m.target)].detector;
+  }
+  return direct > 0 ? static_cast<double>(hits) / direct : 0.0;
+}
+
+struct Case {
+  std::string name;
+  double min_rotation, min_intensity;
+};
+
+// Bounds about 0.1 below the rates measured here (printed), far above chance (1 / ~70 regions).
+// Spin images lose to intensity scaling through the 8-bit rounding of 0.6 I: textured
+// regions have similar intensity distributions, and small shifts swap their nearest neighbours.
+// The thesis (7.3.2) ranks moment invariants, steerable and complex filters and spin images
+// far below the histogram descriptors; their low-dimensional vectors confuse more regions.
+class DescriptorInvariance : public ::testing::TestWithParam<Case> {};
+
+TEST_P(DescriptorInvariance, RotationAndIntensityScaling) {
+  const Case& c = GetParam();
+  const cv::Mat base = scene_u8();
+  const Features fb = regions(base);
+  Features ft;
+  const cv::Mat rotated = rotate(base, 37.0, 1.0, fb, ft);
+  const double rot = identified(c.name, base, fb, rotated, ft);
+  cv::Mat scaled;
+  base.convertTo(scaled, CV_8U, 0.6, 30.0);
+  const double inten = identified(c.name, base, fb, scaled, fb);
+  std::cout << c.name << ": identified after rotation by 37 deg " << rot << ", after I -> 0.6 I + 30 " << inten << "\n";
+  EXPECT_GT(rot, c.min_rotation);
+  EXPECT_GT(inten, c.min_intensity);
+}
+
+INSTANTIATE_TEST_SUITE_P(Thesis, DescriptorInvariance,
+                         ::testing::Values(Case{"gloh272", 0.8, 0.9}, Case{"gloh", 0.8, 0.9}, Case{"shape-context", 0.6, 0.8},
+                                           Case{"shape-context4", 0.6, 0.8}, Case{"spin", 0.5, 0.5}, Case{"steerable", 0.85, 0.9},
+                                           Case{"complex", 0.5, 0.55}, Case{"moments", 0.2, 0.5}),
+                         [](const auto& param_info) {
+                           std::string n = param_info.param.name;
+                           std::replace(n.begin(), n.end(), '-', '_');
+                           return n;
+                         });
+
+TEST(InvertedCopies, ContrastInvertedRegionsMatchOnlyWithTheCopies) {
+  const cv::Mat base = scene_u8();
+  const Features fb = regions(base);
+  cv::Mat inverted;
+  cv::bitwise_not(base, inverted);
+  Features ft = fb;  // the orientation an inverted modality gives: gradients turned by pi
+  for (Feature& f : ft) f.orientation_rad += M_PI;
+  const double plain = identified("gloh272", base, fb, inverted, ft);
+  const double copies = identified("gloh272+inverted", base, fb, inverted, ft);
+  std::cout << "contrast inverted: identified " << plain << " without, " << copies << " with the inverted copies\n";
+  EXPECT_LT(plain, 0.3);
+  EXPECT_GT(copies, 0.8);
+  EXPECT_EQ(make_descriptor("sift+inverted")->name(), "sift+inverted");
+}
+
+TEST(GlohPca, CompiledInBasisIsOrthonormalAndKeepsTheDescriptorsApart) {
+  const GlohPca& p = gloh_pca();
+  ASSERT_TRUE(p.valid()) << p.provenance;
+  const Eigen::MatrixXf gram = p.basis.transpose() * p.basis;
+  EXPECT_LT((gram - Eigen::MatrixXf::Identity(kGlohLength, kGlohLength)).cwiseAbs().maxCoeff(), 1e-4);  // float storage
+  EXPECT_NE(p.provenance.find("vectors"), std::string::npos);
+}
+
+TEST(Descriptors, UnknownNameListsTheKnownOnes) {
+  try {
+    make_descriptor("nope+inverted");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shape-context4"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace mrnav::reg
