@@ -6,7 +6,7 @@ mrnav_warnings(mrnav)
 # mrnav register (register/ module)
 target_sources(mrnav PRIVATE cmd_register.cpp registration_report.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::register)
-target_sources(mrnav PRIVATE cmd_register_learn_gloh.cpp)
+target_sources(mrnav PRIVATE cmd_register_learn_gloh.cpp cmd_register_study.cpp register_profile.cpp)
 # mrnav simulate (issue 6): the closed loop wired to the simulated scanner; the parcours built in.
 file(READ ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json MRNAV_DEFAULT_SCENARIO_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json)

@@ -16,6 +16,7 @@
 #include "register/pipeline.hpp"
 #include "register/scan_reader.hpp"
 #include "tools/commands.hpp"
+#include "tools/register_profile.hpp"
 #include "tools/registration_report.hpp"
 
 namespace mrnav::tools {
@@ -31,6 +32,7 @@ struct RegisterOptions {
   double prior_rot_tol_deg = 11.25;
   std::string detectors = "sift";
   std::string descriptor = "sift";
+  std::string profile;  // NAME or FILE from mrnav register-study: replaces detectors and descriptor
   std::string model = "sra";
   std::string refine = "nmi";
   std::string regularise = "none";
@@ -60,7 +62,12 @@ int run_register(const RegisterOptions& o) {
   reg::RegistrationOptions ro;
   ro.detector_profiles = parse_profiles(o.detectors);
   ro.descriptor = o.descriptor;
-  reg::make_descriptor(o.descriptor);
+  if (!o.profile.empty()) {
+    const RegisterProfile p = load_profile(o.profile);
+    ro.detector_profiles = {p.detectors};
+    ro.descriptor = p.descriptor;
+  }
+  reg::make_descriptor(ro.descriptor);
   ro.fit.model = reg::parse_model(o.model);
   ro.fit.method = reg::parse_robust_method(o.robust);
   ro.fit.threshold_px = o.threshold_px;
@@ -135,6 +142,8 @@ void add_register_command(CLI::App& app) {
   cmd->add_option("--descriptor", o->descriptor, "sift | surf64 | surf128 | ncc | gloh | gloh272 | shape-context | shape-context4 | "
                                                  "spin | steerable | complex | moments; NAME+inverted adds contrast-inverted copies")
       ->default_val("sift");
+  cmd->add_option("--profile", o->profile, "a profile from mrnav register-study (NAME in $MRNAV_PROFILE_DIR, or a profile.json): "
+                                           "its detectors and descriptor replace --detectors and --descriptor");
   cmd->add_option("--model", o->model, "sra (S.R + t, anisotropic scale) | similarity | affine | translation | homography")
       ->default_val("sra")
       ->check(CLI::IsMember({"sra", "similarity", "affine", "translation", "homography"}));

@@ -14,5 +14,6 @@ void add_localize_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_register_learn_gloh_command(CLI::App& app);
+void add_register_study_command(CLI::App& app);
 
 }  // namespace mrnav::tools

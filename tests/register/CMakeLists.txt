@@ -8,3 +8,4 @@ mrnav_test(register_surf_test LABEL unit SOURCES surf_test.cpp LINKS mrnav::regi
 mrnav_test(register_repeatability_test LABEL physics SOURCES repeatability_test.cpp LINKS mrnav::register)
 mrnav_test(register_region_detectors_test LABEL unit SOURCES region_detectors_test.cpp LINKS mrnav::register)
 mrnav_test(register_region_descriptors_test LABEL unit SOURCES region_descriptors_test.cpp LINKS mrnav::register)
+mrnav_test(register_study_test LABEL physics SOURCES study_test.cpp LINKS mrnav::register)
