@@ -9,3 +9,5 @@ mrnav_test(register_repeatability_test LABEL physics SOURCES repeatability_test.
 mrnav_test(register_region_detectors_test LABEL unit SOURCES region_detectors_test.cpp LINKS mrnav::register)
 mrnav_test(register_region_descriptors_test LABEL unit SOURCES region_descriptors_test.cpp LINKS mrnav::register)
 mrnav_test(register_study_test LABEL physics SOURCES study_test.cpp LINKS mrnav::register)
+mrnav_test(register_study_cli_test LABEL e2e SOURCES study_cli_test.cpp LINKS mrnav::register)
+add_dependencies(register_study_cli_test mrnav)

@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.hpp"
+#include "register/detectors.hpp"
 #include "register/study.hpp"
 #include "register/synthetic.hpp"
 
@@ -46,12 +49,81 @@ std::vector<StudyPair> edge_pairs(int count, unsigned seed) {
   return pairs;
 }
 
-TEST(Study, Explore) {
+// IBR needs intensity extrema, and the bars' flat interiors have only noise ones: it is
+// the detector that fails here. The selection must not take it, and must join a
+// scale-space detector with one that finds other regions (MSER's segmented bars),
+// not two that find the same blobs (Hessian- and Harris-Laplace, inter-detector
+// repeatability about 0.7 here against about 0.15 for the chosen pair).
+TEST(Study, EdgeOnlyStructuresGetAComplementaryDetector) {
+  try {
+    make_detector("hessian-laplace");
+  } catch (const Error& e) {
+    GTEST_SKIP() << e.what();
+  }
   StudyOptions o;
-  o.detectors = {"sift", "surf", "hessian-laplace", "mser", "harris-laplace", "ibr", "salient"};
+  o.detectors = {"sift", "hessian-laplace", "harris-laplace", "mser", "ibr"};
   o.evaluate = false;
-  print(run_study(synthetic_study_pairs(3, 1), o));
-  print(run_study(edge_pairs(3, 1), o));
+  const StudyResult r = run_study(edge_pairs(2, 1), o);
+  print(r);
+  ASSERT_EQ(r.chosen.size(), 2u);
+  EXPECT_EQ(r.ranking.back(), "ibr");
+  EXPECT_EQ(std::count(r.chosen.begin(), r.chosen.end(), "ibr"), 0);
+  EXPECT_EQ(std::count(r.chosen.begin(), r.chosen.end(), "mser"), 1);
+  double chosen_inter = 1, similar_inter = 0;
+  for (const auto& c : r.combinations) {
+    if (c.detectors == r.chosen) chosen_inter = c.inter_repeatability;
+    similar_inter = std::max(similar_inter, c.inter_repeatability);
+  }
+  EXPECT_LT(chosen_inter, 0.5 * similar_inter);
+}
+
+bool same(const StudyResult& a, const StudyResult& b) {
+  if (a.chosen != b.chosen || a.ranking != b.ranking || a.detectors.size() != b.detectors.size() ||
+      a.combinations.size() != b.combinations.size() || a.descriptors.size() != b.descriptors.size())
+    return false;
+  for (std::size_t k = 0; k < a.detectors.size(); ++k)
+    if (a.detectors[k].repeatability != b.detectors[k].repeatability || a.detectors[k].features_per_mpx != b.detectors[k].features_per_mpx)
+      return false;
+  for (std::size_t k = 0; k < a.combinations.size(); ++k)
+    if (a.combinations[k].inter_repeatability != b.combinations[k].inter_repeatability ||
+        a.combinations[k].matching_score != b.combinations[k].matching_score)
+      return false;
+  for (std::size_t k = 0; k < a.descriptors.size(); ++k)
+    if (a.descriptors[k].correct_matches != b.descriptors[k].correct_matches) return false;
+  for (std::size_t k = 0; k < a.recall.size(); ++k)
+    for (std::size_t i = 0; i < a.recall[k].points.size(); ++i)
+      if (a.recall[k].points[i].recall != b.recall[k].points[i].recall) return false;
+  return a.erms.feature == b.erms.feature && a.erms.nmi == b.erms.nmi && a.erms.mi == b.erms.mi && a.erms.cc == b.erms.cc;
+}
+
+// Bit-identical numbers with the same seed, whatever the thread count; another seed
+// for the random detector changes its repeatability.
+TEST(Study, ReproducibleWithAFixedSeed) {
+  StudyOptions o;
+  o.detectors = {"sift", "mser", "random"};
+  o.descriptors = {"sift", "ncc"};
+  o.max_features = 500;
+  const auto pairs = synthetic_study_pairs(2, 5, 256);
+  o.threads = 1;
+  const StudyResult a = run_study(pairs, o);
+  o.threads = 2;
+  const StudyResult b = run_study(pairs, o);
+  EXPECT_TRUE(same(a, b));
+  ASSERT_EQ(a.erms.feature.size(), 2u);
+  for (double e : a.erms.nmi) EXPECT_LT(e, 2.0);  // registered: the evaluation ran end to end
+  o.seed = 2;
+  const StudyResult c = run_study(pairs, o);
+  EXPECT_NE(a.detectors[2].repeatability, c.detectors[2].repeatability);
+  EXPECT_EQ(a.detectors[0].repeatability, c.detectors[0].repeatability);
+}
+
+TEST(Study, RefusesWhenNoDetectorIsInTheDensityWindow) {
+  StudyOptions o;
+  o.detectors = {"sift"};
+  o.min_features_per_mpx = 1e6;
+  o.max_features_per_mpx = 2e6;
+  EXPECT_THROW(run_study(synthetic_study_pairs(1, 1, 128), o), Error);
+  EXPECT_THROW(run_study({}, o), Error);
 }
 
 }  // namespace
