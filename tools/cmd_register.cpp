@@ -7,12 +7,14 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/staged_output.hpp"
 #include "core/units.hpp"
+#include "register/fused_surface.hpp"
 #include "register/pipeline.hpp"
 #include "register/scan_reader.hpp"
 #include "tools/commands.hpp"
@@ -45,7 +47,19 @@ struct RegisterOptions {
   double base_pixel_nm = 0, target_pixel_nm = 0;
   std::string base_channel, target_channel;
   bool no_level = false;
+  bool fused_3d = false;
 };
+
+// Thesis figs. 7.25/7.26: the AFM scan's height (the target's when neither or both are
+// AFM) textured by the other, registered scan.
+reg::FusedSurface fused_surface(const reg::Scan& base, const reg::Scan& target, const reg::RegistrationResult& r, bool level_afm) {
+  const bool base_is_height = base.modality == reg::Modality::kAfm && target.modality != reg::Modality::kAfm;
+  const reg::Scan& height = base_is_height ? base : target;
+  const reg::Scan& skin = base_is_height ? target : base;
+  const Eigen::Matrix3d T_height_skin = base_is_height ? r.T_base_target : Eigen::Matrix3d(r.T_base_target.inverse());
+  return reg::make_fused_surface(reg::levelled_values(height, level_afm), reg::prepare_image(reg::levelled_values(skin, level_afm), "texture").f32,
+                                 T_height_skin, height.image.geometry.pixel_width_m, height.image.geometry.pixel_height_m);
+}
 
 std::vector<std::vector<std::string>> parse_profiles(const std::string& text) {
   if (text == "auto") return reg::ranked_detector_profiles();
@@ -112,6 +126,13 @@ int run_register(const RegisterOptions& o) {
   };
   stage("transform.json", j.dump(2) + "\n");
   for (const auto& f : fused) stage(f.name, std::string(f.bytes.begin(), f.bytes.end()));
+  if (o.fused_3d) {
+    const reg::FusedSurface surface = fused_surface(base, target, r, ro.level_afm);
+    stage("fused_3d.gltf", reg::fused_surface_gltf(surface));
+    std::vector<unsigned char> png;
+    cv::imencode(".png", reg::render_fused_surface(surface), png);
+    stage("fused_3d.png", std::string(png.begin(), png.end()));
+  }
   for (auto& s : staged) s->commit();
   if (o.json) std::cout << j.dump(2) << "\n";
   std::cerr << "registered " << o.target.string() << " onto " << o.base.string() << ": " << reg::to_string(r.model) << ", "
@@ -163,6 +184,8 @@ void add_register_command(CLI::App& app) {
   cmd->add_option("--target-pixel-nm", o->target_pixel_nm, "pixel size (nm) of a target file that carries none");
   cmd->add_option("--base-channel", o->base_channel, "Gwyddion channel of the base (title or index; default: height)");
   cmd->add_option("--target-channel", o->target_channel, "Gwyddion channel of the target");
+  cmd->add_flag("--fused-3d", o->fused_3d, "also write fused_3d.gltf (AFM height textured by the registered SEM, thesis fig. 7.25) "
+                                           "and fused_3d.png (a rendered view)");
   cmd->add_flag("--no-level", o->no_level, "skip AFM levelling (row medians, order-2 ground of eq. 7.1)");
   cmd->callback([o] {
     if (const int rc = run_register(*o); rc != 0) throw CLI::RuntimeError(rc);

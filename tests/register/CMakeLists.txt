@@ -11,3 +11,4 @@ mrnav_test(register_region_descriptors_test LABEL unit SOURCES region_descriptor
 mrnav_test(register_study_test LABEL physics SOURCES study_test.cpp LINKS mrnav::register)
 mrnav_test(register_study_cli_test LABEL e2e SOURCES study_cli_test.cpp LINKS mrnav::register)
 add_dependencies(register_study_cli_test mrnav)
+mrnav_test(register_fused_surface_test LABEL unit SOURCES fused_surface_test.cpp LINKS mrnav::register)

@@ -66,6 +66,29 @@ TEST(RegisterStudyCli, WritesTheStudyAndAProfileThatRegisterUses) {
   EXPECT_FALSE(fs::exists(dir / "reg3"));
 }
 
+// `mrnav register --fused-3d`: a 16-bit TIFF target is read as an AFM height map; the
+// PNG base textures it.
+TEST(RegisterCliFused3d, WritesATexturedMeshAndARenderedView) {
+  const fs::path dir = testing::scratch_dir();
+  Eigen::Matrix3d T = reg::sra_matrix({1.0, 1.0, 0.15, 0, 0});
+  T.block<2, 1>(0, 2) = Eigen::Vector2d(200, 200) - T.block<2, 2>(0, 0) * Eigen::Vector2d(150, 150);
+  const auto pair = reg::make_synthetic_pair(reg::render_scene({}), T, 300, 300, {.dilation_x_px = 1, .noise_sigma = 0.02});
+  cv::Mat b, t;
+  pair.base.convertTo(b, CV_8U, 255.0);
+  pair.target.convertTo(t, CV_16U, 65535.0);
+  ASSERT_TRUE(cv::imwrite((dir / "sem.png").string(), b));
+  ASSERT_TRUE(cv::imwrite((dir / "afm.tif").string(), t));
+  const auto r = run_command(mrnav_cmd("register '" + (dir / "sem.png").string() + "' '" + (dir / "afm.tif").string() + "' --out '" +
+                                       (dir / "out").string() + "' --fused-3d"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream g(dir / "out" / "fused_3d.gltf");
+  const auto gltf = nlohmann::json::parse(g);
+  EXPECT_EQ(gltf["asset"]["version"], "2.0");
+  EXPECT_EQ(gltf["accessors"][0]["count"], 256 * 256);  // 300 px decimated to the 256-vertex limit
+  const cv::Mat view = cv::imread((dir / "out" / "fused_3d.png").string());
+  EXPECT_EQ(view.cols, 1000);
+}
+
 TEST(RegisterStudyCli, BadInputExitsTwoAndWritesNothing) {
   const fs::path dir = testing::scratch_dir();
   write_text(dir / "unknown.json", R"({"profile": "x", "pairs": [{"synthetic": {"count": 1}}], "detector": ["sift"]})");
