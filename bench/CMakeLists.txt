@@ -39,3 +39,9 @@ target_compile_definitions(navigation_bench PRIVATE MRNAV_BINARY="$<TARGET_FILE:
 target_link_libraries(navigation_bench PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(navigation_bench mrnav)
 mrnav_warnings(navigation_bench)
+
+# Issue 9: features per second per detector / descriptor (peer: OpenCV SIFT), the study on 5 synthetic pairs.
+add_executable(register_features_bench register_features_bench.cpp)
+target_include_directories(register_features_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(register_features_bench PRIVATE mrnav::register mrnav::core)
+mrnav_warnings(register_features_bench)

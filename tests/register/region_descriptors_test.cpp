@@ -15,6 +15,7 @@
 #include "register/gloh_pca.hpp"
 #include "register/matching.hpp"
 #include "register/patch_sampler.hpp"
+#include "register/repeatability.hpp"
 #include "register/synthetic.hpp"
 
 namespace mrnav::reg {
@@ -138,6 +139,48 @@ TEST(InvertedCopies, ContrastInvertedRegionsMatchOnlyWithTheCopies) {
   EXPECT_LT(plain, 0.3);
   EXPECT_GT(copies, 0.8);
   EXPECT_EQ(make_descriptor("sift+inverted")->name(), "sift+inverted");
+}
+
+struct RecallCost {
+  double recall = 0, one_minus_precision = 0;
+};
+
+// Recall and 1-precision at the ratio threshold 0.8 (eq. 7.4/7.5) on a synthetic pair.
+RecallCost at_ratio_08(const std::string& descriptor, double contrast) {
+  Eigen::Matrix3d T = Eigen::Matrix3d::Identity();
+  const double a = 0.3;
+  T.topLeftCorner<2, 2>() << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  T.topRightCorner<2, 1>() = Eigen::Vector2d(200, 200) - T.topLeftCorner<2, 2>() * Eigen::Vector2d(200, 200);
+  SceneOptions so;
+  so.width_px = so.height_px = 400;
+  const auto pair = make_synthetic_pair(render_scene(so), T, 400, 400, {.contrast = contrast, .noise_sigma = 0.03});
+  cv::Mat b, t;
+  pair.base.convertTo(b, CV_8U, 255.0);
+  pair.target.convertTo(t, CV_8U, 255.0);
+  const auto det = make_detector("sift");
+  Features fb = assign_orientations(PatchSampler(b), det->detect(b)), ft = assign_orientations(PatchSampler(t), det->detect(t));
+  const ImageSize size{400, 400};
+  const int corr = repeatability(fb, ft, T, size, size).correspondences;
+  const auto d = make_descriptor(descriptor);
+  const DescriptorMatrix db = d->compute(b, fb), dt = d->compute(t, ft);
+  MatchOptions mo;
+  mo.ratio = 1.0;
+  const auto p = recall_precision(match_descriptors(db, dt, mo), fb, ft, T, corr, {0.8}).front();
+  return {p.recall, p.one_minus_precision};
+}
+
+// The copies' cost (docs/register.md): on a pair of equal contrast they add rows that
+// can only be false matches (or repeats), and they crowd the ratio test; on an inverted
+// pair they are what matches at all.
+TEST(InvertedCopies, RecallOnInvertedPairsAndTheirCostInOneMinusPrecision) {
+  const RecallCost plain_same = at_ratio_08("sift", 1.0), copies_same = at_ratio_08("sift+inverted", 1.0);
+  const RecallCost plain_inv = at_ratio_08("sift", -1.0), copies_inv = at_ratio_08("sift+inverted", -1.0);
+  std::cout << "same contrast: recall " << plain_same.recall << " -> " << copies_same.recall << ", 1-precision " << plain_same.one_minus_precision
+            << " -> " << copies_same.one_minus_precision << "\ninverted contrast: recall " << plain_inv.recall << " -> " << copies_inv.recall
+            << ", 1-precision " << plain_inv.one_minus_precision << " -> " << copies_inv.one_minus_precision << "\n";
+  EXPECT_GT(copies_inv.recall, 3 * plain_inv.recall + 0.05);
+  EXPECT_GE(copies_same.one_minus_precision, plain_same.one_minus_precision - 0.02);  // a cost, not a gain
+  EXPECT_GT(copies_same.recall, 0.5 * plain_same.recall);
 }
 
 TEST(GlohPca, CompiledInBasisIsOrthonormalAndKeepsTheDescriptorsApart) {
