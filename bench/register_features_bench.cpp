@@ -34,6 +34,7 @@ double best_of_3(Fn fn) {
 
 int main() {
   using namespace mrnav::reg;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // line by line: progress shows when redirected
   SceneOptions so;
   so.width_px = so.height_px = 1024;
   so.objects_per_side = 28;

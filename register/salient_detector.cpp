@@ -83,15 +83,29 @@ class SalientDetector final : public Detector {
       }
     // Greedy clustering in (x, y, s): the most salient candidate of each neighbourhood.
     std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.saliency > b.saliency; });
+    // Kept features are bucketed in cells of max_radius / 2 (the largest sigma, hence
+    // the largest suppression distance): a candidate looks at the 3 x 3 cells around it.
+    const int cell = std::max(1, max_radius / 2);
+    const int gx = image.cols / cell + 1, gy = image.rows / cell + 1;
+    std::vector<std::vector<int>> grid(static_cast<std::size_t>(gx * gy));
     Features kept;
     for (const Candidate& c : candidates) {
       const double sigma = 0.5 * c.r;  // a disc of radius R has the second moment (R/2)^2 I
       if (sigma < o_.min_scale_px) continue;
-      const bool near = std::any_of(kept.begin(), kept.end(), [&](const Feature& k) {
-        return (k.position_px - Eigen::Vector2d(c.x, c.y)).norm() < std::max(k.scale_px, sigma) &&
-               std::abs(std::log(k.scale_px / sigma)) < std::log(1.5);
-      });
+      const int cx = c.x / cell, cy = c.y / cell;
+      bool near = false;
+      for (int y = std::max(0, cy - 1); y <= std::min(gy - 1, cy + 1) && !near; ++y)
+        for (int x = std::max(0, cx - 1); x <= std::min(gx - 1, cx + 1) && !near; ++x)
+          for (int k : grid[static_cast<std::size_t>(y * gx + x)]) {
+            const Feature& f = kept[static_cast<std::size_t>(k)];
+            if ((f.position_px - Eigen::Vector2d(c.x, c.y)).norm() < std::max(f.scale_px, sigma) &&
+                std::abs(std::log(f.scale_px / sigma)) < std::log(1.5)) {
+              near = true;
+              break;
+            }
+          }
       if (near) continue;
+      grid[static_cast<std::size_t>(cy * gx + cx)].push_back(static_cast<int>(kept.size()));
       kept.push_back(Feature::circle(c.x, c.y, sigma, c.saliency));
       if (static_cast<int>(kept.size()) >= o_.max_features) break;
     }
