@@ -98,7 +98,7 @@ TEST(Detectors, EveryDetectorReturnsConsistentOrientedEllipses) {
   const Features u = detect_union(both, img);
   EXPECT_EQ(u.size(), both[0]->detect(img).size() + both[1]->detect(img).size());  // eq. 5.15
   EXPECT_TRUE(std::any_of(u.begin(), u.end(), [](const Feature& x) { return x.detector == 1; }));
-  EXPECT_THROW(make_detector("salient"), Error);
+  EXPECT_THROW(make_detector("no-such-detector"), Error);
 }
 
 TEST(Detectors, MserEllipseIsTheRegionsSecondMoment) {
@@ -162,7 +162,7 @@ TEST(Descriptors, NormalisedPerRegionAndInvariantToContrast) {
     });
     EXPECT_GT(static_cast<double>(same) / static_cast<double>(matches.size()), 0.95);
   }
-  EXPECT_THROW(make_descriptor("gloh"), Error);
+  EXPECT_THROW(make_descriptor("no-such-descriptor"), Error);
 }
 
 TEST(Matching, FlannAgreesWithExactAndFiltersHold) {
