@@ -15,5 +15,7 @@ void add_train_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_scanner_emulator_command(CLI::App& app);
 void add_navigate_command(CLI::App& app);
+void add_register_learn_gloh_command(CLI::App& app);
+void add_register_study_command(CLI::App& app);
 
 }  // namespace mrnav::tools
