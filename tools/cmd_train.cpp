@@ -1,10 +1,13 @@
 // mrnav train: an SVM model for a pipeline from labelled volumes.
 
+#include <fstream>
 #include <iostream>
 
 #include "classify/pipeline.hpp"
 #include "core/error.hpp"
+#include "core/staged_output.hpp"
 #include "mri/capsule_localizer.hpp"
+#include "sim/training_volumes.hpp"
 #include "tools/commands.hpp"
 #include "tools/training_report.hpp"
 
@@ -21,16 +24,35 @@ struct TrainOptions {
   std::size_t folds = 5;
   std::string kernel = "rbf";
   fs::path write_synthetic;  // also save the synthetic volumes here
+  std::size_t simulated = 0;  // volumes of the simulator (sim/training_volumes.hpp)
+  fs::path write_simulated;   // also save the simulated volumes, labels and acquisitions here
   fs::path report;           // also write training_report.json and grid_map.png here
 };
 
 int run_train(const TrainOptions& o) {
-  if (o.data.empty() == (o.synthetic == 0)) {
-    throw Error(ErrorCode::kInvalidInput, "train: give exactly one of --data DIR or --synthetic N");
+  if (int(!o.data.empty()) + int(o.synthetic > 0) + int(o.simulated > 0) != 1) {
+    throw Error(ErrorCode::kInvalidInput, "train: give exactly one of --data DIR, --synthetic N or --simulated N");
   }
+  if (!o.write_synthetic.empty() && o.synthetic == 0)
+    throw Error(ErrorCode::kInvalidInput, "train: --write-synthetic needs --synthetic N");
+  if (!o.write_simulated.empty() && o.simulated == 0)
+    throw Error(ErrorCode::kInvalidInput, "train: --write-simulated needs --simulated N");
   const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
-  const std::vector<mri::LabelledVolume> data =
-      o.synthetic > 0 ? mri::synthetic_training_set(o.synthetic, o.seed) : mri::read_training_folder(o.data);
+  std::vector<mri::LabelledVolume> data;
+  if (o.simulated > 0) {
+    for (sim::SimulatedVolume& v : sim::simulated_training_set(o.simulated, o.seed)) {
+      if (!o.write_simulated.empty()) {
+        mri::write_training_volume(v.labelled, o.write_simulated);
+        // Beside NAME.json (the labels read back by --data): what was simulated and how it was imaged.
+        StagedPath staged(o.write_simulated / (v.labelled.name + ".acquisition.json"), StagedPath::Kind::kFile);
+        std::ofstream(staged.staging()) << v.description().dump(1) << "\n";
+        staged.commit();
+      }
+      data.push_back(std::move(v.labelled));
+    }
+  } else {
+    data = o.synthetic > 0 ? mri::synthetic_training_set(o.synthetic, o.seed) : mri::read_training_folder(o.data);
+  }
   if (!o.write_synthetic.empty()) {
     for (const auto& v : data) mri::write_training_volume(v, o.write_synthetic);
   }
@@ -39,7 +61,10 @@ int run_train(const TrainOptions& o) {
   options.kernel = classify::kernel_from_string(o.kernel);
   classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
   json::Json report = model.training_report();
-  if (o.synthetic > 0) {
+  if (o.simulated > 0) {
+    report["data"] = "simulated (sim/training_volumes: fast-model GRE 3D, GRE and SE multi-slice), " +
+                     std::to_string(o.simulated) + " volumes, seed " + std::to_string(o.seed);
+  } else if (o.synthetic > 0) {
     report["data"] = "synthetic (classify/synthetic_capsule_scene), " + std::to_string(o.synthetic) + " volumes, seed " +
                      std::to_string(o.seed);
   } else {
@@ -67,7 +92,11 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--pipeline", o->pipeline, "pipeline preset or .json file")->default_val("capsule-mri");
   cmd->add_option("--data", o->data, "folder of NAME.nrrd volumes with NAME.json {\"capsules_mm\": [[x,y,z],...]} (LPS, mm)");
   cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes instead of --data");
-  cmd->add_option("--seed", o->seed, "seed of the synthetic volumes")->default_val(1);
+  cmd->add_option("--simulated", o->simulated, "train on N simulator volumes (fast-model GRE/SE of random phantoms with "
+                                               "0-2 steel spheres, ferrofluid spheres or capsules) instead of --data");
+  cmd->add_option("--seed", o->seed, "seed of the synthetic or simulated volumes")->default_val(1);
+  cmd->add_option("--write-simulated", o->write_simulated,
+                  "also write the simulated volumes, labels and NAME.acquisition.json to this folder");
   cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes and labels to this folder");
   cmd->add_option("--report", o->report, "also write training_report.json and grid_map.png (CV accuracy over log2 C x log2 gamma) here");
   cmd->add_option("--folds", o->folds, "cross-validation folds")->default_val(5);

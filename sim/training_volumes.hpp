@@ -1,0 +1,82 @@
+#pragma once
+// Labelled simulator volumes for training and testing the capsule localiser
+// (issue 5): random phantoms (a water, agarose or muscle body in air, with fat,
+// muscle, water, air-bubble and acrylic-rod structures inside as negatives)
+// holding 0-2 magnetic objects (chrome-steel spheres, ferrofluid spheres and
+// ferrofluid capsules of several sizes), imaged by the fast artifact model
+// (sim/fast_model.hpp) as 3D GRE, multi-slice 2D GRE or multi-slice 2D SE over
+// several TEs, flip angles, bandwidths, planes and voxel sizes, with complex
+// receiver noise (Rician magnitude). Labels are the objects' centres (LPS).
+// Everything is deterministic for (seed, index).
+//
+// SSFSE and bSSFP are not generated: the fast model does not represent them and
+// the exact engine (sim/scan.hpp) costs minutes per volume of this size.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/json.hpp"
+#include "mri/capsule_localizer.hpp"
+#include "mri/scanner.hpp"
+#include "sim/scene.hpp"
+
+namespace mrnav::sim {
+
+// How a training volume is acquired.
+struct TrainingAcquisition {
+  enum class Kind { kGre3d, kGre2dMultislice, kSe2dMultislice };
+  Kind kind = Kind::kGre3d;
+  // The per-slice (2D) or whole-volume (3D) request; for 2D its encoding.center_m is the stack's centre.
+  mri::ImagingRequest request;
+  std::size_t slices = 1;     // 2D: stacked slices, contiguous, slice_thickness_m apart
+  double snr = 30.0;          // magnitude SNR of the brightest tissue (FrameImagerOptions::snr)
+};
+
+// "gre3d" | "gre2d" | "se2d"; the sequence type of the localisation tables ("gre" | "se").
+std::string acquisition_kind_name(TrainingAcquisition::Kind kind);
+std::string sequence_type(TrainingAcquisition::Kind kind);
+
+struct TrainingScene {
+  Scene scene;  // objects at their centres
+  TrainingAcquisition acquisition;
+};
+
+struct SimulatedVolume {
+  mri::LabelledVolume labelled;  // volume and object centres (LPS, m)
+  TrainingScene source;
+  Eigen::Vector3d read_axis = Eigen::Vector3d::UnitX();  // readout direction (LPS unit vector)
+  double bandwidth_Hz_per_px = 0.0;  // as built
+  double te_s = 0.0, tr_s = 0.0, flip_rad = 0.0;
+  // What it is: kind, plane, voxel size, TE/TR/flip/bandwidth, SNR, objects (kind, size, centre), bodies.
+  json::Json description() const;
+};
+
+struct TrainingSetOptions {
+  std::size_t max_objects = 2;  // 0..max_objects objects per volume (cycled)
+  // Acquisition kinds cycled over the volumes (empty: all three).
+  std::vector<TrainingAcquisition::Kind> kinds;
+};
+
+// Volume `index` of the set for `seed`: a random phantom, objects and acquisition, imaged.
+TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const TrainingSetOptions& options = {});
+// Images a scene (objects where the scene has them) with its acquisition; `noise_seed` seeds the noise.
+SimulatedVolume image_training_scene(const TrainingScene& scene, const std::string& name, std::uint64_t noise_seed);
+std::vector<SimulatedVolume> simulated_training_set(std::size_t count, std::uint64_t seed,
+                                                    const TrainingSetOptions& options = {});
+
+// Shapes used by the generator and by tests that build scenes by hand.
+MagneticObject steel_sphere(const Eigen::Vector3d& center_m, double radius_m);
+MagneticObject ferrofluid_sphere(const Eigen::Vector3d& center_m, double radius_m);
+MagneticObject ferrofluid_capsule(const Eigen::Vector3d& center_m, double radius_m, double length_m,
+                                  const Eigen::Vector3d& axis);
+// A phantom box of `material` in air, with the body-susceptibility field on.
+Scene phantom_box(const Eigen::Vector3d& size_m, const std::string& material);
+// A 3D GRE, multi-slice GRE or SE acquisition with a square in-plane matrix.
+TrainingAcquisition training_acquisition(TrainingAcquisition::Kind kind, mri::Plane plane, std::size_t matrix,
+                                         double voxel_m, std::size_t partitions_or_slices, double slice_m, double te_s,
+                                         double tr_s, double flip_rad, double bandwidth_Hz_per_px);
+
+}  // namespace mrnav::sim
