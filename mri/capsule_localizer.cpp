@@ -19,12 +19,36 @@ constexpr double kMmPerM = 1e3;
 
 // The component holding the voxel nearest to a patient point, or -1. In a one-slice frame the
 // point is projected onto the slice (a capsule above or below a 2D slice labels its artifact there).
-int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m) {
+// When that voxel is not in an object (a simulated artifact's core is speckled: spins of every phase
+// sum to tissue-like values in some voxels), the object voxel nearest to the point within
+// `search_m` counts.
+int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m, double search_m = 3e-3) {
   const VolumeGeometry& g = r.components.geometry;
-  Eigen::Vector3d ijk = g.patient_to_index(p_patient_m).array().round();
+  const Eigen::Vector3d centre = g.patient_to_index(p_patient_m);
+  Eigen::Vector3d ijk = centre.array().round();
   if (g.dims[2] == 1) ijk.z() = 0.0;
-  if (!g.contains_index(ijk)) return -1;
-  return r.components.component_at(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()), static_cast<std::size_t>(ijk.z()));
+  if (g.contains_index(ijk)) {
+    const int c = r.components.component_at(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()),
+                                            static_cast<std::size_t>(ijk.z()));
+    if (c >= 0) return c;
+  }
+  int best = -1;
+  double best_m = search_m;
+  long reach[3];
+  for (int a = 0; a < 3; ++a) reach[a] = g.dims[a] == 1 ? 0 : static_cast<long>(std::ceil(search_m / g.spacing_m[a]));
+  for (long dk = -reach[2]; dk <= reach[2]; ++dk)
+    for (long dj = -reach[1]; dj <= reach[1]; ++dj)
+      for (long di = -reach[0]; di <= reach[0]; ++di) {
+        const Eigen::Vector3d q = ijk + Eigen::Vector3d(double(di), double(dj), double(dk));
+        if (!g.contains_index(q)) continue;
+        const int c = r.components.component_at(static_cast<std::size_t>(q.x()), static_cast<std::size_t>(q.y()),
+                                                static_cast<std::size_t>(q.z()));
+        if (c < 0) continue;
+        Eigen::Vector3d d = (g.index_to_patient(q) - p_patient_m);
+        if (g.dims[2] == 1) d -= d.dot(g.slice_normal()) * g.slice_normal();
+        if (d.norm() <= best_m) best = c, best_m = d.norm();
+      }
+  return best;
 }
 
 }  // namespace
@@ -137,8 +161,8 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
   classify::TrainingSet set;
   set.feature_names = pipeline.feature_names();
   if (set.feature_names.empty()) throw Error(ErrorCode::kInvalidInput, "pipeline " + pipeline.name() + ": has no features node to train on");
-  std::size_t capsules_listed = 0, capsules_missed = 0;
-  json::Json missed = json::Json::array();
+  std::size_t capsules_listed = 0, capsules_missed = 0, capsules_merged = 0;
+  json::Json missed = json::Json::array(), merged = json::Json::array();
   for (const LabelledVolume& v : data) {
     const classify::PipelineResult r = pipeline.run(v.volume);
     std::vector<int> labels(r.objects.size(), kNonCapsuleLabel);
@@ -150,9 +174,17 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
         missed.push_back({{"volume", v.name}, {"centre_mm", {c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM}}});
         continue;
       }
-      labels[static_cast<std::size_t>(component)] = kCapsuleLabel;
+      if (options.max_capsule_volume_m3 > 0.0 && r.objects[static_cast<std::size_t>(component)].volume_m3 > options.max_capsule_volume_m3) {
+        ++capsules_merged;
+        merged.push_back({{"volume", v.name}, {"centre_mm", {c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM}},
+                          {"object_volume_mm3", r.objects[static_cast<std::size_t>(component)].volume_m3 * 1e9}});
+        labels[static_cast<std::size_t>(component)] = 0;  // left out
+        continue;
+      }
+      if (labels[static_cast<std::size_t>(component)] != 0) labels[static_cast<std::size_t>(component)] = kCapsuleLabel;
     }
-    for (std::size_t i = 0; i < r.objects.size(); ++i) set.add(r.feature_rows[i], labels[i]);
+    for (std::size_t i = 0; i < r.objects.size(); ++i)
+      if (labels[i] != 0) set.add(r.feature_rows[i], labels[i]);
   }
   classify::SvmParameters base;
   base.kernel = options.kernel;
@@ -167,6 +199,8 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
                              {"capsules_listed", capsules_listed},
                              {"capsules_not_segmented", capsules_missed},
                              {"missed", missed},
+                             {"capsules_merged", capsules_merged},
+                             {"merged", merged},
                              {"folds", options.grid.folds},
                              {"grid_search", grid.to_json()}});
   return model;

@@ -86,12 +86,19 @@ std::vector<LabelledVolume> synthetic_training_set(std::size_t count, unsigned s
 struct CapsuleTrainingOptions {
   classify::GridSearchOptions grid;
   classify::SvmKernel kernel = classify::SvmKernel::kRbf;
+  // An object holding a listed centre but larger than this is the capsule's artifact merged with the
+  // air or the phantom (segmented as one object): it is left out of training, neither a clean capsule
+  // nor a clean negative, and the report counts it ("capsules_merged"). 0: no limit. 25 cm^3 is twice
+  // the largest artifact of the simulator's training objects at 3 T (sim/training_volumes.hpp).
+  double max_capsule_volume_m3 = 0.0;
 };
 
 // Runs the pipeline (without classifier) on every volume, labels each object
 // (capsule: it holds the voxel nearest to a listed centre), grid-searches
 // C and gamma and trains the final model on all objects. The model carries
 // the report: counts, missed capsules, grid map, cross-validation confusion.
+// A listed centre with no object at it counts as not segmented; within 3 mm of an object's voxel
+// that object is the capsule's (a simulated artifact's core is speckled).
 classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, const std::vector<LabelledVolume>& data,
                                             const CapsuleTrainingOptions& options = {});
 

@@ -15,9 +15,9 @@ namespace {
 constexpr double kMm = 1e-3;
 constexpr double kDeg = kPi / 180.0;
 
-// The fast model's spins: 2 x 2 per voxel in plane, 3 per slice thickness or partition, on the
-// lattice (the model's spoiling is ideal, so a lattice does not alias a spoiler's moment).
-SpinSampling training_sampling() { return SpinSampling{2, 3, 2.0, 0.0, 1}; }
+// The fast model's spins on the lattice (the model's spoiling is ideal, so a lattice does not alias a
+// spoiler's moment).
+SpinSampling training_sampling(const TrainingAcquisition& a) { return SpinSampling{a.spins_inplane, a.spins_per_slice, 2.0, 0.0, 1}; }
 
 // A bound of an object's or structure's extent from its centre.
 double reach_m(const Shape& s) {
@@ -154,7 +154,7 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
     const double slice = three_d ? voxel_m * std::array{1.0, 1.5}[pick(2)] : std::array{2.0, 3.0}[pick(2)] * kMm;
     acq = training_acquisition(kind, plane, matrix, voxel_m, three_d ? 20 : 12, slice, te, te + 15.0 * kMm, flip, bw);
   }
-  acq.snr = std::array{20.0, 30.0, 50.0}[pick(3)];
+  acq.snr = std::array{25.0, 40.0, 60.0}[pick(3)];
 
   Layout l;
   const mri::PlaneAxes ax = mri::plane_axes(plane);
@@ -164,14 +164,16 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
   l.half_m = Eigen::Vector3d(0.5 * enc.fov_m[0], 0.5 * enc.fov_m[1], 0.5 * stack_m);
 
   // Phantom: a box, a cylinder along the slice axis or an ellipsoid of water, agarose or muscle, inside
-  // the field of view with air around it in plane; along the slice axis it may end inside the stack.
+  // the field of view with air around it in plane and reaching beyond the imaged stack or slab along the slice
+  // axis (as a body does; a phantom ending inside the stack joins every artifact near it to the air through
+  // the dark partial-volume slice of its end face).
   TrainingScene ts;
   Scene& s = ts.scene;
   const std::string main_material = std::array<const char*, 3>{"water", "agarose", "muscle"}[pick(3)];
   Body body;
   body.material = find_material(main_material, "training volumes");
   const Eigen::Vector3d half(uniform(0.28, 0.4) * 2.0 * l.half_m[0], uniform(0.28, 0.4) * 2.0 * l.half_m[1],
-                             uniform(0.6, 1.4) * l.half_m[2]);
+                             uniform(1.3, 1.6) * l.half_m[2]);
   const std::size_t body_kind = pick(3);
   if (body_kind == 0) {
     body.shape.kind = Shape::Kind::kBox;
@@ -192,8 +194,9 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
                         std::min(half[2] * (body_kind == 2 ? inscribe * 1.4 : 1.0), l.half_m[2]));
   if (body_kind == 1) inner[0] = inner[1] = std::min(half[0], half[1]) / std::sqrt(2.0);
   const auto inner_point = [&](double margin_m) {
+    // Along the slice axis the body reaches beyond the stack: half the margin, at most half the stack.
     return along(l, uniform(-1, 1) * std::max(0.0, inner[0] - margin_m), uniform(-1, 1) * std::max(0.0, inner[1] - margin_m),
-                 uniform(-1, 1) * std::max(0.0, inner[2] - margin_m));
+                 uniform(-1, 1) * std::max(0.0, inner[2] - std::min(0.5 * margin_m, 0.5 * inner[2])));
   };
 
   // Tissue-like structures (the negatives): fat, muscle or water ellipsoids, air bubbles, acrylic rods.
@@ -232,24 +235,24 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
   }
 
   // Magnetic objects: steel spheres, ferrofluid spheres or capsules, away from the structures and each other
-  // (their artifacts reach tens of mm at 3 T, so two objects are kept 30 mm apart).
+  // (sized so that their artifacts at 3 T span ~5-20 mm; two objects are kept 30 mm apart, 15 mm inside the body so that the artifact does not reach the air).
   std::vector<Eigen::Vector3d> placed;
   for (std::size_t n = 0; n < object_count; ++n) {
     const std::size_t what = pick(3);
     MagneticObject o;
     if (what == 0) {
-      o = steel_sphere(Eigen::Vector3d::Zero(), uniform(0.15, 0.35) * kMm);
+      o = steel_sphere(Eigen::Vector3d::Zero(), uniform(0.1, 0.2) * kMm);
     } else if (what == 1) {
-      o = ferrofluid_sphere(Eigen::Vector3d::Zero(), uniform(0.6, 1.5) * kMm);
+      o = ferrofluid_sphere(Eigen::Vector3d::Zero(), uniform(0.35, 0.75) * kMm);
     } else {
-      const double r = uniform(1.0, 2.0) * kMm;
+      const double r = uniform(0.6, 1.0) * kMm;
       const Eigen::Vector3d axis(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-      o = ferrofluid_capsule(Eigen::Vector3d::Zero(), r, 2.0 * r + uniform(2.0, 5.0) * kMm,
+      o = ferrofluid_capsule(Eigen::Vector3d::Zero(), r, 2.0 * r + uniform(1.0, 2.0) * kMm,
                              axis.norm() > 0.1 ? axis : Eigen::Vector3d::UnitX());
     }
     const double r = reach_m(o.shape);
     for (int attempt = 0; attempt < 200; ++attempt) {
-      const Eigen::Vector3d c = inner_point(r + 2.0 * kMm);
+      const Eigen::Vector3d c = inner_point(r + 15.0 * kMm);
       bool free = true;
       for (const auto& [tc, tr] : taken) free = free && (c - tc).norm() > r + tr + 4 * kMm;
       for (const auto& p : placed) free = free && (c - p).norm() > 30 * kMm;
@@ -289,7 +292,7 @@ SimulatedVolume image_training_scene(const TrainingScene& ts, const std::string&
       out.te_s = built.te_s;
       out.tr_s = built.tr_s;
     }
-    FastScanner scanner(ts.scene, fast_sequence(a.request.sequence, built), training_sampling());
+    FastScanner scanner(ts.scene, fast_sequence(a.request.sequence, built), training_sampling(a));
     out.flip_rad = fast_sequence(a.request.sequence, built).flip_rad;
     tissue.push_back(scanner.tissue_image());
     images.push_back(scanner.image());

@@ -33,6 +33,10 @@ struct TrainingAcquisition {
   mri::ImagingRequest request;
   std::size_t slices = 1;     // 2D: stacked slices, contiguous, slice_thickness_m apart
   double snr = 30.0;          // magnitude SNR of the brightest tissue (FrameImagerOptions::snr)
+  // Spins per voxel in plane and per slice thickness or partition, on the lattice (the model's spoiling
+  // is ideal). Few spins leave a speckle of partial phasor sums where a real voxel dephases to ~0 in an
+  // object's field gradient: 3 x 3 x 4 keeps it near 1/6 of the tissue level.
+  int spins_inplane = 3, spins_per_slice = 4;
 };
 
 // "gre3d" | "gre2d" | "se2d"; the sequence type of the localisation tables ("gre" | "se").

@@ -26,6 +26,7 @@ struct TrainOptions {
   fs::path write_synthetic;  // also save the synthetic volumes here
   std::size_t simulated = 0;  // volumes of the simulator (sim/training_volumes.hpp)
   fs::path write_simulated;   // also save the simulated volumes, labels and acquisitions here
+  double max_capsule_volume_mm3 = -1.0;  // < 0: 25000 for --simulated, no limit otherwise
   fs::path report;           // also write training_report.json and grid_map.png here
 };
 
@@ -59,6 +60,7 @@ int run_train(const TrainOptions& o) {
   mri::CapsuleTrainingOptions options;
   options.grid.folds = o.folds;
   options.kernel = classify::kernel_from_string(o.kernel);
+  options.max_capsule_volume_m3 = (o.max_capsule_volume_mm3 >= 0.0 ? o.max_capsule_volume_mm3 : o.simulated > 0 ? 25000.0 : 0.0) * 1e-9;
   classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
   json::Json report = model.training_report();
   if (o.simulated > 0) {
@@ -99,6 +101,9 @@ void add_train_command(CLI::App& app) {
                   "also write the simulated volumes, labels and NAME.acquisition.json to this folder");
   cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes and labels to this folder");
   cmd->add_option("--report", o->report, "also write training_report.json and grid_map.png (CV accuracy over log2 C x log2 gamma) here");
+  cmd->add_option("--max-capsule-volume-mm3", o->max_capsule_volume_mm3,
+                  "leave out of training a labelled object larger than this (a capsule merged with air or phantom); "
+                  "0: no limit; default 25000 with --simulated, no limit otherwise");
   cmd->add_option("--folds", o->folds, "cross-validation folds")->default_val(5);
   cmd->add_option("--kernel", o->kernel, "linear | polynomial | rbf")->default_val("rbf");
   cmd->add_option("--out", o->out, "model file to write (JSON)")->required();
