@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "classify/synthetic_capsule_scene.hpp"
@@ -16,6 +17,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kMmPerM = 1e3;
+constexpr double kVolumeGuardFactor = 1.5;
 
 // The component holding the voxel nearest to a patient point, or -1. In a one-slice frame the
 // point is projected onto the slice (a capsule above or below a 2D slice labels its artifact there).
@@ -76,8 +78,25 @@ CapsuleLocalizer CapsuleLocalizer::with_default_model() {
                           classify::SvmClassifier::from_json(json::parse_text(text, "built-in capsule model"), "built-in capsule model"));
 }
 
+bool CapsuleLocalizer::correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis,
+                                             double read_voxel_m) {
+  const json::Json& report = model_.training_report();
+  if (!report.is_object() || !report.contains("readout_bias") || !report["readout_bias"].contains(sequence_type)) return false;
+  const double px = report["readout_bias"][sequence_type].at("px").get<double>();
+  position_bias_m_ = px * read_voxel_m * read_axis.normalized();
+  return true;
+}
+
 std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& volume) const {
   const classify::PipelineResult r = pipeline_.run(volume, &model_);
+  // An RBF model extrapolates badly: an object far outside the volumes of the capsule artifacts it
+  // was trained on (a factor 1.5 beyond either end) is not called a capsule, whatever its score.
+  double lo_m3 = 0.0, hi_m3 = std::numeric_limits<double>::infinity();
+  const json::Json& report = model_.training_report();
+  if (report.is_object() && report.contains("capsule_volume_mm3") && report["capsule_volume_mm3"].at(1).get<double>() > 0.0) {
+    lo_m3 = report["capsule_volume_mm3"].at(0).get<double>() * 1e-9 / kVolumeGuardFactor;
+    hi_m3 = report["capsule_volume_mm3"].at(1).get<double>() * 1e-9 * kVolumeGuardFactor;
+  }
   std::vector<CapsuleDetection> out;
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const classify::ObjectFeatures& f = r.objects[i];
@@ -86,7 +105,8 @@ std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& vo
     d.volume_m3 = f.volume_m3;
     d.mean_intensity = f.intensity.mean;
     d.score = r.predictions.at(i).decision_value;
-    d.object_class = r.predictions[i].label == kCapsuleLabel ? "capsule" : f.touches_border ? "background" : "anatomy";
+    const bool capsule = r.predictions[i].label == kCapsuleLabel && f.volume_m3 >= lo_m3 && f.volume_m3 <= hi_m3;
+    d.object_class = capsule ? "capsule" : f.touches_border ? "background" : "anatomy";
     out.push_back(std::move(d));
   }
   return out;
@@ -191,6 +211,20 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
   const classify::GridSearchResult grid = classify::grid_search(set, base, options.grid);
   classify::SvmClassifier model = classify::SvmClassifier::train(set, grid.best);
   const auto positives = static_cast<std::size_t>(std::count(set.labels.begin(), set.labels.end(), kCapsuleLabel));
+  // The capsule artifacts' volume range, for the localiser's guard against extrapolation.
+  double smallest_mm3 = 0.0, largest_mm3 = 0.0;
+  const auto volume_column = std::find(set.feature_names.begin(), set.feature_names.end(), "log10_volume_mm3");
+  if (volume_column != set.feature_names.end()) {
+    const auto col = static_cast<std::size_t>(volume_column - set.feature_names.begin());
+    bool first = true;
+    for (std::size_t i = 0; i < set.samples.size(); ++i) {
+      if (set.labels[i] != kCapsuleLabel) continue;
+      const double v = std::pow(10.0, set.samples[i][col]);
+      smallest_mm3 = first ? v : std::min(smallest_mm3, v);
+      largest_mm3 = first ? v : std::max(largest_mm3, v);
+      first = false;
+    }
+  }
   model.set_training_report({{"pipeline", pipeline.name()},
                              {"volumes", data.size()},
                              {"objects", set.samples.size()},
@@ -200,6 +234,7 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
                              {"capsules_not_segmented", capsules_missed},
                              {"missed", missed},
                              {"capsules_merged", capsules_merged},
+                             {"capsule_volume_mm3", {smallest_mm3, largest_mm3}},
                              {"merged", merged},
                              {"folds", options.grid.folds},
                              {"grid_search", grid.to_json()}});

@@ -6,7 +6,9 @@
 // in patient coordinates (LPS), less a position bias that calibration on
 // labelled frames measures (mri/localizer_calibration.hpp).
 //
-// Object classes: "capsule" when the SVM says so; otherwise "background"
+// Object classes: "capsule" when the SVM says so and the object's volume lies within a factor 1.5
+// of the capsule artifacts' volume range the model was trained on (the training report's
+// "capsule_volume_mm3"; no range, no limit); otherwise "background"
 // when the object reaches the edge of the volume (the air around the body),
 // else "anatomy".
 
@@ -51,6 +53,12 @@ class CapsuleLocalizer {
   // The artifact centroid's offset from the capsule centre (readout misregistration, the lobes'
   // asymmetry, a 2D slice beside the capsule), subtracted from every reported centroid.
   void set_position_bias(const Eigen::Vector3d& bias_m) { position_bias_m_ = bias_m; }
+  // Sets the position bias to the readout-direction bias stored with the model for this sequence type
+  // ("gre" | "se"; the model's training report "readout_bias", measured on simulator volumes by
+  // `mrnav train --simulated`), in readout pixels times `read_voxel_m`, along `read_axis` (LPS unit
+  // vector of the readout gradient's positive direction). Returns false (and leaves the bias) when
+  // the model has none for that type.
+  bool correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis, double read_voxel_m);
   const Eigen::Vector3d& position_bias() const { return position_bias_m_; }
   const classify::SvmClassifier& model() const { return model_; }
 

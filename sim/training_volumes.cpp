@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <numeric>
 #include <random>
 
 #include "core/constants.hpp"
@@ -135,7 +137,8 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
   if (kinds.empty())
     kinds = {TrainingAcquisition::Kind::kGre3d, TrainingAcquisition::Kind::kGre2dMultislice, TrainingAcquisition::Kind::kSe2dMultislice};
   const TrainingAcquisition::Kind kind = kinds[index % kinds.size()];
-  const std::size_t object_count = (index / kinds.size()) % (options.max_objects + 1);
+  const std::size_t object_count =
+      options.objects >= 0 ? static_cast<std::size_t>(options.objects) : (index / kinds.size()) % (options.max_objects + 1);
 
   // Acquisition: plane, voxel size, contrast, bandwidth.
   const mri::Plane plane = std::array{mri::Plane::kAxial, mri::Plane::kCoronal, mri::Plane::kSagittal}[pick(3)];
@@ -337,6 +340,68 @@ std::vector<SimulatedVolume> simulated_training_set(std::size_t count, std::uint
     out.push_back(image_training_scene(ts, "sim_" + std::to_string(n) + "_" + acquisition_kind_name(ts.acquisition.kind),
                                        seed * 7919u + n));
   }
+  return out;
+}
+
+json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std::vector<SimulatedVolume>& volumes,
+                               double match_radius_m) {
+  struct Group {
+    std::size_t objects = 0, detected = 0, false_detections = 0;
+    std::vector<double> error_m, read_m, read_px;
+  };
+  std::map<std::string, Group> groups;
+  for (const SimulatedVolume& v : volumes) {
+    std::vector<mri::CapsuleDetection> found;
+    for (mri::CapsuleDetection& d : localizer.localize(v.labelled.volume))
+      if (d.object_class == "capsule") found.push_back(std::move(d));
+    const VolumeGeometry& g = v.labelled.volume.geometry();
+    double read_voxel_m = 0.0;  // the voxel axis along the readout
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(g.direction.col(a).dot(v.read_axis)) > 0.5) read_voxel_m = g.spacing_m[a];
+    Group& kind = groups[acquisition_kind_name(v.source.acquisition.kind)];
+    Group& type = groups[sequence_type(v.source.acquisition.kind)];
+    std::vector<bool> used(found.size(), false);
+    for (const Eigen::Vector3d& c : v.labelled.capsule_centers_patient_m) {
+      std::size_t best = found.size();
+      double best_m = match_radius_m;
+      for (std::size_t i = 0; i < found.size(); ++i)
+        if (!used[i] && (found[i].centroid_patient_m - c).norm() <= best_m) best = i, best_m = (found[i].centroid_patient_m - c).norm();
+      for (Group* gr : {&kind, &type}) ++gr->objects;
+      if (best == found.size()) continue;
+      used[best] = true;
+      const double read_m = (found[best].centroid_patient_m - c).dot(v.read_axis);
+      for (Group* gr : {&kind, &type}) {
+        ++gr->detected;
+        gr->error_m.push_back(best_m);
+        gr->read_m.push_back(read_m);
+        gr->read_px.push_back(read_m / read_voxel_m);
+      }
+    }
+    const auto extra = static_cast<std::size_t>(std::count(used.begin(), used.end(), false));
+    kind.false_detections += extra;
+    type.false_detections += extra;
+  }
+  const auto mean = [](const std::vector<double>& x) {
+    return x.empty() ? 0.0 : std::accumulate(x.begin(), x.end(), 0.0) / static_cast<double>(x.size());
+  };
+  const auto sd = [&](const std::vector<double>& x) {
+    if (x.size() < 2) return 0.0;
+    const double m = mean(x);
+    double s2 = 0.0;
+    for (double e : x) s2 += (e - m) * (e - m);
+    return std::sqrt(s2 / static_cast<double>(x.size() - 1));
+  };
+  json::Json out = json::Json::object();
+  for (const auto& [name, gr] : groups)
+    out[name] = {{"objects", gr.objects},
+                 {"detected", gr.detected},
+                 {"false_detections", gr.false_detections},
+                 {"error_mean_mm", mean(gr.error_m) / kMm},
+                 {"error_max_mm", gr.error_m.empty() ? 0.0 : *std::max_element(gr.error_m.begin(), gr.error_m.end()) / kMm},
+                 {"read_bias_mm", mean(gr.read_m) / kMm},
+                 {"read_bias_sd_mm", sd(gr.read_m) / kMm},
+                 {"read_bias_px", mean(gr.read_px)},
+                 {"read_bias_sd_px", sd(gr.read_px)}};
   return out;
 }
 

@@ -60,6 +60,7 @@ struct SimulatedVolume {
 
 struct TrainingSetOptions {
   std::size_t max_objects = 2;  // 0..max_objects objects per volume (cycled)
+  int objects = -1;             // >= 0: this many objects in every volume instead
   // Acquisition kinds cycled over the volumes (empty: all three).
   std::vector<TrainingAcquisition::Kind> kinds;
 };
@@ -70,6 +71,15 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
 SimulatedVolume image_training_scene(const TrainingScene& scene, const std::string& name, std::uint64_t noise_seed);
 std::vector<SimulatedVolume> simulated_training_set(std::size_t count, std::uint64_t seed,
                                                     const TrainingSetOptions& options = {});
+
+// Localisation error against the simulator's ground truth, per sequence type ("gre", "se") and per
+// acquisition kind ("gre3d", "gre2d", "se2d"): each object centre is matched to the nearest capsule
+// detection within `match_radius_m` (once each); the rest are false detections. Per group: objects,
+// detected, false_detections, error_mean_mm, error_max_mm (3D distance), and the bias along the readout
+// direction, read_bias_mm (mean of (centroid - centre) . read) and read_bias_px (the same in readout
+// pixels, mean over hits of the offset / voxel size along read), with its standard deviation.
+json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std::vector<SimulatedVolume>& volumes,
+                               double match_radius_m = 10e-3);
 
 // Shapes used by the generator and by tests that build scenes by hand.
 MagneticObject steel_sphere(const Eigen::Vector3d& center_m, double radius_m);

@@ -31,8 +31,11 @@ struct TrainOptions {
 };
 
 int run_train(const TrainOptions& o) {
-  if (int(!o.data.empty()) + int(o.synthetic > 0) + int(o.simulated > 0) != 1) {
-    throw Error(ErrorCode::kInvalidInput, "train: give exactly one of --data DIR, --synthetic N or --simulated N");
+  // One source, or simulated and synthetic volumes together (the built-in model, docs/classify.md).
+  const int sources = int(!o.data.empty()) + int(o.synthetic > 0) + int(o.simulated > 0);
+  if (sources == 0 || (sources > 1 && !(sources == 2 && o.synthetic > 0 && o.simulated > 0))) {
+    throw Error(ErrorCode::kInvalidInput,
+                "train: give exactly one of --data DIR, --synthetic N or --simulated N (or --simulated N with --synthetic M)");
   }
   if (!o.write_synthetic.empty() && o.synthetic == 0)
     throw Error(ErrorCode::kInvalidInput, "train: --write-synthetic needs --synthetic N");
@@ -40,8 +43,10 @@ int run_train(const TrainOptions& o) {
     throw Error(ErrorCode::kInvalidInput, "train: --write-simulated needs --simulated N");
   const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
   std::vector<mri::LabelledVolume> data;
+  std::vector<sim::SimulatedVolume> simulated;
   if (o.simulated > 0) {
-    for (sim::SimulatedVolume& v : sim::simulated_training_set(o.simulated, o.seed)) {
+    simulated = sim::simulated_training_set(o.simulated, o.seed);
+    for (const sim::SimulatedVolume& v : simulated) {
       if (!o.write_simulated.empty()) {
         mri::write_training_volume(v.labelled, o.write_simulated);
         // Beside NAME.json (the labels read back by --data): what was simulated and how it was imaged.
@@ -49,14 +54,16 @@ int run_train(const TrainOptions& o) {
         std::ofstream(staged.staging()) << v.description().dump(1) << "\n";
         staged.commit();
       }
-      data.push_back(std::move(v.labelled));
+      data.push_back(v.labelled);
     }
-  } else {
-    data = o.synthetic > 0 ? mri::synthetic_training_set(o.synthetic, o.seed) : mri::read_training_folder(o.data);
   }
-  if (!o.write_synthetic.empty()) {
-    for (const auto& v : data) mri::write_training_volume(v, o.write_synthetic);
+  if (o.synthetic > 0) {
+    std::vector<mri::LabelledVolume> synthetic = mri::synthetic_training_set(o.synthetic, o.seed);
+    if (!o.write_synthetic.empty())
+      for (const auto& v : synthetic) mri::write_training_volume(v, o.write_synthetic);
+    for (auto& v : synthetic) data.push_back(std::move(v));
   }
+  if (!o.data.empty()) data = mri::read_training_folder(o.data);
   mri::CapsuleTrainingOptions options;
   options.grid.folds = o.folds;
   options.kernel = classify::kernel_from_string(o.kernel);
@@ -66,11 +73,30 @@ int run_train(const TrainOptions& o) {
   if (o.simulated > 0) {
     report["data"] = "simulated (sim/training_volumes: fast-model GRE 3D, GRE and SE multi-slice), " +
                      std::to_string(o.simulated) + " volumes, seed " + std::to_string(o.seed);
+    if (o.synthetic > 0)
+      report["data"] = report["data"].get<std::string>() + "; and synthetic (classify/synthetic_capsule_scene), " +
+                       std::to_string(o.synthetic) + " volumes, seed " + std::to_string(o.seed);
   } else if (o.synthetic > 0) {
     report["data"] = "synthetic (classify/synthetic_capsule_scene), " + std::to_string(o.synthetic) + " volumes, seed " +
                      std::to_string(o.seed);
   } else {
     report["data"] = o.data.string();
+  }
+  if (o.simulated > 0) {
+    // Localisation error on the training volumes per sequence type, and the readout-direction bias
+    // stored with the model (CapsuleLocalizer::correct_readout_bias applies it).
+    const mri::CapsuleLocalizer localizer(pipeline, model);
+    const json::Json errors = sim::localization_errors(localizer, simulated);
+    report["localization_training_set"] = errors;
+    json::Json bias = json::Json::object();
+    for (const char* type : {"gre", "se"})
+      if (errors.contains(type) && errors[type]["detected"].get<std::size_t>() > 0)
+        bias[type] = {{"px", errors[type]["read_bias_px"]},
+                      {"sd_px", errors[type]["read_bias_sd_px"]},
+                      {"mm", errors[type]["read_bias_mm"]},
+                      {"hits", errors[type]["detected"]}};
+    report["readout_bias"] = bias;
+    std::cout << "localisation on the training volumes (capsule detections within 10 mm): " << errors.dump() << "\n";
   }
   model.set_training_report(report);
   model.save(o.out);

@@ -6,3 +6,4 @@ mrnav_test(mri_pulseq_writer_test LABEL golden SOURCES pulseq_writer_test.cpp LI
 mrnav_test(mri_sequence_builders_test LABEL unit SOURCES sequence_builders_test.cpp LINKS mrnav::mri)
 mrnav_test(mri_kspace_trajectory_test LABEL golden SOURCES kspace_trajectory_test.cpp LINKS mrnav::mri)
 mrnav_test(mri_capsule_localizer_test LABEL physics SOURCES capsule_localizer_test.cpp LINKS mrnav::mri)
+mrnav_test(mri_capsule_localization_sim_test LABEL physics SOURCES capsule_localization_sim_test.cpp LINKS mrnav::sim mrnav::mri)
