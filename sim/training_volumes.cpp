@@ -202,8 +202,39 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
                  uniform(-1, 1) * std::max(0.0, inner[2] - std::min(0.5 * margin_m, 0.5 * inner[2])));
   };
 
-  // Tissue-like structures (the negatives): fat, muscle or water ellipsoids, air bubbles, acrylic rods.
   std::vector<std::pair<Eigen::Vector3d, double>> taken;  // centre, reach
+  // Magnetic objects first (so that they find room): steel spheres, ferrofluid spheres or capsules, away from each other
+  // (sized so that their artifacts at 3 T span ~5-20 mm; two objects are kept 30 mm apart, 15 mm inside the body so that the artifact does not reach the air).
+  std::vector<Eigen::Vector3d> placed;
+  for (std::size_t n = 0; n < object_count; ++n) {
+    const std::size_t what = pick(3);
+    MagneticObject o;
+    if (what == 0) {
+      o = steel_sphere(Eigen::Vector3d::Zero(), uniform(0.1, 0.2) * kMm);
+    } else if (what == 1) {
+      o = ferrofluid_sphere(Eigen::Vector3d::Zero(), uniform(0.35, 0.75) * kMm);
+    } else {
+      const double r = uniform(0.6, 1.0) * kMm;
+      const Eigen::Vector3d axis(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+      o = ferrofluid_capsule(Eigen::Vector3d::Zero(), r, 2.0 * r + uniform(1.0, 2.0) * kMm,
+                             axis.norm() > 0.1 ? axis : Eigen::Vector3d::UnitX());
+    }
+    const double r = reach_m(o.shape);
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      const Eigen::Vector3d c = inner_point(r + 15.0 * kMm);
+      bool free = true;
+      for (const auto& p : placed) free = free && (c - p).norm() > 30 * kMm;
+      if (!free) continue;
+      o.shape.center_m = c;
+      if (o.core) o.core->center_m = c;
+      o.name += "_" + std::to_string(n);
+      s.objects.push_back(o);
+      placed.push_back(c);
+      taken.emplace_back(c, r + 2.0 * kMm);  // structures keep 4 mm off the object (2 mm here, 2 mm there)
+      break;
+    }
+  }
+  // Then tissue-like structures (the negatives), away from the objects and each other: fat, muscle or water ellipsoids, air bubbles, acrylic rods.
   const std::size_t structures = 1 + pick(3);
   for (std::size_t n = 0; n < structures; ++n) {
     Body b;
@@ -237,37 +268,6 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
     }
   }
 
-  // Magnetic objects: steel spheres, ferrofluid spheres or capsules, away from the structures and each other
-  // (sized so that their artifacts at 3 T span ~5-20 mm; two objects are kept 30 mm apart, 15 mm inside the body so that the artifact does not reach the air).
-  std::vector<Eigen::Vector3d> placed;
-  for (std::size_t n = 0; n < object_count; ++n) {
-    const std::size_t what = pick(3);
-    MagneticObject o;
-    if (what == 0) {
-      o = steel_sphere(Eigen::Vector3d::Zero(), uniform(0.1, 0.2) * kMm);
-    } else if (what == 1) {
-      o = ferrofluid_sphere(Eigen::Vector3d::Zero(), uniform(0.35, 0.75) * kMm);
-    } else {
-      const double r = uniform(0.6, 1.0) * kMm;
-      const Eigen::Vector3d axis(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-      o = ferrofluid_capsule(Eigen::Vector3d::Zero(), r, 2.0 * r + uniform(1.0, 2.0) * kMm,
-                             axis.norm() > 0.1 ? axis : Eigen::Vector3d::UnitX());
-    }
-    const double r = reach_m(o.shape);
-    for (int attempt = 0; attempt < 200; ++attempt) {
-      const Eigen::Vector3d c = inner_point(r + 15.0 * kMm);
-      bool free = true;
-      for (const auto& [tc, tr] : taken) free = free && (c - tc).norm() > r + tr + 4 * kMm;
-      for (const auto& p : placed) free = free && (c - p).norm() > 30 * kMm;
-      if (!free) continue;
-      o.shape.center_m = c;
-      if (o.core) o.core->center_m = c;
-      o.name += "_" + std::to_string(n);
-      s.objects.push_back(o);
-      placed.push_back(c);
-      break;
-    }
-  }
   ts.acquisition = acq;
   return ts;
 }
