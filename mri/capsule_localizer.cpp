@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "classify/synthetic_capsule_scene.hpp"
@@ -16,15 +17,40 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kMmPerM = 1e3;
+constexpr double kVolumeGuardFactor = 1.5;
 
 // The component holding the voxel nearest to a patient point, or -1. In a one-slice frame the
 // point is projected onto the slice (a capsule above or below a 2D slice labels its artifact there).
-int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m) {
+// When that voxel is not in an object (a simulated artifact's core is speckled: spins of every phase
+// sum to tissue-like values in some voxels), the object voxel nearest to the point within
+// `search_m` counts.
+int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m, double search_m = 3e-3) {
   const VolumeGeometry& g = r.components.geometry;
-  Eigen::Vector3d ijk = g.patient_to_index(p_patient_m).array().round();
+  const Eigen::Vector3d centre = g.patient_to_index(p_patient_m);
+  Eigen::Vector3d ijk = centre.array().round();
   if (g.dims[2] == 1) ijk.z() = 0.0;
-  if (!g.contains_index(ijk)) return -1;
-  return r.components.component_at(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()), static_cast<std::size_t>(ijk.z()));
+  if (g.contains_index(ijk)) {
+    const int c = r.components.component_at(static_cast<std::size_t>(ijk.x()), static_cast<std::size_t>(ijk.y()),
+                                            static_cast<std::size_t>(ijk.z()));
+    if (c >= 0) return c;
+  }
+  int best = -1;
+  double best_m = search_m;
+  long reach[3];
+  for (int a = 0; a < 3; ++a) reach[a] = g.dims[a] == 1 ? 0 : static_cast<long>(std::ceil(search_m / g.spacing_m[a]));
+  for (long dk = -reach[2]; dk <= reach[2]; ++dk)
+    for (long dj = -reach[1]; dj <= reach[1]; ++dj)
+      for (long di = -reach[0]; di <= reach[0]; ++di) {
+        const Eigen::Vector3d q = ijk + Eigen::Vector3d(double(di), double(dj), double(dk));
+        if (!g.contains_index(q)) continue;
+        const int c = r.components.component_at(static_cast<std::size_t>(q.x()), static_cast<std::size_t>(q.y()),
+                                                static_cast<std::size_t>(q.z()));
+        if (c < 0) continue;
+        Eigen::Vector3d d = (g.index_to_patient(q) - p_patient_m);
+        if (g.dims[2] == 1) d -= d.dot(g.slice_normal()) * g.slice_normal();
+        if (d.norm() <= best_m) best = c, best_m = d.norm();
+      }
+  return best;
 }
 
 }  // namespace
@@ -52,8 +78,25 @@ CapsuleLocalizer CapsuleLocalizer::with_default_model() {
                           classify::SvmClassifier::from_json(json::parse_text(text, "built-in capsule model"), "built-in capsule model"));
 }
 
+bool CapsuleLocalizer::correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis,
+                                             double read_voxel_m) {
+  const json::Json& report = model_.training_report();
+  if (!report.is_object() || !report.contains("readout_bias") || !report["readout_bias"].contains(sequence_type)) return false;
+  const double px = report["readout_bias"][sequence_type].at("px").get<double>();
+  position_bias_m_ = px * read_voxel_m * read_axis.normalized();
+  return true;
+}
+
 std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& volume) const {
   const classify::PipelineResult r = pipeline_.run(volume, &model_);
+  // An RBF model extrapolates badly: an object far outside the volumes of the capsule artifacts it
+  // was trained on (a factor 1.5 beyond either end) is not called a capsule, whatever its score.
+  double lo_m3 = 0.0, hi_m3 = std::numeric_limits<double>::infinity();
+  const json::Json& report = model_.training_report();
+  if (report.is_object() && report.contains("capsule_volume_mm3") && report["capsule_volume_mm3"].at(1).get<double>() > 0.0) {
+    lo_m3 = report["capsule_volume_mm3"].at(0).get<double>() * 1e-9 / kVolumeGuardFactor;
+    hi_m3 = report["capsule_volume_mm3"].at(1).get<double>() * 1e-9 * kVolumeGuardFactor;
+  }
   std::vector<CapsuleDetection> out;
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const classify::ObjectFeatures& f = r.objects[i];
@@ -62,7 +105,8 @@ std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& vo
     d.volume_m3 = f.volume_m3;
     d.mean_intensity = f.intensity.mean;
     d.score = r.predictions.at(i).decision_value;
-    d.object_class = r.predictions[i].label == kCapsuleLabel ? "capsule" : f.touches_border ? "background" : "anatomy";
+    const bool capsule = r.predictions[i].label == kCapsuleLabel && f.volume_m3 >= lo_m3 && f.volume_m3 <= hi_m3;
+    d.object_class = capsule ? "capsule" : f.touches_border ? "background" : "anatomy";
     out.push_back(std::move(d));
   }
   return out;
@@ -137,8 +181,8 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
   classify::TrainingSet set;
   set.feature_names = pipeline.feature_names();
   if (set.feature_names.empty()) throw Error(ErrorCode::kInvalidInput, "pipeline " + pipeline.name() + ": has no features node to train on");
-  std::size_t capsules_listed = 0, capsules_missed = 0;
-  json::Json missed = json::Json::array();
+  std::size_t capsules_listed = 0, capsules_missed = 0, capsules_merged = 0;
+  json::Json missed = json::Json::array(), merged = json::Json::array();
   for (const LabelledVolume& v : data) {
     const classify::PipelineResult r = pipeline.run(v.volume);
     std::vector<int> labels(r.objects.size(), kNonCapsuleLabel);
@@ -150,15 +194,37 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
         missed.push_back({{"volume", v.name}, {"centre_mm", {c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM}}});
         continue;
       }
-      labels[static_cast<std::size_t>(component)] = kCapsuleLabel;
+      if (options.max_capsule_volume_m3 > 0.0 && r.objects[static_cast<std::size_t>(component)].volume_m3 > options.max_capsule_volume_m3) {
+        ++capsules_merged;
+        merged.push_back({{"volume", v.name}, {"centre_mm", {c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM}},
+                          {"object_volume_mm3", r.objects[static_cast<std::size_t>(component)].volume_m3 * 1e9}});
+        labels[static_cast<std::size_t>(component)] = 0;  // left out
+        continue;
+      }
+      if (labels[static_cast<std::size_t>(component)] != 0) labels[static_cast<std::size_t>(component)] = kCapsuleLabel;
     }
-    for (std::size_t i = 0; i < r.objects.size(); ++i) set.add(r.feature_rows[i], labels[i]);
+    for (std::size_t i = 0; i < r.objects.size(); ++i)
+      if (labels[i] != 0) set.add(r.feature_rows[i], labels[i]);
   }
   classify::SvmParameters base;
   base.kernel = options.kernel;
   const classify::GridSearchResult grid = classify::grid_search(set, base, options.grid);
   classify::SvmClassifier model = classify::SvmClassifier::train(set, grid.best);
   const auto positives = static_cast<std::size_t>(std::count(set.labels.begin(), set.labels.end(), kCapsuleLabel));
+  // The capsule artifacts' volume range, for the localiser's guard against extrapolation.
+  double smallest_mm3 = 0.0, largest_mm3 = 0.0;
+  const auto volume_column = std::find(set.feature_names.begin(), set.feature_names.end(), "log10_volume_mm3");
+  if (volume_column != set.feature_names.end()) {
+    const auto col = static_cast<std::size_t>(volume_column - set.feature_names.begin());
+    bool first = true;
+    for (std::size_t i = 0; i < set.samples.size(); ++i) {
+      if (set.labels[i] != kCapsuleLabel) continue;
+      const double v = std::pow(10.0, set.samples[i][col]);
+      smallest_mm3 = first ? v : std::min(smallest_mm3, v);
+      largest_mm3 = first ? v : std::max(largest_mm3, v);
+      first = false;
+    }
+  }
   model.set_training_report({{"pipeline", pipeline.name()},
                              {"volumes", data.size()},
                              {"objects", set.samples.size()},
@@ -167,6 +233,9 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
                              {"capsules_listed", capsules_listed},
                              {"capsules_not_segmented", capsules_missed},
                              {"missed", missed},
+                             {"capsules_merged", capsules_merged},
+                             {"capsule_volume_mm3", {smallest_mm3, largest_mm3}},
+                             {"merged", merged},
                              {"folds", options.grid.folds},
                              {"grid_search", grid.to_json()}});
   return model;

@@ -6,7 +6,9 @@
 // in patient coordinates (LPS), less a position bias that calibration on
 // labelled frames measures (mri/localizer_calibration.hpp).
 //
-// Object classes: "capsule" when the SVM says so; otherwise "background"
+// Object classes: "capsule" when the SVM says so and the object's volume lies within a factor 1.5
+// of the capsule artifacts' volume range the model was trained on (the training report's
+// "capsule_volume_mm3"; no range, no limit); otherwise "background"
 // when the object reaches the edge of the volume (the air around the body),
 // else "anatomy".
 
@@ -51,6 +53,12 @@ class CapsuleLocalizer {
   // The artifact centroid's offset from the capsule centre (readout misregistration, the lobes'
   // asymmetry, a 2D slice beside the capsule), subtracted from every reported centroid.
   void set_position_bias(const Eigen::Vector3d& bias_m) { position_bias_m_ = bias_m; }
+  // Sets the position bias to the readout-direction bias stored with the model for this sequence type
+  // ("gre" | "se"; the model's training report "readout_bias", measured on simulator volumes by
+  // `mrnav train --simulated`), in readout pixels times `read_voxel_m`, along `read_axis` (LPS unit
+  // vector of the readout gradient's positive direction). Returns false (and leaves the bias) when
+  // the model has none for that type.
+  bool correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis, double read_voxel_m);
   const Eigen::Vector3d& position_bias() const { return position_bias_m_; }
   const classify::SvmClassifier& model() const { return model_; }
 
@@ -86,12 +94,19 @@ std::vector<LabelledVolume> synthetic_training_set(std::size_t count, unsigned s
 struct CapsuleTrainingOptions {
   classify::GridSearchOptions grid;
   classify::SvmKernel kernel = classify::SvmKernel::kRbf;
+  // An object holding a listed centre but larger than this is the capsule's artifact merged with the
+  // air or the phantom (segmented as one object): it is left out of training, neither a clean capsule
+  // nor a clean negative, and the report counts it ("capsules_merged"). 0: no limit. 25 cm^3 is twice
+  // the largest artifact of the simulator's training objects at 3 T (sim/training_volumes.hpp).
+  double max_capsule_volume_m3 = 0.0;
 };
 
 // Runs the pipeline (without classifier) on every volume, labels each object
 // (capsule: it holds the voxel nearest to a listed centre), grid-searches
 // C and gamma and trains the final model on all objects. The model carries
 // the report: counts, missed capsules, grid map, cross-validation confusion.
+// A listed centre with no object at it counts as not segmented; within 3 mm of an object's voxel
+// that object is the capsule's (a simulated artifact's core is speckled).
 classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, const std::vector<LabelledVolume>& data,
                                             const CapsuleTrainingOptions& options = {});
 

@@ -1,10 +1,13 @@
 // mrnav train: an SVM model for a pipeline from labelled volumes.
 
+#include <fstream>
 #include <iostream>
 
 #include "classify/pipeline.hpp"
 #include "core/error.hpp"
+#include "core/staged_output.hpp"
 #include "mri/capsule_localizer.hpp"
+#include "sim/training_volumes.hpp"
 #include "tools/commands.hpp"
 #include "tools/training_report.hpp"
 
@@ -21,29 +24,79 @@ struct TrainOptions {
   std::size_t folds = 5;
   std::string kernel = "rbf";
   fs::path write_synthetic;  // also save the synthetic volumes here
+  std::size_t simulated = 0;  // volumes of the simulator (sim/training_volumes.hpp)
+  fs::path write_simulated;   // also save the simulated volumes, labels and acquisitions here
+  double max_capsule_volume_mm3 = -1.0;  // < 0: 25000 for --simulated, no limit otherwise
   fs::path report;           // also write training_report.json and grid_map.png here
 };
 
 int run_train(const TrainOptions& o) {
-  if (o.data.empty() == (o.synthetic == 0)) {
-    throw Error(ErrorCode::kInvalidInput, "train: give exactly one of --data DIR or --synthetic N");
+  // One source, or simulated and synthetic volumes together (the built-in model, docs/classify.md).
+  const int sources = int(!o.data.empty()) + int(o.synthetic > 0) + int(o.simulated > 0);
+  if (sources == 0 || (sources > 1 && !(sources == 2 && o.synthetic > 0 && o.simulated > 0))) {
+    throw Error(ErrorCode::kInvalidInput,
+                "train: give exactly one of --data DIR, --synthetic N or --simulated N (or --simulated N with --synthetic M)");
   }
+  if (!o.write_synthetic.empty() && o.synthetic == 0)
+    throw Error(ErrorCode::kInvalidInput, "train: --write-synthetic needs --synthetic N");
+  if (!o.write_simulated.empty() && o.simulated == 0)
+    throw Error(ErrorCode::kInvalidInput, "train: --write-simulated needs --simulated N");
   const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
-  const std::vector<mri::LabelledVolume> data =
-      o.synthetic > 0 ? mri::synthetic_training_set(o.synthetic, o.seed) : mri::read_training_folder(o.data);
-  if (!o.write_synthetic.empty()) {
-    for (const auto& v : data) mri::write_training_volume(v, o.write_synthetic);
+  std::vector<mri::LabelledVolume> data;
+  std::vector<sim::SimulatedVolume> simulated;
+  if (o.simulated > 0) {
+    simulated = sim::simulated_training_set(o.simulated, o.seed);
+    for (const sim::SimulatedVolume& v : simulated) {
+      if (!o.write_simulated.empty()) {
+        mri::write_training_volume(v.labelled, o.write_simulated);
+        // Beside NAME.json (the labels read back by --data): what was simulated and how it was imaged.
+        StagedPath staged(o.write_simulated / (v.labelled.name + ".acquisition.json"), StagedPath::Kind::kFile);
+        std::ofstream(staged.staging()) << v.description().dump(1) << "\n";
+        staged.commit();
+      }
+      data.push_back(v.labelled);
+    }
   }
+  if (o.synthetic > 0) {
+    std::vector<mri::LabelledVolume> synthetic = mri::synthetic_training_set(o.synthetic, o.seed);
+    if (!o.write_synthetic.empty())
+      for (const auto& v : synthetic) mri::write_training_volume(v, o.write_synthetic);
+    for (auto& v : synthetic) data.push_back(std::move(v));
+  }
+  if (!o.data.empty()) data = mri::read_training_folder(o.data);
   mri::CapsuleTrainingOptions options;
   options.grid.folds = o.folds;
   options.kernel = classify::kernel_from_string(o.kernel);
+  options.max_capsule_volume_m3 = (o.max_capsule_volume_mm3 >= 0.0 ? o.max_capsule_volume_mm3 : o.simulated > 0 ? 25000.0 : 0.0) * 1e-9;
   classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
   json::Json report = model.training_report();
-  if (o.synthetic > 0) {
+  if (o.simulated > 0) {
+    report["data"] = "simulated (sim/training_volumes: fast-model GRE 3D, GRE and SE multi-slice), " +
+                     std::to_string(o.simulated) + " volumes, seed " + std::to_string(o.seed);
+    if (o.synthetic > 0)
+      report["data"] = report["data"].get<std::string>() + "; and synthetic (classify/synthetic_capsule_scene), " +
+                       std::to_string(o.synthetic) + " volumes, seed " + std::to_string(o.seed);
+  } else if (o.synthetic > 0) {
     report["data"] = "synthetic (classify/synthetic_capsule_scene), " + std::to_string(o.synthetic) + " volumes, seed " +
                      std::to_string(o.seed);
   } else {
     report["data"] = o.data.string();
+  }
+  if (o.simulated > 0) {
+    // Localisation error on the training volumes per sequence type, and the readout-direction bias
+    // stored with the model (CapsuleLocalizer::correct_readout_bias applies it).
+    const mri::CapsuleLocalizer localizer(pipeline, model);
+    const json::Json errors = sim::localization_errors(localizer, simulated);
+    report["localization_training_set"] = errors;
+    json::Json bias = json::Json::object();
+    for (const char* type : {"gre", "se"})
+      if (errors.contains(type) && errors[type]["detected"].get<std::size_t>() > 0)
+        bias[type] = {{"px", errors[type]["read_bias_px"]},
+                      {"sd_px", errors[type]["read_bias_sd_px"]},
+                      {"mm", errors[type]["read_bias_mm"]},
+                      {"hits", errors[type]["detected"]}};
+    report["readout_bias"] = bias;
+    std::cout << "localisation on the training volumes (capsule detections within 10 mm): " << errors.dump() << "\n";
   }
   model.set_training_report(report);
   model.save(o.out);
@@ -67,9 +120,16 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--pipeline", o->pipeline, "pipeline preset or .json file")->default_val("capsule-mri");
   cmd->add_option("--data", o->data, "folder of NAME.nrrd volumes with NAME.json {\"capsules_mm\": [[x,y,z],...]} (LPS, mm)");
   cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes instead of --data");
-  cmd->add_option("--seed", o->seed, "seed of the synthetic volumes")->default_val(1);
+  cmd->add_option("--simulated", o->simulated, "train on N simulator volumes (fast-model GRE/SE of random phantoms with "
+                                               "0-2 steel spheres, ferrofluid spheres or capsules) instead of --data");
+  cmd->add_option("--seed", o->seed, "seed of the synthetic or simulated volumes")->default_val(1);
+  cmd->add_option("--write-simulated", o->write_simulated,
+                  "also write the simulated volumes, labels and NAME.acquisition.json to this folder");
   cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes and labels to this folder");
   cmd->add_option("--report", o->report, "also write training_report.json and grid_map.png (CV accuracy over log2 C x log2 gamma) here");
+  cmd->add_option("--max-capsule-volume-mm3", o->max_capsule_volume_mm3,
+                  "leave out of training a labelled object larger than this (a capsule merged with air or phantom); "
+                  "0: no limit; default 25000 with --simulated, no limit otherwise");
   cmd->add_option("--folds", o->folds, "cross-validation folds")->default_val(5);
   cmd->add_option("--kernel", o->kernel, "linear | polynomial | rbf")->default_val("rbf");
   cmd->add_option("--out", o->out, "model file to write (JSON)")->required();
