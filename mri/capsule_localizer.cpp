@@ -24,7 +24,7 @@ constexpr double kVolumeGuardFactor = 1.5;
 // When that voxel is not in an object (a simulated artifact's core is speckled: spins of every phase
 // sum to tissue-like values in some voxels), the object voxel nearest to the point within
 // `search_m` counts.
-int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m, double search_m = 3e-3) {
+int component_at(const classify::PipelineResult& r, const Eigen::Vector3d& p_patient_m, double search_m) {
   const VolumeGeometry& g = r.components.geometry;
   const Eigen::Vector3d centre = g.patient_to_index(p_patient_m);
   Eigen::Vector3d ijk = centre.array().round();
@@ -188,7 +188,7 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
     std::vector<int> labels(r.objects.size(), kNonCapsuleLabel);
     for (const auto& c : v.capsule_centers_patient_m) {
       ++capsules_listed;
-      const int component = component_at(r, c);
+      const int component = component_at(r, c, options.label_search_m);
       if (component < 0) {
         ++capsules_missed;
         missed.push_back({{"volume", v.name}, {"centre_mm", {c.x() * kMmPerM, c.y() * kMmPerM, c.z() * kMmPerM}}});
@@ -214,7 +214,7 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
   // The capsule artifacts' volume range, for the localiser's guard against extrapolation.
   double smallest_mm3 = 0.0, largest_mm3 = 0.0;
   const auto volume_column = std::find(set.feature_names.begin(), set.feature_names.end(), "log10_volume_mm3");
-  if (volume_column != set.feature_names.end()) {
+  if (options.store_volume_range && volume_column != set.feature_names.end()) {
     const auto col = static_cast<std::size_t>(volume_column - set.feature_names.begin());
     bool first = true;
     for (std::size_t i = 0; i < set.samples.size(); ++i) {
@@ -225,7 +225,7 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
       first = false;
     }
   }
-  model.set_training_report({{"pipeline", pipeline.name()},
+  json::Json report{{"pipeline", pipeline.name()},
                              {"volumes", data.size()},
                              {"objects", set.samples.size()},
                              {"capsule_objects", positives},
@@ -234,10 +234,11 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
                              {"capsules_not_segmented", capsules_missed},
                              {"missed", missed},
                              {"capsules_merged", capsules_merged},
-                             {"capsule_volume_mm3", {smallest_mm3, largest_mm3}},
                              {"merged", merged},
                              {"folds", options.grid.folds},
-                             {"grid_search", grid.to_json()}});
+                             {"grid_search", grid.to_json()}};
+  if (options.store_volume_range) report["capsule_volume_mm3"] = {smallest_mm3, largest_mm3};
+  model.set_training_report(report);
   return model;
 }
 

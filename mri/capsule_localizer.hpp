@@ -99,14 +99,19 @@ struct CapsuleTrainingOptions {
   // nor a clean negative, and the report counts it ("capsules_merged"). 0: no limit. 25 cm^3 is twice
   // the largest artifact of the simulator's training objects at 3 T (sim/training_volumes.hpp).
   double max_capsule_volume_m3 = 0.0;
+  // A listed centre whose voxel is in no object takes the object voxel nearest within this distance
+  // (simulated artifact cores are speckled; `mrnav train --simulated` uses 3 mm). 0: the voxel only.
+  double label_search_m = 0.0;
+  // Store the capsule objects' volume range in the report ("capsule_volume_mm3"), which turns on the
+  // localiser's extrapolation guard for the model (`mrnav train` does; the loop's calibration does not).
+  bool store_volume_range = false;
 };
 
 // Runs the pipeline (without classifier) on every volume, labels each object
 // (capsule: it holds the voxel nearest to a listed centre), grid-searches
 // C and gamma and trains the final model on all objects. The model carries
 // the report: counts, missed capsules, grid map, cross-validation confusion.
-// A listed centre with no object at it counts as not segmented; within 3 mm of an object's voxel
-// that object is the capsule's (a simulated artifact's core is speckled).
+// A listed centre with no object at it (within `label_search_m`) counts as not segmented.
 classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, const std::vector<LabelledVolume>& data,
                                             const CapsuleTrainingOptions& options = {});
 

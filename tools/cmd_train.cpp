@@ -67,6 +67,8 @@ int run_train(const TrainOptions& o) {
   mri::CapsuleTrainingOptions options;
   options.grid.folds = o.folds;
   options.kernel = classify::kernel_from_string(o.kernel);
+  options.label_search_m = o.simulated > 0 ? 3e-3 : 0.0;
+  options.store_volume_range = true;
   options.max_capsule_volume_m3 = (o.max_capsule_volume_mm3 >= 0.0 ? o.max_capsule_volume_mm3 : o.simulated > 0 ? 25000.0 : 0.0) * 1e-9;
   classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
   json::Json report = model.training_report();
