@@ -83,6 +83,11 @@ TEST(SimulatedVolumes, DeterministicPerSeedAndLabelledWithTheObjectCentres) {
 }
 
 TEST(SimulatedVolumes, LocalisationErrorPerSequenceTypeAndReadoutBiasCorrection) {
+#if defined(__SANITIZE_ADDRESS__)
+  // 15 simulator volumes take ~70 s in Release and over ten minutes under ASan, beyond CI's budget;
+  // the Release suite runs this test, and the other tests here cover the same code under ASan.
+  GTEST_SKIP() << "15 simulator volumes are too slow under ASan (the Release suite runs this test)";
+#endif
   mri::CapsuleLocalizer localizer = mri::CapsuleLocalizer::with_default_model();
   TrainingSetOptions one;
   one.objects = 1;
