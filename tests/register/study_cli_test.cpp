@@ -24,6 +24,9 @@ void write_text(const fs::path& p, const std::string& text) {
 }
 
 TEST(RegisterStudyCli, WritesTheStudyAndAProfileThatRegisterUses) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "a full study through the ASan binary takes minutes (the Release suite runs this test)";
+#endif
   const fs::path dir = testing::scratch_dir();
   write_text(dir / "pairs.json", R"({"profile": "test-samples", "detectors": ["sift", "mser"], "descriptors": ["sift", "ncc"],
     "pairs": [{"synthetic": {"count": 2, "seed": 3, "size_px": 256}}]})");

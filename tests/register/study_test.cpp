@@ -99,6 +99,11 @@ bool same(const StudyResult& a, const StudyResult& b) {
 // Bit-identical numbers with the same seed, whatever the thread count; another seed
 // for the random detector changes its repeatability.
 TEST(Study, ReproducibleWithAFixedSeed) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Three full studies (every descriptor's evaluation and the area-based refinements) run past
+  // 500 s under ASan; the Release suite runs this test, the edge-only study covers the code here.
+  GTEST_SKIP() << "three full studies are too slow under ASan (the Release suite runs this test)";
+#endif
   StudyOptions o;
   o.detectors = {"sift", "mser", "random"};
   o.descriptors = {"sift", "ncc"};
