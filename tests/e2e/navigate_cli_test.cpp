@@ -68,6 +68,9 @@ double simulate_lap_s() {
 }
 
 TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "two whole parcours runs (emulator and simulate) through the ASan binary take minutes; the Release suite runs this test, the codec and link tests run under ASan";
+#endif
   const fs::path dir = testing::scratch_dir();
   const double sim_lap_s = simulate_lap_s();
   Emulator emulator(dir, "");
@@ -94,6 +97,9 @@ TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
 }
 
 TEST(NavigateCli, FaultsStaySafeAndResume) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "a whole faulty parcours run through the ASan binary takes minutes; the Release suite runs this test, the navigator's fault tests run under ASan";
+#endif
   const fs::path dir = testing::scratch_dir();
   Emulator emulator(dir, "--fault-disconnect-at-s 12 --fault-disconnect-s 1.5 --fault-stall-at-s 20 --fault-stall-ms 500 --fault-drop-every 9");
   ASSERT_GT(emulator.port(), 0) << emulator.log();

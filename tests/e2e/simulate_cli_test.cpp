@@ -135,6 +135,9 @@ std::vector<double> true_y_mm(const json& scenario) {
 }
 
 TEST(SimulateCli, GravityFeedForwardHoldsASinkingCapsule) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "two 3D runs through the ASan binary take minutes; the Release suite runs this test (the parcours runs under ASan)";
+#endif
   // rise-3d's capsule is denser than water (floor at y = 40 mm, +y is down; resting, its centre is
   // at 37 mm). The first frame is played without propulsion, so it starts sinking; from then on the
   // "gravity" feed-forward alone must stop it (drag takes the speed it gained), while without it

@@ -132,6 +132,9 @@ TEST(SimulatedVolumes, LocalisationErrorPerSequenceTypeAndReadoutBiasCorrection)
 }
 
 TEST(SimulatedVolumes, TwoCapsules) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "simulator training volumes take minutes under ASan; the Release suite runs this test (the generator's determinism test runs under ASan)";
+#endif
   const mri::CapsuleLocalizer localizer = mri::CapsuleLocalizer::with_default_model();
   TrainingScene s{phantom(), gre3d()};
   s.scene.objects.push_back(ferrofluid_capsule(Eigen::Vector3d(-0.010, -0.008, 0.002), 0.8e-3, 3.2e-3, Eigen::Vector3d(1, 1, 0)));
@@ -148,6 +151,9 @@ TEST(SimulatedVolumes, TwoCapsules) {
 }
 
 TEST(SimulatedVolumes, NoCapsule) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "simulator training volumes take minutes under ASan; the Release suite runs this test (the generator's determinism test runs under ASan)";
+#endif
   const mri::CapsuleLocalizer localizer = mri::CapsuleLocalizer::with_default_model();
   for (const TrainingAcquisition& a : {gre3d(), se2d()}) {
     const SimulatedVolume v = image_training_scene({phantom(), a}, "none", 12);
@@ -158,6 +164,9 @@ TEST(SimulatedVolumes, NoCapsule) {
 }
 
 TEST(SimulatedVolumes, CapsuleNearThePhantomWall) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "simulator training volumes take minutes under ASan; the Release suite runs this test (the generator's determinism test runs under ASan)";
+#endif
   const mri::CapsuleLocalizer localizer = mri::CapsuleLocalizer::with_default_model();
   // A small capsule (GRE artifact ~10 mm across) 15 mm from the +x wall: found. 4 mm from the wall its
   // artifact joins the air around the box (26-connected) and the merged object is background: no capsule
