@@ -12,7 +12,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+using testing::mrnav_cmd;
 
 TEST(Cli, NoArgumentsIsAUsageError) {
   const auto r = run_command(mrnav_cmd(""));

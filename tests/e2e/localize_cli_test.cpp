@@ -19,8 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using testing::mrnav_cmd;
+using testing::quoted;
 
 TEST(LocalizeCli, FindsTheCapsuleInADicomSeries) {
   const auto dir = testing::scratch_dir();
@@ -28,7 +28,7 @@ TEST(LocalizeCli, FindsTheCapsuleInADicomSeries) {
   const auto scene = classify::random_scene(classify::default_scene_geometry(), 1, 3, rng);
   ASSERT_EQ(scene.capsules.size(), 1u);
   mri::write_dicom_series(classify::render_scene(scene, 3), dir / "series");
-  const auto r = run_command(mrnav_cmd("localize " + q(dir / "series") + " --json"));
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "series") + " --json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_TRUE(j.is_array());
@@ -43,7 +43,7 @@ TEST(LocalizeCli, FindsTheCapsuleInADicomSeries) {
     EXPECT_GT(o["score"].get<double>(), 0.0);
   }
   EXPECT_EQ(capsules, 1);
-  const auto table = run_command(mrnav_cmd("localize " + q(dir / "series")));
+  const auto table = run_command(mrnav_cmd("localize " + quoted(dir / "series")));
   EXPECT_EQ(table.exit_code, 0);
   EXPECT_NE(table.out.find("capsule"), std::string::npos) << table.out;
 }
@@ -54,7 +54,7 @@ TEST(LocalizeCli, NoObjectIsAnEmptyArray) {
   full.geometry = classify::default_scene_geometry();
   full.phantom_half_size_m = Eigen::Vector3d::Constant(1.0);
   write_nrrd(classify::render_scene(full, 1), dir / "tissue.nrrd");
-  const auto r = run_command(mrnav_cmd("localize " + q(dir / "tissue.nrrd") + " --json"));
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "tissue.nrrd") + " --json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out), nlohmann::json::array());
 }
@@ -68,28 +68,28 @@ TEST(LocalizeCli, BadVolumesExitTwo) {
   nan(4, 4, 4) = 0.0f;
   write_nrrd(nan, dir / "nan.nrrd");
   for (const char* name : {"constant.nrrd", "nan.nrrd"}) {
-    const auto r = run_command(mrnav_cmd("localize " + q(dir / name)));
+    const auto r = run_command(mrnav_cmd("localize " + quoted(dir / name)));
     EXPECT_EQ(r.exit_code, 2) << name << ": " << r.err;
     EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
   }
-  EXPECT_EQ(run_command(mrnav_cmd("localize " + q(dir / "absent.nrrd"))).exit_code, 2);
+  EXPECT_EQ(run_command(mrnav_cmd("localize " + quoted(dir / "absent.nrrd"))).exit_code, 2);
 }
 
 TEST(LocalizeCli, TrainFromAFolderThenRefuseAMismatchedModel) {
   const auto dir = testing::scratch_dir();
   for (const auto& v : mri::synthetic_training_set(6, 17)) mri::write_training_volume(v, dir / "data");
-  const auto train = run_command(mrnav_cmd("train --pipeline capsule-mri --data " + q(dir / "data") + " --folds 3 --out " +
-                                           q(dir / "model.json")));
+  const auto train = run_command(mrnav_cmd("train --pipeline capsule-mri --data " + quoted(dir / "data") + " --folds 3 --out " +
+                                           quoted(dir / "model.json")));
   ASSERT_EQ(train.exit_code, 0) << train.err;
   EXPECT_NE(train.out.find("cross-validated accuracy"), std::string::npos) << train.out;
   auto model = nlohmann::json::parse(std::ifstream(dir / "model.json"));
   EXPECT_EQ(model["features"], nlohmann::json({"log10_volume_mm3", "mean_intensity_rel"}));
   write_nrrd(mri::synthetic_training_set(1, 2).front().volume, dir / "scan.nrrd");
-  EXPECT_EQ(run_command(mrnav_cmd("localize " + q(dir / "scan.nrrd") + " --model " + q(dir / "model.json"))).exit_code, 0);
+  EXPECT_EQ(run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --model " + quoted(dir / "model.json"))).exit_code, 0);
 
   model["features"] = {"volume_mm3", "mean_intensity"};
   std::ofstream(dir / "other.json") << model.dump();
-  const auto r = run_command(mrnav_cmd("localize " + q(dir / "scan.nrrd") + " --model " + q(dir / "other.json")));
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --model " + quoted(dir / "other.json")));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("trained on features"), std::string::npos) << r.err;
 }
@@ -98,13 +98,13 @@ TEST(LocalizeCli, BadPipelineOrArgumentsExitTwo) {
   const auto dir = testing::scratch_dir();
   std::ofstream(dir / "cycle.json") << R"({"pipeline": "c", "version": 1, "nodes": [{"name": "in", "op": "input"},
     {"name": "a", "op": "gaussian", "inputs": {"image": "b"}}, {"name": "b", "op": "gaussian", "inputs": {"image": "a"}}]})";
-  auto r = run_command(mrnav_cmd("train --pipeline " + q(dir / "cycle.json") + " --synthetic 2 --out " + q(dir / "m.json")));
+  auto r = run_command(mrnav_cmd("train --pipeline " + quoted(dir / "cycle.json") + " --synthetic 2 --out " + quoted(dir / "m.json")));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("cycle"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "m.json"));
-  r = run_command(mrnav_cmd("train --pipeline no-such-preset --synthetic 2 --out " + q(dir / "m.json")));
+  r = run_command(mrnav_cmd("train --pipeline no-such-preset --synthetic 2 --out " + quoted(dir / "m.json")));
   EXPECT_EQ(r.exit_code, 2);
-  r = run_command(mrnav_cmd("train --out " + q(dir / "m.json")));  // neither --data nor --synthetic
+  r = run_command(mrnav_cmd("train --out " + quoted(dir / "m.json")));  // neither --data nor --synthetic
   EXPECT_EQ(r.exit_code, 2);
 }
 
@@ -117,7 +117,7 @@ TEST(LocalizeCli, RealHeadScanHasNoCapsule) {
   for (const auto& e : fs::directory_iterator(series)) {
     if (e.path().filename().string().rfind("TE_40_", 0) == 0) fs::create_symlink(e.path(), dir / e.path().filename());
   }
-  const auto r = run_command(mrnav_cmd("localize " + q(dir) + " --json"));
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir) + " --json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_FALSE(j.empty());  // the air around the head at least
@@ -127,7 +127,7 @@ TEST(LocalizeCli, RealHeadScanHasNoCapsule) {
 TEST(LocalizeCli, RealSeriesWithZeroedPixelsIsRefused) {
   // Philips enhanced MR MPRAGE stripped to all-zero pixels (geometry intact): a constant volume.
   MRNAV_REQUIRE_SHARED(file, "dicom/nibabel/philips_mprage.dcm.gz");
-  const auto r = run_command(mrnav_cmd("localize " + q(file)));
+  const auto r = run_command(mrnav_cmd("localize " + quoted(file)));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("constant image"), std::string::npos) << r.err;
 }

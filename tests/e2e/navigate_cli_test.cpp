@@ -23,8 +23,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using testing::mrnav_cmd;
+using testing::quoted;
 
 json read_json(const fs::path& p) {
   std::ifstream in(p);
@@ -36,8 +36,8 @@ json read_json(const fs::path& p) {
 class Emulator {
  public:
   Emulator(const fs::path& dir, const std::string& args) : dir_(dir) {
-    const auto r = run_command(mrnav_cmd("scanner-emulator --port 0 --port-file " + q(dir / "port") + " " + args) + " > " +
-                               q(dir / "emulator.log") + " 2>&1 & echo $! > " + q(dir / "pid"));
+    const auto r = run_command(mrnav_cmd("scanner-emulator --port 0 --port-file " + quoted(dir / "port") + " " + args) + " > " +
+                               quoted(dir / "emulator.log") + " 2>&1 & echo $! > " + quoted(dir / "pid"));
     EXPECT_EQ(r.exit_code, 0) << r.err;
     for (int i = 0; i < 300 && !fs::exists(dir / "port"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     std::ifstream(dir / "port") >> port_;
@@ -62,7 +62,7 @@ class Emulator {
 
 double simulate_lap_s() {
   const fs::path out = testing::scratch_dir() / "sim";
-  const auto r = run_command(mrnav_cmd("simulate --out " + q(out) + " -q"));
+  const auto r = run_command(mrnav_cmd("simulate --out " + quoted(out) + " -q"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return read_json(out / "run.json").at("outcome").at("lap_time_s").get<double>();
 }
@@ -76,7 +76,7 @@ TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
   Emulator emulator(dir, "");
   ASSERT_GT(emulator.port(), 0) << emulator.log();
   const auto r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) + " --out " +
-                                       q(dir / "out") + " -q"));
+                                       quoted(dir / "out") + " -q"));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << emulator.log();
   const json run = read_json(dir / "out" / "run.json");
   const json& o = run.at("outcome");
@@ -104,7 +104,7 @@ TEST(NavigateCli, FaultsStaySafeAndResume) {
   Emulator emulator(dir, "--fault-disconnect-at-s 12 --fault-disconnect-s 1.5 --fault-stall-at-s 20 --fault-stall-ms 500 --fault-drop-every 9");
   ASSERT_GT(emulator.port(), 0) << emulator.log();
   const auto r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) + " --out " +
-                                       q(dir / "out") + " -q --max-time-s 90"));
+                                       quoted(dir / "out") + " -q --max-time-s 90"));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err << emulator.log();
   const json run = read_json(dir / "out" / "run.json");
   EXPECT_TRUE(run.at("outcome").at("completed").get<bool>()) << "it resumes after every fault";
@@ -144,12 +144,12 @@ TEST(NavigateCli, FaultsStaySafeAndResume) {
 
 TEST(NavigateCli, RefusesBadAddressesAndAbsentScanners) {
   const fs::path dir = testing::scratch_dir();
-  auto r = run_command(mrnav_cmd("navigate --scanner tcp://x:1 --out " + q(dir / "a") + " -q"));
+  auto r = run_command(mrnav_cmd("navigate --scanner tcp://x:1 --out " + quoted(dir / "a") + " -q"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--scanner"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "a"));
   // A port nobody listens on: not bad input (exit 1), nothing written.
-  r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:1 --out " + q(dir / "b") + " -q --connect-timeout-s 0.2"));
+  r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:1 --out " + quoted(dir / "b") + " -q --connect-timeout-s 0.2"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("no scanner"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "b"));

@@ -17,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+using testing::mrnav_cmd;
 
 Eigen::Matrix3d truth() {
   Eigen::Matrix3d T = reg::sra_matrix({1.05, 0.95, -0.25, 0, 0});

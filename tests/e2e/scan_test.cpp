@@ -14,7 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+using testing::mrnav_cmd;
 
 TEST(Scan, ExampleWritesDicomReportAndPng) {
   const fs::path dir = testing::scratch_dir();

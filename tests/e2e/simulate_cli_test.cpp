@@ -17,8 +17,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using testing::mrnav_cmd;
+using testing::quoted;
 
 json default_scenario() {
   const auto r = run_command(mrnav_cmd("simulate --print-default-scenario"));
@@ -45,7 +45,7 @@ class SimulateParcours : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     out_ = new fs::path(testing::scratch_dir() / "run");
-    const auto r = run_command(mrnav_cmd("simulate --out " + q(*out_) + " -q"));
+    const auto r = run_command(mrnav_cmd("simulate --out " + quoted(*out_) + " -q"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     stdout_ = new std::string(r.out);
   }
@@ -119,7 +119,7 @@ TEST_F(SimulateParcours, WritesEveryOutput) {
 std::vector<double> true_y_mm(const json& scenario) {
   const auto dir = testing::scratch_dir();
   std::ofstream(dir / "s.json") << scenario.dump(1);
-  const auto r = run_command(mrnav_cmd("simulate " + q(dir / "s.json") + " --out " + q(dir / "out") + " -q"));
+  const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   std::ifstream csv(dir / "out" / "trajectory.csv");
   std::string line;
@@ -169,7 +169,7 @@ TEST(SimulateCli, GravityFeedForwardHoldsASinkingCapsule) {
 void expect_refused(const json& scenario, const std::string& message_part) {
   const auto dir = testing::scratch_dir();
   std::ofstream(dir / "s.json") << scenario.dump(1);
-  const auto r = run_command(mrnav_cmd("simulate " + q(dir / "s.json") + " --out " + q(dir / "out") + " -q"));
+  const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
   EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
   EXPECT_NE(r.err.find(message_part), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out"));

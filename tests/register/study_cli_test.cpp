@@ -16,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::run_command;
 
-std::string mrnav_cmd(const std::string& args) { return "'" + testing::mrnav_binary().string() + "' " + args; }
+using testing::mrnav_cmd;
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p);

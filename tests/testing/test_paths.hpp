@@ -13,6 +13,9 @@ std::filesystem::path shared_data_dir();
 std::filesystem::path shared_data(const std::string& relative);
 
 std::filesystem::path mrnav_binary();
+// A shell command line running the built mrnav with `args`, and a path quoted for it.
+inline std::string mrnav_cmd(const std::string& args) { return "'" + mrnav_binary().string() + "' " + args; }
+inline std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
 // A fresh empty folder under the system temp dir, named after the running test.
 std::filesystem::path scratch_dir();
