@@ -95,19 +95,32 @@ double ellipse_overlap_error(const Eigen::Vector2d& ca, const Eigen::Matrix2d& s
   const Eigen::Vector2d d = (cb - ca) * k;
   auto half_extent = [](const Eigen::Matrix2d& s) { return Eigen::Vector2d(std::sqrt(s(0, 0)), std::sqrt(s(1, 1))); };
   const Eigen::Vector2d ea = half_extent(sa * k * k), eb = half_extent(sb * k * k);
-  const Eigen::Vector2d lo = (-ea).cwiseMin(d - eb), hi = ea.cwiseMax(d + eb);
-  constexpr int kGrid = 100;
-  long both = 0, either = 0;
-  for (int i = 0; i < kGrid; ++i)
-    for (int j = 0; j < kGrid; ++j) {
-      const Eigen::Vector2d p(lo.x() + (i + 0.5) * (hi.x() - lo.x()) / kGrid, lo.y() + (j + 0.5) * (hi.y() - lo.y()) / kGrid);
-      const bool in_a = p.dot(ia * p) <= 1.0;
-      const Eigen::Vector2d q = p - d;
-      const bool in_b = q.dot(ib * q) <= 1.0;
-      both += in_a && in_b;
-      either += in_a || in_b;
-    }
-  return either > 0 ? 1.0 - static_cast<double>(both) / static_cast<double>(either) : 1.0;
+  const double y_lo = std::min(-ea.y(), d.y() - eb.y()), y_hi = std::max(ea.y(), d.y() + eb.y());
+  // Row by row over the joint extent: each row meets an ellipse p'Ip <= 1 in one interval,
+  // found in closed form, so the areas are exact along x and sampled at kRows rows along y.
+  auto chord = [](const Eigen::Matrix2d& I, double y, double& x0, double& x1) {
+    const double a = I(0, 0), b = I(0, 1) * y, c = I(1, 1) * y * y - 1.0;  // a x^2 + 2 b x + c <= 0
+    const double disc = b * b - a * c;
+    if (!(disc > 0)) return false;
+    const double r = std::sqrt(disc);
+    x0 = (-b - r) / a;
+    x1 = (-b + r) / a;
+    return true;
+  };
+  constexpr int kRows = 200;
+  double both = 0, either = 0;
+  for (int j = 0; j < kRows; ++j) {
+    const double y = y_lo + (j + 0.5) * (y_hi - y_lo) / kRows;
+    double a0 = 0, a1 = 0, b0 = 0, b1 = 0;
+    const bool in_a = chord(ia, y, a0, a1), in_b = chord(ib, y - d.y(), b0, b1);
+    b0 += d.x();
+    b1 += d.x();
+    const double la = in_a ? a1 - a0 : 0.0, lb = in_b ? b1 - b0 : 0.0;
+    const double overlap = in_a && in_b ? std::max(0.0, std::min(a1, b1) - std::max(a0, b0)) : 0.0;
+    both += overlap;
+    either += la + lb - overlap;
+  }
+  return either > 0 ? 1.0 - both / either : 1.0;
 }
 
 RepeatabilityResult repeatability(const Features& base, const Features& target, const Eigen::Matrix3d& T, ImageSize bs,

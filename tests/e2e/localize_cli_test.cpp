@@ -13,6 +13,7 @@
 #include "mri/capsule_localizer.hpp"
 #include "mri/dicom_writer.hpp"
 #include "tests/testing/test_paths.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav {
 namespace {
@@ -76,6 +77,7 @@ TEST(LocalizeCli, BadVolumesExitTwo) {
 }
 
 TEST(LocalizeCli, TrainFromAFolderThenRefuseAMismatchedModel) {
+  MRNAV_SKIP_UNDER_ASAN("training from a folder of volumes runs 20 s; CapsuleLocalizer.TrainingFolderRoundTripAndRefusals covers the code");
   const auto dir = testing::scratch_dir();
   for (const auto& v : mri::synthetic_training_set(6, 17)) mri::write_training_volume(v, dir / "data");
   const auto train = run_command(mrnav_cmd("train --pipeline capsule-mri --data " + quoted(dir / "data") + " --folds 3 --out " +

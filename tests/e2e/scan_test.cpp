@@ -8,6 +8,7 @@
 #include "mri/dicom_series.hpp"
 #include "mri/raw_data.hpp"
 #include "tests/testing/test_paths.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav {
 namespace {
@@ -106,6 +107,7 @@ nlohmann::json read_report(const fs::path& dir) {
 }
 
 TEST(ScanEngine, GreDefaultsToTheFastModelAndRecordsIt) {
+  MRNAV_SKIP_UNDER_ASAN("an exact and a fast scan of the example phantom run 45 s; the other Scan tests cover the CLI");
   const fs::path dir = testing::scratch_dir();
   const std::string common = "scan --example steel-in-tissue --sequence gre --te-ms 8 --tr-ms 40 --matrix 32x32 --fov-mm 128 ";
   const auto fast = run_command(engine_cmd(common + "--out '" + (dir / "fast").string() + "'"));

@@ -13,6 +13,7 @@
 #include "core/constants.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "sim/training_volumes.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -62,6 +63,7 @@ Scene phantom() {
 }
 
 TEST(SimulatedVolumes, DeterministicPerSeedAndLabelledWithTheObjectCentres) {
+  MRNAV_SKIP_UNDER_ASAN("simulating the training volumes twice runs 40 s; the fast-model tests cover the imaging");
   const TrainingScene a = random_training_scene(5, 4), b = random_training_scene(5, 4), c = random_training_scene(6, 4);
   EXPECT_EQ(scene_to_json(a.scene), scene_to_json(b.scene));
   EXPECT_NE(scene_to_json(a.scene), scene_to_json(c.scene));

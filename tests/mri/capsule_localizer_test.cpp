@@ -14,6 +14,7 @@
 #include "core/error.hpp"
 #include "mri/phantom_volume.hpp"
 #include "tests/testing/test_paths.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::mri {
 namespace {
@@ -111,6 +112,7 @@ TEST(CapsuleLocalizer, TrainingFolderRoundTripAndRefusals) {
 }
 
 TEST(CapsuleLocalizer, TrainsAndRefusesAModelOfOtherFeatures) {
+  MRNAV_SKIP_UNDER_ASAN("a grid-searched training runs 17 s; the other CapsuleLocalizer tests cover the code");
   const auto data = synthetic_training_set(9, 3);
   CapsuleTrainingOptions o;
   o.grid.log2_c_min = o.grid.log2_c_max = 3;  // one grid point: this checks wiring, not tuning

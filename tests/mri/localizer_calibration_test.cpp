@@ -8,11 +8,13 @@
 
 #include "classify/pipeline.hpp"
 #include "core/error.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::mri {
 namespace {
 
 TEST(LocalizerCalibration, MeasuresAndCorrectsAKnownLabelOffset) {
+  MRNAV_SKIP_UNDER_ASAN("simulated calibration frames run 40 s; LocalizerCalibration.RefusesFramesWithoutCapsules covers the code");
   // Synthetic scenes whose labels are moved by a known offset: the calibration must report that
   // offset back (with the sign of centroid - label) and remove it from the detections.
   std::vector<LabelledVolume> frames = synthetic_training_set(24, 11);

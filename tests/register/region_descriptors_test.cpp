@@ -17,6 +17,7 @@
 #include "register/patch_sampler.hpp"
 #include "register/repeatability.hpp"
 #include "register/synthetic.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::reg {
 namespace {
@@ -173,6 +174,7 @@ RecallCost at_ratio_08(const std::string& descriptor, double contrast) {
 // can only be false matches (or repeats), and they crowd the ratio test; on an inverted
 // pair they are what matches at all.
 TEST(InvertedCopies, RecallOnInvertedPairsAndTheirCostInOneMinusPrecision) {
+  MRNAV_SKIP_UNDER_ASAN("every descriptor on inverted pairs runs 17 s; the descriptor unit tests cover the code");
   const RecallCost plain_same = at_ratio_08("sift", 1.0), copies_same = at_ratio_08("sift+inverted", 1.0);
   const RecallCost plain_inv = at_ratio_08("sift", -1.0), copies_inv = at_ratio_08("sift+inverted", -1.0);
   std::cout << "same contrast: recall " << plain_same.recall << " -> " << copies_same.recall << ", 1-precision " << plain_same.one_minus_precision

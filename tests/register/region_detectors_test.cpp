@@ -12,6 +12,7 @@
 #include "register/detectors.hpp"
 #include "register/repeatability.hpp"
 #include "register/synthetic.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::reg {
 namespace {
@@ -135,6 +136,7 @@ TEST(SalientDetector, TexturedDiscIsFoundAtItsRadius) {
 // Salient regions lose most to intensity scaling: halving the contrast of an 8-bit
 // image merges grey levels, which moves histogram counts across the 16 bins.
 TEST(IbrDetector, CovariantWithRotationAndScaleAndInvariantToIntensityScaling) {
+  MRNAV_SKIP_UNDER_ASAN("IBR on rotated and scaled copies runs 22 s; the IBR unit tests above cover the code");
   EXPECT_GT(rotated_repeatability("ibr", 30, 1.0), 0.6);
   EXPECT_GT(rotated_repeatability("ibr", 20, 1.3), 0.5);
   EXPECT_GT(intensity_repeatability("ibr"), 0.7);

@@ -12,6 +12,7 @@
 #include "register/repeatability.hpp"
 #include "tests/register/oxford_homography.hpp"
 #include "tests/testing/test_paths.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::reg {
 namespace {
@@ -46,6 +47,7 @@ TEST(Repeatability, IdenticalFeatureSetsRepeatFully) {
 
 // Oxford graf with its homographies (img k is the base, img 1 the target: T = H1tok).
 TEST(Repeatability, GrafFollowsTheKnownProtocol) {
+  MRNAV_SKIP_UNDER_ASAN("Hessian-affine on the 800x640 graf images runs 100 s; the small synthetic repeatability tests cover the code");
   MRNAV_REQUIRE_SHARED(img1, "oxford/graf/img1.ppm");
   MRNAV_REQUIRE_SHARED(img2, "oxford/graf/img2.ppm");
   MRNAV_REQUIRE_SHARED(img4, "oxford/graf/img4.ppm");

@@ -11,6 +11,7 @@
 #include "register/detectors.hpp"
 #include "register/study.hpp"
 #include "register/synthetic.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::reg {
 namespace {
@@ -55,6 +56,7 @@ std::vector<StudyPair> edge_pairs(int count, unsigned seed) {
 // not two that find the same blobs (Hessian- and Harris-Laplace, inter-detector
 // repeatability about 0.7 here against about 0.15 for the chosen pair).
 TEST(Study, EdgeOnlyStructuresGetAComplementaryDetector) {
+  MRNAV_SKIP_UNDER_ASAN("five detectors on two 400x400 pairs run 230 s; Study.SmallStudyRunsEveryStage covers the code");
   try {
     make_detector("hessian-laplace");
   } catch (const Error& e) {
@@ -120,6 +122,23 @@ TEST(Study, ReproducibleWithAFixedSeed) {
   const StudyResult c = run_study(pairs, o);
   EXPECT_NE(a.detectors[2].repeatability, c.detectors[2].repeatability);
   EXPECT_EQ(a.detectors[0].repeatability, c.detectors[0].repeatability);
+}
+
+// Every stage of the study (selection, descriptor evaluation, recall, E_RMS) on one small
+// pair with two detectors and one descriptor: the run ASan checks (the larger studies skip there).
+TEST(Study, SmallStudyRunsEveryStage) {
+  StudyOptions o;
+  o.detectors = {"sift", "mser"};
+  o.descriptors = {"sift"};
+  o.max_features = 300;
+  o.threads = 2;
+  const StudyResult r = run_study(synthetic_study_pairs(1, 3, 128), o);
+  ASSERT_EQ(r.detectors.size(), 2u);
+  ASSERT_EQ(r.chosen.size(), 2u);
+  EXPECT_EQ(r.combinations.size(), 1u);
+  ASSERT_EQ(r.descriptors.size(), 1u);
+  EXPECT_FALSE(r.recall.empty());
+  for (const auto& d : r.detectors) EXPECT_GT(d.mean_features_per_mpx, 0.0) << d.name;
 }
 
 TEST(Study, RefusesWhenNoDetectorIsInTheDensityWindow) {

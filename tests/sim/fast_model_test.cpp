@@ -21,6 +21,7 @@
 #include "sim/image_noise.hpp"
 #include "mri/kspace_trajectory.hpp"
 #include "sim/scan.hpp"
+#include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -193,11 +194,17 @@ void expect_agreement(const Compared& c, double nrmse_bound) {
 
 TEST(FastModelVsExact, SteelSphereGreAxial) { expect_agreement(compare(phantom_with(kSteelSphere), "gre", mri::Plane::kAxial), 0.05); }
 TEST(FastModelVsExact, SteelSphereGreCoronal) { expect_agreement(compare(phantom_with(kSteelSphere), "gre", mri::Plane::kCoronal), 0.05); }
-TEST(FastModelVsExact, SteelSphereSeAxial) { expect_agreement(compare(phantom_with(kSteelSphere), "se", mri::Plane::kAxial), 0.13); }
+TEST(FastModelVsExact, SteelSphereSeAxial) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs 50-80 s; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kSteelSphere), "se", mri::Plane::kAxial), 0.13);
+}
 TEST(FastModelVsExact, CapsuleGreAxial) { expect_agreement(compare(phantom_with(kCapsule), "gre", mri::Plane::kAxial), 0.05); }
 TEST(FastModelVsExact, CapsuleGreCoronal) { expect_agreement(compare(phantom_with(kCapsule), "gre", mri::Plane::kCoronal), 0.05); }
 TEST(FastModelVsExact, SteelCubeGreCoronal) { expect_agreement(compare(phantom_with(kCube), "gre", mri::Plane::kCoronal), 0.05); }
-TEST(FastModelVsExact, CapsuleSeCoronal) { expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal), 0.13); }
+TEST(FastModelVsExact, CapsuleSeCoronal) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs 50-80 s; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal), 0.13);
+}
 
 double magnitude_nrmse(const mri::Image& a, const mri::Image& ref) {
   double e = 0, r = 0;
@@ -281,6 +288,7 @@ TEST(FastScanner, ProjectionsMatchTheImageAlongReadAndShiftAlongTheirOwnReadout)
 }
 
 TEST(FastScanner, SphereMovingDuringTheScanMatchesTheExactEngineLineByLine) {
+  MRNAV_SKIP_UNDER_ASAN("eight exact scans run 15 s; the static FastModelVsExact GRE tests cover the code");
   // A steel sphere moving at 10 mm/s along read during a 2D axial GRE (48 lines, TR 30 ms: 14 mm over the
   // scan, linear order): the artifact smears along read as its position changes from line to line. Both
   // sides hold the position piecewise constant over 8 windows of 6 lines: the exact engine scans the
