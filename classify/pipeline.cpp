@@ -53,7 +53,9 @@ struct FeatureParams {
   double bending_smoothing = 0.8;
   GlcmOptions glcm;
 };
-struct SvmParams {};
+struct SvmParams {
+  std::vector<std::pair<std::string, int>> classes;  // name -> model label; empty: labels are their own names
+};
 struct HsvChannelParams {
   std::size_t channel = 2;  // h, s, v
 };
@@ -235,7 +237,19 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     }
     out = p;
   } else {
-    out = SvmParams{};
+    SvmParams p;
+    if (r.has("classes")) {
+      const json::Json& c = r.child("classes");
+      if (!c.is_object() || c.empty()) throw Error(ErrorCode::kInvalidInput, where + ".classes: expected an object {name: label}");
+      for (auto it = c.begin(); it != c.end(); ++it) {
+        if (!it.value().is_number_integer()) throw Error(ErrorCode::kInvalidInput, where + ".classes." + it.key() + ": expected an integer label");
+        const int label = it.value().get<int>();
+        for (const auto& [other, l] : p.classes)
+          if (l == label) throw Error(ErrorCode::kInvalidInput, where + ".classes: \"" + other + "\" and \"" + it.key() + "\" share label " + std::to_string(label));
+        p.classes.emplace_back(it.key(), label);
+      }
+    }
+    out = p;
   }
   r.finish();
   return out;
@@ -394,6 +408,7 @@ struct Pipeline::Graph {
   std::vector<std::string> feature_names;
   bool has_svm = false;
   bool color_input = false;  // rgb_input instead of input
+  std::vector<std::pair<std::string, int>> classes;  // of the svm node
 };
 
 Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_view) {
@@ -502,7 +517,10 @@ Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_vie
   }
   for (const Node& n : g->nodes) {
     if (n.op == "features") g->feature_names = std::get<FeatureParams>(n.params).features;
-    if (n.op == "svm") g->has_svm = true;
+    if (n.op == "svm") {
+      g->has_svm = true;
+      g->classes = std::get<SvmParams>(n.params).classes;
+    }
     if (n.op == "rgb_input") g->color_input = true;
   }
   return Pipeline(std::move(g));
@@ -528,6 +546,23 @@ json::Json Pipeline::to_json() const {
 const std::string& Pipeline::name() const { return graph_->name; }
 const std::vector<std::string>& Pipeline::feature_names() const { return graph_->feature_names; }
 bool Pipeline::has_classifier() const { return graph_->has_svm; }
+
+const std::vector<std::pair<std::string, int>>& Pipeline::classes() const { return graph_->classes; }
+
+std::string Pipeline::class_name(int label) const {
+  for (const auto& [name, l] : graph_->classes)
+    if (l == label) return name;
+  return std::to_string(label);
+}
+
+int Pipeline::class_label(std::string_view name) const {
+  for (const auto& [n, l] : graph_->classes)
+    if (n == name) return l;
+  std::string known;
+  for (const auto& c : graph_->classes) known += (known.empty() ? "" : ", ") + c.first;
+  throw Error(ErrorCode::kInvalidInput, "pipeline " + graph_->name + ": no class \"" + std::string(name) + "\"" +
+                                            (known.empty() ? std::string(" (its svm node names none)") : " (it has " + known + ")"));
+}
 
 PipelineResult Pipeline::run(const Volume<float>& image, const SvmClassifier* model, PipelineState* state) const {
   if (graph_->color_input) {

@@ -27,7 +27,8 @@
 //   connected_components mask[mask]         -> [objects] connectivity 4|8|6|18|26 (26), min_voxels (1),
 //                                                        min_volume_mm3 (0; area in mm^2 for 2D)
 //   features   objects[objects] image[image] -> [features] features [names] (see object_features.hpp)
-//   svm        features[features]           -> [detections] (the model is given to run())
+//   svm        features[features]           -> [detections] (the model is given to run()), classes
+//                                                        {name: label} ({}: the labels are the names)
 //   rgb_input                               -> [rgb]     R, G, B planes in [0, 1] (run() with a ColorImage)
 //   hsv        rgb[rgb]                     -> [hsv]     OpenCV's HSV (color_space.hpp): H [deg], S, V
 //   hsv_channel hsv[hsv]                    -> [image]   channel h|s|v (v)
@@ -112,6 +113,11 @@ class Pipeline {
   // The features node's list (empty when there is none): what a model must be trained on.
   const std::vector<std::string>& feature_names() const;
   bool has_classifier() const;
+  // The svm node's "classes" {name: label} (empty when it names none), and lookups both ways:
+  // class_name of an unnamed label is the number; class_label of an unknown name throws kInvalidInput.
+  const std::vector<std::pair<std::string, int>>& classes() const;
+  std::string class_name(int label) const;
+  int class_label(std::string_view name) const;
 
   // Runs the graph on an image (a 2D image is a one-slice volume). A svm
   // node needs `model` (its features must match, else kInvalidInput); with

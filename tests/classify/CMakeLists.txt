@@ -10,3 +10,4 @@ mrnav_test(classify_shape_texture_color_test LABEL unit SOURCES shape_texture_co
 mrnav_test(classify_svm_weights_probability_test LABEL unit SOURCES svm_weights_probability_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_pipeline_nodes_test LABEL unit SOURCES pipeline_nodes_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_roi_background_test LABEL unit SOURCES roi_background_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_labelled_image_test LABEL unit SOURCES labelled_image_test.cpp LINKS mrnav::classify)
