@@ -546,6 +546,7 @@ json::Json Pipeline::to_json() const {
 const std::string& Pipeline::name() const { return graph_->name; }
 const std::vector<std::string>& Pipeline::feature_names() const { return graph_->feature_names; }
 bool Pipeline::has_classifier() const { return graph_->has_svm; }
+bool Pipeline::reads_color() const { return graph_->color_input; }
 
 const std::vector<std::pair<std::string, int>>& Pipeline::classes() const { return graph_->classes; }
 

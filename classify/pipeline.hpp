@@ -113,6 +113,7 @@ class Pipeline {
   // The features node's list (empty when there is none): what a model must be trained on.
   const std::vector<std::string>& feature_names() const;
   bool has_classifier() const;
+  bool reads_color() const;  // rgb_input rather than input
   // The svm node's "classes" {name: label} (empty when it names none), and lookups both ways:
   // class_name of an unnamed label is the number; class_label of an unknown name throws kInvalidInput.
   const std::vector<std::pair<std::string, int>>& classes() const;

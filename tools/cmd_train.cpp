@@ -3,6 +3,8 @@
 #include <fstream>
 #include <iostream>
 
+#include "classify/image_training.hpp"
+#include "classify/labelled_image.hpp"
 #include "classify/pipeline.hpp"
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
@@ -17,6 +19,9 @@ namespace {
 
 struct TrainOptions {
   std::string pipeline = "capsule-mri";
+  std::string preset;        // --preset: the same as --pipeline with a preset's name
+  std::string unlabelled_class;  // 2D: the class of components no label explains (default: left out)
+  bool probability = false;
   fs::path data;
   fs::path out;
   std::size_t synthetic = 0;
@@ -30,7 +35,54 @@ struct TrainOptions {
   fs::path report;           // also write training_report.json and grid_map.png here
 };
 
-int run_train(const TrainOptions& o) {
+// A 2D preset (cnt-sem, oocyte-om, ...) on a labelled image folder (classify/labelled_image.hpp).
+int run_train_images(const TrainOptions& o, const classify::Pipeline& pipeline) {
+  if (o.synthetic > 0 || o.simulated > 0)
+    throw Error(ErrorCode::kInvalidInput, "train: --synthetic and --simulated make MR volumes; pipeline " + pipeline.name() +
+                                              " trains on --data DIR of labelled images (the scene generators write them)");
+  const std::vector<classify::LabelledImage> images = classify::read_labelled_images(o.data);
+  classify::ImageTrainingOptions options;
+  options.grid.folds = o.folds;
+  options.kernel = classify::kernel_from_string(o.kernel);
+  options.unlabelled_class = o.unlabelled_class;
+  options.probability = o.probability;
+  classify::SvmClassifier model = classify::train_on_labelled_images(pipeline, images, options);
+  json::Json report = model.training_report();
+  report["data"] = o.data.string();
+  model.set_training_report(report);
+  model.save(o.out);
+  if (!o.report.empty()) write_training_report(report, o.report);
+  const auto& cv = report["grid_search"]["cross_validation"];
+  std::cout << "trained on " << report["objects"] << " objects " << report["objects_per_class"].dump() << " from " << report["images"]
+            << " images; " << report["listed_objects_segmented"] << " of " << report["listed_objects"] << " labelled objects segmented\n"
+            << "best C " << report["grid_search"]["best_C"] << ", gamma " << report["grid_search"]["best_gamma"] << ": " << o.folds
+            << "-fold cross-validated accuracy " << cv["accuracy"] << ", confusion [true][predicted] over classes " << cv["classes"]
+            << ": " << cv["confusion"] << "\n"
+            << "wrote " << o.out.string() << "\n";
+  return 0;
+}
+
+// Volumes (capsule-mri and pipelines like it): a folder of NAME.nrrd, or generated ones.
+bool is_volume_folder(const fs::path& dir) {
+  if (!fs::is_directory(dir)) return false;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".nrrd") return true;
+  return false;
+}
+
+int run_train(TrainOptions o) {
+  if (!o.preset.empty()) {
+    if (o.pipeline != "capsule-mri") throw Error(ErrorCode::kInvalidInput, "train: give --preset or --pipeline, not both");
+    const auto presets = classify::preset_names();
+    if (std::find(presets.begin(), presets.end(), o.preset) == presets.end()) classify::preset_pipeline_json(o.preset);  // throws, listing them
+    o.pipeline = o.preset;
+  }
+  {
+    const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
+    if (pipeline.name() != "capsule-mri" && !o.data.empty() && !is_volume_folder(o.data)) return run_train_images(o, pipeline);
+    if (!o.unlabelled_class.empty() || o.probability)
+      throw Error(ErrorCode::kInvalidInput, "train: --unlabelled-class and --probability are for labelled image folders");
+  }
   // One source, or simulated and synthetic volumes together (the built-in model, docs/classify.md).
   const int sources = int(!o.data.empty()) + int(o.synthetic > 0) + int(o.simulated > 0);
   if (sources == 0 || (sources > 1 && !(sources == 2 && o.synthetic > 0 && o.simulated > 0))) {
@@ -120,7 +172,13 @@ void add_train_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("train", "train the SVM of a pipeline on labelled volumes (grid search over C and gamma "
                                               "with k-fold cross-validation); the model stores its feature list and report");
   cmd->add_option("--pipeline", o->pipeline, "pipeline preset or .json file")->default_val("capsule-mri");
-  cmd->add_option("--data", o->data, "folder of NAME.nrrd volumes with NAME.json {\"capsules_mm\": [[x,y,z],...]} (LPS, mm)");
+  cmd->add_option("--preset", o->preset, "pipeline preset (the same as --pipeline NAME)");
+  cmd->add_option("--data", o->data, "capsule-mri: folder of NAME.nrrd volumes with NAME.json {\"capsules_mm\": [[x,y,z],...]} (LPS, mm); "
+                                     "2D presets: folder of NAME.png with NAME.json {\"pixel_size_m\", \"objects\": [{\"class\", "
+                                     "\"centroid_px\", \"bbox_px\"}]} (docs/classify.md)");
+  cmd->add_option("--unlabelled-class", o->unlabelled_class,
+                  "2D: the class of segmented objects no label explains (default: they are left out of training)");
+  cmd->add_flag("--probability", o->probability, "2D: also fit class probabilities (Platt scaling)");
   cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes instead of --data");
   cmd->add_option("--simulated", o->simulated, "train on N simulator volumes (fast-model GRE/SE of random phantoms with "
                                                "0-2 steel spheres, ferrofluid spheres or capsules) instead of --data");

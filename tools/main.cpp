@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   mrnav::tools::add_register_learn_gloh_command(app);
   mrnav::tools::add_register_study_command(app);
   mrnav::tools::add_localize_command(app);
+  mrnav::tools::add_classify_command(app);
   mrnav::tools::add_train_command(app);
   mrnav::tools::add_simulate_command(app);
   mrnav::tools::add_scanner_emulator_command(app);

@@ -11,3 +11,4 @@ target_compile_definitions(e2e_simulate_cli_test PRIVATE MRNAV_SOURCE_DIR="${PRO
 add_dependencies(e2e_simulate_cli_test mrnav)
 mrnav_test(e2e_navigate_cli_test LABEL e2e SOURCES navigate_cli_test.cpp)
 add_dependencies(e2e_navigate_cli_test mrnav)
+mrnav_test(e2e_classify_cli_test LABEL e2e SOURCES classify_cli_test.cpp LINKS mrnav::mri)

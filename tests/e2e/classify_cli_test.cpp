@@ -1,0 +1,168 @@
+// mrnav classify and mrnav train --preset/--pipeline on labelled 2D image
+// folders as a user runs them: a pipeline JSON that tells lines from blobs is
+// trained on generated images, then classifies held-out ones (classes,
+// endpoints, lengths, overlays); capsule-mri on a synthetic DICOM series;
+// bad input exits 2 and writes nothing.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "classify/labelled_image.hpp"
+#include "classify/synthetic_capsule_scene.hpp"
+#include "mri/dicom_writer.hpp"
+#include "tests/testing/test_paths.hpp"
+
+namespace mrnav {
+namespace {
+namespace fs = std::filesystem;
+using testing::mrnav_cmd;
+using testing::quoted;
+using testing::run_command;
+
+constexpr double kPixel_m = 0.5e-6;
+
+// Dark substrate with bright lines (20-60 px long, 3 px wide, any angle) and discs (radius 4-7 px).
+classify::LabelledImage lines_and_blobs(unsigned seed, const std::string& name) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  classify::LabelledImage im;
+  im.name = name;
+  im.pixel_size_m = kPixel_m;
+  VolumeGeometry g;
+  g.dims = {160, 120, 1};
+  g.spacing_m = Eigen::Vector3d::Constant(kPixel_m);
+  im.grey = Volume<float>(g, 0.1f);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  for (auto& v : im.grey.voxels()) v = static_cast<float>(v + noise(rng));
+  for (int k = 0; k < 6; ++k) {
+    const double cx = 20 + (k % 3) * 50 + 10 * u(rng), cy = 30 + (k / 3) * 60 + 5 * u(rng);
+    const bool line = k % 2 == 0;
+    const double angle = 3.14159265 * u(rng), half = 10 + 10 * u(rng), radius = 4 + 3 * u(rng);
+    const double dx = std::cos(angle), dy = std::sin(angle);
+    int x0 = 1000, y0 = 1000, x1 = -1, y1 = -1;
+    for (std::size_t y = 0; y < g.dims[1]; ++y)
+      for (std::size_t x = 0; x < g.dims[0]; ++x) {
+        const double px = static_cast<double>(x) - cx, py = static_cast<double>(y) - cy;
+        const double along = px * dx + py * dy, across = -px * dy + py * dx;
+        const bool in = line ? std::abs(along) <= half && std::abs(across) <= 1.5 : px * px + py * py <= radius * radius;
+        if (!in) continue;
+        im.grey(x, y, 0) = 0.9f;
+        x0 = std::min(x0, int(x)), y0 = std::min(y0, int(y)), x1 = std::max(x1, int(x)), y1 = std::max(y1, int(y));
+      }
+    classify::LabelledObject o{line ? "line" : "blob", {cx, cy}, {x0, y0, x1, y1}, nullptr};
+    if (line) o.extra = {{"length_m", 2 * half * kPixel_m}};
+    im.objects.push_back(o);
+  }
+  return im;
+}
+
+const char* kPipeline = R"({"pipeline": "lines", "version": 1, "nodes": [
+  {"name": "in", "op": "input"},
+  {"name": "seg", "op": "threshold", "inputs": {"image": "in"}, "params": {"method": "otsu"}},
+  {"name": "objects", "op": "connected_components", "inputs": {"mask": "seg"}, "params": {"connectivity": 8, "min_voxels": 5}},
+  {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "in"}, "params": {"features": ["pc_e", "roundness"]}},
+  {"name": "svm", "op": "svm", "inputs": {"features": "features"}, "params": {"classes": {"line": 1, "blob": 0}}}]})";
+
+TEST(ClassifyCli, TrainsOnALabelledFolderThenClassifiesHeldOutImages) {
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "lines.json") << kPipeline;
+  for (unsigned s = 1; s <= 4; ++s) write_labelled_image(lines_and_blobs(s, "train" + std::to_string(s)), dir / "train");
+  const auto train = run_command(mrnav_cmd("train --pipeline " + quoted(dir / "lines.json") + " --data " + quoted(dir / "train") +
+                                           " --folds 3 --out " + quoted(dir / "model.json")));
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_NE(train.out.find("24 of 24 labelled objects segmented"), std::string::npos) << train.out;
+
+  const classify::LabelledImage test = lines_and_blobs(99, "test");
+  write_labelled_image(test, dir / "test");
+  const fs::path png = dir / "test" / "test.png";
+  const auto r = run_command(mrnav_cmd("classify --pipeline " + quoted(dir / "lines.json") + " " + quoted(png) + " --model " +
+                                       quoted(dir / "model.json") + " --pixel-size-m 0.5e-6 --json --out " + quoted(dir / "out")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), test.objects.size()) << j.dump(1);
+  for (const auto& o : j) {
+    for (const char* key : {"class", "score", "centroid_px", "bbox_px", "pc_e", "roundness"}) ASSERT_TRUE(o.contains(key)) << key;
+    // The nearest labelled object is the one this is.
+    const classify::LabelledObject* truth = nullptr;
+    double best = 1e9;
+    for (const auto& t : test.objects) {
+      const double d = std::hypot(o["centroid_px"][0].get<double>() - t.centroid_px[0], o["centroid_px"][1].get<double>() - t.centroid_px[1]);
+      if (d < best) best = d, truth = &t;
+    }
+    ASSERT_LT(best, 2.0) << o.dump();
+    EXPECT_EQ(o["class"], truth->class_name) << o.dump();
+    if (truth->class_name == "line") {
+      ASSERT_TRUE(o.contains("endpoints_px")) << o.dump();
+      // Endpoints of the pixel set, the drawn length within the 3 px width's corners.
+      EXPECT_NEAR(o["length_m"].get<double>(), truth->extra["length_m"].get<double>(), 3 * kPixel_m) << o.dump();
+      EXPECT_GE(o["orientation_deg"].get<double>(), 0.0);
+      EXPECT_LT(o["orientation_deg"].get<double>(), 180.0);
+    }
+  }
+  EXPECT_TRUE(fs::exists(dir / "out" / "test.overlay.png"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "objects.json"));
+  // The table names the classes.
+  const auto table = run_command(mrnav_cmd("classify --pipeline " + quoted(dir / "lines.json") + " " + quoted(png) + " --model " +
+                                           quoted(dir / "model.json")));
+  EXPECT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("line"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("blob"), std::string::npos) << table.out;
+}
+
+TEST(ClassifyCli, CapsulePresetOnADicomSeries) {
+  const auto dir = testing::scratch_dir();
+  std::mt19937 rng(4321);
+  const auto scene = classify::random_scene(classify::default_scene_geometry(), 1, 3, rng);
+  mri::write_dicom_series(classify::render_scene(scene, 3), dir / "series");
+  const auto r = run_command(mrnav_cmd("classify --preset capsule-mri " + quoted(dir / "series") + " --json --out " + quoted(dir / "out")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  int capsules = 0;
+  for (const auto& o : j) {
+    capsules += o["class"] == "1" || o["class"] == "capsule";
+    EXPECT_EQ(o["centroid_px"].size(), 3u);
+    EXPECT_EQ(o["bbox_px"].size(), 6u);
+  }
+  EXPECT_EQ(capsules, 1) << j.dump(1);
+  EXPECT_TRUE(fs::exists(dir / "out" / "series.overlay.png"));
+}
+
+TEST(ClassifyCli, BadInputExitsTwoNamingItAndWritesNothing) {
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "lines.json") << kPipeline;
+  write_labelled_image(lines_and_blobs(1, "a"), dir / "images");
+  const std::string png = quoted(dir / "images" / "a.png");
+  std::ofstream(dir / "broken.png") << "not an image";
+  const std::string out = " --out " + quoted(dir / "out");
+  struct Case {
+    std::string args, names;
+  };
+  const std::vector<Case> cases{
+      {"classify " + png + out, "--preset"},
+      {"classify --preset capsule-mri --pipeline " + quoted(dir / "lines.json") + " " + png + out, "--preset"},
+      {"classify --preset no-such " + png + out, "no-such"},
+      {"classify --pipeline " + quoted(dir / "lines.json") + " " + png + " " + quoted(dir / "broken.png") + out, "broken.png"},
+      {"classify --pipeline " + quoted(dir / "lines.json") + " " + quoted(dir / "absent.png") + out, "absent.png"},
+      // The capsule model was trained for another pipeline.
+      {"classify --pipeline " + quoted(dir / "lines.json") + " " + png + " --model " + quoted(dir / "capsule.json") + out, "capsule-mri"},
+      {"train --preset no-such --data " + quoted(dir / "images") + " --out " + quoted(dir / "m.json"), "no-such"},
+      {"train --pipeline " + quoted(dir / "lines.json") + " --data " + quoted(dir / "empty") + " --out " + quoted(dir / "m.json"), "empty"},
+  };
+  // A capsule-mri model file to misuse.
+  const auto capsule = run_command(mrnav_cmd("train --synthetic 6 --folds 2 --out " + quoted(dir / "capsule.json")));
+  ASSERT_EQ(capsule.exit_code, 0) << capsule.err;
+  fs::create_directories(dir / "empty");
+  for (const Case& c : cases) {
+    const auto r = run_command(mrnav_cmd(c.args));
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.names), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out")) << c.args;
+    EXPECT_FALSE(fs::exists(dir / "m.json")) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace mrnav
