@@ -727,7 +727,7 @@ json::Json preset_pipeline_json(std::string_view name) {
          "params": {"connectivity": 26, "min_volume_mm3": 4.0}},
         {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "volume"},
          "params": {"features": ["log10_volume_mm3", "mean_intensity_rel"]}},
-        {"name": "classify", "op": "svm", "inputs": {"features": "features"}}
+        {"name": "classify", "op": "svm", "inputs": {"features": "features"}, "params": {"classes": {"capsule": 1, "other": -1}}}
       ]})",
                             "preset capsule-mri");
   }

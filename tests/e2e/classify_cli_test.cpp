@@ -122,7 +122,7 @@ TEST(ClassifyCli, CapsulePresetOnADicomSeries) {
   const auto j = nlohmann::json::parse(r.out);
   int capsules = 0;
   for (const auto& o : j) {
-    capsules += o["class"] == "1" || o["class"] == "capsule";
+    capsules += o["class"] == "capsule";
     EXPECT_EQ(o["centroid_px"].size(), 3u);
     EXPECT_EQ(o["bbox_px"].size(), 6u);
   }
