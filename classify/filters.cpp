@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 namespace mrnav::classify {
@@ -59,6 +60,32 @@ Volume<float> gaussian_filter(const Volume<float>& image, double sigma_m) {
   for (int axis = 0; axis < axes; ++axis) {
     if (image.dims()[static_cast<std::size_t>(axis)] < 2) continue;
     convolve_axis(a, b, axis, gaussian_weights(sigma_m / image.geometry().spacing_m[axis]));
+    std::swap(a, b);
+  }
+  return a;
+}
+
+Volume<float> gaussian_filter_voxels(const Volume<float>& image, double sigma_voxels) {
+  Volume<float> a = image;
+  if (!(sigma_voxels > 0.0)) return a;
+  const std::vector<double> half = gaussian_weights(sigma_voxels);
+  const auto& d = image.dims();
+  if (d[2] == 1 && d[0] >= 2 && d[1] >= 2) {
+    // One slice: OpenCV's separable filter (SIMD, float accumulation) with the
+    // same truncated kernel and replicated edges; the frame-rate path of SEM images.
+    const auto r = static_cast<int>(half.size()) - 1;
+    cv::Mat kernel(2 * r + 1, 1, CV_32F);
+    for (int t = -r; t <= r; ++t) kernel.at<float>(t + r) = static_cast<float>(half[static_cast<std::size_t>(std::abs(t))]);
+    const cv::Mat src(static_cast<int>(d[1]), static_cast<int>(d[0]), CV_32F, const_cast<float*>(image.voxels().data()));
+    cv::Mat dst(static_cast<int>(d[1]), static_cast<int>(d[0]), CV_32F, a.voxels().data());
+    cv::sepFilter2D(src, dst, CV_32F, kernel, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+    return a;
+  }
+  Volume<float> b = image;
+  const int axes = d[2] > 1 ? 3 : 2;
+  for (int axis = 0; axis < axes; ++axis) {
+    if (d[static_cast<std::size_t>(axis)] < 2) continue;
+    convolve_axis(a, b, axis, half);
     std::swap(a, b);
   }
   return a;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -53,7 +54,22 @@ IntensityHistogram make_histogram_in_range(std::span<const float> values, std::s
   h.max_value = max_value;
   h.counts.assign(std::max<std::size_t>(bins, 2), 0.0);
   const IntensityHistogram::Binner bin(h);
-  for (float v : values) h.counts[bin(v)] += 1.0;
+  // Four integer sub-histograms: consecutive equal values (a flat substrate)
+  // do not wait on one counter's store.
+  const std::size_t nb = h.counts.size();
+  std::vector<std::uint32_t> lanes(4 * nb, 0);
+  std::size_t i = 0;
+  for (; i + 4 <= values.size(); i += 4) {
+    ++lanes[bin(values[i])];
+    ++lanes[nb + bin(values[i + 1])];
+    ++lanes[2 * nb + bin(values[i + 2])];
+    ++lanes[3 * nb + bin(values[i + 3])];
+  }
+  for (; i < values.size(); ++i) ++lanes[bin(values[i])];
+  for (std::size_t b = 0; b < nb; ++b) {
+    h.counts[b] = static_cast<double>(lanes[b]) + static_cast<double>(lanes[nb + b]) + static_cast<double>(lanes[2 * nb + b]) +
+                  static_cast<double>(lanes[3 * nb + b]);
+  }
   h.total = static_cast<double>(values.size());
   return h;
 }

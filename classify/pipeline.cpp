@@ -11,6 +11,7 @@
 #include "classify/filters.hpp"
 #include "classify/ground_plane.hpp"
 #include "classify/histogram.hpp"
+#include "classify/preset_cnt_sem.hpp"
 #include "classify/threshold.hpp"
 #include "core/error.hpp"
 
@@ -22,6 +23,7 @@ constexpr int kPipelineVersion = 1;
 struct InputParams {};
 struct GaussianParams {
   double sigma_mm = 1.0;
+  double sigma_voxels = 0.0;  // > 0: sigma in voxels instead of sigma_mm
 };
 struct MedianParams {
   std::size_t radius_voxels = 1;
@@ -31,6 +33,7 @@ struct ThresholdParams {
   double value = 0.0;
   std::size_t bins = 256;
   std::string foreground = "above";
+  double min_contrast_sigmas = 0.0;  // > 0: the threshold at least this many robust sigmas from the median
 };
 struct EmParams {
   GmmOptions gmm;
@@ -129,7 +132,10 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
   } else if (op == "gaussian") {
     GaussianParams p;
     r.optional("sigma_mm", p.sigma_mm);
+    r.optional("sigma_voxels", p.sigma_voxels);
     if (!(p.sigma_mm >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".sigma_mm: must be >= 0");
+    if (!(p.sigma_voxels >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".sigma_voxels: must be >= 0");
+    if (r.has("sigma_mm") && r.has("sigma_voxels")) throw Error(ErrorCode::kInvalidInput, where + ": give sigma_mm or sigma_voxels, not both");
     out = p;
   } else if (op == "median") {
     MedianParams p;
@@ -141,7 +147,9 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("value", p.value);
     r.optional("bins", p.bins);
     r.optional("foreground", p.foreground);
+    r.optional("min_contrast_sigmas", p.min_contrast_sigmas);
     one_of<std::string>(p.method, {"fixed", "otsu", "kapur"}, where + ".method");
+    if (!(p.min_contrast_sigmas >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".min_contrast_sigmas: must be >= 0");
     one_of<std::string>(p.foreground, {"above", "below"}, where + ".foreground");
     if (p.method == "fixed" && !r.has("value")) throw Error(ErrorCode::kInvalidInput, where + ": method fixed needs \"value\"");
     out = p;
@@ -325,6 +333,13 @@ MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const st
   } else {
     const IntensityHistogram h = histogram_of(in, p.bins, where);
     t = p.method == "otsu" ? otsu_threshold(h) : kapur_threshold(h);
+    if (p.min_contrast_sigmas > 0.0) {
+      // The noise floor: a split inside the substrate's noise (an image of
+      // bare substrate) moves out to min_contrast_sigmas robust sigmas.
+      const RobustLevel level = robust_level(h);
+      const double floor = level.median + (p.foreground == "above" ? 1.0 : -1.0) * p.min_contrast_sigmas * level.sigma;
+      t.threshold = p.foreground == "above" ? std::max(t.threshold, floor) : std::min(t.threshold, floor);
+    }
   }
   MaskValue out{Mask(image.geometry(), 0), {}};
   out.summary.method = p.method;
@@ -604,8 +619,10 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
     } else if (n.op == "canny") {
       values.emplace(n.name, run_canny(image_in(n, "image"), std::get<CannyParams>(n.params)));
     } else if (n.op == "gaussian") {
+      const auto& p = std::get<GaussianParams>(n.params);
       values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
-                                            gaussian_filter(image_in(n, "image"), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)),
+                                            p.sigma_voxels > 0.0 ? gaussian_filter_voxels(image_in(n, "image"), p.sigma_voxels)
+                                                                 : gaussian_filter(image_in(n, "image"), p.sigma_mm * 1e-3)),
                                         std::nullopt});
     } else if (n.op == "median") {
       values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
@@ -673,7 +690,7 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
   return result;
 }
 
-std::vector<std::string> preset_names() { return {"capsule-mri"}; }
+std::vector<std::string> preset_names() { return {"capsule-mri", "cnt-sem"}; }
 
 json::Json preset_pipeline_json(std::string_view name) {
   if (name == "capsule-mri") {
@@ -695,6 +712,7 @@ json::Json preset_pipeline_json(std::string_view name) {
       ]})",
                             "preset capsule-mri");
   }
+  if (name == "cnt-sem") return cnt_sem_pipeline_json();
   std::string known;
   for (const auto& n : preset_names()) known += (known.empty() ? "" : ", ") + n;
   throw Error(ErrorCode::kInvalidInput, "pipeline \"" + std::string(name) + "\": not a preset (" + known + ") nor a .json file");

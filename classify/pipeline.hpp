@@ -15,10 +15,12 @@
 //
 // Ops (port types in brackets):
 //   input                                   -> [image]
-//   gaussian   image[image]                 -> [image]   sigma_mm (1.0)
+//   gaussian   image[image]                 -> [image]   sigma_mm (1.0), or sigma_voxels (per axis, in-plane in 2D)
 //   median     image[image]                 -> [image]   radius_voxels (1)
 //   threshold  image[image]                 -> [mask]    method fixed|otsu|kapur (otsu), value (fixed), bins (256),
-//                                                        foreground above|below (above)
+//                                                        foreground above|below (above), min_contrast_sigmas (0:
+//                                                        off; otsu/kapur: the threshold at least this many robust
+//                                                        sigmas beyond the median, threshold.hpp robust_level)
 //   em_segment image[image]                 -> [mask]    classes (3), bins (1024), init uniform|quantiles (uniform),
 //                                                        max_iterations (500), mask outliers|below|above (outliers),
 //                                                        reference heaviest|heaviest_signal (heaviest),

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 namespace mrnav::classify {
 namespace {
@@ -56,6 +57,34 @@ ThresholdResult kapur_threshold(const IntensityHistogram& h) {
     }
   }
   return at_split(h, best_split, best);
+}
+
+RobustLevel robust_level(const IntensityHistogram& h) {
+  const std::size_t n = h.bins();
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t b = 0; b < n; ++b) prefix[b + 1] = prefix[b] + h.counts[b];
+  const double w = h.bin_width();
+  // The share of values below x, linear within each bin.
+  const auto below = [&](double x) {
+    const double t = (x - h.min_value) / w;
+    if (t <= 0.0) return 0.0;
+    if (t >= static_cast<double>(n)) return 1.0;
+    const auto b = static_cast<std::size_t>(t);
+    return (prefix[b] + (t - static_cast<double>(b)) * h.counts[b]) / h.total;
+  };
+  // Bisection on a monotone function of x over [lo, hi] for the value `target`.
+  const auto solve = [](auto f, double lo, double hi, double target) {
+    for (int i = 0; i < 60; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (f(mid) < target ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+  };
+  RobustLevel r;
+  r.median = solve(below, h.min_value, h.max_value, 0.5);
+  const double mad = solve([&](double d) { return below(r.median + d) - below(r.median - d); }, 0.0, h.max_value - h.min_value, 0.5);
+  r.sigma = 1.4826 * mad;
+  return r;
 }
 
 ThresholdResult fixed_threshold(const IntensityHistogram& h, double threshold) {

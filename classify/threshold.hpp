@@ -26,6 +26,16 @@ ThresholdResult otsu_threshold(const IntensityHistogram& histogram);
 // as one class more often than Otsu or EM (the thesis' choice for SEM).
 ThresholdResult kapur_threshold(const IntensityHistogram& histogram);
 
+// The level and spread of the dominant class (the substrate of a microscope
+// image): the median and 1.4826 x the median absolute deviation (the standard
+// deviation for normal noise), each interpolated linearly within bins. Objects
+// covering less than half the image move neither much.
+struct RobustLevel {
+  double median = 0.0;
+  double sigma = 0.0;
+};
+RobustLevel robust_level(const IntensityHistogram& histogram);
+
 // A fixed threshold expressed as a ThresholdResult over `histogram`.
 ThresholdResult fixed_threshold(const IntensityHistogram& histogram, double threshold);
 
