@@ -45,7 +45,12 @@ TrainingSet sem_training_set(const Pipeline& pipeline, const std::vector<SemRend
         continue;
       }
       const SemObjectTruth& t = r.objects[static_cast<std::size_t>(match[c])];
-      if (!t.isolated) continue;
+      // Mostly debris with a tube attached: debris (not an isolated CNT to
+      // handle); mostly a tube crossing or touching another: left out.
+      if (!t.isolated) {
+        if (t.class_name != "cnt") set.add(result.feature_rows[c], kDebrisLabel);
+        continue;
+      }
       // A piece of a tube (a blurred tip broken off) is neither a CNT to find nor debris.
       if (t.class_name == "cnt" && 2 * result.components.components[c].voxel_count < t.pixel_count) continue;
       set.add(result.feature_rows[c], t.class_name == "cnt" ? kCntLabel : kDebrisLabel);
@@ -67,7 +72,11 @@ std::vector<SemRender> generate_sem_renders(std::size_t scenes, unsigned seed, c
 SvmClassifier train_sem_model(const TrainingSet& set) {
   SvmParameters base;
   base.kernel = SvmKernel::kRbf;
-  const GridSearchResult grid = grid_search(set, base);
+  // CNTs sit within 1 % of the top of PC_E's range (1 - PC_E ~ 1e-3 against
+  // debris' 0.01-1): the kernel needs to resolve that, so gamma goes to 2^9.
+  GridSearchOptions options;
+  options.log2_gamma_max = 9;
+  const GridSearchResult grid = grid_search(set, base, options);
   SvmClassifier model = SvmClassifier::train(set, grid.best);
   std::size_t cnt = 0;
   for (int l : set.labels) cnt += l == kCntLabel;

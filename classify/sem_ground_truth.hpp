@@ -21,17 +21,19 @@ inline constexpr int kDebrisLabel = 0;
 std::vector<int> match_truth_objects(const ComponentSet& components, const Volume<std::int32_t>& truth_labels);
 
 // Runs `pipeline` (its features, no model) on each render and labels each
-// component: kCntLabel for an isolated CNT, kDebrisLabel for debris and noise;
-// components of crossing or touching objects, and pieces holding less than
-// half a CNT's pixels, are left out (ambiguous: the thesis neither separates
-// nor uses them).
+// component by the truth object holding most of its pixels: kCntLabel for an
+// isolated CNT, kDebrisLabel for debris (also debris a CNT touches) and
+// noise. Left out as ambiguous: components that are mostly a crossing or
+// touching CNT (the thesis neither separates nor uses them) and pieces
+// holding less than half a CNT's pixels.
 TrainingSet sem_training_set(const Pipeline& pipeline, const std::vector<SemRender>& renders);
 
 // `scenes` random scenes (SemSceneOptions defaults) and `scenes / 10 + 1`
 // bare-substrate ones from `seed`, rendered with noise seeds from the same generator.
 std::vector<SemRender> generate_sem_renders(std::size_t scenes, unsigned seed, const SemSceneOptions& options = {});
 
-// RBF C-SVC with C and gamma by grid search (5 folds), the grid report in the training report.
+// RBF C-SVC with C = 2^-5..2^15 and gamma = 2^-15..2^9 by grid search (5
+// folds), the grid report in the training report.
 SvmClassifier train_sem_model(const TrainingSet& set);
 
 }  // namespace mrnav::classify

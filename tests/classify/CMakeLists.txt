@@ -10,8 +10,8 @@ mrnav_test(classify_shape_texture_color_test LABEL unit SOURCES shape_texture_co
 mrnav_test(classify_svm_weights_probability_test LABEL unit SOURCES svm_weights_probability_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_pipeline_nodes_test LABEL unit SOURCES pipeline_nodes_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_roi_background_test LABEL unit SOURCES roi_background_test.cpp LINKS mrnav::classify)
-mrnav_test(classify_cnt_sem_explore LABEL unit SOURCES cnt_sem_explore.cpp LINKS mrnav::classify mrnav::register)
 # Not a test: writes the built-in cnt-sem model (docs/classify.md).
 add_executable(cnt_sem_make_model cnt_sem_make_model.cpp)
 target_link_libraries(cnt_sem_make_model PRIVATE mrnav::classify)
 mrnav_warnings(cnt_sem_make_model)
+mrnav_test(classify_cnt_sem_test LABEL physics SOURCES cnt_sem_test.cpp LINKS mrnav::classify)

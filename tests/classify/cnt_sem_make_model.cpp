@@ -16,7 +16,9 @@ int main(int argc, char** argv) {
   const std::size_t scenes = argc > 2 ? std::stoul(argv[2]) : 200;
   const unsigned seed = argc > 3 ? static_cast<unsigned>(std::stoul(argv[3])) : 1u;
   const Pipeline pipeline = pipeline_from_name_or_file("cnt-sem");
-  const TrainingSet set = sem_training_set(pipeline, generate_sem_renders(scenes, seed));
+  SemSceneOptions options;
+  options.touching_max = argc > 4 ? std::stoul(argv[4]) : 1;
+  const TrainingSet set = sem_training_set(pipeline, generate_sem_renders(scenes, seed, options));
   SvmClassifier model = train_sem_model(set);
   mrnav::json::Json report = model.training_report();
   report["scenes"] = scenes;
