@@ -69,6 +69,27 @@ std::vector<SemRender> generate_sem_renders(std::size_t scenes, unsigned seed, c
   return out;
 }
 
+LabelledImage to_labelled_image(const SemRender& render, const std::string& name) {
+  LabelledImage im;
+  im.name = name;
+  im.grey = render.image;
+  im.pixel_size_m = render.image.geometry().spacing_m[0];
+  for (const SemObjectTruth& t : render.objects) {
+    if (t.pixel_count == 0) continue;
+    LabelledObject o;
+    o.class_name = t.class_name;
+    o.centroid_px = t.centroid_px;
+    o.bbox_px = t.bbox_px;
+    o.extra = {{"kind", t.kind},
+               {"endpoints_px", {{t.endpoints_px[0][0], t.endpoints_px[0][1]}, {t.endpoints_px[1][0], t.endpoints_px[1][1]}}},
+               {"length_m", t.length_m},
+               {"isolated", t.isolated},
+               {"crossing", t.crossing}};
+    im.objects.push_back(std::move(o));
+  }
+  return im;
+}
+
 SvmClassifier train_sem_model(const TrainingSet& set) {
   SvmParameters base;
   base.kernel = SvmKernel::kRbf;

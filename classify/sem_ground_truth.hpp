@@ -4,9 +4,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "classify/connected_components.hpp"
+#include "classify/labelled_image.hpp"
 #include "classify/pipeline.hpp"
 #include "classify/svm_classifier.hpp"
 #include "classify/synthetic_sem_scene.hpp"
@@ -31,6 +33,12 @@ TrainingSet sem_training_set(const Pipeline& pipeline, const std::vector<SemRend
 // `scenes` random scenes (SemSceneOptions defaults) and `scenes / 10 + 1`
 // bare-substrate ones from `seed`, rendered with noise seeds from the same generator.
 std::vector<SemRender> generate_sem_renders(std::size_t scenes, unsigned seed, const SemSceneOptions& options = {});
+
+// A render as a labelled image (labelled_image.hpp) named `name`: per object
+// its class, centroid and bbox of the truth pixels, and in `extra` kind,
+// endpoints_px, length_m, isolated and crossing. Objects without truth pixels
+// (too small to cover a pixel centre) are left out.
+LabelledImage to_labelled_image(const SemRender& render, const std::string& name);
 
 // RBF C-SVC with C = 2^-5..2^15 and gamma = 2^-15..2^9 by grid search (5
 // folds), the grid report in the training report.

@@ -1,5 +1,6 @@
 // Trains the built-in cnt-sem model from generated scenes (docs/classify.md):
-//   cnt_sem_make_model classify/default_cnt_sem_model.json [scenes=200] [seed=1]
+//   cnt_sem_make_model classify/default_cnt_sem_model.json [scenes=200] [seed=1] [touching_max=1]
+// The built-in one: 200 1 3 (more CNTs touching debris than the default scenes: no false positive held out).
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   mrnav::json::Json report = model.training_report();
   report["scenes"] = scenes;
   report["seed"] = seed;
+  report["touching_max"] = options.touching_max;
   model.set_training_report(report);
   model.save(argv[1]);
   std::cout << report.dump(1) << "\n";

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <numbers>
 
@@ -103,6 +104,27 @@ TEST(SyntheticSemScene, GroundTruthIsConsistent) {
   EXPECT_GT(crossing, 0u);
 }
 
+TEST(SyntheticSemScene, WritesALabelledFolder) {
+  std::mt19937 rng(8);
+  const SemRender r = render_sem_scene(random_sem_scene({}, rng), 4);
+  const auto dir = std::filesystem::temp_directory_path() / "mrnav_cnt_sem_labelled_test";
+  std::filesystem::remove_all(dir);
+  write_labelled_image(to_labelled_image(r, "scene_0000"), dir);
+  const std::vector<LabelledImage> back = read_labelled_images(dir);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_NEAR(back[0].pixel_size_m, r.image.geometry().spacing_m[0], 1e-15);
+  ASSERT_EQ(back[0].objects.size(), r.objects.size());
+  for (std::size_t o = 0; o < r.objects.size(); ++o) {
+    EXPECT_EQ(back[0].objects[o].class_name, r.objects[o].class_name);
+    EXPECT_NEAR(back[0].objects[o].extra.at("length_m").get<double>(), r.objects[o].length_m, 1e-12);
+  }
+  // 8-bit grey values survive the 16-bit PNG (value_range maps them back to within 1/65535 of the range).
+  double worst = 0.0;
+  for (std::size_t i = 0; i < r.image.voxels().size(); ++i) worst = std::max(worst, double(std::abs(back[0].grey.voxels()[i] - r.image.voxels()[i])));
+  EXPECT_LT(worst, 0.01);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(SyntheticSemScene, BareSubstrateHasPoissonShotNoise) {
   SemSceneOptions o;
   o.drift = false;
@@ -184,6 +206,8 @@ TEST(CntSem, PresetLoadsWithTheThesisFeatures) {
   EXPECT_EQ(p.name(), "cnt-sem");
   EXPECT_EQ(p.feature_names(), (std::vector<std::string>{"pc_e", "projected_size_mm"}));
   EXPECT_TRUE(p.has_classifier());
+  EXPECT_EQ(p.class_name(kCntLabel), "cnt");
+  EXPECT_EQ(p.class_label("debris"), kDebrisLabel);
   const SvmClassifier model = built_in_model();
   EXPECT_EQ(model.feature_names(), p.feature_names());
   EXPECT_EQ(model.training_report().at("pipeline"), "cnt-sem");
@@ -215,6 +239,9 @@ TEST(CntSem, BareSubstrateStaysBackground) {
 // The tube's component (the one holding most of its pixels) at several
 // magnifications and orientations: PC_E and P_A should not depend on either.
 TEST(CntSem, FeaturesInvariantToRotationAndMagnification) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "60 generated frames take minutes under ASan; the Release suite runs it";
+#endif
   const Pipeline p = pipeline_from_name_or_file("cnt-sem");
   const auto measure = [&](double magnification, double angle, unsigned seed) {
     const SemRender r = render_sem_scene(single_tube_scene(magnification, angle, 2e-6), seed);
