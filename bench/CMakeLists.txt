@@ -45,3 +45,9 @@ add_executable(register_features_bench register_features_bench.cpp)
 target_include_directories(register_features_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(register_features_bench PRIVATE mrnav::register mrnav::core)
 mrnav_warnings(register_features_bench)
+
+# Issue 10: the cnt-sem preset per 1024 x 768 SEM frame beside OpenCV blur + threshold + components + moments.
+add_executable(cnt_sem_bench cnt_sem_bench.cpp)
+target_include_directories(cnt_sem_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(cnt_sem_bench PRIVATE mrnav::classify mrnav::core)
+mrnav_warnings(cnt_sem_bench)
