@@ -150,4 +150,13 @@ Scan read_sem_tiff(const std::filesystem::path& path) {
   return scan;
 }
 
+int rows_above_in_frame_data_bar(const cv::Mat& image) {
+  for (int y = image.rows * 3 / 4; y < image.rows; ++y) {
+    int white = 0;
+    for (int x = 0; x < image.cols; ++x) white += image.at<float>(y, x) >= 250.0f;
+    if (white >= image.cols * 8 / 10) return y;
+  }
+  return image.rows;
+}
+
 }  // namespace mrnav::reg

@@ -8,6 +8,7 @@
 //   Tescan      50431: blocks {uint32 size; uint16 type; text}, MAIN (type 2) PixelSizeX/Y in m.
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 
 #include "register/scan.hpp"
@@ -32,5 +33,11 @@ SemMetadata sem_metadata(const TiffDirectory& tags, int columns);
 // bar and sets the pixel size from the vendor tag. Throws mrnav::Error naming
 // the path for unreadable or truncated files.
 Scan read_sem_tiff(const std::filesystem::path& path);
+
+// Zeiss may store the data bar inside the frame (store resolution = image
+// size, so read_sem_tiff keeps it): its white background starts at the first
+// row of the lower quarter that is >= 80 % white (>= 250 of 8-bit values).
+// The rows above it, or image.rows when there is no such row. CV_32F input.
+int rows_above_in_frame_data_bar(const cv::Mat& image);
 
 }  // namespace mrnav::reg

@@ -1,5 +1,6 @@
 #include "tools/builtin_models.hpp"
 
+#include "classify/preset_cnt_sem.hpp"
 #include "core/error.hpp"
 #include "mri/capsule_localizer.hpp"
 
@@ -8,6 +9,8 @@ namespace mrnav::tools {
 std::optional<classify::SvmClassifier> builtin_model(std::string_view pipeline_name) {
   if (pipeline_name == "capsule-mri")
     return classify::SvmClassifier::from_json(json::parse_text(mri::default_capsule_model_text(), "built-in model"), "built-in capsule-mri model");
+  if (pipeline_name == "cnt-sem")
+    return classify::SvmClassifier::from_json(json::parse_text(classify::default_cnt_sem_model_text(), "built-in model"), "built-in cnt-sem model");
   return std::nullopt;
 }
 

@@ -75,7 +75,11 @@ ClassifyInput read_classify_input(const fs::path& path, double pixel_size_m) {
     try {
       const reg::Scan scan = reg::read_sem_tiff(path);
       in.pixel_size_m = pixel_size_m > 0 ? pixel_size_m : scan.image.geometry.pixel_width_m;
-      fill_grey(in, scan.image.pixels);
+      cv::Mat pixels = scan.image.pixels;
+      // A Zeiss data bar inside the frame: its frame lines would be objects (long and thin: "tubes").
+      if (scan.cropped_rows == 0 && reg::sem_metadata(reg::read_tiff_directory(path), pixels.cols).vendor == reg::SemVendor::kZeiss)
+        pixels = pixels.rowRange(0, reg::rows_above_in_frame_data_bar(pixels));
+      fill_grey(in, pixels);
       return in;
     } catch (const Error&) {
       // not a grey TIFF the SEM reader takes: read it as a picture below

@@ -18,21 +18,9 @@
 namespace mrnav::classify {
 namespace {
 
-// Zeiss stores the data bar inside the frame (store resolution = image size,
-// so read_sem_tiff keeps it): its white background starts at the first row of
-// the lower quarter that is >= 80 % white. Rows from there on are cut.
-int rows_above_data_bar(const cv::Mat& image) {
-  for (int y = image.rows * 3 / 4; y < image.rows; ++y) {
-    int white = 0;
-    for (int x = 0; x < image.cols; ++x) white += image.at<float>(y, x) >= 250.0f;
-    if (white >= image.cols * 8 / 10) return y;
-  }
-  return image.rows;
-}
-
 Volume<float> as_volume(const reg::Scan& scan) {
   VolumeGeometry g;
-  const int rows = rows_above_data_bar(scan.image.pixels);
+  const int rows = reg::rows_above_in_frame_data_bar(scan.image.pixels);
   EXPECT_LT(rows, scan.image.pixels.rows);  // both files have a bar
   g.dims = {static_cast<std::size_t>(scan.image.pixels.cols), static_cast<std::size_t>(rows), 1};
   const double px = scan.image.geometry.pixel_width_m;
