@@ -30,6 +30,12 @@ class Connection {
   static Connection connect(const std::string& host, int port, double timeout_s);
   bool is_open() const { return fd_ >= 0; }
   void close();
+  // Hands the socket over (to DCMTK, say): the caller closes it from now on.
+  int release() {
+    const int fd = fd_;
+    fd_ = -1;
+    return fd;
+  }
 
   void send(const std::vector<std::uint8_t>& bytes, double timeout_s);
   // The next message, or none when no byte of one arrived within timeout_s.

@@ -16,3 +16,5 @@ target_sources(mrnav PRIVATE cmd_simulate.cpp scenario.cpp navigation_run.cpp na
 target_link_libraries(mrnav PRIVATE mrnav::control PkgConfig::PLPLOT)
 # mrnav scanner-emulator and mrnav navigate (issue 7): the loop over OpenIGTLink.
 target_sources(mrnav PRIVATE cmd_scanner_emulator.cpp cmd_navigate.cpp)
+# mrnav dicom-receive (issue 7): the DICOM storage receiver.
+target_sources(mrnav PRIVATE cmd_dicom_receive.cpp)

@@ -17,5 +17,6 @@ void add_scanner_emulator_command(CLI::App& app);
 void add_navigate_command(CLI::App& app);
 void add_register_learn_gloh_command(CLI::App& app);
 void add_register_study_command(CLI::App& app);
+void add_dicom_receive_command(CLI::App& app);
 
 }  // namespace mrnav::tools
