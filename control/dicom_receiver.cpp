@@ -250,16 +250,21 @@ DicomReceiver::DicomReceiver(DicomReceiverOptions o, SeriesHandler on_series) {
   for (char c : o.ae_title)
     if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e)
       throw Error(ErrorCode::kInvalidInput, "--aet: a control character in the AE title");
-  std::error_code ec;
-  if (!fs::is_directory(o.out_dir, ec)) throw Error(ErrorCode::kInvalidInput, "--out: " + o.out_dir.string() + " is not a folder");
-  if (::access(o.out_dir.c_str(), W_OK | X_OK) != 0)
-    throw Error(ErrorCode::kInvalidInput, "--out: " + o.out_dir.string() + " is not writable");
   if (!(o.timeout_s > 0.0)) throw Error(ErrorCode::kInvalidInput, "--timeout-s: must be positive");
+  std::error_code ec;
+  const bool make_out = !fs::exists(o.out_dir, ec);  // a new folder is made (after binding); its parent must be there
+  const fs::path must_write = make_out ? (o.out_dir.has_parent_path() ? o.out_dir.parent_path() : fs::path(".")) : o.out_dir;
+  if (!fs::is_directory(must_write, ec))
+    throw Error(ErrorCode::kInvalidInput, "--out: " + must_write.string() + (make_out ? " does not exist" : " is not a folder"));
+  if (::access(must_write.c_str(), W_OK | X_OK) != 0) throw Error(ErrorCode::kInvalidInput, "--out: " + must_write.string() + " is not writable");
   // DCMTK logs every association and C-STORE at its INFO level: only with mrnav -v.
   OFLog::configure(log::level() >= log::Level::kDebug  ? OFLogger::DEBUG_LOG_LEVEL
                    : log::level() >= log::Level::kInfo ? OFLogger::INFO_LOG_LEVEL
                                                         : OFLogger::WARN_LOG_LEVEL);
+  const fs::path out = o.out_dir;
   impl_ = std::make_unique<Impl>(std::move(o), std::move(on_series));
+  if (make_out && !fs::create_directory(out, ec) && ec)
+    throw Error(ErrorCode::kInvalidInput, "--out: cannot create " + out.string() + ": " + ec.message());
 }
 
 DicomReceiver::~DicomReceiver() = default;

@@ -34,7 +34,7 @@ struct DicomReceiverOptions {
   std::string bind_host = "127.0.0.1";
   int port = 11112;             // 0: any free port (see DicomReceiver::port())
   std::string ae_title = "MRNAV";
-  std::filesystem::path out_dir;  // must exist and be writable
+  std::filesystem::path out_dir;  // a writable folder, or a new one in a writable folder (made once bound)
   std::size_t max_associations = 0;  // 0: serve until stop()
   double timeout_s = 30.0;           // a peer silent this long within an association is dropped (ACSE/DIMSE)
 };

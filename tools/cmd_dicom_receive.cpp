@@ -82,11 +82,6 @@ void hand_on(const control::ReceivedSeries& s, bool localize, const mri::Capsule
 int run_receive(ReceiveOptions o) {
   control::DicomReceiverOptions& r = o.receiver;
   if (r.out_dir.empty()) r.out_dir = ".";
-  std::error_code ec;
-  if (!fs::exists(r.out_dir, ec)) {  // a new folder is made; its parent must be there
-    fs::create_directory(r.out_dir, ec);
-    if (ec) throw Error(ErrorCode::kInvalidInput, "--out: cannot create " + r.out_dir.string() + ": " + ec.message());
-  }
   if (r.bind_host != "127.0.0.1" && r.bind_host != "localhost" && r.bind_host != "::1")
     std::fprintf(stderr, "dicom-receive: warning: binding %s: anyone who can reach it can store files into %s\n", r.bind_host.c_str(),
                  r.out_dir.string().c_str());
