@@ -45,3 +45,9 @@ add_executable(register_features_bench register_features_bench.cpp)
 target_include_directories(register_features_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(register_features_bench PRIVATE mrnav::register mrnav::core)
 mrnav_warnings(register_features_bench)
+
+# Issue 7: ACQUIRE -> 256x256 frame round trips, IgtlScanner <-> ScannerServer beside a raw TCP ping-pong of the same bytes.
+add_executable(igtl_roundtrip_bench igtl_roundtrip_bench.cpp)
+target_include_directories(igtl_roundtrip_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(igtl_roundtrip_bench PRIVATE mrnav::control mrnav::core benchmark::benchmark)
+mrnav_warnings(igtl_roundtrip_bench)

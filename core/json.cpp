@@ -8,7 +8,7 @@ namespace mrnav::json {
 Json parse_text(std::string_view text, std::string_view where) {
   try {
     return Json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number that overflows a double
     throw Error(ErrorCode::kInvalidInput, std::string(where) + ": not valid JSON (" + e.what() + ")");
   }
 }

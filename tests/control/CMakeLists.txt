@@ -11,3 +11,6 @@ if(TARGET mrnav::openigtlink)
 else()
   message(STATUS "libopenigtlink-dev absent: control_igtl_library_test (mrnav's codec against the library) not built")
 endif()
+# The fuzz target's kept corpus replayed through its decoding (issue 7; the libFuzzer build is fuzz/, MRNAV_BUILD_FUZZ).
+mrnav_test(control_igtl_fuzz_corpus_test LABEL unit SOURCES igtl_fuzz_corpus_test.cpp LINKS mrnav::control)
+target_compile_definitions(control_igtl_fuzz_corpus_test PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

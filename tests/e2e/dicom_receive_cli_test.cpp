@@ -234,6 +234,10 @@ TEST(DicomReceiveCli, EveryEncodingOfOneInstanceReadsBackTheSame) {
 }
 
 TEST(DicomReceiveCli, LocalisesASimulatedCapsuleSeriesOnArrival) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "rendering and localising the capsule volume through the ASan binary takes well over 5 s; the Release suite runs this test, "
+                  "the receiving and refusals run under ASan";
+#endif
   if (!have_storescu()) GTEST_SKIP() << "storescu (Debian package dcmtk) is not installed";
   const fs::path dir = testing::scratch_dir();
   std::mt19937 rng(4321);  // the scene of the localize CLI test: one capsule

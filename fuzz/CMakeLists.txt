@@ -1,0 +1,24 @@
+# libFuzzer targets (MRNAV_BUILD_FUZZ, off by default; CI does not build them). They need clang:
+#   cmake -S . -B build/fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 \
+#         -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMRNAV_BUILD_FUZZ=ON -DMRNAV_BUILD_TESTS=OFF -DMRNAV_BUILD_BENCH=OFF
+#   cmake --build build/fuzz --target igtl_decode_fuzzer make_igtl_corpus
+# The codec's sources are compiled into the target itself, so that all of them carry the
+# coverage instrumentation (the module libraries of that build do not).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "MRNAV_BUILD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+endif()
+set(MRNAV_IGTL_FUZZ_SOURCES
+  ${PROJECT_SOURCE_DIR}/control/igtl_message.cpp ${PROJECT_SOURCE_DIR}/control/igtl_types.cpp
+  ${PROJECT_SOURCE_DIR}/control/igtl_connection.cpp ${PROJECT_SOURCE_DIR}/control/igtl_protocol.cpp
+  ${PROJECT_SOURCE_DIR}/core/error.cpp ${PROJECT_SOURCE_DIR}/core/json.cpp ${PROJECT_SOURCE_DIR}/core/volume.cpp
+  ${PROJECT_SOURCE_DIR}/mri/scanner.cpp)
+
+add_executable(igtl_decode_fuzzer igtl_decode_fuzzer.cpp ${MRNAV_IGTL_FUZZ_SOURCES})
+target_include_directories(igtl_decode_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_options(igtl_decode_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+target_link_options(igtl_decode_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(igtl_decode_fuzzer PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+add_executable(make_igtl_corpus make_igtl_corpus.cpp ${MRNAV_IGTL_FUZZ_SOURCES})
+target_include_directories(make_igtl_corpus PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(make_igtl_corpus PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
