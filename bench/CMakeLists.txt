@@ -51,3 +51,8 @@ add_executable(cnt_sem_bench cnt_sem_bench.cpp)
 target_include_directories(cnt_sem_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cnt_sem_bench PRIVATE mrnav::classify mrnav::core)
 mrnav_warnings(cnt_sem_bench)
+# Issue 7: ACQUIRE -> 256x256 frame round trips, IgtlScanner <-> ScannerServer beside a raw TCP ping-pong of the same bytes.
+add_executable(igtl_roundtrip_bench igtl_roundtrip_bench.cpp)
+target_include_directories(igtl_roundtrip_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(igtl_roundtrip_bench PRIVATE mrnav::control mrnav::core benchmark::benchmark)
+mrnav_warnings(igtl_roundtrip_bench)
