@@ -1,11 +1,13 @@
 // mrnav train: an SVM model for a pipeline from labelled volumes.
 
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 
 #include "classify/image_training.hpp"
 #include "classify/labelled_image.hpp"
 #include "classify/pipeline.hpp"
+#include "classify/sem_ground_truth.hpp"
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
 #include "mri/capsule_localizer.hpp"
@@ -36,10 +38,37 @@ struct TrainOptions {
 };
 
 // A 2D preset (cnt-sem, oocyte-om, ...) on a labelled image folder (classify/labelled_image.hpp).
+// cnt-sem --synthetic N: generated SEM scenes (classify/synthetic_sem_scene), labelled by the truth
+// object holding most of each component's pixels (sem_ground_truth.hpp), as the built-in model was made.
+int run_train_sem_synthetic(const TrainOptions& o, const classify::Pipeline& pipeline) {
+  const std::vector<classify::SemRender> renders = classify::generate_sem_renders(o.synthetic, o.seed);
+  if (!o.write_synthetic.empty())
+    for (std::size_t i = 0; i < renders.size(); ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "sem_%04zu", i + 1);
+      classify::write_labelled_image(classify::to_labelled_image(renders[i], name), o.write_synthetic);
+    }
+  classify::SvmClassifier model = classify::train_sem_model(classify::sem_training_set(pipeline, renders));
+  json::Json report = model.training_report();
+  report["pipeline"] = pipeline.name();
+  report["data"] = "synthetic SEM scenes (classify/synthetic_sem_scene), " + std::to_string(renders.size()) + " frames, seed " +
+                   std::to_string(o.seed);
+  model.set_training_report(report);
+  model.save(o.out);
+  if (!o.report.empty()) write_training_report(report, o.report);
+  std::cout << "trained on " << renders.size() << " generated SEM frames: " << report.dump() << "\nwrote " << o.out.string() << "\n";
+  return 0;
+}
+
 int run_train_images(const TrainOptions& o, const classify::Pipeline& pipeline) {
-  if (o.synthetic > 0 || o.simulated > 0)
-    throw Error(ErrorCode::kInvalidInput, "train: --synthetic and --simulated make MR volumes; pipeline " + pipeline.name() +
-                                              " trains on --data DIR of labelled images (the scene generators write them)");
+  if (o.simulated > 0 || (o.synthetic > 0 && pipeline.name() != "cnt-sem"))
+    throw Error(ErrorCode::kInvalidInput, "train: --synthetic (but for cnt-sem) and --simulated make MR volumes; pipeline " +
+                                              pipeline.name() + " trains on --data DIR of labelled images (the scene generators write them)");
+  if (o.synthetic > 0) {
+    if (!o.data.empty()) throw Error(ErrorCode::kInvalidInput, "train: give --data DIR or --synthetic N, not both");
+    return run_train_sem_synthetic(o, pipeline);
+  }
+  if (o.data.empty()) throw Error(ErrorCode::kInvalidInput, "train: pipeline " + pipeline.name() + " needs --data DIR of labelled images");
   const std::vector<classify::LabelledImage> images = classify::read_labelled_images(o.data);
   classify::ImageTrainingOptions options;
   options.grid.folds = o.folds;
@@ -79,7 +108,8 @@ int run_train(TrainOptions o) {
   }
   {
     const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
-    if (pipeline.name() != "capsule-mri" && !o.data.empty() && !is_volume_folder(o.data)) return run_train_images(o, pipeline);
+    const bool volumes = pipeline.name() == "capsule-mri" || (!o.data.empty() && is_volume_folder(o.data));
+    if (!volumes && (!o.data.empty() || pipeline.name() == "cnt-sem")) return run_train_images(o, pipeline);
     if (!o.unlabelled_class.empty() || o.probability)
       throw Error(ErrorCode::kInvalidInput, "train: --unlabelled-class and --probability are for labelled image folders");
   }
@@ -179,13 +209,13 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--unlabelled-class", o->unlabelled_class,
                   "2D: the class of segmented objects no label explains (default: they are left out of training)");
   cmd->add_flag("--probability", o->probability, "2D: also fit class probabilities (Platt scaling)");
-  cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes instead of --data");
+  cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes (cnt-sem: SEM scenes) instead of --data");
   cmd->add_option("--simulated", o->simulated, "train on N simulator volumes (fast-model GRE/SE of random phantoms with "
                                                "0-2 steel spheres, ferrofluid spheres or capsules) instead of --data");
   cmd->add_option("--seed", o->seed, "seed of the synthetic or simulated volumes")->default_val(1);
   cmd->add_option("--write-simulated", o->write_simulated,
                   "also write the simulated volumes, labels and NAME.acquisition.json to this folder");
-  cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes and labels to this folder");
+  cmd->add_option("--write-synthetic", o->write_synthetic, "also write the synthetic volumes (cnt-sem: a labelled image folder) to this folder");
   cmd->add_option("--report", o->report, "also write training_report.json and grid_map.png (CV accuracy over log2 C x log2 gamma) here");
   cmd->add_option("--max-capsule-volume-mm3", o->max_capsule_volume_mm3,
                   "leave out of training a labelled object larger than this (a capsule merged with air or phantom); "

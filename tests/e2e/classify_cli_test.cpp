@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -13,6 +14,7 @@
 #include "classify/labelled_image.hpp"
 #include "classify/synthetic_capsule_scene.hpp"
 #include "mri/dicom_writer.hpp"
+#include "tests/testing/sanitizers.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav {
@@ -128,6 +130,59 @@ TEST(ClassifyCli, CapsulePresetOnADicomSeries) {
   }
   EXPECT_EQ(capsules, 1) << j.dump(1);
   EXPECT_TRUE(fs::exists(dir / "out" / "series.overlay.png"));
+}
+
+// The cnt-sem preset end to end: the generator writes a labelled folder while training the model
+// as the built-in one was made, `--data` trains on that folder, and classify finds the isolated
+// tubes of the generated frames with the built-in model (endpoints and length from --pixel-size-m).
+TEST(ClassifyCli, CntSemGeneratedFolderTrainsAndClassifies) {
+  MRNAV_SKIP_UNDER_ASAN("two trainings on generated 1024x768 SEM frames; the cnt-sem unit tests cover the code");
+  const auto dir = testing::scratch_dir();
+  const auto gen = run_command(mrnav_cmd("train --preset cnt-sem --synthetic 6 --seed 5 --write-synthetic " + quoted(dir / "sem") +
+                                         " --out " + quoted(dir / "m1.json")));
+  ASSERT_EQ(gen.exit_code, 0) << gen.err;
+  ASSERT_TRUE(fs::exists(dir / "sem" / "sem_0001.png"));
+  const auto data = run_command(mrnav_cmd("train --preset cnt-sem --data " + quoted(dir / "sem") +
+                                          " --unlabelled-class debris --folds 3 --out " + quoted(dir / "m2.json")));
+  ASSERT_EQ(data.exit_code, 0) << data.err;
+  const auto images = classify::read_labelled_images(dir / "sem");
+  int tubes = 0, found = 0, false_cnt = 0;
+  for (const auto& im : images) {
+    if (im.objects.empty()) continue;
+    char pixel[32];
+    std::snprintf(pixel, sizeof pixel, "%.6g", im.pixel_size_m);
+    const auto r = run_command(mrnav_cmd("classify --preset cnt-sem " + quoted(dir / "sem" / (im.name + ".png")) + " --pixel-size-m " +
+                                         pixel + " --json"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    auto inside = [](const nlohmann::json& o, const classify::LabelledObject& t) {
+      const double x = o["centroid_px"][0].get<double>(), y = o["centroid_px"][1].get<double>();
+      return x >= t.bbox_px[0] && x <= t.bbox_px[2] && y >= t.bbox_px[1] && y <= t.bbox_px[3];
+    };
+    for (const auto& t : im.objects) {
+      if (t.class_name != "cnt" || !t.extra.value("isolated", false) || t.extra.value("crossing", false)) continue;
+      ++tubes;
+      for (const auto& o : j)
+        if (o["class"] == "cnt" && inside(o, t)) {
+          ++found;
+          // The tips by projection on the axis: within 15 % of the tube's length (the blur at rising tips).
+          EXPECT_NEAR(o["length_m"].get<double>(), t.extra["length_m"].get<double>(), 0.15 * t.extra["length_m"].get<double>());
+          break;
+        }
+    }
+    for (const auto& o : j) {
+      if (o["class"] != "cnt") continue;
+      bool any = false;
+      for (const auto& t : im.objects) any = any || (t.class_name == "cnt" && inside(o, t));
+      false_cnt += !any;
+    }
+  }
+  std::printf("cnt-sem on %zu generated frames: %d of %d isolated tubes found, %d cnt outside every tube\n", images.size(), found, tubes,
+              false_cnt);
+  ASSERT_GT(tubes, 3);
+  // The held-out recall is 93 % (docs/classify.md): allow one miss in this handful.
+  EXPECT_GE(found, tubes - 1);
+  EXPECT_EQ(false_cnt, 0);
 }
 
 TEST(ClassifyCli, BadInputExitsTwoNamingItAndWritesNothing) {
