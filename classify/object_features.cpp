@@ -304,7 +304,8 @@ const std::vector<std::string>& feature_names() {
       "std_intensity", "skewness",     "kurtosis",           "entropy_bits",
       "bending_energy_per_mm2", "projected_size_mm",
       "glcm_contrast", "glcm_correlation", "glcm_energy", "glcm_homogeneity",
-      "hue_mean_deg", "hue_std_deg", "saturation_mean", "saturation_std", "value_mean", "value_std"};
+      "hue_mean_deg", "hue_std_deg", "saturation_mean", "saturation_std", "value_mean", "value_std",
+      "size_half_roi"};
   return names;
 }
 
@@ -347,6 +348,10 @@ double feature_value(const ObjectFeatures& f, std::string_view name) {
   if (name == "entropy_bits") return f.intensity.entropy_bits;
   if (name == "bending_energy_per_mm2") return f.bending_energy_per_m2 / kMm2PerM2;
   if (name == "projected_size_mm") return f.projected_size_m * kMmPerM;
+  if (name == "size_half_roi") {
+    if (f.roi_voxels == 0) throw Error(ErrorCode::kInvalidInput, "feature size_half_roi: the region of interest's size is unknown");
+    return static_cast<double>(f.voxel_count) / (static_cast<double>(f.roi_voxels) / 2.0);
+  }
   if (is_texture_feature(name)) {
     if (!f.texture) throw Error(ErrorCode::kInvalidInput, "feature " + std::string(name) + ": no GLCM texture was computed");
     if (name == "glcm_contrast") return f.texture->contrast;

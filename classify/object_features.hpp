@@ -62,6 +62,9 @@ struct ObjectFeatures {
   bool touches_border = false;  // the bounding box reaches the edge of the image
   // Signal level of the surroundings (set by the segmentation) for mean_intensity_rel; 0 when unknown.
   double reference_intensity = 0.0;
+  // Pixels of the segmentation's region of interest (set by the pipeline; the whole image when it has none),
+  // for size_half_roi = voxel_count / (roi_voxels / 2) (thesis 6.2.2: size normalised to half the ROI).
+  std::size_t roi_voxels = 0;
   // Mean squared curvature of the outer contour (contour.hpp), 2D only; 0 in 3D
   // or when not requested.
   double bending_energy_per_m2 = 0.0;
@@ -97,7 +100,7 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& componen
 // voxel_count, volume_mm3, log10_volume_mm3, area_mm2, surface_area_mm2,
 // perimeter_mm, roundness, pc_e, mean_intensity, mean_intensity_rel
 // (mean / reference_intensity), std_intensity, skewness, kurtosis,
-// entropy_bits.
+// entropy_bits, size_half_roi (voxel_count / (roi_voxels / 2)).
 const std::vector<std::string>& feature_names();
 // Throws mrnav::Error(kInvalidInput) for an unknown name, a relative
 // intensity without a reference, or a texture / colour feature that was not computed.

@@ -11,6 +11,7 @@
 #include "classify/filters.hpp"
 #include "classify/ground_plane.hpp"
 #include "classify/histogram.hpp"
+#include "classify/preset_oocyte_om.hpp"
 #include "classify/threshold.hpp"
 #include "core/error.hpp"
 
@@ -52,6 +53,7 @@ struct FeatureParams {
   double magnification = 1.0;
   double bending_smoothing = 0.8;
   GlcmOptions glcm;
+  std::vector<double> scales;  // per feature (features order), 1 when not named
 };
 struct SvmParams {};
 struct HsvChannelParams {
@@ -68,10 +70,16 @@ struct RunningBackgroundParams {
 struct CannyParams {
   CannyOptions options;
 };
+struct CalibratedThresholdParams {
+  double value = 0.0;
+  std::string roi = "tube";
+  std::array<std::size_t, 4> roi_px{0, 0, 0, 0};
+  std::size_t margin_px = 8;
+};
 
 using Params = std::variant<InputParams, GaussianParams, MedianParams, ThresholdParams, EmParams, ComponentParams,
                             FillParams, FeatureParams, SvmParams, HsvChannelParams, GroundPlaneParams,
-                            RunningBackgroundParams, CannyParams>;
+                            RunningBackgroundParams, CannyParams, CalibratedThresholdParams>;
 
 struct PortSpec {
   std::string name;
@@ -102,6 +110,7 @@ const std::vector<OpSpec>& op_specs() {
       {"ground_plane", {{"image", PortType::kImage}, {"mask", PortType::kMask, true}}, PortType::kImage},
       {"running_background", {{"image", PortType::kImage}}, PortType::kImage},
       {"canny", {{"image", PortType::kImage}}, PortType::kMask},
+      {"calibrated_threshold", {{"image", PortType::kImage}}, PortType::kMask},
   };
   return specs;
 }
@@ -198,6 +207,15 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     if (!(p.magnification > 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".magnification: must be > 0");
     if (!(p.bending_smoothing > 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".bending_smoothing: must be > 0");
     if (p.glcm.levels < 2 || p.glcm.levels > 256) throw Error(ErrorCode::kInvalidInput, where + ".glcm_levels: must be 2..256");
+    std::map<std::string, double> scales;
+    r.optional("scales", scales);
+    p.scales.assign(p.features.size(), 1.0);
+    for (const auto& [name, factor] : scales) {
+      const auto at = std::find(p.features.begin(), p.features.end(), name);
+      if (at == p.features.end()) throw Error(ErrorCode::kInvalidInput, where + ".scales: \"" + name + "\" is not in the feature list");
+      if (!(std::isfinite(factor) && factor != 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".scales." + name + ": must be finite and nonzero");
+      p.scales[static_cast<std::size_t>(at - p.features.begin())] = factor;
+    }
     out = p;
   } else if (op == "rgb_input") {
     out = InputParams{};
@@ -233,6 +251,23 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     if (!(p.options.low >= 0.0 && p.options.high >= p.options.low)) {
       throw Error(ErrorCode::kInvalidInput, where + ": need 0 <= low <= high");
     }
+    out = p;
+  } else if (op == "calibrated_threshold") {
+    CalibratedThresholdParams p;
+    p.value = r.required<double>("value");
+    r.optional("roi", p.roi);
+    r.optional("margin_px", p.margin_px);
+    one_of<std::string>(p.roi, {"tube", "rect", "all"}, where + ".roi");
+    if (r.has("roi_px")) {
+      std::vector<std::size_t> rect;
+      r.optional("roi_px", rect);
+      if (rect.size() != 4 || rect[0] > rect[2] || rect[1] > rect[3]) {
+        throw Error(ErrorCode::kInvalidInput, where + ".roi_px: expected [x0, y0, x1, y1] with x0 <= x1, y0 <= y1");
+      }
+      std::copy(rect.begin(), rect.end(), p.roi_px.begin());
+    }
+    if ((p.roi == "rect") != r.has("roi_px")) throw Error(ErrorCode::kInvalidInput, where + ": roi_px goes with roi \"rect\" (and only with it)");
+    if (!std::isfinite(p.value)) throw Error(ErrorCode::kInvalidInput, where + ".value: must be finite");
     out = p;
   } else {
     out = SvmParams{};
@@ -603,6 +638,32 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
                                         std::nullopt});
     } else if (n.op == "canny") {
       values.emplace(n.name, run_canny(image_in(n, "image"), std::get<CannyParams>(n.params)));
+    } else if (n.op == "calibrated_threshold") {
+      if (!state || !state->calibration) {
+        throw Error(ErrorCode::kInvalidInput, node_where + ": calibrated_threshold needs a calibration image of the empty scene (PipelineState::set_calibration)");
+      }
+      const auto& p = std::get<CalibratedThresholdParams>(n.params);
+      auto it = state->calibrated_backgrounds.find(n.name);
+      if (it == state->calibrated_backgrounds.end()) {
+        const Volume<float>& b = *state->calibration;
+        if (b.dims()[2] != 1) throw Error(ErrorCode::kInvalidInput, node_where + ": the calibration image must be 2D");
+        PixelRect roi{0, 0, b.dims()[0] - 1, b.dims()[1] - 1};
+        if (p.roi == "tube") roi = find_tube_lumen(b, p.margin_px);
+        if (p.roi == "rect") roi = {p.roi_px[0], p.roi_px[1], p.roi_px[2], p.roi_px[3]};
+        it = state->calibrated_backgrounds.emplace(n.name, CalibratedBackground(b, roi)).first;
+      }
+      const Volume<float>& img = image_in(n, "image");
+      MaskValue out{Mask{}, {}};
+      try {
+        out.mask = it->second.threshold(img, p.value, &out.summary.masked_voxels);
+      } catch (const Error& e) {
+        throw Error(e.code(), node_where + ": " + e.what());
+      }
+      out.summary.method = "fixed";
+      out.summary.threshold = p.value;
+      out.summary.roi_voxels = it->second.roi().pixels();
+      out.summary.reference_intensity = it->second.level();
+      values.emplace(n.name, std::move(out));
     } else if (n.op == "gaussian") {
       values.emplace(n.name, ImageValue{std::make_shared<const Volume<float>>(
                                             gaussian_filter(image_in(n, "image"), std::get<GaussianParams>(n.params).sigma_mm * 1e-3)),
@@ -654,8 +715,11 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
       fv.result.feature_names = std::get<FeatureParams>(n.params).features;
       for (auto& f : fv.result.objects) {
         f.reference_intensity = o.summary.reference_intensity;
+        f.roi_voxels = o.summary.roi_voxels ? o.summary.roi_voxels : img.voxels().size();
         std::vector<double> row;
-        for (const auto& name : fv.result.feature_names) row.push_back(feature_value(f, name));
+        for (std::size_t i = 0; i < fv.result.feature_names.size(); ++i) {
+          row.push_back(feature_value(f, fv.result.feature_names[i]) * fp.scales[i]);
+        }
         fv.result.feature_rows.push_back(std::move(row));
       }
       values.emplace(n.name, std::move(fv));
@@ -673,9 +737,10 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
   return result;
 }
 
-std::vector<std::string> preset_names() { return {"capsule-mri"}; }
+std::vector<std::string> preset_names() { return {"capsule-mri", "oocyte-om"}; }
 
 json::Json preset_pipeline_json(std::string_view name) {
+  if (name == "oocyte-om") return oocyte_om_pipeline_json();
   if (name == "capsule-mri") {
     // Thesis 6.3.3: EM on the raw values (3 classes: air and signal voids,
     // tissue, bright misregistration peaks), 26-connected objects, artifact

@@ -38,9 +38,17 @@
 //                                                        + level; the average lives in the PipelineState
 //   canny      image[image]                 -> [mask]    low, high (required; Sobel units, edges.hpp),
 //                                                        l2_gradient (true)
+//   calibrated_threshold image[image]       -> [mask]    value (required): fixed threshold on
+//                                                        d = (B - F) / mean_roi(B) against the calibration
+//                                                        image B of PipelineState (calibrated_background.hpp),
+//                                                        roi tube|rect|all (tube: the tube's lumen found in B,
+//                                                        margin_px (8) inside its walls), roi_px [x0,y0,x1,y1]
+//                                                        (rect); the ROI's pixel count feeds size_half_roi
 //   features also takes an optional hsv[hsv] input (needed by the hue_/saturation_/value_ features) and
 //   params magnification (1.0, M of projected_size_mm), bending_smoothing (0.8, contour.hpp),
-//   glcm_levels (8), glcm_offsets ([[1,0],[0,1],[1,1],[-1,1]]; [dx,dy] or [dx,dy,dz]).
+//   glcm_levels (8), glcm_offsets ([[1,0],[0,1],[1,1],[-1,1]]; [dx,dy] or [dx,dy,dz]),
+//   scales ({name: factor}: a feature's value in the rows (and to the SVM) is multiplied by its factor,
+//   the thesis' weighting of roundness x18 in the oocyte check; 1 for features not named).
 //   Exactly one input or rgb_input node; a port marked ? is optional.
 //
 // em_segment fits the mixture, takes a reference class (the heaviest, or
@@ -62,6 +70,7 @@
 #include <vector>
 
 #include "classify/background_subtraction.hpp"
+#include "classify/calibrated_background.hpp"
 #include "classify/color_image.hpp"
 #include "classify/connected_components.hpp"
 #include "classify/gaussian_mixture.hpp"
@@ -82,6 +91,7 @@ struct SegmentationSummary {
   double threshold = 0.0;             // for threshold
   double reference_intensity = 0.0;   // mean of the unmasked voxels
   std::size_t masked_voxels = 0;
+  std::size_t roi_voxels = 0;         // pixels of the region of interest (calibrated_threshold); 0: the whole image
 };
 
 struct PipelineResult {
@@ -96,9 +106,21 @@ struct PipelineResult {
 // What a pipeline carries from one run to the next (running_background
 // nodes' averages, by node name). The Pipeline stays an immutable value; the
 // caller owns the state and resets it (clear()) when it swaps pipelines or scenes.
+// A calibration image (the empty scene) for calibrated_threshold nodes is set
+// by the caller; each node derives its ROI and level from it on first use.
 struct PipelineState {
   std::map<std::string, RunningBackground> running_backgrounds;
-  void clear() { running_backgrounds.clear(); }
+  std::optional<Volume<float>> calibration;
+  std::map<std::string, CalibratedBackground> calibrated_backgrounds;  // by node name, from `calibration`
+  void set_calibration(Volume<float> image) {
+    calibration = std::move(image);
+    calibrated_backgrounds.clear();
+  }
+  void clear() {
+    running_backgrounds.clear();
+    calibration.reset();
+    calibrated_backgrounds.clear();
+  }
 };
 
 class Pipeline {

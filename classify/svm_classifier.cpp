@@ -260,6 +260,13 @@ FeatureScaling FeatureScaling::learn(const std::vector<std::vector<double>>& sam
   return s;
 }
 
+FeatureScaling FeatureScaling::identity(std::size_t features) {
+  FeatureScaling s;
+  s.lower.assign(features, -1.0);
+  s.upper.assign(features, 1.0);
+  return s;
+}
+
 std::vector<double> FeatureScaling::apply(std::span<const double> sample) const {
   std::vector<double> out(sample.size());
   for (std::size_t f = 0; f < sample.size(); ++f) {
@@ -288,7 +295,7 @@ SvmClassifier SvmClassifier::train(const TrainingSet& set, const SvmParameters& 
   svm_set_print_string_function(&silent);
   auto state = std::make_shared<State>();
   state->feature_names = set.feature_names;
-  state->scaling = FeatureScaling::learn(set.samples);
+  state->scaling = parameters.range_scaling ? FeatureScaling::learn(set.samples) : FeatureScaling::identity(set.feature_names.size());
   state->parameters = parameters;
   if (state->parameters.gamma <= 0.0) state->parameters.gamma = 1.0 / static_cast<double>(set.feature_names.size());
   const Replication rep = replicate(set, parameters.sample_weight_resolution);
@@ -385,6 +392,7 @@ json::Json SvmClassifier::to_json() const {
           {"coef0", s.parameters.coef0},
           {"class_weights", weights},
           {"probability", s.parameters.probability},
+          {"range_scaling", s.parameters.range_scaling},
           {"classes", s.classes},
           {"training", s.report},
           {"libsvm_model", s.libsvm_text}};
@@ -416,6 +424,7 @@ SvmClassifier SvmClassifier::from_json(const json::Json& model, std::string_view
     state->parameters.class_weights.push_back(pair);
   }
   r.optional("probability", state->parameters.probability);  // absent in models from before probabilities
+  r.optional("range_scaling", state->parameters.range_scaling);  // absent in models from before it (all range-scaled)
   state->classes = r.required<std::vector<int>>("classes");
   r.optional("training", state->report);
   state->libsvm_text = r.required<std::string>("libsvm_model");

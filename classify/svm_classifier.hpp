@@ -47,6 +47,9 @@ struct SvmParameters {
   double coef0 = 0.0;  // polynomial kernel
   std::vector<std::pair<int, double>> class_weights;  // C of class `label` is weight x C
   bool probability = false;  // fit Platt scaling (libsvm -b 1): SvmPrediction::probabilities
+  // true: features scaled to [-1, 1] by their training ranges (above); false: given to libsvm as they
+  // are (identity scaling), for feature sets already weighted by hand (the oocyte check's roundness x18).
+  bool range_scaling = true;
   // Largest q of the per-sample weight rounding (see above); training only, not stored.
   int sample_weight_resolution = 8;
 };
@@ -64,6 +67,7 @@ struct TrainingSet {
 struct FeatureScaling {
   std::vector<double> lower, upper;
   static FeatureScaling learn(const std::vector<std::vector<double>>& samples);
+  static FeatureScaling identity(std::size_t features);  // lower -1, upper 1: apply() changes nothing
   std::vector<double> apply(std::span<const double> sample) const;
 };
 

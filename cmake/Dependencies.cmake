@@ -88,3 +88,10 @@ if(OpenIGTLink_FOUND)
   target_link_libraries(mrnav_openigtlink INTERFACE ${OpenIGTLink_LIBRARIES} Threads::Threads)
   add_library(mrnav::openigtlink ALIAS mrnav_openigtlink)
 endif()
+# classify/video_source: cv::VideoCapture (videoio, FFmpeg backend) for the stream classifiers; the
+# oocyte benchmark's peer also uses MOG2 (video) and cv::ml::SVM (ml). Debian's libopencv-dev has them.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio video ml)
+add_library(mrnav_opencv_video INTERFACE)
+target_include_directories(mrnav_opencv_video SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(mrnav_opencv_video INTERFACE ${OpenCV_LIBS})
+add_library(mrnav::opencv_video ALIAS mrnav_opencv_video)
