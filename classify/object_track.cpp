@@ -82,6 +82,12 @@ std::vector<int> ObjectTracker::update(std::size_t frame, const std::vector<Trac
     open_[t].track.observations.push_back(o);
     open_[t].last_seen = frame;
   }
+  // A detection left over within the gates of a track matched in this frame
+  // is a piece of the same object (a cell cut in two by the image border or
+  // the threshold): it takes that track's id and does not vote.
+  for (const auto& [distance, t, d] : pairs) {
+    if (ids[d] == 0 && track_taken[t]) ids[d] = open_[t].track.id;
+  }
   for (std::size_t d = 0; d < detections.size(); ++d) {
     if (ids[d] != 0) continue;
     Open o;

@@ -9,8 +9,9 @@
 // it has two such); a detection
 // joins the open track whose prediction is nearest, when the residual is
 // within gate_along_px along the flow and gate_across_px across it
-// (greedy by distance, one detection per track and frame). Unmatched
-// detections open tracks; a track missing for more than max_missed_frames
+// (greedy by distance, one detection per track and frame; a further
+// detection within a matched track's gates is a piece of that object, gets
+// its id and does not vote). Unmatched detections open tracks; a track missing for more than max_missed_frames
 // frames is closed and decided.
 //
 // Decision: the mean SVM decision value over the observations that count

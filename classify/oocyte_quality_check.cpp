@@ -77,7 +77,7 @@ OocyteFrameResult OocyteQualityCheck::process(std::size_t frame_index, const Vol
   const std::vector<int> ids = tracker_.update(frame_index, detections, closed);
   for (std::size_t c = 0; c < ids.size(); ++c) {
     out.objects[c].track_id = ids[c];
-    observed_[ids[c]].push_back(out.objects[c]);
+    observed_[ids[c]].emplace(std::make_pair(frame_index, c), out.objects[c]);
   }
   for (const ObjectTrack& t : closed) ready_.push_back(decide(t));
   out.components = std::move(r.components);
@@ -89,22 +89,28 @@ OocyteDecision OocyteQualityCheck::decide(const ObjectTrack& track) {
   d.track = track;
   d.class_name = oocyte_class_name(track.label);
   auto it = observed_.find(track.id);
-  const std::vector<OocyteObject> seen = it == observed_.end() ? std::vector<OocyteObject>{} : std::move(it->second);
-  if (it != observed_.end()) observed_.erase(it);
+  std::vector<const OocyteObject*> seen;  // aligned with the track's observations
+  if (it != observed_.end()) {
+    for (const TrackObservation& o : track.observations) {
+      auto at = it->second.find({o.frame, o.object});
+      if (at != it->second.end()) seen.push_back(&at->second);
+    }
+  }
   // The largest view clear of the border (else the largest): the cell's own shape and poles.
   std::size_t best = 0;
   for (std::size_t i = 0; i < seen.size(); ++i) {
-    const bool better_class = !seen[i].touches_border && seen[best].touches_border;
-    const bool same_class = seen[i].touches_border == seen[best].touches_border;
-    if (better_class || (same_class && seen[i].area_px > seen[best].area_px)) best = i;
+    const bool better_class = !seen[i]->touches_border && seen[best]->touches_border;
+    const bool same_class = seen[i]->touches_border == seen[best]->touches_border;
+    if (better_class || (same_class && seen[i]->area_px > seen[best]->area_px)) best = i;
   }
-  if (!seen.empty()) {
-    d.poles = seen[best].poles;
-    d.centroid_px = seen[best].centroid_px;
-    d.bbox_px = seen[best].bbox_px;
-    d.features = seen[best].features;
-    d.frame = track.observations[std::min(best, track.observations.size() - 1)].frame;
+  if (seen.size() == track.observations.size() && !seen.empty()) {
+    d.poles = seen[best]->poles;
+    d.centroid_px = seen[best]->centroid_px;
+    d.bbox_px = seen[best]->bbox_px;
+    d.features = seen[best]->features;
+    d.frame = track.observations[best].frame;
   }
+  if (it != observed_.end()) observed_.erase(it);
   return d;
 }
 

@@ -31,7 +31,7 @@ struct OocyteCheckOptions {
   // d = (B - F) / mean(B) above which a cell pixel is dark pole: between a
   // bright pole's attenuation (about 0.3-0.45 with its rim) and a dark
   // pole's (about 0.7-0.8).
-  double pole_threshold = 0.55;
+  double pole_threshold = 0.5;
   TrackerOptions tracking;
 };
 
@@ -87,7 +87,7 @@ class OocyteQualityCheck {
   OocyteCheckOptions options_;
   PipelineState state_;
   ObjectTracker tracker_;
-  std::map<int, std::vector<OocyteObject>> observed_;  // per open track, aligned with its observations
+  std::map<int, std::map<std::pair<std::size_t, std::size_t>, OocyteObject>> observed_;  // per open track, by (frame, object)
   std::vector<OocyteDecision> ready_;
 };
 

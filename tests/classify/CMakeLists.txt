@@ -10,3 +10,5 @@ mrnav_test(classify_shape_texture_color_test LABEL unit SOURCES shape_texture_co
 mrnav_test(classify_svm_weights_probability_test LABEL unit SOURCES svm_weights_probability_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_pipeline_nodes_test LABEL unit SOURCES pipeline_nodes_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_roi_background_test LABEL unit SOURCES roi_background_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_oocyte_om_test LABEL physics SOURCES oocyte_om_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_video_source_test LABEL unit SOURCES video_source_test.cpp LINKS mrnav::classify mrnav::opencv_video)
