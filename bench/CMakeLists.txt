@@ -45,3 +45,9 @@ add_executable(register_features_bench register_features_bench.cpp)
 target_include_directories(register_features_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(register_features_bench PRIVATE mrnav::register mrnav::core)
 mrnav_warnings(register_features_bench)
+
+# Issue 10: the oocyte quality check (oocyte-om + tracking) in frames/s beside OpenCV MOG2 + contours + ml::SVM.
+add_executable(oocyte_om_bench oocyte_om_bench.cpp)
+target_include_directories(oocyte_om_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(oocyte_om_bench PRIVATE mrnav::classify mrnav::core mrnav::opencv_video)
+mrnav_warnings(oocyte_om_bench)

@@ -183,7 +183,17 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
   const VolumeGeometry& g = image.geometry();
   const bool planar = d[2] == 1;
   const std::vector<Lattice> dirs = crofton_directions(planar);
-  const std::vector<double> weights = crofton_weights(dirs, g.spacing_m, planar);
+  // The weights depend only on the spacing: computed once per grid and thread
+  // (their sampling costs about as much as a 640 x 480 frame's objects).
+  thread_local Eigen::Vector3d cached_spacing = Eigen::Vector3d::Zero();
+  thread_local bool cached_planar = false;
+  thread_local std::vector<double> cached_weights;
+  if (cached_weights.empty() || cached_spacing != g.spacing_m || cached_planar != planar) {
+    cached_weights = crofton_weights(dirs, g.spacing_m, planar);
+    cached_spacing = g.spacing_m;
+    cached_planar = planar;
+  }
+  const std::vector<double>& weights = cached_weights;
   const double cell = planar ? g.spacing_m[0] * g.spacing_m[1] : g.spacing_m.prod();
   const Eigen::Matrix3d A = g.direction * g.spacing_m.asDiagonal();  // index step -> patient step
   const std::size_t nx = d[0], ny = d[1], rows = d[1] * d[2];
