@@ -55,7 +55,7 @@ OocyteFrameResult OocyteQualityCheck::process(std::size_t frame_index, const Vol
     OocyteObject o;
     o.label = r.predictions[c].label;
     o.score = r.predictions[c].decision_value;
-    o.class_name = oocyte_class_name(o.label);
+    o.class_name = pipeline_.classes().empty() ? oocyte_class_name(o.label) : pipeline_.class_name(o.label);
     o.centroid_px = centroid_of(f, frame.geometry());
     o.bbox_px = bbox_of(f);
     o.area_px = f.voxel_count;
@@ -87,7 +87,7 @@ OocyteFrameResult OocyteQualityCheck::process(std::size_t frame_index, const Vol
 OocyteDecision OocyteQualityCheck::decide(const ObjectTrack& track) {
   OocyteDecision d;
   d.track = track;
-  d.class_name = oocyte_class_name(track.label);
+  d.class_name = pipeline_.classes().empty() ? oocyte_class_name(track.label) : pipeline_.class_name(track.label);
   auto it = observed_.find(track.id);
   std::vector<const OocyteObject*> seen;  // aligned with the track's observations
   if (it != observed_.end()) {
@@ -171,7 +171,7 @@ TrainingSet oocyte_training_set(const Pipeline& pipeline, const Volume<float>& c
         }
       }
       if (c < 0 || r.objects[static_cast<std::size_t>(c)].touches_border) continue;
-      set.add(r.feature_rows[static_cast<std::size_t>(c)], oocyte_class_label(class_name));
+      set.add(r.feature_rows[static_cast<std::size_t>(c)], pipeline.classes().empty() ? oocyte_class_label(class_name) : pipeline.class_label(class_name));
     }
   }
   return set;

@@ -16,7 +16,7 @@ json::Json oocyte_om_pipeline_json() {
        "params": {"connectivity": 8, "min_voxels": 20}},
       {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "frame"},
        "params": {"features": ["size_half_roi", "roundness"], "scales": {"roundness": 18.0}}},
-      {"name": "classify", "op": "svm", "inputs": {"features": "features"}}
+      {"name": "classify", "op": "svm", "inputs": {"features": "features"}, "params": {"classes": {"viable": 1, "defect": 0}}}
     ]})",
                           "preset oocyte-om");
 }
