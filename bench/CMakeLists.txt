@@ -46,6 +46,16 @@ target_include_directories(register_features_bench PRIVATE ${PROJECT_SOURCE_DIR}
 target_link_libraries(register_features_bench PRIVATE mrnav::register mrnav::core)
 mrnav_warnings(register_features_bench)
 
+# Issue 10: the cnt-sem preset per 1024 x 768 SEM frame beside OpenCV blur + threshold + components + moments.
+add_executable(cnt_sem_bench cnt_sem_bench.cpp)
+target_include_directories(cnt_sem_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(cnt_sem_bench PRIVATE mrnav::classify mrnav::core)
+mrnav_warnings(cnt_sem_bench)
+# Issue 7: ACQUIRE -> 256x256 frame round trips, IgtlScanner <-> ScannerServer beside a raw TCP ping-pong of the same bytes.
+add_executable(igtl_roundtrip_bench igtl_roundtrip_bench.cpp)
+target_include_directories(igtl_roundtrip_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(igtl_roundtrip_bench PRIVATE mrnav::control mrnav::core benchmark::benchmark)
+mrnav_warnings(igtl_roundtrip_bench)
 # Issue 10: the oocyte quality check (oocyte-om + tracking) in frames/s beside OpenCV MOG2 + contours + ml::SVM.
 add_executable(oocyte_om_bench oocyte_om_bench.cpp)
 target_include_directories(oocyte_om_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -15,10 +15,12 @@
 //
 // Ops (port types in brackets):
 //   input                                   -> [image]
-//   gaussian   image[image]                 -> [image]   sigma_mm (1.0)
+//   gaussian   image[image]                 -> [image]   sigma_mm (1.0), or sigma_voxels (per axis, in-plane in 2D)
 //   median     image[image]                 -> [image]   radius_voxels (1)
 //   threshold  image[image]                 -> [mask]    method fixed|otsu|kapur (otsu), value (fixed), bins (256),
-//                                                        foreground above|below (above)
+//                                                        foreground above|below (above), min_contrast_sigmas (0:
+//                                                        off; otsu/kapur: the threshold at least this many robust
+//                                                        sigmas beyond the median, threshold.hpp robust_level)
 //   em_segment image[image]                 -> [mask]    classes (3), bins (1024), init uniform|quantiles (uniform),
 //                                                        max_iterations (500), mask outliers|below|above (outliers),
 //                                                        reference heaviest|heaviest_signal (heaviest),
@@ -135,6 +137,7 @@ class Pipeline {
   // The features node's list (empty when there is none): what a model must be trained on.
   const std::vector<std::string>& feature_names() const;
   bool has_classifier() const;
+  bool reads_color() const;  // rgb_input rather than input
   // The svm node's "classes" {name: label} (empty when it names none), and lookups both ways:
   // class_name of an unnamed label is the number; class_label of an unknown name throws kInvalidInput.
   const std::vector<std::pair<std::string, int>>& classes() const;

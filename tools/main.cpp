@@ -25,10 +25,12 @@ int main(int argc, char** argv) {
   mrnav::tools::add_register_learn_gloh_command(app);
   mrnav::tools::add_register_study_command(app);
   mrnav::tools::add_localize_command(app);
+  mrnav::tools::add_classify_command(app);
   mrnav::tools::add_train_command(app);
   mrnav::tools::add_simulate_command(app);
   mrnav::tools::add_scanner_emulator_command(app);
   mrnav::tools::add_navigate_command(app);
+  mrnav::tools::add_dicom_receive_command(app);
   if (argc == 1) {  // no command: show what there is
     std::cerr << app.help();
     return 2;

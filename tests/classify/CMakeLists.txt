@@ -11,5 +11,11 @@ mrnav_test(classify_svm_weights_probability_test LABEL unit SOURCES svm_weights_
 mrnav_test(classify_pipeline_nodes_test LABEL unit SOURCES pipeline_nodes_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_roi_background_test LABEL unit SOURCES roi_background_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_labelled_image_test LABEL unit SOURCES labelled_image_test.cpp LINKS mrnav::classify)
+# Not a test: writes the built-in cnt-sem model (docs/classify.md).
+add_executable(cnt_sem_make_model cnt_sem_make_model.cpp)
+target_link_libraries(cnt_sem_make_model PRIVATE mrnav::classify)
+mrnav_warnings(cnt_sem_make_model)
+mrnav_test(classify_cnt_sem_test LABEL physics SOURCES cnt_sem_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_cnt_sem_real_test LABEL physics SOURCES cnt_sem_real_test.cpp LINKS mrnav::classify mrnav::register)
 mrnav_test(classify_oocyte_om_test LABEL physics SOURCES oocyte_om_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_video_source_test LABEL unit SOURCES video_source_test.cpp LINKS mrnav::classify mrnav::opencv_video)
