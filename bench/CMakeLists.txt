@@ -56,3 +56,8 @@ add_executable(igtl_roundtrip_bench igtl_roundtrip_bench.cpp)
 target_include_directories(igtl_roundtrip_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(igtl_roundtrip_bench PRIVATE mrnav::control mrnav::core benchmark::benchmark)
 mrnav_warnings(igtl_roundtrip_bench)
+# Issue 10: the oocyte quality check (oocyte-om + tracking) in frames/s beside OpenCV MOG2 + contours + ml::SVM.
+add_executable(oocyte_om_bench oocyte_om_bench.cpp)
+target_include_directories(oocyte_om_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(oocyte_om_bench PRIVATE mrnav::classify mrnav::core mrnav::opencv_video)
+mrnav_warnings(oocyte_om_bench)

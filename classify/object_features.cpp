@@ -183,7 +183,17 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
   const VolumeGeometry& g = image.geometry();
   const bool planar = d[2] == 1;
   const std::vector<Lattice> dirs = crofton_directions(planar);
-  const std::vector<double> weights = crofton_weights(dirs, g.spacing_m, planar);
+  // The weights depend only on the spacing: computed once per grid and thread
+  // (their sampling costs about as much as a 640 x 480 frame's objects).
+  thread_local Eigen::Vector3d cached_spacing = Eigen::Vector3d::Zero();
+  thread_local bool cached_planar = false;
+  thread_local std::vector<double> cached_weights;
+  if (cached_weights.empty() || cached_spacing != g.spacing_m || cached_planar != planar) {
+    cached_weights = crofton_weights(dirs, g.spacing_m, planar);
+    cached_spacing = g.spacing_m;
+    cached_planar = planar;
+  }
+  const std::vector<double>& weights = cached_weights;
   const double cell = planar ? g.spacing_m[0] * g.spacing_m[1] : g.spacing_m.prod();
   const Eigen::Matrix3d A = g.direction * g.spacing_m.asDiagonal();  // index step -> patient step
   const std::size_t nx = d[0], ny = d[1], rows = d[1] * d[2];
@@ -304,7 +314,8 @@ const std::vector<std::string>& feature_names() {
       "std_intensity", "skewness",     "kurtosis",           "entropy_bits",
       "bending_energy_per_mm2", "projected_size_mm",
       "glcm_contrast", "glcm_correlation", "glcm_energy", "glcm_homogeneity",
-      "hue_mean_deg", "hue_std_deg", "saturation_mean", "saturation_std", "value_mean", "value_std"};
+      "hue_mean_deg", "hue_std_deg", "saturation_mean", "saturation_std", "value_mean", "value_std",
+      "size_half_roi"};
   return names;
 }
 
@@ -347,6 +358,10 @@ double feature_value(const ObjectFeatures& f, std::string_view name) {
   if (name == "entropy_bits") return f.intensity.entropy_bits;
   if (name == "bending_energy_per_mm2") return f.bending_energy_per_m2 / kMm2PerM2;
   if (name == "projected_size_mm") return f.projected_size_m * kMmPerM;
+  if (name == "size_half_roi") {
+    if (f.roi_voxels == 0) throw Error(ErrorCode::kInvalidInput, "feature size_half_roi: the region of interest's size is unknown");
+    return static_cast<double>(f.voxel_count) / (static_cast<double>(f.roi_voxels) / 2.0);
+  }
   if (is_texture_feature(name)) {
     if (!f.texture) throw Error(ErrorCode::kInvalidInput, "feature " + std::string(name) + ": no GLCM texture was computed");
     if (name == "glcm_contrast") return f.texture->contrast;
