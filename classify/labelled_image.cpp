@@ -64,7 +64,12 @@ void write_labelled_image(const LabelledImage& image, const fs::path& dir) {
                                                                                                         static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0)));
   } else {
     const auto [lo_it, hi_it] = std::minmax_element(image.grey.voxels().begin(), image.grey.voxels().end());
-    const double lo = *lo_it, hi = *hi_it > *lo_it ? *hi_it : *lo_it + 1.0;
+    double lo = *lo_it, hi = *hi_it > *lo_it ? *hi_it : *lo_it + 1.0;
+    if (image.value_range) {
+      lo = (*image.value_range)[0];
+      hi = (*image.value_range)[1];
+      if (!(hi > lo)) throw Error(ErrorCode::kInvalidInput, "labelled image \"" + image.name + "\": value_range needs low < high");
+    }
     png.create(h, w, CV_16UC1);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)

@@ -35,6 +35,9 @@ struct LabelledImage {
   std::optional<ColorImage> rgb;     // planes in [0, 1] when the image is colour
   double pixel_size_m = 0.0;         // 0: unknown
   std::vector<LabelledObject> objects;
+  // Grey PNG: this range maps to 0..65535 (default: the image's min..max); [0, 1] keeps a
+  // stream's frames on one scale that image-sequence readers take as they are.
+  std::optional<std::array<double, 2>> value_range;
 };
 
 // Writes NAME.png and NAME.json into `dir` (created), each staged: nothing half-written.

@@ -15,6 +15,7 @@
 #include "tools/builtin_models.hpp"
 #include "tools/classify_input.hpp"
 #include "tools/classify_report.hpp"
+#include "tools/classify_stream.hpp"
 #include "tools/commands.hpp"
 
 namespace mrnav::tools {
@@ -29,6 +30,7 @@ struct ClassifyOptions {
   bool json = false;
   fs::path out;
   double pixel_size_m = 0.0;
+  fs::path calibration;
 };
 
 void print_table(const std::vector<json::Json>& objects, std::ostream& out) {
@@ -50,6 +52,39 @@ void print_table(const std::vector<json::Json>& objects, std::ostream& out) {
   }
 }
 
+// oocyte-om: one stream (a video or a frame folder), one decision per tracked object.
+int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, const std::optional<classify::SvmClassifier>& model) {
+  if (o.inputs.size() != 1) throw Error(ErrorCode::kInvalidInput, "classify: oocyte-om takes one stream (a video or a frame folder)");
+  if (!model)
+    throw Error(ErrorCode::kInvalidInput, "classify: oocyte-om needs --model M (mrnav train --preset oocyte-om --synthetic N --out M)");
+  StreamInput in{o.inputs[0], o.calibration, o.pixel_size_m};
+  if (!fs::exists(in.source)) throw Error(ErrorCode::kInvalidInput, in.source.string() + ": no such file or folder");
+  if (!fs::exists(calibration_path(in)))
+    throw Error(ErrorCode::kInvalidInput, calibration_path(in).string() + ": no calibration image (the empty scene; --calibration IMAGE)");
+  std::vector<json::Json> all;
+  if (o.out.empty()) {
+    all = classify_stream(pipeline, *model, in, {});
+  } else {
+    StagedPath staged(o.out, StagedPath::Kind::kDirectory);
+    fs::create_directories(staged.staging() / "frames");
+    all = classify_stream(pipeline, *model, in, staged.staging() / "frames");
+    std::ofstream(staged.staging() / "objects.json") << json::Json(all).dump(1) << "\n";
+    staged.commit();
+  }
+  if (o.json) {
+    std::cout << json::Json(all).dump(2) << "\n";
+  } else {
+    std::cout << "track  class    score   frames  first  last\n";
+    for (const json::Json& j : all) {
+      char line[128];
+      std::snprintf(line, sizeof line, "%5d  %-7s %7.3f  %6zu  %5zu  %4zu\n", j["track"].get<int>(), j["class"].get<std::string>().c_str(),
+                    j["score"].get<double>(), j["frames"].size(), j["first_frame"].get<std::size_t>(), j["last_frame"].get<std::size_t>());
+      std::cout << line;
+    }
+  }
+  return 0;
+}
+
 int run_classify(const ClassifyOptions& o) {
   if (o.preset.empty() == o.pipeline.empty())
     throw Error(ErrorCode::kInvalidInput, "classify: give exactly one of --preset NAME or --pipeline P.json");
@@ -61,6 +96,8 @@ int run_classify(const ClassifyOptions& o) {
   const std::optional<classify::SvmClassifier> model = pipeline.has_classifier() ? model_for(pipeline, o.model) : std::nullopt;
   if (!o.model.empty() && !pipeline.has_classifier())
     throw Error(ErrorCode::kInvalidInput, "classify: pipeline " + pipeline.name() + " has no svm node for --model");
+  if (pipeline.name() == "oocyte-om") return run_stream(o, pipeline, model);
+  if (!o.calibration.empty()) throw Error(ErrorCode::kInvalidInput, "classify: --calibration is for oocyte-om streams");
   // Read every input before writing anything: a bad one is an error, and nothing is half-written.
   std::vector<ClassifyInput> inputs;
   for (const fs::path& p : o.inputs) inputs.push_back(read_classify_input(p, o.pixel_size_m));
@@ -112,12 +149,13 @@ void add_classify_command(CLI::App& app) {
   for (const auto& p : presets) list += (list.empty() ? "" : " | ") + p;
   cmd->add_option("--preset", o->preset, "pipeline preset: " + list);
   cmd->add_option("--pipeline", o->pipeline, "pipeline JSON file (instead of --preset)");
-  cmd->add_option("INPUT", o->inputs, "images (PNG, JPEG, TIFF; SEM TIFFs give their pixel size) or MR volumes (NRRD, DICOM folder)")
+  cmd->add_option("INPUT", o->inputs, "images (PNG, JPEG, TIFF; SEM TIFFs give their pixel size), MR volumes (NRRD, DICOM folder), or for oocyte-om one stream (a video file or a folder of frames)")
       ->required();
   cmd->add_option("--model", o->model, "SVM model from `mrnav train` (default: the preset's built-in model, where it has one)");
   cmd->add_flag("--json", o->json, "print a JSON array of objects {input, class, score, centroid_px, bbox_px, features by name, "
                                    "endpoints_px and length_m for elongated objects}");
   cmd->add_option("--out", o->out, "write NAME.overlay.png per input and objects.json into this folder");
+  cmd->add_option("--calibration", o->calibration, "oocyte-om: the image of the empty scene (default: calibration.png in the frame folder)");
   cmd->add_option("--pixel-size-m", o->pixel_size_m, "pixel size of 2D images in metres (overrides the file's)")->check(CLI::PositiveNumber);
   cmd->callback([o] {
     if (const int rc = run_classify(*o); rc != 0) throw CLI::RuntimeError(rc);

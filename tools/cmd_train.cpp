@@ -2,11 +2,15 @@
 
 #include <cstdio>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <iostream>
 
 #include "classify/image_training.hpp"
 #include "classify/labelled_image.hpp"
+#include "classify/oocyte_quality_check.hpp"
 #include "classify/pipeline.hpp"
+#include "classify/preset_oocyte_om.hpp"
+#include "classify/video_source.hpp"
 #include "classify/sem_ground_truth.hpp"
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
@@ -60,7 +64,79 @@ int run_train_sem_synthetic(const TrainOptions& o, const classify::Pipeline& pip
   return 0;
 }
 
+// oocyte-om: a synthetic stream (--synthetic N frames; --write-synthetic writes its frames as a labelled
+// folder with calibration.png) or such a folder (--data), with the thesis' SVM settings (RBF, C = 0.5).
+int run_train_oocyte(const TrainOptions& o, const classify::Pipeline& pipeline) {
+  if (o.synthetic > 0 && !o.data.empty()) throw Error(ErrorCode::kInvalidInput, "train: give --data DIR or --synthetic N, not both");
+  if (o.synthetic == 0 && o.data.empty()) throw Error(ErrorCode::kInvalidInput, "train: oocyte-om needs --data DIR or --synthetic N");
+  classify::TrainingSet set;
+  json::Json data;
+  if (o.synthetic > 0) {
+    classify::OocyteStreamOptions so;
+    so.frames = o.synthetic;
+    so.seed = o.seed;
+    const classify::SyntheticOocyteStream stream(so);
+    if (!o.write_synthetic.empty()) {
+      StagedPath staged(o.write_synthetic, StagedPath::Kind::kDirectory);
+      classify::LabelledImage calibration;
+      calibration.name = "calibration";
+      calibration.grey = stream.calibration();
+      const cv::Mat cal = [&] {
+        cv::Mat m(static_cast<int>(calibration.grey.dims()[1]), static_cast<int>(calibration.grey.dims()[0]), CV_16U);
+        for (int y = 0; y < m.rows; ++y)
+          for (int x = 0; x < m.cols; ++x)
+            m.at<std::uint16_t>(y, x) = cv::saturate_cast<std::uint16_t>(65535.0f * calibration.grey(std::size_t(x), std::size_t(y), 0));
+        return m;
+      }();
+      if (!cv::imwrite((staged.staging() / "calibration.png").string(), cal))
+        throw Error(ErrorCode::kDataLoss, o.write_synthetic.string() + ": could not write calibration.png");
+      for (std::size_t k = 0; k < stream.frame_count(); ++k) {
+        const classify::OocyteFrame f = stream.frame(k);
+        classify::LabelledImage im;
+        char name[32];
+        std::snprintf(name, sizeof name, "%04zu", k);
+        im.name = name;
+        im.grey = f.grey;
+        im.pixel_size_m = stream.pixel_size_m();
+        im.value_range = std::array<double, 2>{0.0, 1.0};  // one scale for every frame and the calibration
+        for (const auto& t : f.objects)
+          im.objects.push_back({t.class_name, t.centroid_px, t.bbox_px,
+                                json::Json{{"track", t.track_id}, {"fully_in_view", t.fully_in_view}, {"kind", classify::to_string(t.kind)}}});
+        classify::write_labelled_image(im, staged.staging());
+      }
+      staged.commit();
+    }
+    set = classify::oocyte_training_set(pipeline, stream);
+    data = "synthetic oocyte stream (classify/synthetic_oocyte_stream), " + std::to_string(o.synthetic) + " frames, seed " +
+           std::to_string(o.seed);
+  } else {
+    const std::vector<classify::LabelledImage> images = classify::read_labelled_images(o.data);
+    const fs::path calibration = o.data / "calibration.png";
+    if (!fs::exists(calibration)) throw Error(ErrorCode::kInvalidInput, calibration.string() + ": the stream's calibration image is missing");
+    std::vector<classify::LabelledFrame> frames;
+    for (const auto& im : images) {
+      classify::LabelledFrame f;
+      f.grey = &im.grey;
+      for (const auto& ob : im.objects) f.objects.emplace_back(ob.centroid_px, ob.class_name);
+      frames.push_back(std::move(f));
+    }
+    set = classify::oocyte_training_set(pipeline, classify::read_grey_image(calibration), frames);
+    data = o.data.string();
+  }
+  classify::SvmClassifier model = classify::SvmClassifier::train(set, classify::oocyte_om_svm_parameters());
+  const classify::CrossValidation cv = classify::cross_validate(set, classify::oocyte_om_svm_parameters(), o.folds);
+  std::size_t viable = 0;
+  for (int l : set.labels) viable += l == 1;
+  model.set_training_report({{"pipeline", pipeline.name()}, {"data", data}, {"objects", set.samples.size()}, {"viable_objects", viable},
+                             {"folds", o.folds}, {"cross_validation", cv.to_json()}});
+  model.save(o.out);
+  std::cout << "trained on " << set.samples.size() << " object views (" << viable << " viable); " << o.folds
+            << "-fold cross-validated accuracy " << cv.accuracy << "\nwrote " << o.out.string() << "\n";
+  return 0;
+}
+
 int run_train_images(const TrainOptions& o, const classify::Pipeline& pipeline) {
+  if (pipeline.name() == "oocyte-om") return run_train_oocyte(o, pipeline);
   if (o.simulated > 0 || (o.synthetic > 0 && pipeline.name() != "cnt-sem"))
     throw Error(ErrorCode::kInvalidInput, "train: --synthetic (but for cnt-sem) and --simulated make MR volumes; pipeline " +
                                               pipeline.name() + " trains on --data DIR of labelled images (the scene generators write them)");
@@ -109,7 +185,7 @@ int run_train(TrainOptions o) {
   {
     const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
     const bool volumes = pipeline.name() == "capsule-mri" || (!o.data.empty() && is_volume_folder(o.data));
-    if (!volumes && (!o.data.empty() || pipeline.name() == "cnt-sem")) return run_train_images(o, pipeline);
+    if (!volumes && (!o.data.empty() || pipeline.name() == "cnt-sem" || pipeline.name() == "oocyte-om")) return run_train_images(o, pipeline);
     if (!o.unlabelled_class.empty() || o.probability)
       throw Error(ErrorCode::kInvalidInput, "train: --unlabelled-class and --probability are for labelled image folders");
   }

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 
 #include "classify/labelled_image.hpp"
 #include "classify/synthetic_capsule_scene.hpp"
@@ -183,6 +184,59 @@ TEST(ClassifyCli, CntSemGeneratedFolderTrainsAndClassifies) {
   // The held-out recall is 93 % (docs/classify.md): allow one miss in this handful.
   EXPECT_GE(found, tubes - 1);
   EXPECT_EQ(false_cnt, 0);
+}
+
+// The oocyte-om stream end to end: a model from one synthetic stream, a second stream written as a
+// frame folder (with calibration.png and per-frame labels), classified with one decision per
+// tracked object that agrees with the labelled object it was decided on (issue: >= 98 %).
+TEST(ClassifyCli, OocyteStreamOneDecisionPerObject) {
+  MRNAV_SKIP_UNDER_ASAN("two synthetic streams of 640x480 frames and a tracked run; the oocyte-om unit tests cover the code");
+  const auto dir = testing::scratch_dir();
+  const auto train = run_command(mrnav_cmd("train --preset oocyte-om --synthetic 240 --seed 11 --out " + quoted(dir / "m.json")));
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const auto gen = run_command(mrnav_cmd("train --preset oocyte-om --synthetic 120 --seed 12 --write-synthetic " + quoted(dir / "stream") +
+                                         " --out " + quoted(dir / "m12.json")));
+  ASSERT_EQ(gen.exit_code, 0) << gen.err;
+  ASSERT_TRUE(fs::exists(dir / "stream" / "calibration.png"));
+  // --data trains on the folder as --synthetic did on the stream.
+  const auto data = run_command(mrnav_cmd("train --preset oocyte-om --data " + quoted(dir / "stream") + " --out " + quoted(dir / "m2.json")));
+  ASSERT_EQ(data.exit_code, 0) << data.err;
+  const auto r = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --model " + quoted(dir / "m.json") +
+                                       " --json --out " + quoted(dir / "out")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto decisions = nlohmann::json::parse(r.out);
+  const auto frames = classify::read_labelled_images(dir / "stream");
+  ASSERT_EQ(frames.size(), 120u);
+  std::set<int> tracks;
+  int agree = 0;
+  for (const auto& d : decisions) {
+    for (const char* key : {"class", "score", "centroid_px", "bbox_px", "roundness", "size_half_roi", "poles", "track"})
+      ASSERT_TRUE(d.contains(key)) << key;
+    EXPECT_TRUE(tracks.insert(d["track"].get<int>()).second) << "two decisions for track " << d["track"];
+    const auto& f = frames.at(d["frame"].get<std::size_t>());
+    const classify::LabelledObject* truth = nullptr;
+    double best = 40.0;  // px: a cut-off view's centroid lags its object's
+    for (const auto& t : f.objects) {
+      const double dist = std::hypot(t.centroid_px[0] - d["centroid_px"][0].get<double>(), t.centroid_px[1] - d["centroid_px"][1].get<double>());
+      if (dist < best) best = dist, truth = &t;
+    }
+    ASSERT_NE(truth, nullptr) << d.dump();
+    agree += truth->class_name == d["class"];
+  }
+  ASSERT_GT(decisions.size(), 10u);
+  EXPECT_GE(agree, 0.98 * static_cast<double>(decisions.size())) << agree << " of " << decisions.size();
+  EXPECT_TRUE(fs::exists(dir / "out" / "objects.json"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "frames" / "0000.png"));
+  // No model, or no calibration: exit 2, nothing written.
+  const auto no_model = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --out " + quoted(dir / "o2")));
+  EXPECT_EQ(no_model.exit_code, 2);
+  EXPECT_NE(no_model.err.find("--model"), std::string::npos) << no_model.err;
+  fs::remove(dir / "stream" / "calibration.png");
+  const auto no_cal = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --model " + quoted(dir / "m.json") +
+                                            " --out " + quoted(dir / "o2")));
+  EXPECT_EQ(no_cal.exit_code, 2);
+  EXPECT_NE(no_cal.err.find("calibration"), std::string::npos) << no_cal.err;
+  EXPECT_FALSE(fs::exists(dir / "o2"));
 }
 
 TEST(ClassifyCli, BadInputExitsTwoNamingItAndWritesNothing) {

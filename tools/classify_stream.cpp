@@ -1,0 +1,70 @@
+#include "tools/classify_stream.hpp"
+
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "classify/oocyte_quality_check.hpp"
+#include "classify/video_source.hpp"
+#include "core/error.hpp"
+
+namespace mrnav::tools {
+namespace fs = std::filesystem;
+namespace {
+
+cv::Mat annotated(const Volume<float>& grey, const classify::OocyteFrameResult& r) {
+  cv::Mat u8(static_cast<int>(grey.dims()[1]), static_cast<int>(grey.dims()[0]), CV_8U);
+  for (int y = 0; y < u8.rows; ++y)
+    for (int x = 0; x < u8.cols; ++x)
+      u8.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(255.0f * grey(static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0));
+  cv::Mat bgr;
+  cv::cvtColor(u8, bgr, cv::COLOR_GRAY2BGR);
+  for (const auto& o : r.objects) {
+    const cv::Scalar colour = o.label == 1 ? cv::Scalar(60, 200, 60) : cv::Scalar(60, 60, 230);
+    cv::rectangle(bgr, cv::Point(o.bbox_px[0], o.bbox_px[1]), cv::Point(o.bbox_px[2], o.bbox_px[3]), colour, 2);
+    cv::putText(bgr, "#" + std::to_string(o.track_id) + " " + o.class_name, cv::Point(o.bbox_px[0], std::max(12, o.bbox_px[1] - 4)),
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv::LINE_AA);
+  }
+  return bgr;
+}
+
+}  // namespace
+
+fs::path calibration_path(const StreamInput& input) {
+  if (!input.calibration.empty()) return input.calibration;
+  if (fs::is_directory(input.source)) return input.source / "calibration.png";
+  throw Error(ErrorCode::kInvalidInput, input.source.string() + ": a video needs --calibration IMAGE (the empty scene)");
+}
+
+std::vector<json::Json> classify_stream(const classify::Pipeline& pipeline, const classify::SvmClassifier& model,
+                                        const StreamInput& input, const fs::path& frames_dir) {
+  const fs::path calibration = calibration_path(input);
+  if (!fs::exists(calibration))
+    throw Error(ErrorCode::kInvalidInput, calibration.string() + ": no calibration image (the empty scene; --calibration IMAGE)");
+  classify::VideoSourceOptions options;
+  options.pixel_size_m = input.pixel_size_m;
+  const auto source = classify::open_frame_source(input.source, options, {calibration.filename().string()});
+  classify::OocyteQualityCheck check(pipeline, model, classify::read_grey_image(calibration, input.pixel_size_m));
+  std::vector<classify::OocyteDecision> decisions;
+  while (auto frame = source->next()) {
+    const classify::OocyteFrameResult r = check.process(frame->index, frame->grey);
+    if (!frames_dir.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "%04zu.png", frame->index);
+      if (!cv::imwrite((frames_dir / name).string(), annotated(frame->grey, r)))
+        throw Error(ErrorCode::kDataLoss, (frames_dir / name).string() + ": could not write the frame");
+    }
+    for (auto& d : check.take_decisions()) decisions.push_back(std::move(d));
+  }
+  for (auto& d : check.finish()) decisions.push_back(std::move(d));
+  std::vector<json::Json> out;
+  for (const auto& d : decisions) {
+    json::Json j = classify::to_json(d, pipeline.feature_names());
+    j["input"] = input.source.string();
+    for (const auto& [name, value] : j["features"].items()) j[name] = value;  // by name, as for still images
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+}  // namespace mrnav::tools
