@@ -20,3 +20,8 @@ target_sources(mrnav PRIVATE cmd_scanner_emulator.cpp cmd_navigate.cpp)
 target_sources(mrnav PRIVATE cmd_classify.cpp classify_input.cpp classify_report.cpp classify_stream.cpp builtin_models.cpp)
 # mrnav dicom-receive (issue 7): the DICOM storage receiver.
 target_sources(mrnav PRIVATE cmd_dicom_receive.cpp)
+# The built-in oocyte-om model (docs/classify.md says how it was made), compiled in.
+file(READ ${PROJECT_SOURCE_DIR}/classify/default_oocyte_om_model.json MRNAV_DEFAULT_OOCYTE_OM_MODEL_TEXT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/classify/default_oocyte_om_model.json)
+configure_file(default_oocyte_om_model.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_oocyte_om_model.cpp @ONLY)
+target_sources(mrnav PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/default_oocyte_om_model.cpp)

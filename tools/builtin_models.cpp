@@ -6,11 +6,15 @@
 
 namespace mrnav::tools {
 
+std::string_view default_oocyte_om_model_text();  // generated from classify/default_oocyte_om_model.json
+
 std::optional<classify::SvmClassifier> builtin_model(std::string_view pipeline_name) {
   if (pipeline_name == "capsule-mri")
     return classify::SvmClassifier::from_json(json::parse_text(mri::default_capsule_model_text(), "built-in model"), "built-in capsule-mri model");
   if (pipeline_name == "cnt-sem")
     return classify::SvmClassifier::from_json(json::parse_text(classify::default_cnt_sem_model_text(), "built-in model"), "built-in cnt-sem model");
+  if (pipeline_name == "oocyte-om")
+    return classify::SvmClassifier::from_json(json::parse_text(default_oocyte_om_model_text(), "built-in model"), "built-in oocyte-om model");
   return std::nullopt;
 }
 

@@ -12,7 +12,7 @@
 namespace mrnav::tools {
 
 // The built-in model of a preset (capsule-mri: mri/default_capsule_model.json, cnt-sem:
-// classify/default_cnt_sem_model.json), or none.
+// classify/default_cnt_sem_model.json, oocyte-om: classify/default_oocyte_om_model.json), or none.
 std::optional<classify::SvmClassifier> builtin_model(std::string_view pipeline_name);
 
 // `path` when given (refused with kInvalidInput, naming both, when its training report names

@@ -55,8 +55,7 @@ void print_table(const std::vector<json::Json>& objects, std::ostream& out) {
 // oocyte-om: one stream (a video or a frame folder), one decision per tracked object.
 int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, const std::optional<classify::SvmClassifier>& model) {
   if (o.inputs.size() != 1) throw Error(ErrorCode::kInvalidInput, "classify: oocyte-om takes one stream (a video or a frame folder)");
-  if (!model)
-    throw Error(ErrorCode::kInvalidInput, "classify: oocyte-om needs --model M (mrnav train --preset oocyte-om --synthetic N --out M)");
+  if (!model) throw Error(ErrorCode::kInvalidInput, "classify: pipeline " + pipeline.name() + " needs --model M (mrnav train)");
   StreamInput in{o.inputs[0], o.calibration, o.pixel_size_m};
   if (!fs::exists(in.source)) throw Error(ErrorCode::kInvalidInput, in.source.string() + ": no such file or folder");
   if (!fs::exists(calibration_path(in)))

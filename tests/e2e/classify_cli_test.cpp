@@ -188,7 +188,8 @@ TEST(ClassifyCli, CntSemGeneratedFolderTrainsAndClassifies) {
 
 // The oocyte-om stream end to end: a model from one synthetic stream, a second stream written as a
 // frame folder (with calibration.png and per-frame labels), classified with one decision per
-// tracked object that agrees with the labelled object it was decided on (issue: >= 98 %).
+// tracked object that agrees with the labelled object it was decided on (issue: >= 98 %); the
+// built-in model decides them alike.
 TEST(ClassifyCli, OocyteStreamOneDecisionPerObject) {
   MRNAV_SKIP_UNDER_ASAN("two synthetic streams of 640x480 frames and a tracked run; the oocyte-om unit tests cover the code");
   const auto dir = testing::scratch_dir();
@@ -227,10 +228,15 @@ TEST(ClassifyCli, OocyteStreamOneDecisionPerObject) {
   EXPECT_GE(agree, 0.98 * static_cast<double>(decisions.size())) << agree << " of " << decisions.size();
   EXPECT_TRUE(fs::exists(dir / "out" / "objects.json"));
   EXPECT_TRUE(fs::exists(dir / "out" / "frames" / "0000.png"));
-  // No model, or no calibration: exit 2, nothing written.
-  const auto no_model = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --out " + quoted(dir / "o2")));
-  EXPECT_EQ(no_model.exit_code, 2);
-  EXPECT_NE(no_model.err.find("--model"), std::string::npos) << no_model.err;
+  // The built-in model (seed 11, 360 frames) decides every object of this stream as well.
+  const auto builtin = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --json"));
+  ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
+  const auto builtin_decisions = nlohmann::json::parse(builtin.out);
+  ASSERT_EQ(builtin_decisions.size(), decisions.size());
+  int same = 0;
+  for (std::size_t i = 0; i < decisions.size(); ++i) same += builtin_decisions[i]["class"] == decisions[i]["class"];
+  EXPECT_GE(same, 0.98 * static_cast<double>(decisions.size()));
+  // No calibration: exit 2, nothing written.
   fs::remove(dir / "stream" / "calibration.png");
   const auto no_cal = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --model " + quoted(dir / "m.json") +
                                             " --out " + quoted(dir / "o2")));
