@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "bench/peer_report.hpp"
+#include "control/frame_allocator.hpp"
 #include "control/igtl_message.hpp"
 #include "control/igtl_protocol.hpp"
 #include "control/igtl_scanner.hpp"
@@ -197,6 +198,8 @@ void protocol_bytes(std::vector<std::uint8_t>& request, std::vector<std::uint8_t
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::max(10, std::atoi(argv[1])) : 400;
   const int warmup = 20;
+  // As navigate and scanner-emulator do; MRNAV_BENCH_DEFAULT_MALLOC=1 leaves glibc's defaults (the figure before).
+  if (!std::getenv("MRNAV_BENCH_DEFAULT_MALLOC")) mrnav::control::keep_frame_buffers_on_heap();
   std::vector<std::uint8_t> request, reply;
   protocol_bytes(request, reply);
   std::printf("igtl_roundtrip_bench: %d round trips (after %d warm-up) of ACQUIRE (%zu bytes) -> FrameTiming + IMAGE 256x256 float32 + "

@@ -12,14 +12,26 @@ namespace {
 
 constexpr std::uint64_t kPolynomial = 0x42F0E1EBA9EA3693ull;
 
-std::array<std::uint64_t, 256> crc_table() {
-  std::array<std::uint64_t, 256> t{};
+// Slicing-by-8 tables: t[0] is the classic byte table; t[k][i] is the CRC of byte i followed
+// by k zero bytes, so eight input bytes fold into the CRC with eight lookups and no carry chain.
+using CrcTables = std::array<std::array<std::uint64_t, 256>, 8>;
+
+CrcTables crc_tables() {
+  CrcTables t{};
   for (std::uint64_t i = 0; i < 256; ++i) {
     std::uint64_t c = i << 56;
     for (int b = 0; b < 8; ++b) c = (c & (1ull << 63)) ? (c << 1) ^ kPolynomial : c << 1;
-    t[i] = c;
+    t[0][i] = c;
   }
+  for (std::size_t k = 1; k < 8; ++k)
+    for (std::size_t i = 0; i < 256; ++i) t[k][i] = (t[k - 1][i] << 8) ^ t[0][t[k - 1][i] >> 56];
   return t;
+}
+
+std::uint64_t load_be64(const std::uint8_t* p) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < 8; ++i) v = (v << 8) | p[i];  // compilers fuse this into one load and a bswap
+  return v;
 }
 
 void check_name(const std::string& name, std::size_t size, const char* what) {
@@ -32,8 +44,15 @@ void check_name(const std::string& name, std::size_t size, const char* what) {
 }  // namespace
 
 std::uint64_t crc64(std::span<const std::uint8_t> data, std::uint64_t crc) {
-  static const std::array<std::uint64_t, 256> table = crc_table();
-  for (std::uint8_t b : data) crc = table[((crc >> 56) ^ b) & 0xff] ^ (crc << 8);
+  static const CrcTables t = crc_tables();
+  const std::uint8_t* p = data.data();
+  std::size_t n = data.size();
+  for (; n >= 8; n -= 8, p += 8) {
+    const std::uint64_t x = crc ^ load_be64(p);
+    crc = t[7][x >> 56] ^ t[6][(x >> 48) & 0xff] ^ t[5][(x >> 40) & 0xff] ^ t[4][(x >> 32) & 0xff] ^
+          t[3][(x >> 24) & 0xff] ^ t[2][(x >> 16) & 0xff] ^ t[1][(x >> 8) & 0xff] ^ t[0][x & 0xff];
+  }
+  for (; n > 0; --n, ++p) crc = t[0][((crc >> 56) ^ *p) & 0xff] ^ (crc << 8);
   return crc;
 }
 
@@ -118,9 +137,10 @@ std::vector<std::uint8_t> encode_message(const std::string& type, const std::str
   h.body_size = body.size();
   h.crc = crc64(body);
   const auto head = encode_header(h);
-  std::vector<std::uint8_t> out(kHeaderSize + body.size());
-  std::memcpy(out.data(), head.data(), kHeaderSize);
-  if (!body.empty()) std::memcpy(out.data() + kHeaderSize, body.data(), body.size());
+  std::vector<std::uint8_t> out;  // reserved, not sized: the bytes are written once, not zeroed first
+  out.reserve(kHeaderSize + body.size());
+  out.assign(head.begin(), head.end());
+  if (!body.empty()) out.insert(out.end(), body.begin(), body.end());
   return out;
 }
 

@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <cmath>
+#include <cstring>
 
 #include "control/igtl_bytes.hpp"
 #include "core/error.hpp"
@@ -33,6 +34,10 @@ Eigen::Vector3d get_mm(ByteReader& r, bool ras = true) {
   for (int a = 0; a < 3; ++a) v[a] = r.f32();
   if (!v.allFinite()) throw Error(ErrorCode::kInvalidInput, r.where() + ": a coordinate is not finite");
   return (ras ? flip_ras_lps(v) : v) / kMm;
+}
+
+constexpr std::uint32_t byteswap32(std::uint32_t v) {  // std::byteswap is C++23
+  return (v >> 24) | ((v >> 8) & 0xff00u) | ((v << 8) & 0xff0000u) | (v << 24);
 }
 
 std::size_t scalar_bytes(std::uint8_t type) {
@@ -90,9 +95,21 @@ std::vector<std::uint8_t> encode_image(const Volume<float>& image) {
   put_mm(w, center);
   for (int a = 0; a < 3; ++a) w.u16(0);  // the whole volume as one subvolume: offset 0, then its size
   for (std::size_t d : g.dims) w.u16(static_cast<std::uint16_t>(d));
+  // The pixels in bulk: copied as they are where the host is big-endian like the wire,
+  // else byte-swapped word by word into the sized buffer (a loop the compiler vectorises).
   std::vector<std::uint8_t>& out = w.bytes();
-  out.reserve(out.size() + 4 * image.voxels().size());
-  for (float v : image.voxels()) w.f32(v);
+  const std::vector<float>& px = image.voxels();
+  const std::size_t head = out.size();
+  out.resize(head + 4 * px.size());
+  if constexpr (std::endian::native == std::endian::big) {
+    std::memcpy(out.data() + head, px.data(), 4 * px.size());
+  } else {
+    std::uint8_t* dst = out.data() + head;
+    for (std::size_t i = 0; i < px.size(); ++i) {
+      const std::uint32_t v = byteswap32(std::bit_cast<std::uint32_t>(px[i]));
+      std::memcpy(dst + 4 * i, &v, 4);
+    }
+  }
   return std::move(out);
 }
 
@@ -130,7 +147,14 @@ Volume<float> decode_image(const Message& m) {
   exact_size(m, 72 + g.voxel_count() * bytes);  // before allocating: the voxel count is bounded by the body
   Volume<float> image(g);
   const std::span<const std::uint8_t> px = r.take(g.voxel_count() * bytes);
-  for (std::size_t i = 0; i < g.voxel_count(); ++i) image.voxels()[i] = scalar_at(px.data() + i * bytes, scalar, endian == 1);
+  std::vector<float>& out = image.voxels();
+  if (scalar == 10) {  // float32, the common case: copied in bulk, swapped only when the orders differ
+    std::memcpy(out.data(), px.data(), px.size());
+    if ((endian == 1) != (std::endian::native == std::endian::big))
+      for (float& v : out) v = std::bit_cast<float>(byteswap32(std::bit_cast<std::uint32_t>(v)));
+  } else {
+    for (std::size_t i = 0; i < g.voxel_count(); ++i) out[i] = scalar_at(px.data() + i * bytes, scalar, endian == 1);
+  }
   return image;
 }
 

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <numeric>
 
+#include "control/frame_allocator.hpp"
 #include "control/igtl_connection.hpp"
 #include "control/igtl_scanner.hpp"
 #include "core/error.hpp"
@@ -45,6 +46,7 @@ json::Json stats_of(std::vector<double> v) {
 
 int run_navigate(const NavigateOptions& o) {
   const auto [host, port] = control::igtl::parse_igtl_url(o.scanner, "--scanner");
+  control::keep_frame_buffers_on_heap();  // frames reuse heap pages instead of faulting in fresh ones
   Scenario s = o.scenario.empty() ? default_scenario() : read_scenario_file(o.scenario);
   if (o.max_time_s > 0.0) s.navigator.max_time_s = o.max_time_s;
   StagedPath staged(o.out, StagedPath::Kind::kDirectory);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "control/frame_allocator.hpp"
 #include "control/igtl_scanner_server.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -49,6 +50,7 @@ int run_emulator(const EmulatorOptions& o) {
   if (!(o.max_body_mib > 0.0 && o.max_body_mib <= 4096.0)) throw Error(ErrorCode::kInvalidInput, "--max-message-mib: outside (0, 4096]");
   if (o.bind != "127.0.0.1" && o.bind != "localhost" && o.bind != "::1")
     std::fprintf(stderr, "scanner-emulator: warning: binding %s: anyone who can reach it can steer the (simulated) scanner\n", o.bind.c_str());
+  control::keep_frame_buffers_on_heap();  // frames reuse heap pages instead of faulting in fresh ones
   const Scenario s = o.scenario.empty() ? default_scenario() : read_scenario_file(o.scenario);
   const std::unique_ptr<sim::SimulatedScanner> scanner = make_simulated_scanner(s);
   control::igtl::ScannerServerOptions so;
