@@ -52,8 +52,10 @@ Header decode_header(std::span<const std::uint8_t> bytes, const Limits& limits);
 Message decode_body(const Header& header, std::vector<std::uint8_t> body);
 
 // A whole message: header with the body's size and CRC, then the body.
+// Header version 1 by default: that is what OpenIGTLink's protocol versions 1 and 2 write (and what
+// Debian's libopenigtlink 1.11 expects; it misreads a 2, which OpenIGTLink 3 uses for its extended header).
 std::vector<std::uint8_t> encode_message(const std::string& type, const std::string& device, std::span<const std::uint8_t> body,
-                                         double timestamp_s = 0.0, std::uint16_t version = 2);
+                                         double timestamp_s = 0.0, std::uint16_t version = 1);
 // Exactly one message in `bytes` (its header size must match what follows).
 Message decode_message(std::span<const std::uint8_t> bytes, const Limits& limits = {});
 

@@ -14,3 +14,4 @@ endif()
 # The fuzz target's kept corpus replayed through its decoding (issue 7; the libFuzzer build is fuzz/, MRNAV_BUILD_FUZZ).
 mrnav_test(control_igtl_fuzz_corpus_test LABEL unit SOURCES igtl_fuzz_corpus_test.cpp LINKS mrnav::control)
 target_compile_definitions(control_igtl_fuzz_corpus_test PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_subdirectory(igtl_peers)
