@@ -95,7 +95,7 @@ Header decode_header(std::span<const std::uint8_t> bytes, const Limits& limits) 
   ByteReader r(bytes.first(kHeaderSize), "igtl header");
   Header h;
   h.version = r.u16();
-  if (h.version < 1 || h.version > 3) throw Error(ErrorCode::kInvalidInput, "igtl header: unknown version " + std::to_string(h.version));
+  if (h.version < 1 || h.version > 2) throw Error(ErrorCode::kInvalidInput, "igtl header: unknown version " + std::to_string(h.version));
   h.type = r.fixed_string(kTypeSize);
   h.device = r.fixed_string(kDeviceSize);
   check_name(h.type, kTypeSize, "type");
@@ -115,7 +115,7 @@ Message decode_body(const Header& h, std::vector<std::uint8_t> body) {
     throw Error(ErrorCode::kDataLoss, "igtl " + h.type + ": header says " + std::to_string(h.body_size) + " body bytes, got " + std::to_string(body.size()));
   if (crc64(body) != h.crc) throw Error(ErrorCode::kDataLoss, "igtl " + h.type + " \"" + h.device + "\": bad CRC");
   Message m{h, std::move(body)};
-  if (h.version == 3) {  // extended header: uint16 size, uint16 metadata header size, uint32 metadata size, uint32 id
+  if (h.version == 2) {  // OpenIGTLink 3's extended header: uint16 size, uint16 metadata header size, uint32 metadata size, uint32 id
     ByteReader r(m.body, "igtl " + h.type + " extended header");
     const std::uint64_t ext = r.u16(), meta_header = r.u16(), meta = r.u32();
     if (ext < 12 || ext + meta_header + meta > m.body.size())
@@ -128,7 +128,7 @@ Message decode_body(const Header& h, std::vector<std::uint8_t> body) {
 
 std::vector<std::uint8_t> encode_message(const std::string& type, const std::string& device, std::span<const std::uint8_t> body,
                                          double timestamp_s, std::uint16_t version) {
-  if (version < 1 || version > 2) throw Error(ErrorCode::kInvalidInput, "igtl: mrnav writes protocol versions 1 and 2 only");
+  if (version != 1) throw Error(ErrorCode::kInvalidInput, "igtl: mrnav writes header version 1 only (2 carries OpenIGTLink 3's extended header)");
   Header h;
   h.version = version;
   h.type = type;

@@ -1,6 +1,6 @@
 #pragma once
 // The OpenIGTLink message bodies mrnav speaks (protocol version 1/2 layouts;
-// COMMAND is version 3's body, sent here under a version-2 header), as plain
+// COMMAND is protocol 3's body, sent here under a version-1 header), as plain
 // structs in mrnav's frame: positions in metres, LPS. The wire is RAS in mm;
 // flip_ras_lps() is the one place x and y are negated.
 //   IMAGE     72-byte image header (4x4 geometry as t, s, n = axes x spacing, p = the volume's centre;

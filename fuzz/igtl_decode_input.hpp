@@ -7,7 +7,7 @@
 //   1. as a byte stream through a real Connection (a socketpair): header first, the size
 //      limit, the body, the CRC, message after message until the stream ends or breaks;
 //   2. as one message with its CRC recomputed over whatever follows the header, so that the
-//      body decoders and the version-3 stripping are reached by mutated bodies too (random
+//      body decoders and the extended-header stripping are reached by mutated bodies too (random
 //      bytes almost never carry a right CRC-64).
 // Every decoded message goes to the decoder of its type, and STRING/COMMAND text on through
 // the JSON the scanner server reads (the waveforms of ACQUIRE and PROPULSION, FrameTiming).
@@ -138,13 +138,13 @@ inline std::size_t decode_input(std::span<const std::uint8_t> bytes) {
 }
 
 // The seed corpus: every message type mrnav speaks, written by its own encoder (timestamps 0:
-// the bytes are the same on every run), plus a version-1 header, a version-3 message, an unknown
+// the bytes are the same on every run), plus a header-version-2 (OpenIGTLink 3) message, an unknown
 // type and a stream of three messages.
 inline std::vector<std::pair<std::string, std::vector<std::uint8_t>>> seed_messages() {
   namespace igtl = control::igtl;
   std::vector<std::pair<std::string, std::vector<std::uint8_t>>> out;
   auto add = [&](const std::string& name, const std::string& type, const std::string& device, const std::vector<std::uint8_t>& body,
-                 std::uint16_t version = 2) { out.emplace_back(name, igtl::encode_message(type, device, body, 0.0, version)); };
+                 std::uint16_t version = 1) { out.emplace_back(name, igtl::encode_message(type, device, body, 0.0, version)); };
 
   VolumeGeometry g;
   g.dims = {4, 3, 2};
@@ -191,7 +191,7 @@ inline std::vector<std::pair<std::string, std::vector<std::uint8_t>>> seed_messa
   add("string_v1_stop", "STRING", "STOP", igtl::encode_string(R"({"id": 11})"), 1);
   add("unknown_status", "STATUS", "Scanner", std::vector<std::uint8_t>(30, 0));
 
-  {  // version 3: extended header (12 bytes: sizes, message id), the content, metadata header and metadata
+  {  // header version 2 (OpenIGTLink 3): extended header (12 bytes: sizes, message id), the content, metadata header and metadata
     igtl::ByteWriter w;
     const std::vector<std::uint8_t> content = igtl::encode_transform(pose);
     const std::string key = "Sequence", value = "GRE";
@@ -208,7 +208,7 @@ inline std::vector<std::pair<std::string, std::vector<std::uint8_t>>> seed_messa
     w.raw({reinterpret_cast<const std::uint8_t*>(value.data()), value.size()});
     const std::vector<std::uint8_t>& body = w.bytes();
     igtl::Header h;
-    h.version = 3;
+    h.version = 2;
     h.type = "TRANSFORM";
     h.device = "PLANE_1";
     h.body_size = body.size();

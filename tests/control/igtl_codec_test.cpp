@@ -69,7 +69,7 @@ TEST(IgtlHeader, HandBuiltBytesDecode) {
 
 TEST(IgtlHeader, RoundTripKeepsFieldsAndFullLengthNames) {
   const std::vector<std::uint8_t> body = {1, 2, 3};
-  const auto bytes = encode_message("ABCDEFGHIJKL", "01234567890123456789", body, 12.25, 2);
+  const auto bytes = encode_message("ABCDEFGHIJKL", "01234567890123456789", body, 12.25);
   const Message m = decode_message(bytes);
   EXPECT_EQ(m.header.type, "ABCDEFGHIJKL");  // 12 bytes, no terminating NUL on the wire
   EXPECT_EQ(m.header.device, "01234567890123456789");
@@ -97,6 +97,10 @@ TEST(IgtlHeader, Refusals) {
   auto version = good;
   version[1] = 9;
   EXPECT_EQ(code_of([&] { decode_message(version); }), ErrorCode::kInvalidInput);
+  version[1] = 3;  // the protocol defines header versions 1 and 2 only
+  EXPECT_EQ(code_of([&] { decode_message(version); }), ErrorCode::kInvalidInput);
+  // mrnav writes version 1 only: a 2 would announce an extended header it does not write.
+  EXPECT_EQ(code_of([] { encode_message("STRING", "d", {}, 0.0, 2); }), ErrorCode::kInvalidInput);
   auto control_char = good;
   control_char[3] = 0x01;  // inside the type name
   EXPECT_EQ(code_of([&] { decode_message(control_char); }), ErrorCode::kInvalidInput);
@@ -106,7 +110,7 @@ TEST(IgtlHeader, Refusals) {
   EXPECT_EQ(code_of([&] { decode_header(huge, Limits{}); }), ErrorCode::kInvalidInput);
 }
 
-TEST(IgtlHeader, Version3ExtendedHeaderAndMetadataAreStripped) {
+TEST(IgtlHeader, Version2ExtendedHeaderAndMetadataAreStripped) {  // OpenIGTLink 3
   ByteWriter body;
   body.u16(12);  // extended header size
   body.u16(2);   // metadata header size
@@ -115,7 +119,7 @@ TEST(IgtlHeader, Version3ExtendedHeaderAndMetadataAreStripped) {
   body.raw(encode_string("v3"));
   body.raw(std::vector<std::uint8_t>{0, 0, 'a', 'b', 'c'});
   Header h;
-  h.version = 3;
+  h.version = 2;
   h.type = "STRING";
   h.device = "d";
   h.body_size = body.bytes().size();
