@@ -254,7 +254,8 @@ std::vector<std::uint8_t> encode_string(const std::string& text, std::uint16_t e
   ByteWriter w;
   w.u16(encoding);
   w.u16(static_cast<std::uint16_t>(text.size()));
-  w.raw({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
+  // Byte by byte: GCC 12 flags the bulk insert of a string's bytes as an overflow (-Wstringop-overflow, a false positive).
+  for (const char c : text) w.u8(static_cast<std::uint8_t>(c));
   return std::move(w.bytes());
 }
 
