@@ -13,14 +13,6 @@ namespace mrnav::classify {
 namespace fs = std::filesystem;
 namespace {
 
-VolumeGeometry image_geometry(int width, int height, double pixel_size_m) {
-  VolumeGeometry g;
-  g.dims = {static_cast<std::size_t>(width), static_cast<std::size_t>(height), 1};
-  const double s = pixel_size_m > 0 ? pixel_size_m : 1e-3;
-  g.spacing_m = Eigen::Vector3d(s, s, s);
-  return g;
-}
-
 json::Json object_json(const LabelledObject& o) {
   json::Json j{{"class", o.class_name},
                {"centroid_px", {o.centroid_px[0], o.centroid_px[1]}},
@@ -47,6 +39,14 @@ LabelledObject read_object(const json::Json& j, const std::string& where, int wi
 }
 
 }  // namespace
+
+VolumeGeometry image_plane_geometry(int width, int height, double pixel_size_m) {
+  VolumeGeometry g;
+  g.dims = {static_cast<std::size_t>(width), static_cast<std::size_t>(height), 1};
+  const double s = pixel_size_m > 0 ? pixel_size_m : 1e-3;
+  g.spacing_m = Eigen::Vector3d(s, s, s);
+  return g;
+}
 
 void write_labelled_image(const LabelledImage& image, const fs::path& dir) {
   const auto& d = image.grey.dims();
@@ -116,7 +116,7 @@ std::vector<LabelledImage> read_labelled_images(const fs::path& dir) {
     r.optional("value_range", range);
     const json::Json& objects = r.child("objects");
     r.finish();
-    im.grey = Volume<float>(image_geometry(png.cols, png.rows, im.pixel_size_m));
+    im.grey = Volume<float>(image_plane_geometry(png.cols, png.rows, im.pixel_size_m));
     const double full = png.depth() == CV_16U ? 65535.0 : 255.0;
     if (png.depth() != CV_16U && png.depth() != CV_8U) throw Error(ErrorCode::kInvalidInput, png_path.string() + ": 8- or 16-bit images only");
     if (png.channels() == 3 || png.channels() == 4) {

@@ -12,6 +12,7 @@
 #include <opencv2/videoio.hpp>
 #include <thread>
 
+#include "classify/labelled_image.hpp"
 #include "core/error.hpp"
 
 namespace mrnav::classify {
@@ -20,13 +21,6 @@ namespace {
 
 constexpr double kDefaultFps = 60.0;  // thesis 6.2.2
 
-VolumeGeometry frame_geometry(int cols, int rows, double pixel_size_m) {
-  VolumeGeometry g;
-  g.dims = {static_cast<std::size_t>(cols), static_cast<std::size_t>(rows), 1};
-  const double s = pixel_size_m > 0.0 ? pixel_size_m : 1e-3;
-  g.spacing_m = Eigen::Vector3d(s, s, s);
-  return g;
-}
 
 Volume<float> to_grey(const cv::Mat& image, double pixel_size_m, const std::string& where) {
   if (image.empty()) throw Error(ErrorCode::kInvalidInput, where + ": not a readable image");
@@ -43,7 +37,7 @@ Volume<float> to_grey(const cv::Mat& image, double pixel_size_m, const std::stri
   }
   cv::Mat f;
   grey.convertTo(f, CV_32F, scale);
-  Volume<float> v(frame_geometry(f.cols, f.rows, pixel_size_m));
+  Volume<float> v(image_plane_geometry(f.cols, f.rows, pixel_size_m));
   for (int y = 0; y < f.rows; ++y) std::copy_n(f.ptr<float>(y), f.cols, v.slice_data(0) + static_cast<std::size_t>(y) * static_cast<std::size_t>(f.cols));
   return v;
 }

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <opencv2/imgcodecs.hpp>
 
+#include "classify/labelled_image.hpp"
 #include "core/error.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "register/sem_tiff_reader.hpp"
@@ -19,10 +20,7 @@ std::string lower_extension(const fs::path& p) {
 }
 
 Volume<float> plane(int width, int height, double pixel_size_m) {
-  VolumeGeometry g;
-  g.dims = {static_cast<std::size_t>(width), static_cast<std::size_t>(height), 1};
-  g.spacing_m = Eigen::Vector3d::Constant(pixel_size_m > 0 ? pixel_size_m : 1e-3);
-  return Volume<float>(g);
+  return Volume<float>(classify::image_plane_geometry(width, height, pixel_size_m));
 }
 
 // A CV_32F grey image (any value range) into a one-slice volume.
