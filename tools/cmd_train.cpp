@@ -13,6 +13,7 @@
 #include "classify/video_source.hpp"
 #include "classify/sem_ground_truth.hpp"
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 #include "core/staged_output.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "sim/training_volumes.hpp"
@@ -78,16 +79,8 @@ int run_train_oocyte(const TrainOptions& o, const classify::Pipeline& pipeline) 
     const classify::SyntheticOocyteStream stream(so);
     if (!o.write_synthetic.empty()) {
       StagedPath staged(o.write_synthetic, StagedPath::Kind::kDirectory);
-      classify::LabelledImage calibration;
-      calibration.name = "calibration";
-      calibration.grey = stream.calibration();
-      const cv::Mat cal = [&] {
-        cv::Mat m(static_cast<int>(calibration.grey.dims()[1]), static_cast<int>(calibration.grey.dims()[0]), CV_16U);
-        for (int y = 0; y < m.rows; ++y)
-          for (int x = 0; x < m.cols; ++x)
-            m.at<std::uint16_t>(y, x) = cv::saturate_cast<std::uint16_t>(65535.0f * calibration.grey(std::size_t(x), std::size_t(y), 0));
-        return m;
-      }();
+      // [0, 1] to 0..65535, the scale the frames are written on (value_range below).
+      const cv::Mat cal = window_to_u16(slice_image(stream.calibration(), 0).pixels, 0.0, 1.0);
       if (!cv::imwrite((staged.staging() / "calibration.png").string(), cal))
         throw Error(ErrorCode::kDataLoss, o.write_synthetic.string() + ": could not write calibration.png");
       for (std::size_t k = 0; k < stream.frame_count(); ++k) {
