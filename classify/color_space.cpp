@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "classify/picture.hpp"
 #include "core/error.hpp"
 
 namespace mrnav::classify {
@@ -23,10 +24,7 @@ ColorImage color_image_from_mat(const Image2D& image, ChannelOrder order) {
   }
   cv::Mat f;
   m.convertTo(f, CV_32FC3, scale);
-  VolumeGeometry g;
-  g.dims = {static_cast<std::size_t>(f.cols), static_cast<std::size_t>(f.rows), 1};
-  g.spacing_m = {image.geometry.pixel_width_m > 0.0 ? image.geometry.pixel_width_m : 1e-3,
-                 image.geometry.pixel_height_m > 0.0 ? image.geometry.pixel_height_m : 1e-3, 1e-3};
+  const VolumeGeometry g = image_plane_geometry(f.cols, f.rows, image.geometry.pixel_width_m);
   ColorImage out{{Volume<float>(g), Volume<float>(g), Volume<float>(g)}};
   const int r = order == ChannelOrder::kRgb ? 0 : 2, b = 2 - r;
   for (int y = 0; y < f.rows; ++y) {
@@ -45,6 +43,20 @@ ColorImage color_image_from_mat(const Image2D& image, ChannelOrder order) {
       out.planes[2](i, j, 0) = px[b];
     }
   }
+  return out;
+}
+
+Image2D color_image_to_bgr8(const ColorImage& rgb) {
+  const auto& d = rgb.planes[0].dims();
+  const int rows = static_cast<int>(d[1]), cols = static_cast<int>(d[0]);
+  cv::Mat channels[3];
+  for (int c = 0; c < 3; ++c) {  // OpenCV's order is B, G, R
+    const cv::Mat plane(rows, cols, CV_32F, const_cast<float*>(rgb.planes[static_cast<std::size_t>(2 - c)].slice_data(0)));
+    plane.convertTo(channels[c], CV_8U, 255.0);  // rounded, saturated
+  }
+  Image2D out;
+  cv::merge(channels, 3, out.pixels);
+  out.geometry = {rgb.planes[0].geometry().spacing_m.x(), rgb.planes[0].geometry().spacing_m.y()};
   return out;
 }
 

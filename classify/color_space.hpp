@@ -25,9 +25,12 @@ enum class ChannelOrder { kRgb, kBgr };  // kBgr: as cv::imread delivers colour 
 
 // A 3-channel 8-bit, 16-bit or float image to R, G, B planes in [0, 1]
 // (8-bit / 255, 16-bit / 65535, float as given). The planes' pixel size is the
-// image's (1 mm when unknown). Throws mrnav::Error(kInvalidInput) for an empty
+// image's pixel width on image_plane_geometry (1 mm when unknown). Throws mrnav::Error(kInvalidInput) for an empty
 // image, another channel count or depth, or float values outside [0, 1].
 ColorImage color_image_from_mat(const Image2D& image, ChannelOrder order);
+
+// R, G, B planes in [0, 1] to an 8-bit BGR image (for PNG and video output; rounded, saturated).
+Image2D color_image_to_bgr8(const ColorImage& rgb);
 
 // Per-pixel RGB -> HSV with the definitions above (through cv::cvtColor).
 // Throws mrnav::Error(kInvalidInput) for planes of different dims or more than one slice.

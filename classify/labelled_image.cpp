@@ -6,7 +6,9 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
+#include "classify/color_space.hpp"
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 #include "core/staged_output.hpp"
 
 namespace mrnav::classify {
@@ -40,28 +42,14 @@ LabelledObject read_object(const json::Json& j, const std::string& where, int wi
 
 }  // namespace
 
-VolumeGeometry image_plane_geometry(int width, int height, double pixel_size_m) {
-  VolumeGeometry g;
-  g.dims = {static_cast<std::size_t>(width), static_cast<std::size_t>(height), 1};
-  const double s = pixel_size_m > 0 ? pixel_size_m : 1e-3;
-  g.spacing_m = Eigen::Vector3d(s, s, s);
-  return g;
-}
-
 void write_labelled_image(const LabelledImage& image, const fs::path& dir) {
   const auto& d = image.grey.dims();
   if (image.name.empty() || d[0] == 0 || d[1] == 0 || d[2] != 1)
     throw Error(ErrorCode::kInvalidInput, "labelled image \"" + image.name + "\": needs a name and one non-empty slice");
-  const int w = static_cast<int>(d[0]), h = static_cast<int>(d[1]);
   cv::Mat png;
   json::Json meta{{"pixel_size_m", image.pixel_size_m}};
   if (image.rgb) {
-    png.create(h, w, CV_8UC3);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        for (int c = 0; c < 3; ++c)  // OpenCV's order is BGR
-          png.at<cv::Vec3b>(y, x)[2 - c] = cv::saturate_cast<std::uint8_t>(std::lround(255.0 * image.rgb->planes[static_cast<std::size_t>(c)](
-                                                                                                        static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0)));
+    png = color_image_to_bgr8(*image.rgb).pixels;
   } else {
     const auto [lo_it, hi_it] = std::minmax_element(image.grey.voxels().begin(), image.grey.voxels().end());
     double lo = *lo_it, hi = *hi_it > *lo_it ? *hi_it : *lo_it + 1.0;
@@ -70,11 +58,7 @@ void write_labelled_image(const LabelledImage& image, const fs::path& dir) {
       hi = (*image.value_range)[1];
       if (!(hi > lo)) throw Error(ErrorCode::kInvalidInput, "labelled image \"" + image.name + "\": value_range needs low < high");
     }
-    png.create(h, w, CV_16UC1);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        png.at<std::uint16_t>(y, x) = cv::saturate_cast<std::uint16_t>(
-            std::lround(65535.0 * (image.grey(static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0) - lo) / (hi - lo)));
+    png = window_to_u16(slice_image(image.grey, 0).pixels, lo, hi);
     meta["value_range"] = {lo, hi};
   }
   json::Json objects = json::Json::array();
@@ -116,31 +100,13 @@ std::vector<LabelledImage> read_labelled_images(const fs::path& dir) {
     r.optional("value_range", range);
     const json::Json& objects = r.child("objects");
     r.finish();
-    im.grey = Volume<float>(image_plane_geometry(png.cols, png.rows, im.pixel_size_m));
-    const double full = png.depth() == CV_16U ? 65535.0 : 255.0;
     if (png.depth() != CV_16U && png.depth() != CV_8U) throw Error(ErrorCode::kInvalidInput, png_path.string() + ": 8- or 16-bit images only");
-    if (png.channels() == 3 || png.channels() == 4) {
-      ColorImage rgb;
-      for (auto& p : rgb.planes) p = Volume<float>(im.grey.geometry());
-      cv::Mat f;
-      png.convertTo(f, CV_32F, 1.0 / full);
-      for (int y = 0; y < png.rows; ++y)
-        for (int x = 0; x < png.cols; ++x) {
-          const float* px = f.ptr<float>(y) + x * f.channels();
-          const auto xi = static_cast<std::size_t>(x), yi = static_cast<std::size_t>(y);
-          for (int c = 0; c < 3; ++c) rgb.planes[static_cast<std::size_t>(c)](xi, yi, 0) = px[2 - c];
-          im.grey(xi, yi, 0) = (px[0] + px[1] + px[2]) / 3.0f;
-        }
-      im.rgb = std::move(rgb);
-    } else if (png.channels() == 1) {
-      cv::Mat f;
-      png.convertTo(f, CV_32F, 1.0 / full);
-      const double lo = has_range ? range[0] : 0.0, span = has_range ? range[1] - range[0] : 1.0;
-      for (int y = 0; y < png.rows; ++y)
-        for (int x = 0; x < png.cols; ++x)
-          im.grey(static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0) = static_cast<float>(lo + span * f.at<float>(y, x));
-    } else {
-      throw Error(ErrorCode::kInvalidInput, png_path.string() + ": " + std::to_string(png.channels()) + " channels (grey or RGB only)");
+    Picture picture = picture_from_image(Image2D{png, {im.pixel_size_m, im.pixel_size_m}}, png_path.string());
+    im.grey = std::move(picture.grey);
+    im.rgb = std::move(picture.rgb);
+    if (!im.rgb && has_range) {  // the stored range back from 0..1
+      const float lo = static_cast<float>(range[0]), span = static_cast<float>(range[1] - range[0]);
+      for (float& v : im.grey.voxels()) v = lo + span * v;
     }
     if (!objects.is_array()) throw Error(ErrorCode::kInvalidInput, where + ".objects: expected an array");
     for (std::size_t i = 0; i < objects.size(); ++i)

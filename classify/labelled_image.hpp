@@ -17,6 +17,7 @@
 
 #include "classify/color_image.hpp"
 #include "classify/connected_components.hpp"
+#include "classify/picture.hpp"  // image_plane_geometry: the grid of every image here
 #include "core/json.hpp"
 #include "core/volume.hpp"
 
@@ -39,11 +40,6 @@ struct LabelledImage {
   // stream's frames on one scale that image-sequence readers take as they are.
   std::optional<std::array<double, 2>> value_range;
 };
-
-// The grid of a 2D image: one slice of width x height pixels of side pixel_size_m (1 mm when <= 0,
-// unknown), origin 0, identity direction. Every 2D reader here (labelled folders, frame sources,
-// mrnav classify) puts images on it.
-VolumeGeometry image_plane_geometry(int width, int height, double pixel_size_m);
 
 // Writes NAME.png and NAME.json into `dir` (created), each staged: nothing half-written.
 void write_labelled_image(const LabelledImage& image, const std::filesystem::path& dir);

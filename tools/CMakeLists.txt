@@ -18,6 +18,7 @@ target_link_libraries(mrnav PRIVATE mrnav::control PkgConfig::PLPLOT)
 target_sources(mrnav PRIVATE cmd_scanner_emulator.cpp cmd_navigate.cpp)
 # mrnav classify (issue 10): presets and pipelines on images and volumes.
 target_sources(mrnav PRIVATE cmd_classify.cpp classify_input.cpp classify_report.cpp classify_stream.cpp builtin_models.cpp)
+target_link_libraries(mrnav PRIVATE mrnav::opencv_video)  # classify_stream writes the annotated video
 # mrnav dicom-receive (issue 7): the DICOM storage receiver.
 target_sources(mrnav PRIVATE cmd_dicom_receive.cpp)
 # The built-in oocyte-om model (docs/classify.md says how it was made), compiled in.

@@ -4,7 +4,7 @@
 #include <cctype>
 #include <opencv2/imgcodecs.hpp>
 
-#include "classify/labelled_image.hpp"
+#include "classify/picture.hpp"
 #include "core/error.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "register/sem_tiff_reader.hpp"
@@ -19,40 +19,11 @@ std::string lower_extension(const fs::path& p) {
   return e;
 }
 
-Volume<float> plane(int width, int height, double pixel_size_m) {
-  return Volume<float>(classify::image_plane_geometry(width, height, pixel_size_m));
-}
-
-// A CV_32F grey image (any value range) into a one-slice volume.
-void fill_grey(ClassifyInput& in, const cv::Mat& f32) {
-  in.grey = plane(f32.cols, f32.rows, in.pixel_size_m);
-  for (int y = 0; y < f32.rows; ++y)
-    for (int x = 0; x < f32.cols; ++x) in.grey(static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0) = f32.at<float>(y, x);
-}
-
-void read_picture(ClassifyInput& in) {
-  const cv::Mat m = cv::imread(in.path.string(), cv::IMREAD_UNCHANGED);
-  if (m.empty() || m.dims != 2) throw Error(ErrorCode::kInvalidInput, in.path.string() + ": not a readable image");
-  const double full = m.depth() == CV_16U ? 65535.0 : m.depth() == CV_8U ? 255.0 : 1.0;
-  cv::Mat f;
-  m.convertTo(f, CV_32F, 1.0 / full);
-  if (f.channels() == 1) {
-    fill_grey(in, f);
-    return;
-  }
-  if (f.channels() != 3 && f.channels() != 4)
-    throw Error(ErrorCode::kInvalidInput, in.path.string() + ": " + std::to_string(f.channels()) + " channels (grey or RGB only)");
-  in.grey = plane(f.cols, f.rows, in.pixel_size_m);
-  classify::ColorImage rgb;
-  for (auto& p : rgb.planes) p = Volume<float>(in.grey.geometry());
-  for (int y = 0; y < f.rows; ++y)
-    for (int x = 0; x < f.cols; ++x) {
-      const float* px = f.ptr<float>(y) + x * f.channels();
-      const auto xi = static_cast<std::size_t>(x), yi = static_cast<std::size_t>(y);
-      for (int c = 0; c < 3; ++c) rgb.planes[static_cast<std::size_t>(c)](xi, yi, 0) = px[2 - c];  // BGR
-      in.grey(xi, yi, 0) = (px[0] + px[1] + px[2]) / 3.0f;  // as classify/labelled_image reads colour
-    }
-  in.rgb = std::move(rgb);
+// A decoded picture (grey or colour, any depth cv::imread gives) on the image plane.
+void fill(ClassifyInput& in, const cv::Mat& pixels) {
+  classify::Picture p = classify::picture_from_image(Image2D{pixels, {in.pixel_size_m, in.pixel_size_m}}, in.path.string());
+  in.grey = std::move(p.grey);
+  in.rgb = std::move(p.rgb);
 }
 
 }  // namespace
@@ -77,14 +48,14 @@ ClassifyInput read_classify_input(const fs::path& path, double pixel_size_m) {
       // A Zeiss data bar inside the frame: its frame lines would be objects (long and thin: "tubes").
       if (scan.cropped_rows == 0 && reg::sem_metadata(reg::read_tiff_directory(path), pixels.cols).vendor == reg::SemVendor::kZeiss)
         pixels = pixels.rowRange(0, reg::rows_above_in_frame_data_bar(pixels));
-      fill_grey(in, pixels);
+      fill(in, pixels);
       return in;
     } catch (const Error&) {
       // not a grey TIFF the SEM reader takes: read it as a picture below
     }
   }
   in.pixel_size_m = pixel_size_m;
-  read_picture(in);
+  fill(in, cv::imread(path.string(), cv::IMREAD_UNCHANGED));
   return in;
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "classify/color_space.hpp"
+
 namespace mrnav::tools {
 namespace {
 
@@ -80,18 +82,7 @@ json::Json object_json(const ClassifyInput& input, const classify::Pipeline& pip
 }
 
 cv::Mat overlay_image(const ClassifyInput& input, const classify::PipelineResult& r, const std::vector<json::Json>& objects) {
-  cv::Mat out = to_8bit(input.grey);
-  if (input.rgb) {
-    cv::Mat planes[3];
-    for (int c = 0; c < 3; ++c) {
-      const Volume<float>& p = input.rgb->planes[static_cast<std::size_t>(2 - c)];
-      planes[c] = cv::Mat(out.rows, out.cols, CV_8U);
-      for (int y = 0; y < out.rows; ++y)
-        for (int x = 0; x < out.cols; ++x)
-          planes[c].at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(255.0f * p(static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0));
-    }
-    cv::merge(planes, 3, out);
-  }
+  cv::Mat out = input.rgb ? classify::color_image_to_bgr8(*input.rgb).pixels : to_8bit(input.grey);
   int largest_label = 0;
   for (const auto& p : r.predictions) largest_label = std::max(largest_label, p.label);
   const std::size_t nx = input.grey.dims()[0], ny = input.grey.dims()[1];

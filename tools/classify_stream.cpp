@@ -3,20 +3,21 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "classify/oocyte_quality_check.hpp"
 #include "classify/video_source.hpp"
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
 namespace {
 
+// The frame (grey in [0, 1]) with each object's box, track number and class.
 cv::Mat annotated(const Volume<float>& grey, const classify::OocyteFrameResult& r) {
-  cv::Mat u8(static_cast<int>(grey.dims()[1]), static_cast<int>(grey.dims()[0]), CV_8U);
-  for (int y = 0; y < u8.rows; ++y)
-    for (int x = 0; x < u8.cols; ++x)
-      u8.at<std::uint8_t>(y, x) = cv::saturate_cast<std::uint8_t>(255.0f * grey(static_cast<std::size_t>(x), static_cast<std::size_t>(y), 0));
+  cv::Mat u8;
+  slice_image(grey, 0).pixels.convertTo(u8, CV_8U, 255.0);
   cv::Mat bgr;
   cv::cvtColor(u8, bgr, cv::COLOR_GRAY2BGR);
   for (const auto& o : r.objects) {
@@ -37,7 +38,7 @@ fs::path calibration_path(const StreamInput& input) {
 }
 
 std::vector<json::Json> classify_stream(const classify::Pipeline& pipeline, const classify::SvmClassifier& model,
-                                        const StreamInput& input, const fs::path& frames_dir) {
+                                        const StreamInput& input, const StreamAnnotation& annotation) {
   const fs::path calibration = calibration_path(input);
   if (!fs::exists(calibration))
     throw Error(ErrorCode::kInvalidInput, calibration.string() + ": no calibration image (the empty scene; --calibration IMAGE)");
@@ -46,16 +47,28 @@ std::vector<json::Json> classify_stream(const classify::Pipeline& pipeline, cons
   const auto source = classify::open_frame_source(input.source, options, {calibration.filename().string()});
   classify::OocyteQualityCheck check(pipeline, model, classify::read_grey_image(calibration, input.pixel_size_m));
   std::vector<classify::OocyteDecision> decisions;
+  cv::VideoWriter video;
   while (auto frame = source->next()) {
     const classify::OocyteFrameResult r = check.process(frame->index, frame->grey);
-    if (!frames_dir.empty()) {
-      char name[32];
-      std::snprintf(name, sizeof name, "%04zu.png", frame->index);
-      if (!cv::imwrite((frames_dir / name).string(), annotated(frame->grey, r)))
-        throw Error(ErrorCode::kDataLoss, (frames_dir / name).string() + ": could not write the frame");
+    if (!annotation.video.empty() || !annotation.frames_dir.empty()) {
+      const cv::Mat picture = annotated(frame->grey, r);
+      if (!annotation.video.empty()) {
+        // OpenCV's built-in Motion-JPEG writer: needs no codec library, and every player reads it.
+        if (!video.isOpened() && !video.open(annotation.video.string(), cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                                             source->fps(), picture.size(), true))
+          throw Error(ErrorCode::kDataLoss, annotation.video.string() + ": could not open the video for writing");
+        video.write(picture);
+      }
+      if (!annotation.frames_dir.empty()) {
+        char name[32];
+        std::snprintf(name, sizeof name, "%04zu.png", frame->index);
+        if (!cv::imwrite((annotation.frames_dir / name).string(), picture))
+          throw Error(ErrorCode::kDataLoss, (annotation.frames_dir / name).string() + ": could not write the frame");
+      }
     }
     for (auto& d : check.take_decisions()) decisions.push_back(std::move(d));
   }
+  video.release();
   for (auto& d : check.finish()) decisions.push_back(std::move(d));
   std::vector<json::Json> out;
   for (const auto& d : decisions) {

@@ -31,6 +31,7 @@ struct ClassifyOptions {
   fs::path out;
   double pixel_size_m = 0.0;
   fs::path calibration;
+  bool frame_pngs = false;
 };
 
 void print_table(const std::vector<json::Json>& objects, std::ostream& out) {
@@ -60,13 +61,15 @@ int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, con
   if (!fs::exists(in.source)) throw Error(ErrorCode::kInvalidInput, in.source.string() + ": no such file or folder");
   if (!fs::exists(calibration_path(in)))
     throw Error(ErrorCode::kInvalidInput, calibration_path(in).string() + ": no calibration image (the empty scene; --calibration IMAGE)");
+  if (o.frame_pngs && o.out.empty()) throw Error(ErrorCode::kInvalidInput, "classify: --frame-pngs needs --out DIR");
   std::vector<json::Json> all;
   if (o.out.empty()) {
     all = classify_stream(pipeline, *model, in, {});
   } else {
     StagedPath staged(o.out, StagedPath::Kind::kDirectory);
-    fs::create_directories(staged.staging() / "frames");
-    all = classify_stream(pipeline, *model, in, staged.staging() / "frames");
+    StreamAnnotation annotation{staged.staging() / "annotated.avi", {}};
+    if (o.frame_pngs) fs::create_directories(annotation.frames_dir = staged.staging() / "frames");
+    all = classify_stream(pipeline, *model, in, annotation);
     std::ofstream(staged.staging() / "objects.json") << json::Json(all).dump(1) << "\n";
     staged.commit();
   }
@@ -97,6 +100,7 @@ int run_classify(const ClassifyOptions& o) {
     throw Error(ErrorCode::kInvalidInput, "classify: pipeline " + pipeline.name() + " has no svm node for --model");
   if (pipeline.name() == "oocyte-om") return run_stream(o, pipeline, model);
   if (!o.calibration.empty()) throw Error(ErrorCode::kInvalidInput, "classify: --calibration is for oocyte-om streams");
+  if (o.frame_pngs) throw Error(ErrorCode::kInvalidInput, "classify: --frame-pngs is for oocyte-om streams");
   // Read every input before writing anything: a bad one is an error, and nothing is half-written.
   std::vector<ClassifyInput> inputs;
   for (const fs::path& p : o.inputs) inputs.push_back(read_classify_input(p, o.pixel_size_m));
@@ -153,7 +157,8 @@ void add_classify_command(CLI::App& app) {
   cmd->add_option("--model", o->model, "SVM model from `mrnav train` (default: the preset's built-in model, where it has one)");
   cmd->add_flag("--json", o->json, "print a JSON array of objects {input, class, score, centroid_px, bbox_px, features by name, "
                                    "endpoints_px and length_m for elongated objects}");
-  cmd->add_option("--out", o->out, "write NAME.overlay.png per input and objects.json into this folder");
+  cmd->add_option("--out", o->out, "write NAME.overlay.png per input (streams: annotated.avi) and objects.json into this folder");
+  cmd->add_flag("--frame-pngs", o->frame_pngs, "oocyte-om with --out: also write each annotated frame as frames/NNNN.png");
   cmd->add_option("--calibration", o->calibration, "oocyte-om: the image of the empty scene (default: calibration.png in the frame folder)");
   cmd->add_option("--pixel-size-m", o->pixel_size_m, "pixel size of 2D images in metres (overrides the file's)")->check(CLI::PositiveNumber);
   cmd->callback([o] {

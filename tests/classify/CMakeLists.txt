@@ -11,6 +11,7 @@ mrnav_test(classify_svm_weights_probability_test LABEL unit SOURCES svm_weights_
 mrnav_test(classify_pipeline_nodes_test LABEL unit SOURCES pipeline_nodes_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_roi_background_test LABEL unit SOURCES roi_background_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_labelled_image_test LABEL unit SOURCES labelled_image_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_picture_test LABEL unit SOURCES picture_test.cpp LINKS mrnav::classify)
 # Not a test: writes the built-in cnt-sem model (docs/classify.md).
 add_executable(cnt_sem_make_model cnt_sem_make_model.cpp)
 target_link_libraries(cnt_sem_make_model PRIVATE mrnav::classify)

@@ -11,7 +11,7 @@ target_compile_definitions(e2e_simulate_cli_test PRIVATE MRNAV_SOURCE_DIR="${PRO
 add_dependencies(e2e_simulate_cli_test mrnav)
 mrnav_test(e2e_navigate_cli_test LABEL e2e SOURCES navigate_cli_test.cpp)
 add_dependencies(e2e_navigate_cli_test mrnav)
-mrnav_test(e2e_classify_cli_test LABEL e2e SOURCES classify_cli_test.cpp LINKS mrnav::mri)
+mrnav_test(e2e_classify_cli_test LABEL e2e SOURCES classify_cli_test.cpp LINKS mrnav::mri mrnav::opencv_video)
 # mrnav dicom-receive (issue 7): storescu (Debian dcmtk) and DCMTK's DcmSCU as peers.
 mrnav_test(e2e_dicom_receive_cli_test LABEL e2e SOURCES dicom_receive_cli_test.cpp LINKS mrnav::mri mrnav::classify mrnav::dcmtk DCMTK::dcmnet)
 add_dependencies(e2e_dicom_receive_cli_test mrnav)

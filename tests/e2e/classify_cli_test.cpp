@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
 #include <random>
 #include <set>
 
@@ -227,15 +229,41 @@ TEST(ClassifyCli, OocyteStreamOneDecisionPerObject) {
   ASSERT_GT(decisions.size(), 10u);
   EXPECT_GE(agree, 0.98 * static_cast<double>(decisions.size())) << agree << " of " << decisions.size();
   EXPECT_TRUE(fs::exists(dir / "out" / "objects.json"));
-  EXPECT_TRUE(fs::exists(dir / "out" / "frames" / "0000.png"));
-  // The built-in model (seed 11, 360 frames) decides every object of this stream as well.
-  const auto builtin = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --json"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "frames")) << "PNG frames only with --frame-pngs";
+  // The annotated video: every frame, at the folder's 60 frames/s, with the decided objects' boxes
+  // in colour (green viable, red defect) on the grey frame.
+  cv::VideoCapture video((dir / "out" / "annotated.avi").string());
+  ASSERT_TRUE(video.isOpened());
+  EXPECT_DOUBLE_EQ(video.get(cv::CAP_PROP_FPS), 60.0);
+  std::vector<cv::Mat> shown;
+  for (cv::Mat m; video.read(m);) shown.push_back(m.clone());
+  ASSERT_EQ(shown.size(), 120u);
+  EXPECT_EQ(shown[0].cols, 640);
+  EXPECT_EQ(shown[0].rows, 480);
+  for (const auto& d : decisions) {
+    const cv::Mat& m = shown.at(d["frame"].get<std::size_t>());
+    const int y0 = d["bbox_px"][1].get<int>(), x0 = d["bbox_px"][0].get<int>(), x1 = d["bbox_px"][2].get<int>();
+    int coloured = 0;  // on the box's top edge; a grey frame has G = R everywhere, Motion-JPEG blurs colour by some tens
+    for (int x = x0; x <= x1; ++x) {
+      const cv::Vec3b px = m.at<cv::Vec3b>(y0, x);
+      coloured += std::abs(static_cast<int>(px[1]) - static_cast<int>(px[2])) > 60;
+    }
+    EXPECT_GT(coloured, (x1 - x0) / 2) << "track " << d["track"] << " in frame " << d["frame"];
+  }
+  // The built-in model (seed 11, 360 frames) decides every object of this stream as well; --frame-pngs
+  // writes the annotated frames as PNGs too.
+  const auto builtin = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --json --frame-pngs --out " +
+                                             quoted(dir / "out-builtin")));
   ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
   const auto builtin_decisions = nlohmann::json::parse(builtin.out);
   ASSERT_EQ(builtin_decisions.size(), decisions.size());
   int same = 0;
   for (std::size_t i = 0; i < decisions.size(); ++i) same += builtin_decisions[i]["class"] == decisions[i]["class"];
   EXPECT_GE(same, 0.98 * static_cast<double>(decisions.size()));
+  EXPECT_TRUE(fs::exists(dir / "out-builtin" / "frames" / "0119.png"));
+  EXPECT_TRUE(fs::exists(dir / "out-builtin" / "annotated.avi"));
+  // --frame-pngs without --out, or for still images: exit 2.
+  EXPECT_EQ(run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --frame-pngs")).exit_code, 2);
   // No calibration: exit 2, nothing written.
   fs::remove(dir / "stream" / "calibration.png");
   const auto no_cal = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(dir / "stream") + " --model " + quoted(dir / "m.json") +
