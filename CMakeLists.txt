@@ -20,6 +20,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Dependencies)
 include(MrnavTarget)
+include(EmbeddedText)
 
 # Modules, in the one direction of dependency (ARCHITECTURE.md):
 # core <- classify <- mri <- sim <- tools, core <- register <- tools.

@@ -16,8 +16,7 @@ namespace mrnav::classify {
 
 json::Json cnt_sem_pipeline_json();
 
-// The built-in cnt-sem model (classify/default_cnt_sem_model.json, compiled
-// in; empty when the file was absent at configure time).
+// The built-in cnt-sem model (classify/default_cnt_sem_model.json, compiled in).
 std::string_view default_cnt_sem_model_text();
 
 }  // namespace mrnav::classify

@@ -11,6 +11,8 @@
 // (gamma 1) and C = 0.5 on these values as they are: oocyte_om_svm_parameters()
 // (range_scaling off, so the weighting acts). The classes: viable 1, defect 0.
 
+#include <string_view>
+
 #include "classify/svm_classifier.hpp"
 #include "core/json.hpp"
 
@@ -20,6 +22,10 @@ json::Json oocyte_om_pipeline_json();
 
 // The thesis' classifier: RBF, C = 0.5, gamma = 1, no range scaling.
 SvmParameters oocyte_om_svm_parameters();
+
+// The built-in oocyte-om model (classify/default_oocyte_om_model.json, compiled in; docs/classify.md
+// gives the command that made it).
+std::string_view default_oocyte_om_model_text();
 
 constexpr int kOocyteViableLabel = 1;
 constexpr int kOocyteDefectLabel = 0;

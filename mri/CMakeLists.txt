@@ -1,12 +1,7 @@
 # The built-in capsule model (docs/classify.md says how to regenerate it) is
 # compiled in, so `mrnav localize` needs no file beside the binary.
-set(MRNAV_DEFAULT_CAPSULE_MODEL ${CMAKE_CURRENT_SOURCE_DIR}/default_capsule_model.json)
-set(MRNAV_DEFAULT_CAPSULE_MODEL_TEXT "")
-if(EXISTS ${MRNAV_DEFAULT_CAPSULE_MODEL})
-  file(READ ${MRNAV_DEFAULT_CAPSULE_MODEL} MRNAV_DEFAULT_CAPSULE_MODEL_TEXT)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${MRNAV_DEFAULT_CAPSULE_MODEL})
-endif()
-configure_file(default_capsule_model.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_capsule_model.cpp @ONLY)
+mrnav_embed_text(FILE ${CMAKE_CURRENT_SOURCE_DIR}/default_capsule_model.json OUTPUT default_capsule_model.cpp
+                 NAMESPACE mrnav::mri FUNCTION default_capsule_model_text)
 
 mrnav_module(mri
   SOURCES dicom_frame.cpp dicom_series.cpp dicom_writer.cpp phantom_volume.cpp sequence.cpp encoding.cpp

@@ -70,7 +70,7 @@ class CapsuleLocalizer {
 
 json::Json detections_json(const std::vector<CapsuleDetection>& detections);
 
-// The model text built into the binary (empty if none was built in).
+// The model text built into the binary (mri/default_capsule_model.json).
 std::string_view default_capsule_model_text();
 
 // ---- Training -------------------------------------------------------------

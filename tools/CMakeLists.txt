@@ -8,9 +8,8 @@ target_sources(mrnav PRIVATE cmd_register.cpp registration_report.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::register)
 target_sources(mrnav PRIVATE cmd_register_learn_gloh.cpp cmd_register_study.cpp register_profile.cpp)
 # mrnav simulate (issue 6): the closed loop wired to the simulated scanner; the parcours built in.
-file(READ ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json MRNAV_DEFAULT_SCENARIO_TEXT)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json)
-configure_file(default_scenario.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp @ONLY)
+mrnav_embed_text(FILE ${PROJECT_SOURCE_DIR}/examples/scenarios/parcours.json OUTPUT default_scenario.cpp
+                 NAMESPACE mrnav::tools FUNCTION default_scenario_text)
 target_sources(mrnav PRIVATE cmd_simulate.cpp scenario.cpp navigation_run.cpp navigation_report.cpp plot.cpp
                              ${CMAKE_CURRENT_BINARY_DIR}/default_scenario.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::control PkgConfig::PLPLOT)
@@ -21,8 +20,3 @@ target_sources(mrnav PRIVATE cmd_classify.cpp classify_input.cpp classify_report
 target_link_libraries(mrnav PRIVATE mrnav::opencv_video)  # classify_stream writes the annotated video
 # mrnav dicom-receive (issue 7): the DICOM storage receiver.
 target_sources(mrnav PRIVATE cmd_dicom_receive.cpp)
-# The built-in oocyte-om model (docs/classify.md says how it was made), compiled in.
-file(READ ${PROJECT_SOURCE_DIR}/classify/default_oocyte_om_model.json MRNAV_DEFAULT_OOCYTE_OM_MODEL_TEXT)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/classify/default_oocyte_om_model.json)
-configure_file(default_oocyte_om_model.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/default_oocyte_om_model.cpp @ONLY)
-target_sources(mrnav PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/default_oocyte_om_model.cpp)

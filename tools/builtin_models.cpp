@@ -1,20 +1,25 @@
 #include "tools/builtin_models.hpp"
 
 #include "classify/preset_cnt_sem.hpp"
+#include "classify/preset_oocyte_om.hpp"
 #include "core/error.hpp"
 #include "mri/capsule_localizer.hpp"
 
 namespace mrnav::tools {
 
-std::string_view default_oocyte_om_model_text();  // generated from classify/default_oocyte_om_model.json
-
 std::optional<classify::SvmClassifier> builtin_model(std::string_view pipeline_name) {
-  if (pipeline_name == "capsule-mri")
-    return classify::SvmClassifier::from_json(json::parse_text(mri::default_capsule_model_text(), "built-in model"), "built-in capsule-mri model");
-  if (pipeline_name == "cnt-sem")
-    return classify::SvmClassifier::from_json(json::parse_text(classify::default_cnt_sem_model_text(), "built-in model"), "built-in cnt-sem model");
-  if (pipeline_name == "oocyte-om")
-    return classify::SvmClassifier::from_json(json::parse_text(default_oocyte_om_model_text(), "built-in model"), "built-in oocyte-om model");
+  struct Builtin {
+    std::string_view pipeline;
+    std::string_view (*text)();
+  };
+  static constexpr Builtin kModels[] = {{"capsule-mri", mri::default_capsule_model_text},
+                                        {"cnt-sem", classify::default_cnt_sem_model_text},
+                                        {"oocyte-om", classify::default_oocyte_om_model_text}};
+  for (const Builtin& b : kModels) {
+    if (b.pipeline != pipeline_name) continue;
+    const std::string where = "built-in " + std::string(b.pipeline) + " model";
+    return classify::SvmClassifier::from_json(json::parse_text(b.text(), where), where);
+  }
   return std::nullopt;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "control/navigator_config.hpp"
 #include "core/json.hpp"
@@ -59,7 +60,7 @@ struct Scenario {
 Scenario read_scenario(const json::Json& j, const std::string& where);
 Scenario read_scenario_file(const std::filesystem::path& path);
 Scenario default_scenario();
-std::string default_scenario_text();  // examples/scenarios/parcours.json as built in
+std::string_view default_scenario_text();  // examples/scenarios/parcours.json as built in
 json::Json scenario_to_json(const Scenario& s);
 
 }  // namespace mrnav::tools
