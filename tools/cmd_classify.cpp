@@ -59,8 +59,6 @@ int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, con
   if (!model) throw Error(ErrorCode::kInvalidInput, "classify: pipeline " + pipeline.name() + " needs --model M (mrnav train)");
   StreamInput in{o.inputs[0], o.calibration, o.pixel_size_m};
   if (!fs::exists(in.source)) throw Error(ErrorCode::kInvalidInput, in.source.string() + ": no such file or folder");
-  if (!fs::exists(calibration_path(in)))
-    throw Error(ErrorCode::kInvalidInput, calibration_path(in).string() + ": no calibration image (the empty scene; --calibration IMAGE)");
   if (o.frame_pngs && o.out.empty()) throw Error(ErrorCode::kInvalidInput, "classify: --frame-pngs needs --out DIR");
   std::vector<json::Json> all;
   if (o.out.empty()) {
