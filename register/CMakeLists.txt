@@ -5,7 +5,7 @@ set(MRNAV_REGISTER_SOURCES
   transform_model.cpp robust_fit.cpp nelder_mead.cpp area_refine.cpp
   transfer_error.cpp synthetic.cpp fusion.cpp pipeline.cpp integral_image.cpp surf.cpp repeatability.cpp
   ibr_detector.cpp salient_detector.cpp region_patch.cpp gloh_descriptor.cpp gloh_pca.cpp
-  shape_context_descriptor.cpp spin_image_descriptor.cpp filter_descriptors.cpp moment_invariant_descriptor.cpp study.cpp fused_surface.cpp)
+  shape_context_descriptor.cpp spin_image_descriptor.cpp filter_descriptors.cpp moment_invariant_descriptor.cpp generalized_moment_descriptor.cpp study.cpp fused_surface.cpp)
 mrnav_module(register
   SOURCES ${MRNAV_REGISTER_SOURCES}
   LINKS PUBLIC mrnav::core mrnav::opencv_features Eigen3::Eigen)

@@ -125,7 +125,7 @@ DescribedFeatures sift_detect_and_describe(const cv::Mat& image, int max_feature
 
 std::vector<std::string> descriptor_names() {
   return {"sift",   "surf64",    "surf128", "ncc",    "gloh",   "gloh272", "shape-context", "shape-context4",
-          "spin",   "steerable", "complex", "moments"};
+          "spin",   "steerable", "complex", "moments", "generalized-moments"};
 }
 
 std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {
@@ -140,6 +140,7 @@ std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {
   if (name == "steerable") return make_steerable_descriptor();
   if (name == "complex") return make_complex_filter_descriptor();
   if (name == "moments") return make_moment_invariant_descriptor();
+  if (name == "generalized-moments") return make_generalized_moment_descriptor();
   if (name == "sift") return std::make_unique<SiftDescriptor>();
   if (name == "ncc") return std::make_unique<NccDescriptor>();
   if (name == "surf64" || name == "surf") return make_surf_descriptor(false);

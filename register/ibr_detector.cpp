@@ -29,22 +29,17 @@ class IbrDetector final : public Detector {
   explicit IbrDetector(const DetectorOptions& o) : o_(o) {}
   std::string_view name() const override { return "ibr"; }
 
-  Features detect(const cv::Mat& image) const override {
-    if (image.empty() || image.type() != CV_8UC1)
-      throw Error(ErrorCode::kInvalidInput, "ibr detector: expects a non-empty 8-bit single-channel image");
+  // The regions of the extrema of `smooth` in windows of (2 radius + 1)^2, appended to `out`.
+  static void regions_at_scale(const cv::Mat& smooth, int extremum_radius, Features& out) {
     constexpr int kRays = 32;
-    constexpr int kExtremumRadius = 4;    // an extremum of the smoothed image in a 9 x 9 window
     constexpr double kMinContrast = 0.5;  // grey levels above (below) its window's mean: not a plateau
     constexpr double kD = 2.0;            // f's regulariser (grey levels): no division by a flat start
-    cv::Mat smooth;
-    image.convertTo(smooth, CV_32F);
-    cv::GaussianBlur(smooth, smooth, cv::Size(), 1.5);
-    const int window = 2 * kExtremumRadius + 1;
+    const int window = 2 * extremum_radius + 1;
     cv::Mat maxf, minf, meanf;
     cv::dilate(smooth, maxf, cv::Mat::ones(window, window, CV_8U));
     cv::erode(smooth, minf, cv::Mat::ones(window, window, CV_8U));
     cv::blur(smooth, meanf, cv::Size(window, window));
-    const double t_max = std::max(8.0, std::min(image.cols, image.rows) / 6.0);
+    const double t_max = std::max(8.0, std::min(smooth.cols, smooth.rows) / 6.0);
     auto at = [&](double x, double y) {
       const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
       const double fx = x - x0, fy = y - y0;
@@ -53,9 +48,8 @@ class IbrDetector final : public Detector {
       const int x1 = std::min(x0 + 1, smooth.cols - 1);
       return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
     };
-    Features out;
-    for (int y = kExtremumRadius; y < image.rows - kExtremumRadius; ++y)
-      for (int x = kExtremumRadius; x < image.cols - kExtremumRadius; ++x) {
+    for (int y = extremum_radius; y < smooth.rows - extremum_radius; ++y)
+      for (int x = extremum_radius; x < smooth.cols - extremum_radius; ++x) {
         const float v = smooth.at<float>(y, x);
         const bool is_max = v >= maxf.at<float>(y, x), is_min = v <= minf.at<float>(y, x);
         if (is_max == is_min) continue;  // neither, or a flat window
@@ -69,7 +63,7 @@ class IbrDetector final : public Detector {
           bool left = false;
           for (int t = 1; t <= static_cast<int>(t_max); ++t) {
             const double px = x + t * dx, py = y + t * dy;
-            if (px < 0 || py < 0 || px > image.cols - 1 || py > image.rows - 1) {
+            if (px < 0 || py < 0 || px > smooth.cols - 1 || py > smooth.rows - 1) {
               left = true;
               break;
             }
@@ -100,6 +94,25 @@ class IbrDetector final : public Detector {
         f.response = strength / kRays;
         out.push_back(f);
       }
+  }
+
+  Features detect(const cv::Mat& image) const override {
+    if (image.empty() || image.type() != CV_8UC1)
+      throw Error(ErrorCode::kInvalidInput, "ibr detector: expects a non-empty 8-bit single-channel image");
+    // Extrema in scale space (Tuytelaars & Van Gool; thesis 5.1.3): the image smoothed at
+    // sigma 1.5, 3, 6, ... while the extremum window (about 5.3 sigma wide) fits 8 times
+    // into the image. A coarse extremum is a blob's centre where fine texture on top of it
+    // makes many small extrema; each casts its rays on its own smoothed image.
+    cv::Mat image_f;
+    image.convertTo(image_f, CV_32F);
+    Features out;
+    const auto window_radius = [](double sigma) { return static_cast<int>(std::lround(8.0 / 3.0 * sigma)); };  // 4 at 1.5
+    for (double sigma = 1.5;; sigma *= 2) {  // the finest scale always
+      cv::Mat smooth;
+      cv::GaussianBlur(image_f, smooth, cv::Size(), sigma);
+      regions_at_scale(smooth, window_radius(sigma), out);
+      if (2 * window_radius(2 * sigma) + 1 > std::min(image.cols, image.rows) / 8) break;
+    }
     // Strongest first, then the regions of extrema whose border coincides with a kept one are dropped.
     std::sort(out.begin(), out.end(), [](const Feature& a, const Feature& b) { return a.response > b.response; });
     Features kept;

@@ -20,6 +20,9 @@
 //                     Schaffalitzky & Zisserman's 16 include m = n)
 //   "moments"         moment invariants: Hu's 7 of the intensity above the patch
 //                     minimum, of the gradient magnitude and of |Laplacian| (21)
+//   "generalized-moments"  generalised moment invariants (Mindru, Moons & Van Gool;
+//                     on derivatives as Mikolajczyk & Schmid 2005): M^a_pq of I_x
+//                     and I_y on the oriented patch, 1 <= p + q <= 2, a = 1, 2 (20)
 // Every one is invariant to affine intensity changes a I + b with a > 0 (the
 // patch is made zero-mean and unit-variance, or only gradients are used) and,
 // with the orientation or by construction (spin, complex, moments), to rotation.
@@ -43,6 +46,7 @@ std::unique_ptr<DescriptorExtractor> make_spin_image_descriptor();
 std::unique_ptr<DescriptorExtractor> make_steerable_descriptor();
 std::unique_ptr<DescriptorExtractor> make_complex_filter_descriptor();
 std::unique_ptr<DescriptorExtractor> make_moment_invariant_descriptor();
+std::unique_ptr<DescriptorExtractor> make_generalized_moment_descriptor();
 std::unique_ptr<DescriptorExtractor> make_inverted_copies(std::unique_ptr<DescriptorExtractor> inner);
 
 // The patch every region descriptor starts from: kPatchSize^2 samples over

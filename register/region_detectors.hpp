@@ -4,7 +4,9 @@
 // shape is the second moment of the region, as MSER's do (one scale unit = half
 // the region's equivalent radius), with no orientation (assign_orientations).
 //   "ibr"     intensity-based regions (Tuytelaars & Van Gool, BMVC 2000): from
-//             each local intensity extremum rays are cast; on each ray the point
+//             each local intensity extremum in scale space (the image smoothed at
+//             sigma 1.5, 3, 6, ..., extrema in windows ~5.3 sigma wide) rays are
+//             cast on that smoothed image; on each ray the point
 //             where f(t) = |I(t) - I0| / max(mean_{[0,t]} |I - I0|, d) peaks is
 //             the region border; the region is the polygon through those points.
 //   "salient" salient regions (Kadir & Brady, IJCV 2001): on a grid of centres,

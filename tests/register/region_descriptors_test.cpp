@@ -100,6 +100,8 @@ struct Case {
 // regions have similar intensity distributions, and small shifts swap their nearest neighbours.
 // The thesis (7.3.2) ranks moment invariants, steerable and complex filters and spin images
 // far below the histogram descriptors; their low-dimensional vectors confuse more regions.
+// The generalised moments (0.87 / 1.0 here) describe the oriented patch, Hu's (0.38 / 0.66)
+// only its rotation-invariant combinations.
 class DescriptorInvariance : public ::testing::TestWithParam<Case> {};
 
 TEST_P(DescriptorInvariance, RotationAndIntensityScaling) {
@@ -120,7 +122,8 @@ TEST_P(DescriptorInvariance, RotationAndIntensityScaling) {
 INSTANTIATE_TEST_SUITE_P(Thesis, DescriptorInvariance,
                          ::testing::Values(Case{"gloh272", 0.8, 0.9}, Case{"gloh", 0.8, 0.9}, Case{"shape-context", 0.6, 0.8},
                                            Case{"shape-context4", 0.6, 0.8}, Case{"spin", 0.5, 0.5}, Case{"steerable", 0.85, 0.9},
-                                           Case{"complex", 0.5, 0.55}, Case{"moments", 0.2, 0.5}),
+                                           Case{"complex", 0.5, 0.55}, Case{"moments", 0.2, 0.5},
+                                           Case{"generalized-moments", 0.75, 0.9}),
                          [](const auto& param_info) {
                            std::string n = param_info.param.name;
                            std::replace(n.begin(), n.end(), '-', '_');

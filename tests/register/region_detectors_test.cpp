@@ -109,6 +109,33 @@ TEST(IbrDetector, RegionOfAnExtremumIsBoundedByTheIntensityStep) {
   EXPECT_FALSE(best->has_orientation());
 }
 
+TEST(IbrDetector, BlobOfFineDotsIsFoundAtACoarserScale) {
+  // A disc of radius 36 px made of 3 px dots on a 7 px grid, brighter towards the centre, on a
+  // flat background. At the finest scale every dot is an extremum whose rays stop at its own
+  // edge; in scale space the cluster is one blob, an extremum of the image smoothed at sigma
+  // 3-6, and its rays stop at the cluster's edge. (Measured: overlap error 0.025; 0.59 with
+  // the finest scale alone.)
+  const int n = 240;
+  const double radius = 36;
+  const Eigen::Vector2d c(120.0, 120.0);
+  cv::Mat img(n, n, CV_8U, cv::Scalar(60));
+  for (int gy = -42; gy <= 42; gy += 7)
+    for (int gx = -42; gx <= 42; gx += 7) {
+      const double r = std::hypot(gx, gy);
+      if (r > radius - 1.5) continue;
+      cv::circle(img, cv::Point(static_cast<int>(c.x()) + gx, static_cast<int>(c.y()) + gy), 1,
+                 cv::Scalar(230 - 60 * r / radius), cv::FILLED);
+    }
+  const Features f = make_detector("ibr")->detect(img);
+  double best = 1.0;
+  const Eigen::Matrix2d disc = radius * radius * Eigen::Matrix2d::Identity();
+  for (const Feature& r : f)
+    if ((r.position_px - c).norm() < 6.0) best = std::min(best, ellipse_overlap_error(c, disc, r.position_px, r.shape * 4.0));
+  std::cout << "dotted blob: " << f.size() << " regions, best overlap error with the disc " << best << "\n";
+  // 30 %: the border lies in the smoothed ramp of the cluster's edge, within a few px of radius.
+  EXPECT_LT(best, 0.3);
+}
+
 TEST(SalientDetector, TexturedDiscIsFoundAtItsRadius) {
   // Uniform noise inside two discs (radii 10 and 20 px) on a flat background: the
   // entropy of the disc around each centre grows until the disc's border and falls after.
