@@ -161,7 +161,7 @@ void add_register_command(CLI::App& app) {
                                                "hesaff, harris-laplace, haraff), or 'auto' for ranked profiles")
       ->default_val("sift");
   cmd->add_option("--descriptor", o->descriptor, "sift | surf64 | surf128 | ncc | gloh | gloh272 | shape-context | shape-context4 | "
-                                                 "spin | steerable | complex | moments; NAME+inverted adds contrast-inverted copies")
+                                                 "spin | steerable | complex | moments | generalized-moments; NAME+inverted adds contrast-inverted copies")
       ->default_val("sift");
   cmd->add_option("--profile", o->profile, "a profile from mrnav register-study (NAME in $MRNAV_PROFILE_DIR, or a profile.json): "
                                            "its detectors and descriptor replace --detectors and --descriptor");
