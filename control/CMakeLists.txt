@@ -8,3 +8,5 @@ target_sources(mrnav_control PRIVATE igtl_message.cpp igtl_types.cpp igtl_connec
 # The DICOM storage receiver (issue 7): DCMTK's DcmSCP behind mrnav's own listener.
 target_sources(mrnav_control PRIVATE dicom_receiver.cpp)
 target_link_libraries(mrnav_control PRIVATE mrnav::dcmtk DCMTK::dcmnet)
+# Scan planes PLANE_0..2 (issue 7): snapping on the scanner side, slice following on the client side.
+target_sources(mrnav_control PRIVATE igtl_plane.cpp)

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <thread>
 
+#include "control/igtl_plane.hpp"
 #include "control/igtl_protocol.hpp"
 #include "control/igtl_types.hpp"
 #include "control/navigator_config.hpp"
@@ -117,6 +118,10 @@ mri::AcquiredFrame IgtlScanner::acquire(const mri::ImagingRequest& request) {
   mri::AcquiredFrame frame;
   const auto t0 = Clock::now();
   try {
+    if (plane_) {  // ahead of the ACQUIRE on the same stream: the scanner has it in place for this frame
+      link_.send(encode_message("TRANSFORM", plane_device(0), encode_transform(*plane_), wall_clock_s()), options_.reply_timeout_s);
+      ++planes_sent_;
+    }
     command("ACQUIRE", body, &frame);
   } catch (const Error& e) {
     if (!link_.is_open()) event("disconnected", e.what());

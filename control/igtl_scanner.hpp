@@ -9,10 +9,12 @@
 // zero propulsion on the scanner after the reconnect, so both clocks agree.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "control/igtl_connection.hpp"
+#include "control/igtl_types.hpp"
 #include "core/json.hpp"
 #include "mri/scanner.hpp"
 
@@ -48,6 +50,10 @@ class IgtlScanner : public mri::Scanner {
   // The estimates as POINT "Capsule" and the recent path as TRAJ "Track" (fire and forget; dropped when down).
   void publish(const std::vector<Eigen::Vector3d>& estimates_m, const std::vector<Eigen::Vector3d>& previous_m);
   void send_duty_cycle(double duty_cycle);
+  // With a plane set, every acquire() sends it as TRANSFORM PLANE_0 just before its ACQUIRE (fire and
+  // forget, so it is in place after a reconnect's START too); nullopt: START's prescription (the default).
+  void set_scan_plane(std::optional<Pose> plane) { plane_ = std::move(plane); }
+  std::size_t planes_sent() const { return planes_sent_; }
   // STOP; the server's summary from its ACK ({} when the link is down).
   json::Json stop();
 
@@ -75,6 +81,8 @@ class IgtlScanner : public mri::Scanner {
   std::vector<LinkEvent> events_;
   std::vector<double> round_trip_s_;
   bool ever_connected_ = false;
+  std::optional<Pose> plane_;
+  std::size_t planes_sent_ = 0;
 };
 
 }  // namespace mrnav::control::igtl

@@ -81,6 +81,9 @@ bool ScannerServer::session(Connection& link) {
           text = c.text;
         }
         body = json::parse_text(text, "igtl " + name);
+      } else if (const std::optional<std::size_t> plane = plane_index(m->header.device); type == "TRANSFORM" && plane) {
+        set_plane(*m, *plane);
+        continue;
       } else if (type == "POINT" || type == "TRAJ" || type == "TRANSFORM") {
         if (type == "POINT") decode_points(*m);  // checked, then only counted: the scanner console would show them
         else if (type == "TRAJ") decode_trajectory(*m);
@@ -128,6 +131,24 @@ bool ScannerServer::session(Connection& link) {
   }
 }
 
+void ScannerServer::set_plane(const Message& m, std::size_t n) {
+  const std::string what = "TRANSFORM " + m.header.device;
+  PlaneSnap snap;
+  try {
+    snap = snap_plane(decode_transform(m), options_.planes);
+  } catch (const Error& e) {  // a NaN or infinite entry, a body that is not 48 bytes
+    snap.refusal = e.code() == ErrorCode::kDataLoss ? "bad size" : "not finite";
+    snap.detail = e.what();
+  }
+  if (!snap.plane) {  // fire and forget: no ACK to refuse it in; the previous plane stays
+    ++dropped_[what + ": " + snap.refusal];
+    log::info("scanner server: refused ", what, ": ", snap.refusal, snap.detail.empty() ? "" : " (" + snap.detail + ")");
+    return;
+  }
+  planes_[n] = snap.plane;
+  ++received_[what];
+}
+
 json::Json ScannerServer::handle(const std::string& name, const json::Json& body, Connection& link, bool& stop) {
   const ServerFaults& f = options_.faults;
   if (f.disconnect_at_s >= 0.0 && !disconnected_ && scanner_.time_s() >= f.disconnect_at_s) {
@@ -138,6 +159,7 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
     json::ObjectReader r(body, "igtl START");
     if (r.has("imaging")) imaging_ = read_imaging_request(r.child("imaging"), "igtl START.imaging");
     r.finish();
+    planes_ = {};
     return json::Json::object();
   }
   if (name == "ACQUIRE") {
@@ -146,7 +168,20 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
     if (r.has("imaging")) request = read_imaging_request(r.child("imaging"), "igtl ACQUIRE.imaging");
     json::Json lobe;
     r.optional("propulsion_per_tr", lobe);
+    std::optional<std::size_t> plane;
+    if (r.has("plane")) {
+      const json::Json& p = r.child("plane");
+      if (!p.is_number_unsigned() || p.get<std::size_t>() >= kScanPlanes)
+        throw Error(ErrorCode::kInvalidInput, "igtl ACQUIRE.plane: expected 0, 1 or 2");
+      plane = p.get<std::size_t>();
+      if (!planes_[*plane]) throw Error(ErrorCode::kInvalidInput, "igtl ACQUIRE.plane: " + plane_device(*plane) + " has not been set");
+    }
     r.finish();
+    if (!plane && planes_[0]) plane = 0;
+    if (plane) {
+      request.params.encoding.plane = planes_[*plane]->plane;
+      request.params.encoding.center_m = planes_[*plane]->center_m;
+    }
     if (!lobe.is_null()) request.propulsion_per_tr = waveform_from_json(lobe, "igtl ACQUIRE.propulsion_per_tr");
     mri::AcquiredFrame frame = scanner_.acquire(request);
     ++frames_;
@@ -172,7 +207,9 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
       }
       link.send(encode_message("POINT", device::kGroundTruth, encode_points(points), t), 5.0);
     }
-    return {{"frame", frame.index}};
+    json::Json ack = {{"frame", frame.index}};
+    if (plane) ack["plane"] = *plane;
+    return ack;
   }
   if (name == "PROPULSION") {
     scanner_.apply(waveform_from_json(body, "igtl PROPULSION"));

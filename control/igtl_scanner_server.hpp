@@ -4,17 +4,23 @@
 // template for a scanner bridge. One client at a time; messages are handled one
 // by one as they arrive (memory bounded by the link's Limits), bad or unknown
 // messages are dropped and counted, bad commands are refused in their ACK.
+// Scan planes: TRANSFORM PLANE_0..2 sets plane n (snapped to the axial, coronal or sagittal
+// plane, or refused and counted: control/igtl_plane.hpp); an ACQUIRE images PLANE_0, or the plane
+// its JSON names ("plane": n), and START clears them (a new session images START's prescription).
 // Injected faults for the tests: a disconnect (listener closed for a while), a
 // delivery stall, dropped frames.
 
 #include <Eigen/Core>
+#include <array>
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "control/igtl_connection.hpp"
+#include "control/igtl_plane.hpp"
 #include "core/json.hpp"
 #include "mri/scanner.hpp"
 
@@ -35,6 +41,7 @@ struct ScannerServerOptions {
   double idle_timeout_s = 60.0;  // a client silent this long is dropped
   bool once = true;              // serve() returns after the first STOP
   ServerFaults faults;
+  PlaneSnapOptions planes;  // what a PLANE_n TRANSFORM may be
 };
 
 class ScannerServer {
@@ -47,13 +54,15 @@ class ScannerServer {
   int port() const { return port_; }
   // Serves clients until a STOP (options.once) or until `keep_going` returns false (checked every 0.2 s).
   void serve(const std::function<bool()>& keep_going = {});
-  // Messages by "TYPE device" (POINT Capsule, TRAJ Track, TRANSFORM PLANE_0, ...), and dropped ones by reason.
+  // Messages by "TYPE device" (POINT Capsule, TRAJ Track, TRANSFORM PLANE_0, ...), and dropped ones by
+  // reason (a refused plane: "TRANSFORM PLANE_n: oblique", ...).
   const std::map<std::string, std::size_t>& received() const { return received_; }
   const std::map<std::string, std::size_t>& dropped() const { return dropped_; }
 
  private:
   bool session(Connection& link);  // true: STOP received
   json::Json handle(const std::string& name, const json::Json& body, Connection& link, bool& stop);
+  void set_plane(const Message& m, std::size_t n);
 
   mri::Scanner& scanner_;
   mri::ImagingRequest imaging_;
@@ -65,6 +74,7 @@ class ScannerServer {
   std::size_t frames_ = 0;
   bool disconnected_ = false, stalled_ = false;
   double duty_cycle_ = 0.0;
+  std::array<std::optional<ScanPlane>, kScanPlanes> planes_;
   std::map<std::string, std::size_t> received_, dropped_;
 };
 

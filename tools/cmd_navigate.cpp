@@ -9,12 +9,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <numeric>
+#include <optional>
 
 #include "control/frame_allocator.hpp"
 #include "control/igtl_connection.hpp"
+#include "control/igtl_plane.hpp"
 #include "control/igtl_scanner.hpp"
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
@@ -34,6 +37,29 @@ struct NavigateOptions {
   double max_time_s = 0.0;
   double connect_timeout_s = 1.0, reply_timeout_s = 5.0;
   bool quiet = false;
+  bool follow_plane = false;
+  double follow_recentre_mm = -1.0;  // < 0: a quarter of the field of view
+};
+
+// The frames' plane centres as they arrived (the voxel n/2 of every axis: the centre a PLANE_n
+// TRANSFORM names), for network.json.
+class FrameGeometryLog : public mri::Scanner {
+ public:
+  explicit FrameGeometryLog(mri::Scanner& inner) : inner_(inner) {}
+  mri::AcquiredFrame acquire(const mri::ImagingRequest& request) override {
+    mri::AcquiredFrame f = inner_.acquire(request);
+    const VolumeGeometry& g = f.image.geometry();
+    Eigen::Vector3d c = g.origin_m;
+    for (int a = 0; a < 3; ++a) c += static_cast<double>(g.dims[static_cast<std::size_t>(a)] / 2) * g.spacing_m[a] * g.direction.col(a);
+    centers_mm.push_back({c.x() * 1e3, c.y() * 1e3, c.z() * 1e3});
+    return f;
+  }
+  void apply(const mri::GradientWaveform& w) override { inner_.apply(w); }
+  double time_s() const override { return inner_.time_s(); }
+  json::Json centers_mm = json::Json::array();
+
+ private:
+  mri::Scanner& inner_;
 };
 
 json::Json stats_of(std::vector<double> v) {
@@ -46,6 +72,7 @@ json::Json stats_of(std::vector<double> v) {
 
 int run_navigate(const NavigateOptions& o) {
   const auto [host, port] = control::igtl::parse_igtl_url(o.scanner, "--scanner");
+  if (!std::isfinite(o.follow_recentre_mm)) throw Error(ErrorCode::kInvalidInput, "--follow-recentre-mm: not a number");
   control::keep_frame_buffers_on_heap();  // frames reuse heap pages instead of faulting in fresh ones
   Scenario s = o.scenario.empty() ? default_scenario() : read_scenario_file(o.scenario);
   if (o.max_time_s > 0.0) s.navigator.max_time_s = o.max_time_s;
@@ -66,6 +93,14 @@ int run_navigate(const NavigateOptions& o) {
   scanner.send_duty_cycle(s.navigator.duty_cycle);
   if (!o.quiet) std::fprintf(stderr, "navigate %s: connected to %s:%d\n", s.name.c_str(), host.c_str(), port);
 
+  // Slice following (--follow-plane): PLANE_0 before every ACQUIRE, re-centred on the target's estimate.
+  std::optional<control::igtl::PlaneFollower> follower;
+  if (o.follow_plane) {
+    follower.emplace(s.navigator.imaging.params.encoding, o.follow_recentre_mm * 1e-3);
+    scanner.set_scan_plane(follower->plane());
+  }
+  FrameGeometryLog logged(scanner);
+
   const bool tty = isatty(STDERR_FILENO) != 0;
   double next_line_s = 0.0;
   std::vector<Eigen::Vector3d> previous;
@@ -74,11 +109,17 @@ int run_navigate(const NavigateOptions& o) {
     for (const control::Track& t : c.tracks) estimates.push_back(t.position_m());
     scanner.publish(estimates, previous);
     previous = estimates;
+    if (follower) {
+      const std::size_t target = s.navigator.target;
+      if (target < c.tracks.size() && c.tracks[target].status != control::TrackStatus::kLost) follower->update(c.tracks[target].position_m());
+      else follower->reset();
+      scanner.set_scan_plane(follower->plane());
+    }
     if (o.quiet || (!tty && c.end_s < next_line_s)) return;
     next_line_s = c.end_s + 10.0;
     std::fprintf(stderr, "%snavigate %s: t %.1f s, waypoint %zu%s", tty ? "\r" : "", s.name.c_str(), c.end_s, c.waypoint_index, tty ? "   " : "\n");
   };
-  NavigationResult result = run_navigation_on(s, scanner, localizer, [&] { return scanner.ground_truth(); },
+  NavigationResult result = run_navigation_on(s, logged, localizer, [&] { return scanner.ground_truth(); },
                                                s.outputs.frames || s.outputs.dicom, progress);
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
   const json::Json summary = scanner.stop();
@@ -111,7 +152,14 @@ int run_navigate(const NavigateOptions& o) {
                               {"frame_round_trip", stats_of(scanner.frame_round_trip_s())},
                               {"stage_wall", {{"acquire", stats_of(acquire_s)}, {"localize", stats_of(localize_s)}}},
                               {"link_events", links},
-                              {"watchdog_events", watchdog}};
+                              {"watchdog_events", watchdog},
+                              {"scan_plane",
+                               {{"follow", o.follow_plane},
+                                {"recentre_mm", follower ? json::Json(o.follow_recentre_mm < 0.0 ? -1.0 : o.follow_recentre_mm) : json::Json(nullptr)},
+                                {"planes_sent", scanner.planes_sent()},
+                                {"recentres", follower ? follower->recentres() : 0},
+                                {"localizer_geometries", localizer.moved_geometries()},
+                                {"frame_centers_mm", logged.centers_mm}}}};
   std::ofstream(staged.staging() / "network.json") << network.dump(2) << "\n";
   staged.commit();
 
@@ -140,6 +188,12 @@ void add_navigate_command(CLI::App& app) {
   cmd->add_option("--connect-timeout-s", o->connect_timeout_s, "per connection attempt")->default_val(1.0);
   cmd->add_option("--reply-timeout-s", o->reply_timeout_s, "a frame or acknowledgement must arrive within this")->default_val(5.0);
   cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
+  CLI::Option* follow = cmd->add_flag("--follow-plane", o->follow_plane, "slice following: send PLANE_0 (the prescribed plane re-centred on the capsule "
+                                                   "estimate along the encoded axes) before every ACQUIRE");
+  cmd->add_option("--follow-recentre-mm", o->follow_recentre_mm, "with --follow-plane: re-centre when the estimate is this far from the "
+                                                                 "plane's centre along an axis (default: a quarter of the field of view; "
+                                                                 "0: before every frame)")
+      ->needs(follow);
   cmd->callback([o] {
     if (const int rc = run_navigate(*o); rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -72,6 +72,8 @@ int run_emulator(const EmulatorOptions& o) {
   }
   server.serve();
   std::printf("scanner-emulator: session ended at t %.2f s\n", scanner->time_s());
+  for (const auto& [what, n] : server.received())
+    if (what.rfind("TRANSFORM PLANE_", 0) == 0) std::printf("  received %zu: %s\n", n, what.c_str());
   for (const auto& [what, n] : server.dropped()) std::printf("  dropped %zu: %s\n", n, what.c_str());
   return 0;
 }

@@ -152,12 +152,56 @@ std::unique_ptr<sim::SimulatedScanner> make_simulated_scanner(const Scenario& s)
   return scanner;
 }
 
+namespace {
+
+// Frames whose geometry agrees to this are the same frame grid: the wire carries float32 mm, which
+// rounds a 160 mm coordinate at 2e-5 mm; a moved plane moves by whole voxels (mm).
+constexpr double kSameGeometry_m = 1e-5;
+
+bool same_grid(const VolumeGeometry& a, const VolumeGeometry& b) {
+  return a.dims == b.dims && (a.spacing_m - b.spacing_m).cwiseAbs().maxCoeff() < kSameGeometry_m &&
+         (a.direction - b.direction).cwiseAbs().maxCoeff() < 1e-6 && (a.origin_m - b.origin_m).cwiseAbs().maxCoeff() < kSameGeometry_m;
+}
+
+}  // namespace
+
 struct NavigationLocalizer::Impl {
+  Scenario scenario;
+  sim::SimulatedScanner* world = nullptr;
   Preprocessing preprocess;
+  std::vector<Preprocessing> moved;  // of frames on a moved plane, by their ROI's geometry
+  std::size_t moved_built = 0;
   std::optional<mri::CapsuleLocalizer> localizer;
+
+  const Preprocessing& for_frame(const VolumeGeometry& g) {
+    if (same_grid(g, preprocess.roi.geometry())) return preprocess;
+    for (const Preprocessing& p : moved)
+      if (same_grid(g, p.roi.geometry())) return p;
+    // The frame's centre by the fast model's convention (sim/band_limited_grid.cpp: the centre is voxel n/2).
+    Eigen::Vector3d center = g.origin_m;
+    for (int a = 0; a < 3; ++a)
+      center += static_cast<double>(g.dims[static_cast<std::size_t>(a)] / 2) * g.spacing_m[a] * g.direction.col(a);
+    mri::ImagingRequest request = loop_request(scenario);
+    mri::Encoding& e = request.params.encoding;
+    const VolumeGeometry& calibrated = preprocess.roi.geometry();
+    if ((g.direction - calibrated.direction).cwiseAbs().maxCoeff() > 1e-6 || g.dims != calibrated.dims)
+      throw Error(ErrorCode::kInvalidInput, "localiser: a frame of another orientation or size than the calibration's " +
+                                                mri::plane_name(e.plane) + " plane");
+    e.center_m = (center * 1e6).array().round() / 1e6;  // to the micrometre: a stable model key
+    world->imager().prepare(request);
+    Preprocessing p = make_preprocessing(scenario, *world);
+    if (!same_grid(g, p.roi.geometry()))
+      throw Error(ErrorCode::kInvalidInput, "localiser: the model does not reproduce the frame's geometry (a centre off the voxel convention)");
+    if (moved.size() >= 64) moved.clear();  // bounded: a plane that wanders everywhere rebuilds, never grows without end
+    moved.push_back(std::move(p));
+    ++moved_built;
+    return moved.back();
+  }
 };
 
 NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanner& world_scanner) : impl_(std::make_shared<Impl>()) {
+  impl_->scenario = s;
+  impl_->world = &world_scanner;
   auto t0 = std::chrono::steady_clock::now();
   impl_->preprocess = make_preprocessing(s, world_scanner);
   preprocessing_wall_s_ = seconds_since(t0);
@@ -167,8 +211,10 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
 }
 
 std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<float>& frame) const {
-  return impl_->localizer->localize(impl_->preprocess(frame));
+  return impl_->localizer->localize(impl_->for_frame(frame.geometry())(frame));
 }
+
+std::size_t NavigationLocalizer::moved_geometries() const { return impl_->moved_built; }
 
 NavigationResult run_navigation_on(const Scenario& s, mri::Scanner& scanner, const NavigationLocalizer& localizer,
                                    const std::function<std::vector<Eigen::Vector3d>()>& truth, bool keep_frames,

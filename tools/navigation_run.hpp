@@ -46,10 +46,17 @@ std::unique_ptr<sim::SimulatedScanner> make_simulated_scanner(const Scenario& sc
 // The localiser of the loop with its preprocessing (the empty-phantom reference subtracted, the
 // fluid's region of interest): set up on frames of the scenario's world imaged by `world_scanner`
 // (the loop's own scanner in `mrnav simulate`; a local model of the world for `mrnav navigate`).
+// A frame of the loop's plane moved along its axes (a scanner following the capsule: PLANE_0 over
+// OpenIGTLink) gets the preprocessing of its own geometry, made on `world_scanner` on first sight
+// and kept (one model build and the reference frames per distinct centre); `world_scanner` must
+// outlive the localiser. The classifier and its position bias are the calibration's: a shift keeps
+// the contrast of a plane whose slice position is unchanged. Another orientation is refused.
 class NavigationLocalizer {
  public:
   NavigationLocalizer(const Scenario& scenario, sim::SimulatedScanner& world_scanner);
   std::vector<mri::CapsuleDetection> operator()(const Volume<float>& frame) const;
+  // Preprocessings built for frame geometries beyond the calibration's (one per distinct centre seen).
+  std::size_t moved_geometries() const;
   const json::Json& report() const { return report_; }
   double preprocessing_wall_s() const { return preprocessing_wall_s_; }
   double calibration_wall_s() const { return calibration_wall_s_; }

@@ -11,12 +11,14 @@
 #include <thread>
 
 #include "control/igtl_connection.hpp"
+#include "control/igtl_plane.hpp"
 #include "control/igtl_protocol.hpp"
 #include "control/igtl_scanner.hpp"
 #include "control/igtl_scanner_server.hpp"
 #include "control/igtl_types.hpp"
 #include "control/navigator_config.hpp"
 #include "core/error.hpp"
+#include "core/units.hpp"
 
 namespace mrnav::control::igtl {
 namespace {
@@ -29,7 +31,11 @@ class FakeScanner : public mri::Scanner {
     VolumeGeometry g;
     g.dims = {8, 6, 1};
     g.spacing_m = {2e-3, 2e-3, 5e-3};
-    g.origin_m = {0.01, 0.02, -0.03};
+    // The frame lies where the request's encoding says (plane axes, centre), like the emulator's.
+    const mri::PlaneAxes ax = mri::plane_axes(request.params.encoding.plane);
+    g.direction << ax.read, ax.phase, ax.slice;
+    g.origin_m = Eigen::Vector3d(0.01, 0.02, -0.03) + request.params.encoding.center_m;
+    requests.push_back(request);
     f.image = Volume<float>(g, static_cast<float>(frames));
     f.index = frames++;
     f.start_s = clock_s;
@@ -49,6 +55,7 @@ class FakeScanner : public mri::Scanner {
   std::size_t frames = 0;
   std::vector<Eigen::Vector3d> lobes;
   std::vector<mri::GradientWaveform> applied;
+  std::vector<mri::ImagingRequest> requests;
 };
 
 struct Served {
@@ -213,6 +220,130 @@ TEST(IgtlLink, ServerSurvivesJunkAndRefusesBadCommands) {
   EXPECT_GE(s.server->dropped().at("bad message"), 2u);
   EXPECT_EQ(s.server->dropped().at("unknown type NONSENSE"), 1u);
   EXPECT_EQ(s.server->received().at("POINT Capsule"), 200u);
+}
+
+// A PLANE_0 sent before an ACQUIRE (IgtlScanner::set_scan_plane) moves that frame: the scanner is
+// asked for the snapped plane at the sent centre (through RAS mm on the wire and back), and the IMAGE
+// carries the moved geometry back to the client.
+TEST(IgtlPlane, Plane0MovesTheNextFrame) {
+  Served s;
+  const mri::ImagingRequest prescribed = NavigatorConfig::default_imaging();  // coronal, centre 0
+  IgtlScanner scanner(s.client(), prescribed);
+  const mri::AcquiredFrame before = scanner.acquire(prescribed);
+  mri::Encoding moved = prescribed.params.encoding;
+  moved.plane = mri::Plane::kAxial;
+  moved.center_m = {0.04, -0.02, 0.015};
+  scanner.set_scan_plane(plane_pose(moved));
+  const mri::AcquiredFrame after = scanner.acquire(prescribed);
+  ASSERT_EQ(s.scanner.requests.size(), 2u);
+  EXPECT_EQ(s.scanner.requests[0].params.encoding.plane, mri::Plane::kCoronal);
+  EXPECT_TRUE(s.scanner.requests[0].params.encoding.center_m.isZero());
+  EXPECT_EQ(s.scanner.requests[1].params.encoding.plane, mri::Plane::kAxial);
+  // float32 mm on the wire: 1e-7 relative of 40 mm is 4 nm; 1e-8 m is well above that.
+  EXPECT_LT((s.scanner.requests[1].params.encoding.center_m - moved.center_m).norm(), 1e-8);
+  EXPECT_LT((after.image.geometry().origin_m - before.image.geometry().origin_m - moved.center_m).norm(), 1e-7);
+  EXPECT_TRUE(after.image.geometry().direction.isApprox(Eigen::Matrix3d::Identity(), 1e-6)) << "axial axes x, y, z";
+  // The rest of the request is the prescription's.
+  EXPECT_EQ(s.scanner.requests[1].params.encoding.matrix, prescribed.params.encoding.matrix);
+  EXPECT_EQ(scanner.planes_sent(), 1u);
+  EXPECT_EQ(s.server->received().at("TRANSFORM PLANE_0"), 1u);
+  // Cleared on the client: no PLANE_0 is sent any more, and the scanner keeps the last one it was
+  // given until a START (a new session; an IgtlScanner sends START only on (re)connecting).
+  scanner.set_scan_plane(std::nullopt);
+  scanner.acquire(prescribed);
+  EXPECT_EQ(s.scanner.requests[2].params.encoding.plane, mri::Plane::kAxial);
+}
+
+// Raw commands: ACQUIRE {"plane": n}, refused planes (counted, the previous plane kept), START clearing.
+struct RawClient {
+  Connection link;
+  int id = 100;
+  explicit RawClient(int port) : link(Connection::connect("127.0.0.1", port, 1.0)) {}
+  void plane(std::size_t n, const Pose& p) { link.send(encode_message("TRANSFORM", plane_device(n), encode_transform(p)), 1.0); }
+  // Sends the command and returns its ACK (and the frame's geometry when one came).
+  json::Json command(const std::string& name, json::Json body, std::optional<VolumeGeometry>* frame = nullptr) {
+    body["id"] = ++id;
+    link.send(encode_message("STRING", name, encode_string(body.dump())), 1.0);
+    for (int i = 0; i < 10; ++i) {
+      const std::optional<Message> m = link.receive(5.0, Limits{});
+      if (!m) break;
+      if (m->header.type == "IMAGE" && frame) *frame = decode_image(*m).geometry();
+      if (m->header.type == "STRING" && m->header.device == "ACK") return json::Json::parse(decode_string(*m));
+    }
+    ADD_FAILURE() << "no ACK for " << name;
+    return {};
+  }
+};
+
+Pose pose_of(mri::Plane plane, const Eigen::Vector3d& center_m) {
+  mri::Encoding e;
+  e.plane = plane;
+  e.center_m = center_m;
+  return plane_pose(e);
+}
+
+TEST(IgtlPlane, AcquireNamesItsPlaneAndBadPlanesAreRefusedAndCounted) {
+  Served s;
+  RawClient c(s.server->port());
+  ASSERT_TRUE(c.command("START", {{"imaging", imaging_request_to_json(NavigatorConfig::default_imaging())}})["ok"].get<bool>());
+  c.plane(0, pose_of(mri::Plane::kCoronal, {0.0, -0.01, 0.0}));
+  c.plane(1, pose_of(mri::Plane::kSagittal, {0.02, 0.0, 0.0}));
+  c.plane(2, pose_of(mri::Plane::kAxial, {0.0, 0.0, -0.03}));
+  std::optional<VolumeGeometry> g;
+  json::Json ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}}, &g);  // PLANE_0 unless named
+  EXPECT_TRUE(ack["ok"].get<bool>()) << ack.dump();
+  EXPECT_EQ(ack["plane"], 0);
+  ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}, {"plane", 1}}, &g);
+  EXPECT_EQ(ack["plane"], 1);
+  ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}, {"plane", 2}}, &g);
+  ASSERT_EQ(s.scanner.requests.size(), 3u);
+  EXPECT_EQ(s.scanner.requests[0].params.encoding.plane, mri::Plane::kCoronal);
+  EXPECT_EQ(s.scanner.requests[1].params.encoding.plane, mri::Plane::kSagittal);
+  EXPECT_EQ(s.scanner.requests[2].params.encoding.plane, mri::Plane::kAxial);
+  ASSERT_TRUE(g);
+  EXPECT_NEAR(g->origin_m.z(), -0.03 - 0.03, 1e-7) << "the fake's origin offset plus PLANE_2's centre";
+
+  // Refused: each one counted by reason, PLANE_0 stays where it was.
+  Pose oblique = pose_of(mri::Plane::kCoronal, {0.05, 0.0, 0.0});
+  oblique.rotation = Eigen::AngleAxisd(units::deg_to_rad(5.0), Eigen::Vector3d::UnitZ()).toRotationMatrix() * oblique.rotation;
+  c.plane(0, oblique);
+  Pose scaled = pose_of(mri::Plane::kCoronal, {0.05, 0.0, 0.0});
+  scaled.rotation *= 1.05;
+  c.plane(0, scaled);
+  c.plane(0, pose_of(mri::Plane::kCoronal, {0.0, 0.4, 0.0}));  // 40 cm off the isocentre
+  Pose nan = pose_of(mri::Plane::kCoronal, {0.05, 0.0, 0.0});
+  nan.translation_m.x() = std::numeric_limits<double>::quiet_NaN();
+  c.plane(0, nan);
+  c.link.send(encode_message("TRANSFORM", "PLANE_0", std::vector<std::uint8_t>(40, 0)), 1.0);  // 40 bytes, not 48
+  c.plane(3, pose_of(mri::Plane::kCoronal, {0.05, 0.0, 0.0}));  // not a scan plane: an ordinary TRANSFORM, counted
+  ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}}, &g);
+  EXPECT_TRUE(ack["ok"].get<bool>()) << ack.dump();
+  EXPECT_EQ(s.scanner.requests.back().params.encoding.plane, mri::Plane::kCoronal);
+  EXPECT_LT((s.scanner.requests.back().params.encoding.center_m - Eigen::Vector3d(0.0, -0.01, 0.0)).norm(), 1e-8);
+  const auto& dropped = s.server->dropped();
+  for (const char* reason : {"TRANSFORM PLANE_0: oblique", "TRANSFORM PLANE_0: not orthonormal", "TRANSFORM PLANE_0: outside the field of view",
+                             "TRANSFORM PLANE_0: not finite", "TRANSFORM PLANE_0: bad size"}) {
+    ASSERT_TRUE(dropped.count(reason)) << reason;
+    EXPECT_EQ(dropped.at(reason), 1u) << reason;
+  }
+  EXPECT_EQ(s.server->received().at("TRANSFORM PLANE_0"), 1u);
+  EXPECT_EQ(s.server->received().at("TRANSFORM PLANE_3"), 1u);
+
+  // A plane index out of range or never set is a refused ACQUIRE; nothing is imaged.
+  const std::size_t frames = s.scanner.requests.size();
+  for (const json::Json& bad : {json::Json(3), json::Json(-1), json::Json("0"), json::Json(0.5)}) {
+    ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}, {"plane", bad}});
+    EXPECT_FALSE(ack["ok"].get<bool>()) << bad.dump();
+  }
+  // START begins a new session at its own prescription: the planes are cleared.
+  ASSERT_TRUE(c.command("START", {{"imaging", imaging_request_to_json(NavigatorConfig::default_imaging())}})["ok"].get<bool>());
+  ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}, {"plane", 1}});
+  EXPECT_FALSE(ack["ok"].get<bool>());
+  EXPECT_NE(ack["error"].get<std::string>().find("PLANE_1 has not been set"), std::string::npos) << ack.dump();
+  EXPECT_EQ(s.scanner.requests.size(), frames);
+  ack = c.command("ACQUIRE", {{"propulsion_per_tr", nullptr}});
+  EXPECT_FALSE(ack.contains("plane"));
+  EXPECT_TRUE(s.scanner.requests.back().params.encoding.center_m.isZero());
 }
 
 TEST(IgtlUrl, ParsesAndRefuses) {
