@@ -111,8 +111,14 @@ int run_navigate(const NavigateOptions& o) {
     previous = estimates;
     if (follower) {
       const std::size_t target = s.navigator.target;
-      if (target < c.tracks.size() && c.tracks[target].status != control::TrackStatus::kLost) follower->update(c.tracks[target].position_m());
-      else follower->reset();
+      // Where the target will be at the next frame's k-space centre, about one cycle on (a capsule
+      // at 25 mm/s moves a few voxels per cycle).
+      if (target < c.tracks.size() && c.tracks[target].status != control::TrackStatus::kLost) {
+        const control::Track& t = c.tracks[target];
+        follower->update(t.position_m() + t.velocity_m_per_s() * (c.end_s - c.start_s));
+      } else {
+        follower->reset();
+      }
       scanner.set_scan_plane(follower->plane());
     }
     if (o.quiet || (!tty && c.end_s < next_line_s)) return;

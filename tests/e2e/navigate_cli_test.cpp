@@ -9,9 +9,12 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -142,6 +145,77 @@ TEST(NavigateCli, FaultsStaySafeAndResume) {
   EXPECT_GE(faults, 3u);
 }
 
+// Slice following (--follow-plane): PLANE_0 before every ACQUIRE, re-centred on the capsule once its
+// predicted position is a quarter field of view (80 mm) from the plane's centre. The emulator images
+// the moved plane, the frames arrive with that geometry, the localiser preprocesses them on it and the
+// parcours completes with the capsule near the centre of every frame.
+TEST(NavigateCli, FollowPlaneMovesTheFramesWithTheCapsule) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "a whole parcours run with model rebuilds per plane through the ASan binary takes minutes; the plane codec and server tests run under ASan";
+#endif
+  const fs::path dir = testing::scratch_dir();
+  Emulator emulator(dir, "");
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const auto r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) + " --out " +
+                                       quoted(dir / "out") + " -q --follow-plane"));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err << emulator.log();
+  const json run = read_json(dir / "out" / "run.json");
+  const json& o = run.at("outcome");
+  EXPECT_TRUE(o.at("completed").get<bool>());
+  EXPECT_EQ(o.at("waypoints_reached").get<int>(), 4);
+  EXPECT_EQ(o.at("collisions").get<int>(), 0);
+  // As on the fixed plane (under a 5 mm pixel): the moved frames are localised as well.
+  EXPECT_LT(run.at("metrics").at("localization_error_mm").at("mean").get<double>(), 5.0);
+  const json net = read_json(dir / "out" / "network.json");
+  EXPECT_EQ(net.at("watchdog_events").size(), 0u);
+  const json& plane = net.at("scan_plane");
+  const std::size_t frames = o.at("frames").get<std::size_t>();
+  EXPECT_TRUE(plane.at("follow").get<bool>());
+  EXPECT_EQ(plane.at("planes_sent").get<std::size_t>(), frames);
+  EXPECT_NE(emulator.log().find("received " + std::to_string(frames) + ": TRANSFORM PLANE_0"), std::string::npos) << emulator.log();
+  EXPECT_EQ(emulator.log().find("dropped"), std::string::npos) << emulator.log();
+  // The frames' centres as the IMAGE geometry gave them: on the prescription's 5 mm grid, at its slice
+  // position y = -8 mm (a 2D frame does not measure the capsule's height), in several places.
+  const json& centers = plane.at("frame_centers_mm");
+  ASSERT_EQ(centers.size(), frames);
+  std::set<std::pair<long, long>> distinct;
+  for (const json& c : centers) {
+    const double x = c[0].get<double>(), y = c[1].get<double>(), z = c[2].get<double>();
+    EXPECT_NEAR(y, -8.0, 1e-3);
+    EXPECT_NEAR(x / 5.0, std::round(x / 5.0), 1e-3) << x;  // float32 mm on the wire: 1e-5 mm
+    EXPECT_NEAR(z / 5.0, std::round(z / 5.0), 1e-3) << z;
+    distinct.insert({std::lround(x), std::lround(z)});
+  }
+  EXPECT_GE(distinct.size(), 4u) << centers.dump();  // the parcours is a 180 mm square: a move per side at least
+  EXPECT_EQ(plane.at("localizer_geometries").get<std::size_t>(), distinct.size() - 1) << "one preprocessing per moved centre";
+  // The true capsule lies within the recentre distance (80 mm) of every frame's centre after the first
+  // (imaged at the prescription, centre 0, with the capsule starting at (-90, -90) mm), plus 5 mm for the
+  // error of the tracker's one-cycle prediction (the mean localisation error is ~4 mm). On the fixed
+  // plane the corners of the parcours are 90 mm out along both axes.
+  std::ifstream csv(dir / "out" / "trajectory.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) header.push_back(c);
+  }
+  const auto col = [&](const std::string& name) { return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin()); };
+  const std::size_t tx = col("true_x_mm"), tz = col("true_z_mm");
+  std::size_t row = 0;
+  double worst_mm = 0.0;
+  for (; std::getline(csv, line) && row < centers.size(); ++row) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (row == 0) continue;
+    worst_mm = std::max({worst_mm, std::abs(std::stod(cells.at(tx)) - centers[row][0].get<double>()),
+                         std::abs(std::stod(cells.at(tz)) - centers[row][2].get<double>())});
+  }
+  EXPECT_EQ(row, frames) << "a row per frame (every cycle had one)";
+  EXPECT_LT(worst_mm, 85.0);
+}
+
 TEST(NavigateCli, RefusesBadAddressesAndAbsentScanners) {
   const fs::path dir = testing::scratch_dir();
   auto r = run_command(mrnav_cmd("navigate --scanner tcp://x:1 --out " + quoted(dir / "a") + " -q"));
@@ -153,6 +227,11 @@ TEST(NavigateCli, RefusesBadAddressesAndAbsentScanners) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("no scanner"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "b"));
+  // --follow-recentre-mm means nothing without --follow-plane.
+  r = run_command(mrnav_cmd("navigate --scanner igtl://127.0.0.1:1 --follow-recentre-mm 10 --out " + quoted(dir / "c") + " -q"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--follow-plane"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "c"));
   // The emulator warns when told to bind beyond loopback.
   Emulator wide(dir, "--bind 0.0.0.0 --idle-timeout-s 1");
   EXPECT_NE(wide.log().find("warning: binding 0.0.0.0"), std::string::npos) << wide.log();
