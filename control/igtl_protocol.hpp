@@ -4,13 +4,15 @@
 // (server) exchange, and the JSON carried by STRING/COMMAND messages.
 //   client -> server  STRING or COMMAND, device/command name = the command, text = JSON:
 //     START {"imaging": {...}}            the sequence (navigator "imaging" keys: mm, ms, deg)
-//     ACQUIRE {"propulsion_per_tr": W|null} one frame now, the lobe W played after every TR
+//     ACQUIRE {"propulsion_per_tr": W|null, "plane": n?} one frame now (on scan plane n, else PLANE_0
+//                                          if set), the lobe W played after every TR
 //     PROPULSION W                         play W now (propulsion without imaging)
 //     DUTY_CYCLE {"duty_cycle": d}         the duty cycle the loop runs at (for the scanner's log)
 //     STOP {}                              end of the session
 //   W = {"time_ms": [...], "gradient_mT_per_m": [[x, y, z], ...]} (piecewise linear, LPS axes)
 //     or {"gradient_mT_per_m": [x, y, z], "duration_ms": D, "ramp_ms": R} (a trapezoid, R default 0)
-//   client -> server  TRANSFORM PLANE_0..2 (a scan plane), POINT "Capsule" (the estimates), TRAJ "Track"
+//   client -> server  TRANSFORM PLANE_0..2 (a scan plane: control/igtl_plane.hpp; START clears them),
+//                     POINT "Capsule" (the estimates), TRAJ "Track"
 //   server -> client  for ACQUIRE: STRING "FrameTiming" {"index", "start_s", "end_s", "k_center_s",
 //     "arrival_s", "repetition_s"} (scanner clock), IMAGE "Frame", POINT "GroundTruth" (emulator only);
 //     for every command: STRING "ACK" {"command", "id", "ok", "time_s", "error"?, ...} (an ACK over 65535

@@ -3,7 +3,8 @@
 // with the same outputs. The localiser is set up on a local model of the
 // scenario's world (the same calibration as simulate); the ground truth of the
 // outputs is what the scanner publishes on GroundTruth (the emulator does).
-// Adds network.json: link events, frame round trips, the watchdog's events.
+// Adds network.json: link events, frame round trips, the watchdog's events, the scan plane.
+// --follow-plane: slice following, PLANE_0 re-centred on the capsule before every ACQUIRE.
 
 #include <unistd.h>
 

@@ -1,7 +1,8 @@
 // mrnav scanner-emulator (issue 7): the simulated scanner of a scenario's world
 // behind the OpenIGTLink scanner protocol (control/igtl_protocol.hpp): it images
 // with the fast model, plays the received propulsion, and publishes the ground
-// truth on its own device name ("GroundTruth") for testing. Binds 127.0.0.1
+// truth on its own device name ("GroundTruth") for testing, and images the scan
+// planes a client sets (TRANSFORM PLANE_0..2, Cartesian planes only). Binds 127.0.0.1
 // unless --bind says otherwise; faults can be injected for the tests.
 
 #include <cstdio>
