@@ -1,7 +1,8 @@
 // mrnav scanner-emulator (issue 7): the simulated scanner of a scenario's world
 // behind the OpenIGTLink scanner protocol (control/igtl_protocol.hpp): it images
 // with the fast model, plays the received propulsion, and publishes the ground
-// truth on its own device name ("GroundTruth") for testing. Binds 127.0.0.1
+// truth on its own device name ("GroundTruth") for testing, and images the scan
+// planes a client sets (TRANSFORM PLANE_0..2, Cartesian planes only). Binds 127.0.0.1
 // unless --bind says otherwise; faults can be injected for the tests.
 
 #include <cstdio>
@@ -72,6 +73,8 @@ int run_emulator(const EmulatorOptions& o) {
   }
   server.serve();
   std::printf("scanner-emulator: session ended at t %.2f s\n", scanner->time_s());
+  for (const auto& [what, n] : server.received())
+    if (what.rfind("TRANSFORM PLANE_", 0) == 0) std::printf("  received %zu: %s\n", n, what.c_str());
   for (const auto& [what, n] : server.dropped()) std::printf("  dropped %zu: %s\n", n, what.c_str());
   return 0;
 }
