@@ -78,12 +78,20 @@ CapsuleLocalizer CapsuleLocalizer::with_default_model() {
                           classify::SvmClassifier::from_json(json::parse_text(text, "built-in capsule model"), "built-in capsule model"));
 }
 
-bool CapsuleLocalizer::correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis,
-                                             double read_voxel_m) {
+std::optional<double> CapsuleLocalizer::readout_bias_px(const std::string& sequence_type, double bandwidth_Hz_per_px) const {
   const json::Json& report = model_.training_report();
-  if (!report.is_object() || !report.contains("readout_bias") || !report["readout_bias"].contains(sequence_type)) return false;
-  const double px = report["readout_bias"][sequence_type].at("px").get<double>();
-  position_bias_m_ = px * read_voxel_m * read_axis.normalized();
+  if (!report.is_object() || !report.contains("readout_bias") || !report["readout_bias"].contains(sequence_type)) return std::nullopt;
+  const json::Json& bias = report["readout_bias"][sequence_type];
+  if (bias.contains("hz") && std::isfinite(bandwidth_Hz_per_px) && bandwidth_Hz_per_px > 0.0)
+    return bias["hz"].get<double>() / bandwidth_Hz_per_px;
+  return bias.at("px").get<double>();
+}
+
+bool CapsuleLocalizer::correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis,
+                                             double read_voxel_m, double bandwidth_Hz_per_px) {
+  const std::optional<double> px = readout_bias_px(sequence_type, bandwidth_Hz_per_px);
+  if (!px) return false;
+  position_bias_m_ = *px * read_voxel_m * read_axis.normalized();
   return true;
 }
 

@@ -14,6 +14,8 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -57,8 +59,15 @@ class CapsuleLocalizer {
   // ("gre" | "se"; the model's training report "readout_bias", measured on simulator volumes by
   // `mrnav train --simulated`), in readout pixels times `read_voxel_m`, along `read_axis` (LPS unit
   // vector of the readout gradient's positive direction). Returns false (and leaves the bias) when
-  // the model has none for that type.
-  bool correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis, double read_voxel_m);
+  // the model has none for that type. See readout_bias_px for the bandwidth.
+  bool correct_readout_bias(const std::string& sequence_type, const Eigen::Vector3d& read_axis, double read_voxel_m,
+                            double bandwidth_Hz_per_px = std::numeric_limits<double>::quiet_NaN());
+  // The stored readout bias in readout pixels at this pixel bandwidth. An off-resonance field dB
+  // moves a spin gamma_bar dB / BW_px pixels along the readout, so the bias is stored as a frequency,
+  // "hz" (the offset in pixels times the pixel bandwidth, mean over the training objects), and
+  // divided by the bandwidth. A model with only "px" (the mean offset in pixels over the training
+  // bandwidths), or no bandwidth given (NaN), gives "px" as it is. nullopt: none for the type.
+  std::optional<double> readout_bias_px(const std::string& sequence_type, double bandwidth_Hz_per_px) const;
   const Eigen::Vector3d& position_bias() const { return position_bias_m_; }
   const classify::SvmClassifier& model() const { return model_; }
 

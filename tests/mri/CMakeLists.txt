@@ -8,3 +8,6 @@ mrnav_test(mri_kspace_trajectory_test LABEL golden SOURCES kspace_trajectory_tes
 mrnav_test(mri_capsule_localizer_test LABEL physics SOURCES capsule_localizer_test.cpp LINKS mrnav::mri)
 mrnav_test(mri_localizer_calibration_test LABEL unit SOURCES localizer_calibration_test.cpp LINKS mrnav::mri)
 mrnav_test(mri_capsule_localization_sim_test LABEL physics SOURCES capsule_localization_sim_test.cpp LINKS mrnav::sim mrnav::mri)
+mrnav_test(mri_localize_readout_test LABEL unit SOURCES localize_readout_test.cpp LINKS mrnav::mri)
+mrnav_test(mri_localize_readout_sim_test LABEL physics SOURCES localize_readout_sim_test.cpp LINKS mrnav::sim mrnav::mri mrnav::dcmtk)
+add_dependencies(mri_localize_readout_sim_test mrnav)

@@ -1,0 +1,250 @@
+#include "mri/localize_readout.hpp"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "core/error.hpp"
+#include "mri/dicom_series.hpp"
+
+// DCMTK headers define macros; keep them last.
+#include <dcmtk/config/osconfig.h>
+#include <dcmtk/dcmdata/dcistrmb.h>
+#include <dcmtk/dcmdata/dctk.h>
+
+namespace mrnav::mri {
+namespace fs = std::filesystem;
+namespace {
+
+// The header tags dicom_frame does not keep, of one file (gzip inflated in memory).
+struct ReadoutTags {
+  std::string phase_encoding_direction, echo_pulse_sequence, scanning_sequence, sequence_name;
+  bool read = false;
+};
+
+std::string found_text(DcmItem& item, const DcmTagKey& tag) {
+  OFString value;
+  // searchIntoSub: Enhanced MR keeps InPlanePhaseEncodingDirection in MRFOVGeometrySequence of the
+  // shared or per-frame functional groups; the first occurrence is the first frame's or the shared one.
+  if (item.findAndGetOFStringArray(tag, value, OFTrue).bad()) return {};
+  std::string s(value.c_str());
+  const auto first = s.find_first_not_of(' ');
+  const auto last = s.find_last_not_of(' ');
+  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
+}
+
+ReadoutTags read_tags(const fs::path& file) {
+  ReadoutTags tags;
+  DcmFileFormat ff;
+  std::vector<char> bytes;
+  if (gzFile gz = gzopen(file.c_str(), "rb")) {  // reads plain files as they are
+    char chunk[1 << 16];
+    int n = 0;
+    while ((n = gzread(gz, chunk, sizeof chunk)) > 0) bytes.insert(bytes.end(), chunk, chunk + n);
+    gzclose(gz);
+    if (n < 0) return tags;
+  }
+  if (bytes.empty()) return tags;
+  DcmInputBufferStream in;
+  in.setBuffer(bytes.data(), static_cast<offile_off_t>(bytes.size()));
+  in.setEos();
+  ff.transferInit();
+  const OFCondition cond = ff.read(in, EXS_Unknown, EGL_noChange, DCM_MaxReadLength);
+  ff.transferEnd();
+  if (cond.bad()) return tags;
+  DcmDataset& ds = *ff.getDataset();
+  tags.phase_encoding_direction = found_text(ds, DCM_InPlanePhaseEncodingDirection);
+  tags.echo_pulse_sequence = found_text(ds, DCM_EchoPulseSequence);
+  tags.scanning_sequence = found_text(ds, DCM_ScanningSequence);
+  tags.sequence_name = found_text(ds, DCM_SequenceName);
+  if (tags.sequence_name.empty()) tags.sequence_name = found_text(ds, DCM_PulseSequenceName);
+  tags.read = true;
+  return tags;
+}
+
+std::vector<std::string> split_values(const std::string& multi) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= multi.size()) {
+    const std::size_t end = std::min(multi.find('\\', start), multi.size());
+    std::string v = multi.substr(start, end - start);
+    v.erase(std::remove(v.begin(), v.end(), ' '), v.end());
+    if (!v.empty()) out.push_back(v);
+    start = end + 1;
+  }
+  return out;
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
+
+std::string sequence_type_from_name(const std::string& sequence_name) {
+  std::string n = lower(sequence_name);
+  n.erase(0, n.find_first_not_of("*"));  // Siemens marks some names with a leading '*'
+  // Turbo/fast spin echo and echo planar first: "tse", "fse", "epfid", "epse" must not read as se or fl.
+  if (starts_with(n, "tse") || starts_with(n, "fse") || starts_with(n, "ssfse") || starts_with(n, "haste") ||
+      starts_with(n, "ep") || starts_with(n, "tfl") || starts_with(n, "tir"))
+    return {};
+  if (starts_with(n, "gre") || starts_with(n, "fl")) return "gre";
+  if (starts_with(n, "se")) return "se";
+  return {};
+}
+
+const char* axis_name(int axis) { return axis == 0 ? "x" : axis == 1 ? "y" : "z"; }
+
+}  // namespace
+
+std::string sequence_type_from_dicom(const std::string& echo_pulse_sequence, const std::string& scanning_sequence,
+                                     const std::string& sequence_name, std::string& note) {
+  if (echo_pulse_sequence == "GRADIENT" || echo_pulse_sequence == "SPIN") {
+    note = "EchoPulseSequence " + echo_pulse_sequence;
+    return echo_pulse_sequence == "GRADIENT" ? "gre" : "se";
+  }
+  const std::vector<std::string> scanning = split_values(scanning_sequence);
+  const auto has = [&](const char* v) { return std::find(scanning.begin(), scanning.end(), v) != scanning.end(); };
+  if (has("EP")) {
+    note = "ScanningSequence " + scanning_sequence + " is echo planar (its off-resonance shift runs along the phase encoding)";
+    return {};
+  }
+  if (has("GR") != has("SE")) {
+    note = "ScanningSequence " + scanning_sequence;
+    return has("GR") ? "gre" : "se";
+  }
+  const std::string by_name = sequence_type_from_name(sequence_name);
+  if (!by_name.empty()) {
+    note = "SequenceName " + sequence_name;
+    return by_name;
+  }
+  note = "sequence type unknown (EchoPulseSequence \"" + echo_pulse_sequence + "\", ScanningSequence \"" + scanning_sequence +
+         "\", SequenceName \"" + sequence_name + "\"); pass --sequence gre|se";
+  return {};
+}
+
+void validate(const ReadoutOverrides& o) {
+  static const char* const kAxes[] = {"x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z", "none"};
+  if (o.axis && std::none_of(std::begin(kAxes), std::end(kAxes), [&](const char* a) { return *o.axis == a; }))
+    throw Error(ErrorCode::kInvalidInput, "--readout-axis \"" + *o.axis + "\": expected x, y, z, -x, -y, -z or none");
+  if (o.bandwidth_Hz_per_px && !(std::isfinite(*o.bandwidth_Hz_per_px) && *o.bandwidth_Hz_per_px > 0.0))
+    throw Error(ErrorCode::kInvalidInput,
+                "--bandwidth-hz-per-px " + std::to_string(*o.bandwidth_Hz_per_px) + ": expected a positive number of Hz per pixel");
+  if (o.sequence_type && *o.sequence_type != "gre" && *o.sequence_type != "se")
+    throw Error(ErrorCode::kInvalidInput, "--sequence \"" + *o.sequence_type + "\": expected gre or se");
+}
+
+ReadoutInfo readout_unknown(const std::string& why) {
+  ReadoutInfo info;
+  info.axis_note = info.bandwidth_note = info.sequence_note = why;
+  return info;
+}
+
+ReadoutInfo readout_from_dicom(const fs::path& path, const VolumeGeometry& g) {
+  ReadoutInfo info;
+  const DicomScan scan = scan_dicom(path);
+  const DicomSeries* series = nullptr;
+  for (const DicomSeries& s : scan.series)
+    if (s.readable() && !s.frames.empty()) series = series == nullptr ? &s : series;
+  if (series == nullptr) return readout_unknown("no readable DICOM series to read the readout tags from");
+  const DicomFrame& frame = series->frames.front();
+  const ReadoutTags tags = read_tags(frame.file);
+  if (!tags.read) return readout_unknown(frame.file.string() + ": header not readable for the readout tags");
+
+  // Readout direction from the phase-encoding direction and the frame's orientation.
+  const std::string& pe = tags.phase_encoding_direction;
+  if (pe == "COL" || pe == "ROW") {
+    const Eigen::Vector3d read = pe == "COL" ? frame.row_direction : frame.column_direction;
+    for (int a = 0; a < 3; ++a) {
+      const double c = g.direction.col(a).dot(read);
+      if (std::abs(c) > 0.99) info.axis = a, info.sign = c > 0 ? 1.0 : -1.0;
+    }
+    info.axis_note = info.axis < 0 ? "the readout (InPlanePhaseEncodingDirection " + pe + ") runs along no volume axis"
+                                   : std::string(info.sign < 0 ? "-" : "") + axis_name(info.axis) +
+                                         " from InPlanePhaseEncodingDirection " + pe + " and ImageOrientationPatient";
+  } else {
+    info.axis_note = pe.empty() ? "no InPlanePhaseEncodingDirection (0018,1312); pass --readout-axis"
+                                : "InPlanePhaseEncodingDirection \"" + pe + "\" is neither ROW nor COL; pass --readout-axis";
+  }
+
+  const double bw = series->meta.pixel_bandwidth_Hz_per_pixel;
+  if (std::isfinite(bw) && bw > 0.0) {
+    info.bandwidth_Hz_per_px = bw;
+    info.bandwidth_note = "PixelBandwidth";
+  } else {
+    info.bandwidth_note = "no PixelBandwidth (0018,0095); pass --bandwidth-hz-per-px";
+  }
+
+  info.sequence_type =
+      sequence_type_from_dicom(tags.echo_pulse_sequence, tags.scanning_sequence, tags.sequence_name, info.sequence_note);
+  return info;
+}
+
+ReadoutInfo apply_overrides(ReadoutInfo info, const ReadoutOverrides& o) {
+  validate(o);
+  if (o.axis) {
+    if (*o.axis == "none") {
+      info.axis = -1;
+      info.axis_note = "--readout-axis none";
+    } else {
+      const std::string& a = *o.axis;
+      info.sign = a[0] == '-' ? -1.0 : 1.0;
+      info.axis = a.back() - 'x';
+      info.axis_note = "--readout-axis";
+    }
+  }
+  if (o.bandwidth_Hz_per_px) {
+    info.bandwidth_Hz_per_px = *o.bandwidth_Hz_per_px;
+    info.bandwidth_note = "--bandwidth-hz-per-px";
+  }
+  if (o.sequence_type) {
+    info.sequence_type = *o.sequence_type;
+    info.sequence_note = "--sequence";
+  }
+  return info;
+}
+
+ReadoutCorrection apply_readout_correction(CapsuleLocalizer& localizer, const ReadoutInfo& info, const VolumeGeometry& g) {
+  ReadoutCorrection out;
+  std::vector<std::string> missing;
+  if (info.axis < 0) missing.push_back("readout axis: " + info.axis_note);
+  if (!(info.bandwidth_Hz_per_px > 0.0)) missing.push_back("bandwidth: " + info.bandwidth_note);
+  if (info.sequence_type.empty()) missing.push_back("sequence: " + info.sequence_note);
+  if (!missing.empty()) {
+    out.note = "no readout correction; ";
+    for (std::size_t i = 0; i < missing.size(); ++i) out.note += (i ? "; " : "") + missing[i];
+    return out;
+  }
+  const std::optional<double> px = localizer.readout_bias_px(info.sequence_type, info.bandwidth_Hz_per_px);
+  if (!px) {
+    out.note = "no readout correction: the model stores no readout bias for " + info.sequence_type;
+    return out;
+  }
+  const Eigen::Vector3d read = info.direction(g);
+  localizer.correct_readout_bias(info.sequence_type, read, g.spacing_m[info.axis], info.bandwidth_Hz_per_px);
+  out.shift_m = -localizer.position_bias();
+  char text[160];
+  std::snprintf(text, sizeof text, "%s bias %+.3f px at %.0f Hz/px along %s%s (voxel %.3f mm)", info.sequence_type.c_str(), *px,
+                info.bandwidth_Hz_per_px, info.sign < 0 ? "-" : "+", axis_name(info.axis), g.spacing_m[info.axis] * 1e3);
+  out.note = std::string(text) + "; readout axis: " + info.axis_note + "; bandwidth: " + info.bandwidth_note +
+             "; sequence: " + info.sequence_note;
+  return out;
+}
+
+json::Json detections_json(const std::vector<CapsuleDetection>& detections, const ReadoutCorrection& correction) {
+  json::Json out = detections_json(detections);
+  json::Json shift = nullptr;
+  if (correction.shift_m) shift = {correction.shift_m->x() * 1e3, correction.shift_m->y() * 1e3, correction.shift_m->z() * 1e3};
+  for (json::Json& o : out) {
+    o["readout_correction_mm"] = shift;
+    o["readout_correction_note"] = correction.note;
+  }
+  return out;
+}
+
+}  // namespace mrnav::mri
