@@ -1,6 +1,8 @@
 // mrnav localize and mrnav train as a user runs them: a synthetic capsule
 // written as a DICOM series, NRRD volumes with no object, bad volumes, a
-// mismatched model and a bad pipeline (exit 2).
+// mismatched model and a bad pipeline (exit 2); the readout correction from
+// flags on NRRD and bad readout flags (exit 2). The correction from DICOM tags
+// on a simulated series: tests/mri/localize_readout_sim_test.cpp.
 
 #include <gtest/gtest.h>
 
@@ -108,6 +110,54 @@ TEST(LocalizeCli, BadPipelineOrArgumentsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
   r = run_command(mrnav_cmd("train --out " + quoted(dir / "m.json")));  // neither --data nor --synthetic
   EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(LocalizeCli, ReadoutCorrectionFromFlagsOnNrrd) {
+  const auto dir = testing::scratch_dir();
+  std::mt19937 rng(4321);
+  const auto scene = classify::random_scene(classify::default_scene_geometry(), 1, 3, rng);
+  const Volume<float> volume = classify::render_scene(scene, 3);
+  write_nrrd(volume, dir / "scan.nrrd");
+  // NRRD carries no readout tags: no correction, and the JSON says so.
+  auto r = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  ASSERT_FALSE(j.empty());
+  for (const auto& o : j) {
+    EXPECT_TRUE(o["readout_correction_mm"].is_null()) << o.dump();
+    EXPECT_NE(o["readout_correction_note"].get<std::string>().find("NRRD"), std::string::npos) << o.dump();
+  }
+  // Two of the three flags are not enough either.
+  r = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --json --readout-axis y --bandwidth-hz-per-px 130"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(nlohmann::json::parse(r.out).at(0)["readout_correction_mm"].is_null());
+  // All three: the built-in model's GRE bias at 130 Hz/px along -y (index axis 1), in mm of that axis' voxels.
+  r = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --json --readout-axis -y --bandwidth-hz-per-px 130 --sequence gre"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  const double px = *mri::CapsuleLocalizer::with_default_model().readout_bias_px("gre", 130.0);
+  const Eigen::Vector3d axis_y = volume.geometry().direction.col(1);
+  const Eigen::Vector3d expected_mm = px * volume.geometry().spacing_m[1] * 1e3 * axis_y;  // -(px * voxel * -y)
+  for (const auto& o : j) {
+    ASSERT_TRUE(o["readout_correction_mm"].is_array()) << o.dump();
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(o["readout_correction_mm"][a].get<double>(), expected_mm[a], 1e-9) << o.dump();
+    for (const char* key : {"centroid_mm", "volume_mm3", "mean_intensity", "class", "score"}) EXPECT_TRUE(o.contains(key)) << key;
+  }
+  const auto table = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --readout-axis -y --bandwidth-hz-per-px 130 --sequence gre"));
+  EXPECT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("readout correction"), std::string::npos) << table.out;
+}
+
+TEST(LocalizeCli, BadReadoutFlagsExitTwo) {
+  const auto dir = testing::scratch_dir();
+  write_nrrd(mri::synthetic_training_set(1, 2).front().volume, dir / "scan.nrrd");
+  for (const char* flags : {"--readout-axis w", "--readout-axis xy", "--readout-axis", "--bandwidth-hz-per-px 0",
+                            "--bandwidth-hz-per-px -260", "--bandwidth-hz-per-px abc", "--bandwidth-hz-per-px inf",
+                            "--sequence ssfse", "--sequence GRE"}) {
+    const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --json " + flags));
+    EXPECT_EQ(r.exit_code, 2) << flags << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << flags << ": " << r.out;
+  }
 }
 
 TEST(LocalizeCli, RealHeadScanHasNoCapsule) {
