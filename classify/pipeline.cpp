@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <variant>
 
@@ -349,6 +352,19 @@ MaskValue run_canny(const Volume<float>& image, const CannyParams& p) {
   return out;
 }
 
+// Float keys ordered as the values are (for bisection over floats).
+std::uint32_t ordered_key(float f) {
+  std::uint32_t u = 0;
+  std::memcpy(&u, &f, sizeof u);
+  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+float from_ordered_key(std::uint32_t k) {
+  const std::uint32_t u = (k & 0x80000000u) ? (k & 0x7fffffffu) : ~k;
+  float f = 0.0f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+
 // Sets mask voxel i to masked_bin[bin of voxel i]; the summary gets the
 // count and the mean of the unmasked voxels (the reference intensity).
 void apply_bin_mask(const Volume<float>& image, const IntensityHistogram& h, const std::vector<std::uint8_t>& masked_bin,
@@ -356,13 +372,68 @@ void apply_bin_mask(const Volume<float>& image, const IntensityHistogram& h, con
   const IntensityHistogram::Binner bin(h);
   const float* v = image.voxels().data();
   std::uint8_t* m = mask.voxels().data();
+  const std::size_t n = image.voxels().size();
   double outside_sum = 0.0;
   std::size_t masked = 0;
-  for (std::size_t i = 0, n = image.voxels().size(); i < n; ++i) {
-    const std::uint8_t flag = masked_bin[bin(v[i])];
-    m[i] = flag;
-    masked += flag;
-    outside_sum += flag ? 0.0 : v[i];
+  // The usual mask (EM outliers, below or above the reference class) leaves one run of bins
+  // [first, last] unmasked. A voxel's bin grows monotonically with its value, so that run is
+  // the value interval [lo, hi] between the run's first and last float (found by bisection
+  // with the same binner): compare values instead of binning each voxel (vectorises; the
+  // same mask bit for bit), and sum in independent lanes (no chain of dependent adds).
+  const auto first = std::find(masked_bin.begin(), masked_bin.end(), std::uint8_t{0});
+  const auto last = std::find(masked_bin.rbegin(), masked_bin.rend(), std::uint8_t{0});
+  const bool one_run = first != masked_bin.end() && std::all_of(masked_bin.begin(), first, [](std::uint8_t b) { return b != 0; }) &&
+                       std::all_of(masked_bin.rbegin(), last, [](std::uint8_t b) { return b != 0; }) &&
+                       std::all_of(first, last.base(), [](std::uint8_t b) { return b == 0; });
+  if (one_run) {
+    const auto b_first = static_cast<std::size_t>(first - masked_bin.begin());
+    const auto b_last = static_cast<std::size_t>(last.base() - masked_bin.begin()) - 1;
+    const std::uint32_t k_min = ordered_key(h.min_value), k_max = ordered_key(h.max_value);
+    float lo = -std::numeric_limits<float>::infinity(), hi = std::numeric_limits<float>::infinity();
+    if (b_first > 0) {  // the smallest float of the range whose bin is >= b_first
+      std::uint32_t a = k_min, b = k_max;
+      while (a < b) {
+        const std::uint32_t mid = a + (b - a) / 2;
+        if (bin(from_ordered_key(mid)) >= b_first) b = mid;
+        else a = mid + 1;
+      }
+      lo = from_ordered_key(a);
+    }
+    if (b_last + 1 < h.bins()) {  // the largest float of the range whose bin is <= b_last
+      std::uint32_t a = k_min, b = k_max;
+      while (a < b) {
+        const std::uint32_t mid = a + (b - a + 1) / 2;
+        if (bin(from_ordered_key(mid)) <= b_last) a = mid;
+        else b = mid - 1;
+      }
+      hi = from_ordered_key(a);
+    }
+    constexpr std::size_t kLanes = 8;
+    double lane_sum[kLanes] = {};
+    std::size_t i = 0;
+    for (; i + kLanes <= n; i += kLanes) {
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        const float x = v[i + l];
+        const bool out = x < lo || x > hi;
+        m[i + l] = out;
+        masked += out;
+        lane_sum[l] += out ? 0.0 : double(x);
+      }
+    }
+    for (; i < n; ++i) {
+      const bool out = v[i] < lo || v[i] > hi;
+      m[i] = out;
+      masked += out;
+      outside_sum += out ? 0.0 : double(v[i]);
+    }
+    for (const double s : lane_sum) outside_sum += s;
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint8_t flag = masked_bin[bin(v[i])];
+      m[i] = flag;
+      masked += flag;
+      outside_sum += flag ? 0.0 : v[i];
+    }
   }
   summary.masked_voxels = masked;
   const std::size_t outside = image.voxels().size() - masked;
