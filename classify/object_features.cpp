@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "classify/axial_width.hpp"
 #include "classify/contour.hpp"
 #include "core/error.hpp"
 
@@ -295,6 +296,9 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& set, con
     if (planar) {
       f.projected_size_m = std::sqrt(n * cell) / options.magnification;
       if (options.bending_energy) f.bending_energy_per_m2 = bending_energy_per_length(comp, g, options.bending_smoothing);
+      if (options.width_excess) {
+        f.width_excess = width_excess(axial_width_profile(comp, g, f.centroid_patient_m, axis, t_min, t_max), comp.voxel_count);
+      }
     }
   }
   if (options.glcm) {
@@ -315,7 +319,7 @@ const std::vector<std::string>& feature_names() {
       "bending_energy_per_mm2", "projected_size_mm",
       "glcm_contrast", "glcm_correlation", "glcm_energy", "glcm_homogeneity",
       "hue_mean_deg", "hue_std_deg", "saturation_mean", "saturation_std", "value_mean", "value_std",
-      "size_half_roi"};
+      "size_half_roi", "width_excess"};
   return names;
 }
 
@@ -358,6 +362,7 @@ double feature_value(const ObjectFeatures& f, std::string_view name) {
   if (name == "entropy_bits") return f.intensity.entropy_bits;
   if (name == "bending_energy_per_mm2") return f.bending_energy_per_m2 / kMm2PerM2;
   if (name == "projected_size_mm") return f.projected_size_m * kMmPerM;
+  if (name == "width_excess") return f.width_excess;
   if (name == "size_half_roi") {
     if (f.roi_voxels == 0) throw Error(ErrorCode::kInvalidInput, "feature size_half_roi: the region of interest's size is unknown");
     return static_cast<double>(f.voxel_count) / (static_cast<double>(f.roi_voxels) / 2.0);

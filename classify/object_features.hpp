@@ -73,6 +73,9 @@ struct ObjectFeatures {
   // magnification. When the geometry already holds the object-plane pixel
   // size, M = 1 and P_A = sqrt(area). 2D only; 0 in 3D.
   double projected_size_m = 0.0;
+  // Share of the pixels beyond twice the median cross-section width along the
+  // first principal axis (axial_width.hpp), 2D only and when requested; 0 otherwise.
+  double width_excess = 0.0;
   std::optional<GlcmTexture> texture;  // when requested (FeatureOptions::glcm)
   std::optional<HsvStatistics> color;  // when HSV planes were given
 };
@@ -82,6 +85,7 @@ struct FeatureOptions {
   bool bending_energy = true;         // 2D contour tracing
   double bending_smoothing = 0.8;     // see contour.hpp
   double magnification = 1.0;         // M of P_A, > 0
+  bool width_excess = false;          // the axial width profile behind width_excess (2D)
   std::optional<GlcmOptions> glcm;    // texture when set
   const ColorImage* hsv = nullptr;    // HSV planes on the image's grid for colour statistics
 };
@@ -100,7 +104,7 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& componen
 // voxel_count, volume_mm3, log10_volume_mm3, area_mm2, surface_area_mm2,
 // perimeter_mm, roundness, pc_e, mean_intensity, mean_intensity_rel
 // (mean / reference_intensity), std_intensity, skewness, kurtosis,
-// entropy_bits, size_half_roi (voxel_count / (roi_voxels / 2)).
+// entropy_bits, size_half_roi (voxel_count / (roi_voxels / 2)), width_excess.
 const std::vector<std::string>& feature_names();
 // Throws mrnav::Error(kInvalidInput) for an unknown name, a relative
 // intensity without a reference, or a texture / colour feature that was not computed.

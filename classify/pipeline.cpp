@@ -756,6 +756,7 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
       options.bending_energy = wants([](const std::string& f) { return f == "bending_energy_per_mm2"; });
       options.bending_smoothing = fp.bending_smoothing;
       options.magnification = fp.magnification;
+      options.width_excess = wants([](const std::string& f) { return f == "width_excess"; });
       if (wants([](const std::string& f) { return is_texture_feature(f); })) options.glcm = fp.glcm;
       if (source(n, "hsv")) {
         options.hsv = std::get<ColorValue>(input(n, "hsv")).planes.get();

@@ -21,7 +21,7 @@ json::Json cnt_sem_pipeline_json() {
       {"name": "objects", "op": "connected_components", "inputs": {"mask": "filled"},
        "params": {"connectivity": 8, "min_voxels": 20, "min_volume_mm3": 2e-7}},
       {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "frame"},
-       "params": {"features": ["pc_e", "projected_size_mm"]}},
+       "params": {"features": ["pc_e", "projected_size_mm", "width_excess"]}},
       {"name": "classify", "op": "svm", "inputs": {"features": "features"}, "params": {"classes": {"cnt": 1, "debris": 0}}}
     ]})",
                           "preset cnt-sem");

@@ -9,6 +9,8 @@
 #include <iostream>
 #include <numbers>
 
+#include "classify/axial_width.hpp"
+#include "classify/object_features.hpp"
 #include "classify/pipeline.hpp"
 #include "classify/preset_cnt_sem.hpp"
 #include "classify/sem_ground_truth.hpp"
@@ -201,10 +203,61 @@ TEST(SyntheticSemScene, EdgeBrighteningAndRisingTubeBlur) {
   EXPECT_NEAR(peak_at(0.2), rim, 6.0);  // in focus where it has not risen
 }
 
-TEST(CntSem, PresetLoadsWithTheThesisFeatures) {
+// A 2D mask of a bar (a tube) of `length` x `width` px at `angle` through the
+// centre of a 256 x 256 frame, optionally with a disc of `disc_radius` px
+// centred on one of its ends; its only component's features.
+ObjectFeatures bar_features(double length, double width, double angle, double disc_radius = 0.0) {
+  VolumeGeometry g;
+  g.dims = {256, 256, 1};
+  g.spacing_m = Eigen::Vector3d(50e-9, 50e-9, 50e-9);
+  Mask m(g, 0);
+  const Eigen::Vector2d c(127.5, 127.5), u(std::cos(angle), std::sin(angle));
+  for (std::size_t y = 0; y < 256; ++y) {
+    for (std::size_t x = 0; x < 256; ++x) {
+      const Eigen::Vector2d d = Eigen::Vector2d(double(x), double(y)) - c;
+      const bool bar = std::abs(d.dot(u)) <= length / 2 && std::abs(d.x() * u.y() - d.y() * u.x()) <= width / 2;
+      const bool disc = disc_radius > 0.0 && (d - u * length / 2).norm() <= disc_radius;
+      m(x, y, 0) = bar || disc ? 1 : 0;
+    }
+  }
+  const ComponentSet set = label_components(m, Connectivity::k8);
+  EXPECT_EQ(set.components.size(), 1u);
+  FeatureOptions o;
+  o.width_excess = true;
+  return compute_object_features(set, Volume<float>(g, 1.0f), o).at(0);
+}
+
+TEST(AxialWidth, ATubeHasNoExcessAtAnyAngleAndWidth) {
+  for (int a = 0; a < 36; ++a) {
+    const double angle = std::numbers::pi * a / 36.0;
+    for (const double width : {2.0, 5.0, 12.0}) {
+      // A digitised bar's cross-section counts vary by a pixel or two with the
+      // angle, and its ends taper; nothing reaches twice the median width.
+      EXPECT_LT(bar_features(160.0, width, angle).width_excess, 0.01) << "angle " << angle << " width " << width;
+    }
+  }
+}
+
+TEST(AxialWidth, ABlobWiderThanTwiceTheTubeCounts) {
+  // A disc of radius 20 on the end of a 5 px bar: the disc's chords above
+  // 10 px (|x| < 19.4) hold 1249 of its 1257 px, 387 of them within the 10 px
+  // band; the object has 800 + 1257 - 100 px: the share is 862 / 1957 = 0.44.
+  for (const double angle : {0.0, 0.4, 1.1, 2.5}) {
+    const ObjectFeatures f = bar_features(160.0, 5.0, angle, 20.0);
+    EXPECT_GT(f.width_excess, 0.3) << angle;
+    EXPECT_LT(f.width_excess, 0.5) << angle;
+  }
+  // A blob no wider than twice the tube (material attached) adds nothing.
+  EXPECT_LT(bar_features(160.0, 5.0, 0.3, 4.5).width_excess, 0.01);
+  EXPECT_EQ(width_excess({}, 10), 0.0);
+  EXPECT_DOUBLE_EQ(width_excess({2, 2, 2, 10, 2}, 18), 6.0 / 18.0);
+}
+
+TEST(CntSem, PresetLoadsWithTheThesisFeaturesAndWidthExcess) {
   const Pipeline p = pipeline_from_name_or_file("cnt-sem");
   EXPECT_EQ(p.name(), "cnt-sem");
-  EXPECT_EQ(p.feature_names(), (std::vector<std::string>{"pc_e", "projected_size_mm"}));
+  // PC_E and P_A as in the thesis, plus width_excess (axial_width.hpp, docs/classify.md).
+  EXPECT_EQ(p.feature_names(), (std::vector<std::string>{"pc_e", "projected_size_mm", "width_excess"}));
   EXPECT_TRUE(p.has_classifier());
   EXPECT_EQ(p.class_name(kCntLabel), "cnt");
   EXPECT_EQ(p.class_label("debris"), kDebrisLabel);
@@ -248,25 +301,28 @@ TEST(CntSem, FeaturesInvariantToRotationAndMagnification) {
     const PipelineResult res = p.run(r.image);
     const std::vector<int> match = match_truth_objects(res.components, r.truth_labels);
     for (std::size_t c = 0; c < match.size(); ++c) {
-      if (match[c] == 0) return std::array<double, 2>{res.feature_rows[c][0], res.feature_rows[c][1] * 1e3};  // P_A in um
+      if (match[c] == 0) return std::array<double, 3>{res.feature_rows[c][0], res.feature_rows[c][1] * 1e3, res.feature_rows[c][2]};  // P_A in um
     }
     ADD_FAILURE() << "tube not found at M " << magnification << " angle " << angle;
-    return std::array<double, 2>{0.0, 0.0};
+    return std::array<double, 3>{0.0, 0.0, 0.0};
   };
   std::vector<double> pce_m, pa_m, pce_r, pa_r;
+  double excess_max = 0.0;
   for (int i = 0; i < 30; ++i) {  // thesis: 60 images, magnification 800x-4000x and beam rotation
     const double magnification = 800.0 * std::pow(5.0, i / 29.0);
-    const auto [pce, pa] = measure(magnification, 0.5, 100u + static_cast<unsigned>(i));
+    const auto [pce, pa, excess] = measure(magnification, 0.5, 100u + static_cast<unsigned>(i));
     pce_m.push_back(pce);
     pa_m.push_back(pa);
-    const auto [pce2, pa2] = measure(2000.0, std::numbers::pi * i / 30.0, 200u + static_cast<unsigned>(i));
+    const auto [pce2, pa2, excess2] = measure(2000.0, std::numbers::pi * i / 30.0, 200u + static_cast<unsigned>(i));
     pce_r.push_back(pce2);
     pa_r.push_back(pa2);
+    excess_max = std::max({excess_max, excess, excess2});
   }
   const double vm_pce = variance(pce_m), vm_pa = variance(pa_m), vr_pce = variance(pce_r), vr_pa = variance(pa_r);
   std::cout << "invariance (30 frames each): magnification 800x-4000x var(PC_E) = " << vm_pce << ", var(P_A [um]) = " << vm_pa
             << "; rotation 0-180 deg at 2000x var(PC_E) = " << vr_pce << ", var(P_A [um]) = " << vr_pa << "\n";
   std::cout << "  P_A at 800x " << pa_m.front() << " um, at 4000x " << pa_m.back() << " um; PC_E " << pce_m.front() << " / " << pce_m.back() << "\n";
+  std::cout << "  width_excess at most " << excess_max << " over the 60 frames\n";
   // Thesis 6.1.3 (real SEM, one CNT): var(PC_E) 4.8e-8 (scale) and 5.6e-7
   // (rotation), var(P_A) 6.1e-4 and 6.7e-3. Measured here (docs/classify.md):
   // rotation 2.5e-8 and 9.3e-4 um^2; magnification 2.7e-6 and 0.081 um^2, as
@@ -276,6 +332,9 @@ TEST(CntSem, FeaturesInvariantToRotationAndMagnification) {
   EXPECT_LT(vr_pa, 3e-3);
   EXPECT_LT(vm_pce, 1e-5);
   EXPECT_LT(vm_pa, 0.25);
+  // The third feature: a plain tube stays far below the 0.08 of the least
+  // CNT-with-particle merge in the generated training set (axial_width.hpp).
+  EXPECT_LT(excess_max, 0.02);
 }
 
 struct DetectionScore {
@@ -378,10 +437,11 @@ TEST(CntSem, HeldOutPrecisionAndRecall) {
   std::cout << "\n";
   EXPECT_GT(s.isolated_cnts, 80u);
   EXPECT_EQ(s.false_positives, 0u);  // issue 10 / thesis 6.1.3: no CNT detected incorrectly
-  // Issue 10 asks >= 95 %; measured 112 / 120 = 93.3 % (docs/classify.md: thin
-  // tubes at 800-900x broken or lost in the noise, and tubes with material whose
-  // P_A overlaps debris with a tube attached). The bound keeps what is reached.
-  EXPECT_GE(recall, 0.92);
+  // Issue 10: >= 95 %. Measured 115 / 120 = 95.8 % with width_excess as the
+  // third feature (112 / 120 on PC_E and P_A alone: tubes with material
+  // overlapped CNTs merged with a particle they touch). The five left: thin
+  // tubes at 800-900x that break up or stay below the noise floor (docs/classify.md).
+  EXPECT_GE(recall, 0.95);
   EXPECT_EQ(bare_objects, 0u);
   // Endpoints by projection on the principal axis (eq. 6.1/6.2): the tips of
   // an in-focus tube lie within a pixel or two; rising tubes lose their dim tip.
