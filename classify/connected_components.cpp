@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <utility>
 
 #include "core/error.hpp"
@@ -32,6 +33,21 @@ struct Run {
   std::size_t x0, x1;  // inclusive
   std::size_t row;     // j + ny * k
 };
+
+// The first x >= `x` below `nx` where (line[x] != 0) differs from `set`, or
+// `nx`: eight bytes at a time while they are all 0 (or all 1, a filled mask's
+// inside), so a frame's long background stretches cost a load per 8 pixels.
+std::size_t skip_while(const std::uint8_t* line, std::size_t x, std::size_t nx, bool set) {
+  const std::uint64_t same = set ? 0x0101010101010101ull : 0;
+  while (x + 8 <= nx) {
+    std::uint64_t word;
+    std::memcpy(&word, line + x, 8);
+    if (word != same) break;
+    x += 8;
+  }
+  while (x < nx && (line[x] != 0) == set) ++x;
+  return x;
+}
 
 std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t x) {
   while (parent[x] != x) {
@@ -83,12 +99,10 @@ ComponentSet label_components(const Mask& mask, Connectivity connectivity, std::
     const std::uint8_t* line = m + row * nx;
     const std::size_t j = row % ny, k = row / ny;
     for (std::size_t x = 0; x < nx;) {
-      if (!line[x]) {
-        ++x;
-        continue;
-      }
+      x = skip_while(line, x, nx, false);
+      if (x == nx) break;
       const std::size_t x0 = x;
-      while (x < nx && line[x]) ++x;
+      x = skip_while(line, x, nx, true);
       const auto id = static_cast<std::uint32_t>(runs.size());
       runs.push_back({x0, x - 1, row});
       parent.push_back(id);

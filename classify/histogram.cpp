@@ -1,6 +1,7 @@
 #include "classify/histogram.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -20,14 +21,22 @@ std::size_t IntensityHistogram::bin_of(double value) const {
 std::pair<float, float> require_segmentable(std::span<const float> values, std::string_view where) {
   const std::string w(where);
   if (values.empty()) throw Error(ErrorCode::kInvalidInput, w + ": empty image (no voxels)");
-  // Branch-free pass (vectorises): |v| <= FLT_MAX is false for NaN and infinities.
-  float lo = values[0], hi = values[0];
-  int finite = 1;
+  // One branch-free integer pass (it vectorises; float min/max does not
+  // without -ffinite-math-only): a float's bits as a sign-magnitude integer,
+  // mapped to two's-complement order, compare as the floats do; exponent bits
+  // all set mean NaN or infinity.
+  std::int32_t lo_key = std::numeric_limits<std::int32_t>::max(), hi_key = std::numeric_limits<std::int32_t>::min();
+  std::uint32_t non_finite = 0;
   for (const float v : values) {
-    lo = v < lo ? v : lo;
-    hi = v > hi ? v : hi;
-    finite &= static_cast<int>(std::abs(v) <= std::numeric_limits<float>::max());
+    const auto bits = std::bit_cast<std::int32_t>(v);
+    const std::int32_t key = bits ^ ((bits >> 31) & 0x7fffffff);
+    lo_key = key < lo_key ? key : lo_key;
+    hi_key = key > hi_key ? key : hi_key;
+    non_finite |= static_cast<std::uint32_t>((bits & 0x7f800000) == 0x7f800000);
   }
+  const auto from_key = [](std::int32_t key) { return std::bit_cast<float>(key ^ ((key >> 31) & 0x7fffffff)); };
+  const bool finite = non_finite == 0;
+  const float lo = from_key(lo_key), hi = from_key(hi_key);
   if (!finite) {
     for (std::size_t i = 0; i < values.size(); ++i) {
       if (!std::isfinite(values[i])) {
@@ -54,21 +63,29 @@ IntensityHistogram make_histogram_in_range(std::span<const float> values, std::s
   h.max_value = max_value;
   h.counts.assign(std::max<std::size_t>(bins, 2), 0.0);
   const IntensityHistogram::Binner bin(h);
-  // Four integer sub-histograms: consecutive equal values (a flat substrate)
-  // do not wait on one counter's store.
+  // Bin indices a block at a time (that part vectorises), then counted into
+  // eight integer sub-histograms: consecutive equal values (a flat substrate)
+  // do not wait on one counter's store. The same bins as Binner: t clamped to
+  // the last bin before the conversion, t <= 0 (and NaN) to bin 0.
   const std::size_t nb = h.counts.size();
-  std::vector<std::uint32_t> lanes(4 * nb, 0);
+  constexpr std::size_t kLanes = 8, kBlock = 16;
+  std::vector<std::uint32_t> lanes(kLanes * nb, 0);
+  const double lo = h.min_value, scale = static_cast<double>(nb) / (h.max_value - h.min_value), last = static_cast<double>(nb - 1);
+  std::uint32_t index[kBlock];
   std::size_t i = 0;
-  for (; i + 4 <= values.size(); i += 4) {
-    ++lanes[bin(values[i])];
-    ++lanes[nb + bin(values[i + 1])];
-    ++lanes[2 * nb + bin(values[i + 2])];
-    ++lanes[3 * nb + bin(values[i + 3])];
+  for (; i + kBlock <= values.size(); i += kBlock) {
+    for (std::size_t l = 0; l < kBlock; ++l) {
+      const double t = (static_cast<double>(values[i + l]) - lo) * scale;
+      const double clamped = t < last ? t : last;
+      index[l] = static_cast<std::uint32_t>(t > 0.0 ? static_cast<std::int32_t>(clamped) : 0) + static_cast<std::uint32_t>((l % kLanes) * nb);
+    }
+    for (std::size_t l = 0; l < kBlock; ++l) ++lanes[index[l]];
   }
   for (; i < values.size(); ++i) ++lanes[bin(values[i])];
   for (std::size_t b = 0; b < nb; ++b) {
-    h.counts[b] = static_cast<double>(lanes[b]) + static_cast<double>(lanes[nb + b]) + static_cast<double>(lanes[2 * nb + b]) +
-                  static_cast<double>(lanes[3 * nb + b]);
+    std::uint64_t n = 0;
+    for (std::size_t l = 0; l < kLanes; ++l) n += lanes[l * nb + b];
+    h.counts[b] = static_cast<double>(n);
   }
   h.total = static_cast<double>(values.size());
   return h;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <variant>
 
@@ -393,16 +394,36 @@ MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const st
   MaskValue out{Mask(image.geometry(), 0), {}};
   out.summary.method = p.method;
   out.summary.threshold = t.threshold;
-  const bool above = p.foreground == "above";
-  double outside_sum = 0.0;
-  for (std::size_t i = 0; i < image.voxels().size(); ++i) {
-    const bool fg = above ? image.voxels()[i] > t.threshold : image.voxels()[i] <= t.threshold;
-    out.mask.voxels()[i] = fg ? 1 : 0;
-    out.summary.masked_voxels += fg ? 1 : 0;
-    outside_sum += fg ? 0.0 : image.voxels()[i];
+  // Branch-free in float (vectorises): for a float v, v > t exactly when v >
+  // the largest float <= t. Eight partial sums of the background, in double.
+  auto cut = static_cast<float>(t.threshold);
+  if (static_cast<double>(cut) > t.threshold) cut = std::nextafter(cut, -std::numeric_limits<float>::infinity());
+  const std::uint8_t above = p.foreground == "above" ? 1 : 0;
+  const float* v = image.voxels().data();
+  std::uint8_t* m = out.mask.voxels().data();
+  const std::size_t n = image.voxels().size();
+  constexpr std::size_t kLanes = 8;
+  double outside[kLanes] = {};
+  std::size_t masked = 0, i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      const std::uint8_t fg = static_cast<std::uint8_t>((v[i + l] > cut) == (above != 0));
+      m[i + l] = fg;
+      masked += fg;
+      outside[l] += fg ? 0.0 : static_cast<double>(v[i + l]);
+    }
   }
-  const std::size_t outside = image.voxels().size() - out.summary.masked_voxels;
-  out.summary.reference_intensity = outside ? outside_sum / static_cast<double>(outside) : 0.0;
+  for (; i < n; ++i) {
+    const std::uint8_t fg = static_cast<std::uint8_t>((v[i] > cut) == (above != 0));
+    m[i] = fg;
+    masked += fg;
+    outside[0] += fg ? 0.0 : static_cast<double>(v[i]);
+  }
+  double outside_sum = 0.0;
+  for (const double s : outside) outside_sum += s;
+  out.summary.masked_voxels = masked;
+  const std::size_t background = n - masked;
+  out.summary.reference_intensity = background ? outside_sum / static_cast<double>(background) : 0.0;
   return out;
 }
 
