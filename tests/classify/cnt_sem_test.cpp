@@ -7,14 +7,18 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <numbers>
 
 #include "classify/axial_width.hpp"
+#include "classify/filters.hpp"
+#include "classify/histogram.hpp"
 #include "classify/object_features.hpp"
 #include "classify/pipeline.hpp"
 #include "classify/preset_cnt_sem.hpp"
 #include "classify/sem_ground_truth.hpp"
 #include "classify/synthetic_sem_scene.hpp"
+#include "core/error.hpp"
 
 namespace mrnav::classify {
 namespace {
@@ -264,6 +268,40 @@ TEST(CntSem, PresetLoadsWithTheThesisFeaturesAndWidthExcess) {
   const SvmClassifier model = built_in_model();
   EXPECT_EQ(model.feature_names(), p.feature_names());
   EXPECT_EQ(model.training_report().at("pipeline"), "cnt-sem");
+}
+
+// The frame-rate paths (vectorised range scan, blocked histogram binning,
+// word-skipping run scan) against their plain definitions on a smoothed SEM frame.
+TEST(CntSem, FastPathsMatchTheirDefinitions) {
+  std::mt19937 rng(8);
+  const SemRender r = render_sem_scene(random_sem_scene(SemSceneOptions{}, rng), 4);
+  Volume<float> smooth = gaussian_filter_voxels(r.image, 1.5);
+  smooth.voxels()[5] = -0.0f;  // a negative zero and a negative value: the integer order must hold
+  smooth.voxels()[9] = -3.5f;
+  const auto [lo, hi] = require_segmentable(smooth.voxels(), "test");
+  const auto [mn, mx] = std::minmax_element(smooth.voxels().begin(), smooth.voxels().end());
+  EXPECT_EQ(lo, *mn);
+  EXPECT_EQ(hi, *mx);
+  const IntensityHistogram h = make_histogram(smooth.voxels(), 256, "test");
+  std::vector<double> naive(256, 0.0);
+  for (const float v : smooth.voxels()) naive[h.bin_of(v)] += 1.0;
+  EXPECT_EQ(h.counts, naive);
+  Mask m(smooth.geometry(), 0);
+  std::size_t runs = 0;
+  for (std::size_t i = 0; i < m.voxels().size(); ++i) {
+    m.voxels()[i] = smooth.voxels()[i] > 70.0f;
+    runs += m.voxels()[i] && (i % 1024 == 0 || !m.voxels()[i - 1]);
+  }
+  const ComponentSet set = label_components(m, Connectivity::k8);
+  std::size_t counted = 0, labelled = 0;
+  for (const Component& c : set.components) {
+    counted += c.runs.size();
+    labelled += c.voxel_count;
+  }
+  EXPECT_EQ(counted, runs);
+  EXPECT_EQ(labelled, static_cast<std::size_t>(std::count(m.voxels().begin(), m.voxels().end(), 1)));
+  EXPECT_THROW(require_segmentable(std::vector<float>{1.0f, std::numeric_limits<float>::quiet_NaN()}, "t"), Error);
+  EXPECT_THROW(require_segmentable(std::vector<float>{0.0f, -0.0f}, "t"), Error);  // constant
 }
 
 TEST(CntSem, BareSubstrateStaysBackground) {
