@@ -36,6 +36,7 @@ struct ThresholdParams {
   std::size_t bins = 256;
   std::string foreground = "above";
   double min_contrast_sigmas = 0.0;  // > 0: the threshold at least this many robust sigmas from the median
+  double max_contrast_sigmas = 0.0;  // > 0: the threshold at most this many robust sigmas from the median
 };
 struct EmParams {
   GmmOptions gmm;
@@ -160,8 +161,13 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("bins", p.bins);
     r.optional("foreground", p.foreground);
     r.optional("min_contrast_sigmas", p.min_contrast_sigmas);
+    r.optional("max_contrast_sigmas", p.max_contrast_sigmas);
     one_of<std::string>(p.method, {"fixed", "otsu", "kapur"}, where + ".method");
     if (!(p.min_contrast_sigmas >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".min_contrast_sigmas: must be >= 0");
+    if (!(p.max_contrast_sigmas >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".max_contrast_sigmas: must be >= 0");
+    if (p.max_contrast_sigmas > 0.0 && p.max_contrast_sigmas < p.min_contrast_sigmas) {
+      throw Error(ErrorCode::kInvalidInput, where + ": max_contrast_sigmas must be >= min_contrast_sigmas");
+    }
     one_of<std::string>(p.foreground, {"above", "below"}, where + ".foreground");
     if (p.method == "fixed" && !r.has("value")) throw Error(ErrorCode::kInvalidInput, where + ": method fixed needs \"value\"");
     out = p;
@@ -383,12 +389,21 @@ MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const st
   } else {
     const IntensityHistogram h = histogram_of(in, p.bins, where);
     t = p.method == "otsu" ? otsu_threshold(h) : kapur_threshold(h);
-    if (p.min_contrast_sigmas > 0.0) {
+    if (p.min_contrast_sigmas > 0.0 || p.max_contrast_sigmas > 0.0) {
+      const RobustLevel level = robust_level(h);
+      const double side = p.foreground == "above" ? 1.0 : -1.0;
+      // The ceiling: a split pulled far out by bright objects (large debris)
+      // comes back to max_contrast_sigmas, so faint objects stay above it.
+      if (p.max_contrast_sigmas > 0.0) {
+        const double ceiling = level.median + side * p.max_contrast_sigmas * level.sigma;
+        t.threshold = side > 0.0 ? std::min(t.threshold, ceiling) : std::max(t.threshold, ceiling);
+      }
       // The noise floor: a split inside the substrate's noise (an image of
       // bare substrate) moves out to min_contrast_sigmas robust sigmas.
-      const RobustLevel level = robust_level(h);
-      const double floor = level.median + (p.foreground == "above" ? 1.0 : -1.0) * p.min_contrast_sigmas * level.sigma;
-      t.threshold = p.foreground == "above" ? std::max(t.threshold, floor) : std::min(t.threshold, floor);
+      if (p.min_contrast_sigmas > 0.0) {
+        const double floor = level.median + side * p.min_contrast_sigmas * level.sigma;
+        t.threshold = side > 0.0 ? std::max(t.threshold, floor) : std::min(t.threshold, floor);
+      }
     }
   }
   MaskValue out{Mask(image.geometry(), 0), {}};

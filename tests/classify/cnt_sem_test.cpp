@@ -475,10 +475,10 @@ TEST(CntSem, HeldOutPrecisionAndRecall) {
   std::cout << "\n";
   EXPECT_GT(s.isolated_cnts, 80u);
   EXPECT_EQ(s.false_positives, 0u);  // issue 10 / thesis 6.1.3: no CNT detected incorrectly
-  // Issue 10: >= 95 %. Measured 115 / 120 = 95.8 % with width_excess as the
-  // third feature (112 / 120 on PC_E and P_A alone: tubes with material
-  // overlapped CNTs merged with a particle they touch). The five left: thin
-  // tubes at 800-900x that break up or stay below the noise floor (docs/classify.md).
+  // Issue 10: >= 95 %. Measured 119 / 120 = 99.2 % (docs/classify.md); on
+  // PC_E and P_A alone 112 / 120 (tubes with material overlapped CNTs merged
+  // with a particle they touch), with width_excess but no threshold ceiling
+  // 115 / 120 (thin tubes at 800x below a split pulled up by bright debris).
   EXPECT_GE(recall, 0.95);
   EXPECT_EQ(bare_objects, 0u);
   // Endpoints by projection on the principal axis (eq. 6.1/6.2): the tips of
