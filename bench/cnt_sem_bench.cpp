@@ -5,11 +5,14 @@
 // frame: GaussianBlur (the same 11-tap kernel) + 256-bin calcHist + threshold
 // (at the preset's value) + connectedComponentsWithStats (8) + moments per
 // component. Both single-threaded (cv::setNumThreads(1)). Median and minimum
-// over the repeats. Usage: cnt_sem_bench [repeats=200]
+// wall time over the repeats, and the median of the thread's CPU time (on a
+// shared machine the wall median grows with the load average, printed too).
+// Usage: cnt_sem_bench [repeats=200]
 
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <opencv2/core.hpp>
@@ -37,18 +40,35 @@ std::string cpu_model() {
 
 struct Timing {
   double median_ms = 0.0, min_ms = 0.0;
+  double cpu_median_ms = 0.0;  // this thread's CPU time: what other processes on the machine do not add
 };
+
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
 
 template <typename F>
 Timing time_it(int repeats, F f) {
-  std::vector<double> ms;
+  std::vector<double> ms, cpu;
   for (int i = 0; i < repeats; ++i) {
+    const double c0 = thread_cpu_ms();
     const auto t0 = Clock::now();
     f();
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    cpu.push_back(thread_cpu_ms() - c0);
   }
   std::sort(ms.begin(), ms.end());
-  return {ms[ms.size() / 2], ms.front()};
+  std::sort(cpu.begin(), cpu.end());
+  return {ms[ms.size() / 2], ms.front(), cpu[cpu.size() / 2]};
+}
+
+double load_average() {
+  std::ifstream in("/proc/loadavg");
+  double one = -1.0;
+  in >> one;
+  return one;
 }
 
 }  // namespace
@@ -96,11 +116,12 @@ int main(int argc, char** argv) {
   });
 
   std::cout << "cnt-sem per frame, 1024 x 768 generated SEM frame (M = " << scene.imaging.magnification << ", "
-            << scene.objects.size() << " objects in truth), " << repeats << " repeats, CPU " << cpu_model() << "\n";
-  std::cout << "  mrnav cnt-sem preset (with SVM)     median " << ours.median_ms << " ms, min " << ours.min_ms << " ms; "
-            << result.objects.size() << " objects, " << cnts << " cnt\n";
-  std::cout << "  OpenCV blur+hist+threshold+CC+moments median " << opencv.median_ms << " ms, min " << opencv.min_ms << " ms; "
-            << cv_objects << " objects (no hole filling, no features beyond moments, no SVM)\n";
+            << scene.objects.size() << " objects in truth), " << repeats << " repeats, CPU " << cpu_model() << ", load average "
+            << load_average() << "\n";
+  std::cout << "  mrnav cnt-sem preset (with SVM)     median " << ours.median_ms << " ms, min " << ours.min_ms << " ms, CPU time median "
+            << ours.cpu_median_ms << " ms; " << result.objects.size() << " objects, " << cnts << " cnt\n";
+  std::cout << "  OpenCV blur+hist+threshold+CC+moments median " << opencv.median_ms << " ms, min " << opencv.min_ms << " ms, CPU time median "
+            << opencv.cpu_median_ms << " ms; " << cv_objects << " objects (no hole filling, no features beyond moments, no SVM)\n";
   std::cout << "  ratio mrnav / OpenCV (median) " << ours.median_ms / opencv.median_ms << "; target < 5 ms per frame: "
             << (ours.median_ms < 5.0 ? "met" : "NOT met") << "\n";
   return 0;
