@@ -15,6 +15,7 @@
 #include "classify/histogram.hpp"
 #include "classify/object_features.hpp"
 #include "classify/pipeline.hpp"
+#include "classify/threshold.hpp"
 #include "classify/preset_cnt_sem.hpp"
 #include "classify/sem_ground_truth.hpp"
 #include "classify/synthetic_sem_scene.hpp"
@@ -302,6 +303,53 @@ TEST(CntSem, FastPathsMatchTheirDefinitions) {
   EXPECT_EQ(labelled, static_cast<std::size_t>(std::count(m.voxels().begin(), m.voxels().end(), 1)));
   EXPECT_THROW(require_segmentable(std::vector<float>{1.0f, std::numeric_limits<float>::quiet_NaN()}, "t"), Error);
   EXPECT_THROW(require_segmentable(std::vector<float>{0.0f, -0.0f}, "t"), Error);  // constant
+}
+
+// Bright debris pulls Kapur's split far above the substrate; the ceiling
+// (max_contrast_sigmas 5) brings it back so that thin tubes at 800x stay
+// whole. The frame: held-out scene 24 of seed 2024 (800x, dwell 0.68 us,
+// three isolated CNTs that the preset missed without the ceiling).
+TEST(CntSem, ThresholdCeilingKeepsFaintTubesBesideBrightDebris) {
+  std::mt19937 rng(2024);
+  SemScene scene;
+  unsigned noise_seed = 0;
+  for (int s = 0; s <= 24; ++s) {  // as generate_sem_renders draws them
+    scene = random_sem_scene(SemSceneOptions{}, rng);
+    noise_seed = static_cast<unsigned>(rng());
+  }
+  const SemRender r = render_sem_scene(scene, noise_seed);
+  json::Json no_ceiling = cnt_sem_pipeline_json();
+  for (auto& n : no_ceiling["nodes"]) {
+    if (n["op"] == "threshold") n["params"].erase("max_contrast_sigmas");
+  }
+  const Pipeline with = pipeline_from_name_or_file("cnt-sem"), without = Pipeline::from_json(no_ceiling, "no ceiling");
+  const PipelineResult a = with.run(r.image), b = without.run(r.image);
+  const RobustLevel level = robust_level(make_histogram(gaussian_filter_voxels(r.image, 1.5).voxels(), 256, "test"));
+  // Pixels of the components that are mostly an isolated CNT.
+  const auto tube_pixels = [&](const PipelineResult& res) {
+    std::size_t n = 0;
+    const std::vector<int> match = match_truth_objects(res.components, r.truth_labels);
+    for (std::size_t c = 0; c < match.size(); ++c) {
+      if (match[c] < 0) continue;
+      const SemObjectTruth& t = r.objects[static_cast<std::size_t>(match[c])];
+      n += t.class_name == "cnt" && t.isolated ? res.components.components[c].voxel_count : 0;
+    }
+    return n;
+  };
+  std::size_t truth = 0;
+  for (const SemObjectTruth& t : r.objects) truth += t.class_name == "cnt" && t.isolated ? t.pixel_count : 0;
+  std::cout << "scene 24: threshold " << a.segmentation.threshold << " with the ceiling, " << b.segmentation.threshold << " without (median "
+            << level.median << ", sigma " << level.sigma << "); isolated-CNT pixels " << tube_pixels(a) << " / " << tube_pixels(b)
+            << " (truth " << truth << ")\n";
+  EXPECT_NEAR(a.segmentation.threshold, level.median + 5.0 * level.sigma, 1e-6);
+  EXPECT_GT(b.segmentation.threshold, level.median + 7.0 * level.sigma);
+  EXPECT_GT(tube_pixels(a), truth);  // the masks of thin tubes are wider than their truth footprint
+  EXPECT_LT(tube_pixels(b), truth / 2);
+  json::Json bad = cnt_sem_pipeline_json();
+  for (auto& n : bad["nodes"]) {
+    if (n["op"] == "threshold") n["params"]["max_contrast_sigmas"] = 3.0;  // below the floor
+  }
+  EXPECT_THROW(Pipeline::from_json(bad, "bad"), Error);
 }
 
 TEST(CntSem, BareSubstrateStaysBackground) {
