@@ -38,6 +38,7 @@ struct ThresholdParams {
   std::size_t bins = 256;
   std::string foreground = "above";
   double min_contrast_sigmas = 0.0;  // > 0: the threshold at least this many robust sigmas from the median
+  double max_contrast_sigmas = 0.0;  // > 0: the threshold at most this many robust sigmas from the median
 };
 struct EmParams {
   GmmOptions gmm;
@@ -162,8 +163,13 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("bins", p.bins);
     r.optional("foreground", p.foreground);
     r.optional("min_contrast_sigmas", p.min_contrast_sigmas);
+    r.optional("max_contrast_sigmas", p.max_contrast_sigmas);
     one_of<std::string>(p.method, {"fixed", "otsu", "kapur"}, where + ".method");
     if (!(p.min_contrast_sigmas >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".min_contrast_sigmas: must be >= 0");
+    if (!(p.max_contrast_sigmas >= 0.0)) throw Error(ErrorCode::kInvalidInput, where + ".max_contrast_sigmas: must be >= 0");
+    if (p.max_contrast_sigmas > 0.0 && p.max_contrast_sigmas < p.min_contrast_sigmas) {
+      throw Error(ErrorCode::kInvalidInput, where + ": max_contrast_sigmas must be >= min_contrast_sigmas");
+    }
     one_of<std::string>(p.foreground, {"above", "below"}, where + ".foreground");
     if (p.method == "fixed" && !r.has("value")) throw Error(ErrorCode::kInvalidInput, where + ": method fixed needs \"value\"");
     out = p;
@@ -453,27 +459,56 @@ MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const st
   } else {
     const IntensityHistogram h = histogram_of(in, p.bins, where);
     t = p.method == "otsu" ? otsu_threshold(h) : kapur_threshold(h);
-    if (p.min_contrast_sigmas > 0.0) {
+    if (p.min_contrast_sigmas > 0.0 || p.max_contrast_sigmas > 0.0) {
+      const RobustLevel level = robust_level(h);
+      const double side = p.foreground == "above" ? 1.0 : -1.0;
+      // The ceiling: a split pulled far out by bright objects (large debris)
+      // comes back to max_contrast_sigmas, so faint objects stay above it.
+      if (p.max_contrast_sigmas > 0.0) {
+        const double ceiling = level.median + side * p.max_contrast_sigmas * level.sigma;
+        t.threshold = side > 0.0 ? std::min(t.threshold, ceiling) : std::max(t.threshold, ceiling);
+      }
       // The noise floor: a split inside the substrate's noise (an image of
       // bare substrate) moves out to min_contrast_sigmas robust sigmas.
-      const RobustLevel level = robust_level(h);
-      const double floor = level.median + (p.foreground == "above" ? 1.0 : -1.0) * p.min_contrast_sigmas * level.sigma;
-      t.threshold = p.foreground == "above" ? std::max(t.threshold, floor) : std::min(t.threshold, floor);
+      if (p.min_contrast_sigmas > 0.0) {
+        const double floor = level.median + side * p.min_contrast_sigmas * level.sigma;
+        t.threshold = side > 0.0 ? std::max(t.threshold, floor) : std::min(t.threshold, floor);
+      }
     }
   }
   MaskValue out{Mask(image.geometry(), 0), {}};
   out.summary.method = p.method;
   out.summary.threshold = t.threshold;
-  const bool above = p.foreground == "above";
-  double outside_sum = 0.0;
-  for (std::size_t i = 0; i < image.voxels().size(); ++i) {
-    const bool fg = above ? image.voxels()[i] > t.threshold : image.voxels()[i] <= t.threshold;
-    out.mask.voxels()[i] = fg ? 1 : 0;
-    out.summary.masked_voxels += fg ? 1 : 0;
-    outside_sum += fg ? 0.0 : image.voxels()[i];
+  // Branch-free in float (vectorises): for a float v, v > t exactly when v >
+  // the largest float <= t. Eight partial sums of the background, in double.
+  auto cut = static_cast<float>(t.threshold);
+  if (static_cast<double>(cut) > t.threshold) cut = std::nextafter(cut, -std::numeric_limits<float>::infinity());
+  const std::uint8_t above = p.foreground == "above" ? 1 : 0;
+  const float* v = image.voxels().data();
+  std::uint8_t* m = out.mask.voxels().data();
+  const std::size_t n = image.voxels().size();
+  constexpr std::size_t kLanes = 8;
+  double outside[kLanes] = {};
+  std::size_t masked = 0, i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      const std::uint8_t fg = static_cast<std::uint8_t>((v[i + l] > cut) == (above != 0));
+      m[i + l] = fg;
+      masked += fg;
+      outside[l] += fg ? 0.0 : static_cast<double>(v[i + l]);
+    }
   }
-  const std::size_t outside = image.voxels().size() - out.summary.masked_voxels;
-  out.summary.reference_intensity = outside ? outside_sum / static_cast<double>(outside) : 0.0;
+  for (; i < n; ++i) {
+    const std::uint8_t fg = static_cast<std::uint8_t>((v[i] > cut) == (above != 0));
+    m[i] = fg;
+    masked += fg;
+    outside[0] += fg ? 0.0 : static_cast<double>(v[i]);
+  }
+  double outside_sum = 0.0;
+  for (const double s : outside) outside_sum += s;
+  out.summary.masked_voxels = masked;
+  const std::size_t background = n - masked;
+  out.summary.reference_intensity = background ? outside_sum / static_cast<double>(background) : 0.0;
   return out;
 }
 
@@ -827,6 +862,7 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
       options.bending_energy = wants([](const std::string& f) { return f == "bending_energy_per_mm2"; });
       options.bending_smoothing = fp.bending_smoothing;
       options.magnification = fp.magnification;
+      options.width_excess = wants([](const std::string& f) { return f == "width_excess"; });
       if (wants([](const std::string& f) { return is_texture_feature(f); })) options.glcm = fp.glcm;
       if (source(n, "hsv")) {
         options.hsv = std::get<ColorValue>(input(n, "hsv")).planes.get();
