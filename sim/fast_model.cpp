@@ -9,6 +9,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "sim/balanced_ssfp.hpp"
 #include "sim/rotation.hpp"
 
 namespace mrnav::sim {
@@ -32,6 +33,13 @@ bool is_constant(const mri::RfPulse& rf) {
     if (rf.magnitude[i] != rf.magnitude.front() || rf.phase_rad[i] != rf.phase_rad.front()) return false;
   return !rf.magnitude.empty();
 }
+
+// An instantaneous rotation by `flip` about the transverse axis at `phase` (phase 0 takes +z to +y).
+Rotation ideal_rotation(double flip_rad, double phase_rad) { return bloch_rotation(std::polar(flip_rad / (2.0 * kPi), phase_rad), 0.0, 1.0); }
+
+double pulse_phase(const mri::RfPulse& rf) { return rf.phase_offset_rad + (rf.phase_rad.empty() ? 0.0 : rf.phase_rad.front()); }
+
+double pulse_centre_s(const mri::RfPulse& rf) { return rf.delay_s + (rf.center_s >= 0.0 ? rf.center_s : 0.5 * rf.shape_duration_s); }
 
 double flip_of(const mri::RfPulse& rf) {
   std::complex<double> area = 0.0;
@@ -153,49 +161,70 @@ double FastSequence::read_gradient_Hz_per_m() const {
 }
 
 std::string fast_model_unsupported_reason(const std::string& name) {
-  if (name == "gre" || name == "se") return "";
-  if (name == "ssfse")
-    return "the fast model does not yet represent ssfse (its echo train gives every k-space line its own T2 "
-           "weighting and off-resonance evolution)";
-  if (name == "bssfp")
-    return "the fast model does not yet represent bssfp (its off-resonance profile and banding need the balanced "
-           "steady state per spin)";
+  if (name == "gre" || name == "se" || name == "ssfse" || name == "bssfp") return "";
   if (name.size() > 4 && name.substr(name.size() - 4) == ".seq")
     return "the fast model does not read Pulseq files (their contrast, k-space order and timing are arbitrary; it "
-           "models the builders' Cartesian gre and se)";
+           "models the builders' Cartesian gre, se, ssfse and bssfp)";
   return "the fast model knows no sequence named '" + name + "'";
 }
 
 FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& built) {
   if (const std::string why = fast_model_unsupported_reason(name); !why.empty())
     throw Error(ErrorCode::kInvalidInput, "fast model: " + why + "; use the exact engine");
+  using Kind = FastSequence::Kind;
   FastSequence f;
-  f.kind = name == "gre" ? FastSequence::Kind::kGradientEcho : FastSequence::Kind::kSpinEcho;
+  f.kind = name == "gre" ? Kind::kGradientEcho : name == "se" ? Kind::kSpinEcho : name == "ssfse" ? Kind::kFastSpinEcho
+                                                                                                    : Kind::kBalancedSsfp;
   f.encoding = built.encoding;
   f.te_s = built.te_s;
   f.tr_s = built.tr_s;
   f.bandwidth_Hz_per_px = built.bandwidth_Hz_per_px;
+  f.phase_cycled = f.kind == Kind::kBalancedSsfp;  // the builder alternates 0/pi
   const mri::PlaneAxes ax = mri::plane_axes(built.encoding.plane);
+  // The excitation: the first excitation pulse of the largest flip (bSSFP plays an alpha/2 first).
+  const mri::Block* excitation = nullptr;
+  double excitation_start_s = 0.0, t = 0.0;
   for (const mri::Block& b : built.sequence.blocks) {
-    if (!b.rf || mri::rf_role(*b.rf) != 'e') continue;
+    if (b.rf && mri::rf_role(*b.rf) == 'e' && (!excitation || flip_of(*b.rf) > flip_of(*excitation->rf) * (1 + 1e-9))) {
+      excitation = &b;
+      excitation_start_s = t;
+    }
+    t += b.duration_s;
+  }
+  if (!excitation) throw Error(ErrorCode::kInvalidInput, "fast model: the sequence has no excitation pulse");
+  {
+    const mri::Block& b = *excitation;
     f.flip_rad = flip_of(*b.rf);
+    f.excitation_phase_rad = pulse_phase(*b.rf);
     double g = 0.0;  // the slice gradient on the excitation's flat top (the builders' trapezoids)
     for (int a = 0; a < 3; ++a)
       if (b.gradient(a)) g += ax.slice[a] * b.gradient(a)->amplitude_Hz_per_m;
     f.slice_selective = !built.encoding.is_3d() && std::abs(g) > 0.0;
     f.slice_gradient_Hz_per_m = g;
     if (!f.slice_selective && is_constant(*b.rf)) f.hard_excitation = hard_pulse(*b.rf);
-    break;
   }
-  for (const mri::Block& b : built.sequence.blocks)
-    if (b.rf && mri::rf_role(*b.rf) == 'r') {
-      if (f.hard_excitation && is_constant(*b.rf)) f.hard_refocusing = hard_pulse(*b.rf);
-      break;
+  // The refocusing: the first refocusing pulse; the echo spacing from the first two (the sequence's
+  // own timing, whoever built it).
+  std::vector<double> refocus_centres_s;
+  t = 0.0;
+  for (const mri::Block& b : built.sequence.blocks) {
+    if (b.rf && mri::rf_role(*b.rf) == 'r' && refocus_centres_s.size() < 2) {
+      if (refocus_centres_s.empty()) {
+        f.refocus_flip_rad = flip_of(*b.rf);
+        f.refocus_phase_rad = pulse_phase(*b.rf);
+        if (f.hard_excitation && is_constant(*b.rf)) f.hard_refocusing = hard_pulse(*b.rf);
+      }
+      refocus_centres_s.push_back(t + pulse_centre_s(*b.rf));
     }
+    t += b.duration_s;
+  }
+  if (refocus_centres_s.size() == 2) f.echo_spacing_s = refocus_centres_s[1] - refocus_centres_s[0];
   if (!(f.flip_rad > 0.0)) throw Error(ErrorCode::kInvalidInput, "fast model: the sequence has no excitation pulse");
+  if (f.kind == Kind::kFastSpinEcho && (built.encoding.is_3d() || !(f.echo_spacing_s > 0.0) || !(f.refocus_flip_rad > 0.0)))
+    throw Error(ErrorCode::kInvalidInput, "fast model: ssfse needs a 2D echo train with refocusing pulses");
   const std::size_t ny = built.encoding.matrix[1], nz = built.encoding.matrix[2];
   f.line_time_s.assign(ny * nz, -1.0);
-  double t = 0.0;
+  t = 0.0;
   for (const mri::Block& b : built.sequence.blocks) {
     if (b.adc) {
       long lin = -1, par = 0;
@@ -209,13 +238,46 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
     }
     t += b.duration_s;
   }
+  if (f.kind == Kind::kFastSpinEcho) {
+    // Echo n of the train comes (n + 1) ESP after the excitation's centre.
+    const double t_exc = excitation_start_s + pulse_centre_s(*excitation->rf);
+    for (double tl : f.line_time_s) {
+      const long n = std::lround((tl - t_exc) / f.echo_spacing_s) - 1;
+      if (tl < 0.0 || n < 0) throw Error(ErrorCode::kInvalidInput, "fast model: an ssfse line is not read in the echo train");
+      f.line_echo.push_back(static_cast<std::size_t>(n));
+    }
+  }
   return f;
+}
+
+EchoTrain echo_train(const FastSequence& s, double f_Hz) {
+  EchoTrain t;
+  t.echo_spacing_s = s.echo_spacing_s;
+  for (std::size_t n : s.line_echo) t.echoes = std::max(t.echoes, n + 1);
+  if (s.hard_excitation) {
+    t.excitation = bloch_rotation(s.hard_excitation->b1_Hz, f_Hz, s.hard_excitation->duration_s);
+    t.excitation_duration_s = s.hard_excitation->duration_s;
+  } else {
+    t.excitation = ideal_rotation(s.flip_rad, s.excitation_phase_rad);
+  }
+  if (s.hard_refocusing) {
+    t.refocusing = bloch_rotation(s.hard_refocusing->b1_Hz, f_Hz, s.hard_refocusing->duration_s);
+    t.refocusing_duration_s = s.hard_refocusing->duration_s;
+  } else {
+    t.refocusing = ideal_rotation(s.refocus_flip_rad, s.refocus_phase_rad);
+  }
+  return t;
 }
 
 double steady_state_signal(const FastSequence& s, double t1_s, double t2_s) {
   const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
   const double c = std::cos(s.flip_rad), sn = std::sin(s.flip_rad);
   if (s.kind == FastSequence::Kind::kGradientEcho) return sn * (1.0 - e1) / (1.0 - c * e1) * e2;
+  if (s.kind == FastSequence::Kind::kFastSpinEcho) return sn * e2;  // one shot from equilibrium, ideal refocusing
+  if (s.kind == FastSequence::Kind::kBalancedSsfp) {  // PHYSICS.md, 0/pi cycling on resonance
+    const double e2tr = std::exp(-s.tr_s / t2_s);
+    return sn * (1.0 - e1) / (1.0 - (e1 - e2tr) * c - e1 * e2tr) * e2;
+  }
   // Spin echo with an ideal 180 at TE/2 and ideal spoiling before each excitation: Mz before the
   // excitation M = (1 - 2 exp(-(TR - TE/2)/T1) + exp(-TR/T1)) / (1 + cos a exp(-TR/T1)).
   const double rest = std::exp(-(s.tr_s - s.te_s / 2.0) / t1_s);
@@ -223,6 +285,21 @@ double steady_state_signal(const FastSequence& s, double t1_s, double t2_s) {
 }
 
 std::complex<double> echo_magnetisation(const FastSequence& s, double t1_s, double t2_s, double f_Hz) {
+  if (s.kind == FastSequence::Kind::kBalancedSsfp) {
+    BalancedSsfp b;
+    b.pulse = s.hard_excitation ? bloch_rotation(s.hard_excitation->b1_Hz, f_Hz, s.hard_excitation->duration_s)
+                                : ideal_rotation(s.flip_rad, s.excitation_phase_rad);
+    b.pulse_duration_s = s.hard_excitation ? s.hard_excitation->duration_s : 0.0;
+    b.tr_s = s.tr_s;
+    b.te_s = s.te_s;
+    b.alternating = s.phase_cycled;
+    return balanced_ssfp_echo(b, t1_s, t2_s, f_Hz);
+  }
+  if (s.kind == FastSequence::Kind::kFastSpinEcho) {
+    const std::vector<std::complex<double>> echoes = cpmg_echoes(echo_train(s, f_Hz), t1_s, t2_s, f_Hz);
+    const std::size_t centre = s.line_echo.at(s.encoding.matrix[1] / 2);
+    return echoes.at(centre);
+  }
   if (!s.hard_excitation) return kEchoPhase * steady_state_signal(s, t1_s, t2_s);
   // The rotation of each pulse about its effective field (B1, f), sim/rotation.hpp; relaxation during the
   // pulses neglected. Mz after the excitation is c_e Mz, the transverse part t_e Mz.
@@ -247,7 +324,7 @@ std::complex<double> echo_magnetisation(const FastSequence& s, double t1_s, doub
 
 FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const SpinSampling& sampling,
                          const FastOptions& opt)
-    : scene_(scene), seq_(seq), opt_(opt), objects_field_(objects_only(scene)), grid_(seq.encoding, opt.grid) {
+    : scene_(scene), seq_(seq), opt_(opt), objects_field_(objects_only(scene)) {
   const mri::Encoding& enc = seq.encoding;
   const mri::PlaneAxes ax = mri::plane_axes(enc.plane);
   axis_[0] = ax.read;
@@ -314,38 +391,122 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
     t1_s_[j] = static_cast<float>(1.0 / s.r1_per_s[i]);
     t2_s_[j] = static_cast<float>(1.0 / s.r2_per_s[i]);
   }
+  if (seq.kind == FastSequence::Kind::kFastSpinEcho) {
+    // Echo-train classes: the spins of one T1/T2 share their echoes (their own off-resonance is
+    // refocused at every echo, up to the pulses' response: summed directly where that differs).
+    std::vector<std::pair<float, float>> relaxation;
+    class_of_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::pair<float, float> key(t1_s_[i], t2_s_[i]);
+      auto it = std::find(relaxation.begin(), relaxation.end(), key);
+      if (it == relaxation.end()) {
+        if (relaxation.size() == 255)
+          throw Error(ErrorCode::kInvalidInput, "fast model: ssfse handles at most 255 distinct tissue T1/T2 pairs");
+        relaxation.push_back(key);
+        it = relaxation.end() - 1;
+      }
+      class_of_[i] = static_cast<std::uint8_t>(it - relaxation.begin());
+    }
+    const EchoTrain on_resonance = echo_train(seq, 0.0);
+    for (const auto& [t1, t2] : relaxation) {
+      const std::vector<std::complex<double>> echoes = cpmg_echoes(on_resonance, t1, t2, 0.0);
+      std::vector<std::complex<double>>& line = class_line_echo_.emplace_back();
+      for (std::size_t e : seq.line_echo) line.push_back(echoes.at(e));
+    }
+    // A 2 % tilt of the hard refocusing pulse's axis changes its echo by ~4e-4 of a pulse: below that the
+    // class's on-resonance echoes serve.
+    direct_above_Hz_ = seq.hard_refocusing ? 0.02 * std::abs(seq.hard_refocusing->b1_Hz) : std::numeric_limits<double>::infinity();
+  }
+  deposits_ = make_deposits();
   lap("spins");
-  deposit_parallel(n, [&](BandLimitedGrid& g, std::size_t a, std::size_t b) {
-    for (std::size_t i = a; i < b; ++i) deposit(g, i, f_base_Hz_[i], 1.0);
+  deposit_parallel(n, [&](Deposits& d, std::size_t a, std::size_t b) {
+    for (std::size_t i = a; i < b; ++i) deposit(d, i, f_base_Hz_[i], 1.0);
   });
   lap("simulate");
-  tissue_k_ = grid_.take_kspace();
+  tissue_k_ = take_kspace(deposits_);
   lap("reconstruct");
 }
 
-void FastScanner::deposit_parallel(std::size_t n,
-                                   const std::function<void(BandLimitedGrid&, std::size_t, std::size_t)>& work) {
-  if (n < 20000 || std::thread::hardware_concurrency() < 2) return work(grid_, 0, n);
-  if (!grid2_) grid2_ = std::make_unique<BandLimitedGrid>(seq_.encoding, opt_.grid);
-  std::thread second(work, std::ref(*grid2_), n / 2, n);
-  work(grid_, 0, n / 2);
-  second.join();
-  grid_.absorb(*grid2_);
+FastScanner::Deposits FastScanner::make_deposits() const {
+  Deposits d;
+  for (std::size_t c = 0; c < std::max<std::size_t>(1, class_line_echo_.size()); ++c) d.grids.emplace_back(seq_.encoding, opt_.grid);
+  if (seq_.kind == FastSequence::Kind::kFastSpinEcho) d.direct_k.assign(seq_.encoding.matrix[0] * seq_.encoding.matrix[1], 0.0);
+  return d;
 }
 
-void FastScanner::deposit(BandLimitedGrid& grid, std::size_t i, double f_Hz, double sign) const {
+void FastScanner::Deposits::absorb(Deposits& other) {
+  for (std::size_t c = 0; c < grids.size(); ++c) grids[c].absorb(other.grids[c]);
+  for (std::size_t i = 0; i < direct_k.size(); ++i) direct_k[i] += std::exchange(other.direct_k[i], 0.0);
+}
+
+std::vector<std::complex<double>> FastScanner::take_kspace(Deposits& from) const {
+  if (class_line_echo_.empty()) return from.grids[0].take_kspace();
+  std::vector<std::complex<double>> k(from.direct_k.size(), 0.0);
+  std::swap(k, from.direct_k);
+  const std::size_t nx = seq_.encoding.matrix[0];
+  for (std::size_t c = 0; c < from.grids.size(); ++c) {
+    const std::vector<std::complex<double>> kc = from.grids[c].take_kspace();
+    for (std::size_t line = 0; line < class_line_echo_[c].size(); ++line) {
+      const std::complex<double> w = class_line_echo_[c][line];
+      for (std::size_t i = nx * line; i < nx * (line + 1); ++i) k[i] += kc[i] * w;
+    }
+  }
+  return k;
+}
+
+void FastScanner::deposit_parallel(std::size_t n, const std::function<void(Deposits&, std::size_t, std::size_t)>& work) {
+  if (n < 20000 || std::thread::hardware_concurrency() < 2) return work(deposits_, 0, n);
+  if (!deposits2_) deposits2_ = std::make_unique<Deposits>(make_deposits());
+  std::thread second(work, std::ref(*deposits2_), n / 2, n);
+  work(deposits_, 0, n / 2);
+  second.join();
+  deposits_.absorb(*deposits2_);
+}
+
+std::complex<double> FastScanner::echo_value(std::size_t i, double f_Hz) const {
+  const double m0 = m0_[i];
+  switch (seq_.kind) {
+    case FastSequence::Kind::kGradientEcho:
+      return (seq_.hard_excitation ? m0 * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i])) *
+             std::polar(1.0, -2.0 * kPi * f_Hz * seq_.te_s);
+    case FastSequence::Kind::kSpinEcho:
+      return seq_.hard_excitation ? m0 * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i]);
+    case FastSequence::Kind::kBalancedSsfp: return m0 * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz);
+    case FastSequence::Kind::kFastSpinEcho: return m0;  // its class's echoes weight each line (take_kspace)
+  }
+  return 0.0;
+}
+
+void FastScanner::deposit(Deposits& into, std::size_t i, double f_Hz, double sign) const {
   Eigen::Vector3d u(u_[0][i], u_[1][i], u_[2][i]);
   if (seq_.slice_selective) {
     const double z_eff = u[2] + f_Hz / seq_.slice_gradient_Hz_per_m;
     if (std::abs(z_eff) > 0.5 * seq_.encoding.slice_thickness_m) return;  // ideal rectangular profile
   }
   u[0] += f_Hz / seq_.read_gradient_Hz_per_m();
-  const bool gre = seq_.kind == FastSequence::Kind::kGradientEcho;
-  std::complex<double> v =
-      seq_.hard_excitation ? double(m0_[i]) * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i]);
-  v *= sign / spins_per_voxel_;
-  if (gre) v *= std::polar(1.0, -2.0 * kPi * f_Hz * seq_.te_s);
-  grid.deposit(u, v);
+  if (std::abs(f_Hz) > direct_above_Hz_)
+    return deposit_direct(into, u, sign * m0_[i] / spins_per_voxel_, t1_s_[i], t2_s_[i], f_Hz);
+  into.grids[class_of_.empty() ? 0 : class_of_[i]].deposit(u, echo_value(i, f_Hz) * (sign / spins_per_voxel_));
+}
+
+void FastScanner::deposit_direct(Deposits& into, const Eigen::Vector3d& u, double m0, double t1_s, double t2_s,
+                                 double f_Hz) const {
+  // The acquired samples themselves (sample n at k = (n - floor(N/2)) / FOV, as take_kspace gives them),
+  // each line with this spin's own echo.
+  const std::vector<std::complex<double>> echoes = cpmg_echoes(echo_train(seq_, f_Hz), t1_s, t2_s, f_Hz);
+  const std::size_t nx = seq_.encoding.matrix[0], ny = seq_.encoding.matrix[1];
+  auto phases = [&](int a, std::size_t n) {
+    std::vector<std::complex<double>> e(n);
+    for (std::size_t i = 0; i < n; ++i)
+      e[i] = std::polar(1.0, -2.0 * kPi * (static_cast<double>(i) - static_cast<double>(n / 2)) / seq_.encoding.fov_m[a] * u[a]);
+    return e;
+  };
+  const std::vector<std::complex<double>> ex = phases(0, nx), ey = phases(1, ny);
+  for (std::size_t j = 0; j < ny; ++j) {
+    const std::complex<double> c = m0 * echoes[seq_.line_echo[j]] * ey[j];
+    std::complex<double>* line = into.direct_k.data() + nx * j;
+    for (std::size_t i = 0; i < nx; ++i) line[i] += c * ex[i];
+  }
 }
 
 double FastScanner::region_radius_m(std::size_t index) const {
@@ -363,6 +524,7 @@ double FastScanner::region_cutoff_Hz() const {
   // A fraction of a pixel's shift and, for gradient echoes, of a cycle of phase at TE.
   double cut = seq_.bandwidth_Hz_per_px;
   if (seq_.kind == FastSequence::Kind::kGradientEcho) cut = std::min(cut, 1.0 / seq_.te_s);
+  if (seq_.kind == FastSequence::Kind::kBalancedSsfp) cut = std::min(cut, 1.0 / seq_.tr_s);  // the band period
   return opt_.region_cutoff_px * cut;
 }
 
@@ -464,7 +626,7 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
     ++stats_.region_spins;
     stats_.removed_spins += inside;
   }
-  deposit_parallel(candidates.size(), [&](BandLimitedGrid& g, std::size_t a, std::size_t b) {
+  deposit_parallel(candidates.size(), [&](Deposits& g, std::size_t a, std::size_t b) {
     for (std::size_t c = a; c < b; ++c) {
       const std::size_t s = candidates[c];
       const bool inside = std::isnan(df[c]);
@@ -473,7 +635,7 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
       if (!inside) deposit(g, s, f_base_Hz_[s] + df[c], 1.0);
     }
   });
-  std::vector<std::complex<double>> k = grid_.take_kspace();
+  std::vector<std::complex<double>> k = take_kspace(deposits_);
   for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
   return k;
 }
@@ -520,7 +682,7 @@ mri::Image FastScanner::full_image() {
     if (scene_.inside_object(p)) continue;
     deposit(s, f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p), 1.0);
   }
-  return grid_image(grid_.take_kspace());
+  return grid_image(take_kspace(deposits_));
 }
 
 std::vector<std::complex<double>> FastScanner::projection(int axis) {
@@ -535,7 +697,6 @@ std::vector<std::complex<double>> FastScanner::projection(int axis) {
   e1.fov_m = {enc.fov_m[axis], 1.0, enc.slice_thickness_m};
   BandLimitedGrid grid(e1, opt_.grid);
   const double g_Hz_per_m = seq_.bandwidth_Hz_per_px * static_cast<double>(enc.matrix[axis]) / enc.fov_m[axis];
-  const bool gre = seq_.kind == FastSequence::Kind::kGradientEcho;
   for (std::size_t s = 0; s < amplitude_.size(); ++s) {
     const Eigen::Vector3d p = enc.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
     if (scene_.inside_object(p)) continue;
@@ -543,9 +704,10 @@ std::vector<std::complex<double>> FastScanner::projection(int axis) {
     if (seq_.slice_selective &&
         std::abs(u_[2][s] + f / seq_.slice_gradient_Hz_per_m) > 0.5 * enc.slice_thickness_m)
       continue;
-    std::complex<double> v = seq_.hard_excitation ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
-                                                  : kEchoPhase * double(amplitude_[s]);
-    if (gre) v *= std::polar(1.0, -2.0 * kPi * f * seq_.te_s);
+    std::complex<double> v = echo_value(s, f);
+    if (!class_of_.empty())  // SSFSE: the echo of the k-space centre line
+      v = std::abs(f) > direct_above_Hz_ ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
+                                         : v * class_line_echo_[class_of_[s]][seq_.encoding.matrix[1] / 2];
     grid.deposit(Eigen::Vector3d(u_[axis][s] + f / g_Hz_per_m, 0.0, 0.0), v / spins_per_voxel_);
   }
   const mri::Image img = grid.image(grid.take_kspace());
@@ -555,6 +717,6 @@ std::vector<std::complex<double>> FastScanner::projection(int axis) {
   return out;
 }
 
-mri::Image FastScanner::grid_image(const std::vector<std::complex<double>>& k) const { return grid_.image(k); }
+mri::Image FastScanner::grid_image(const std::vector<std::complex<double>>& k) const { return deposits_.grids[0].image(k); }
 
 }  // namespace mrnav::sim

@@ -1,8 +1,11 @@
 #pragma once
 // The fast susceptibility-artifact model (PHYSICS.md "Fast artifact model"):
-// for Cartesian spin-warp GRE and SE (2D and 3D GRE, 2D SE), every sub-voxel
-// spin carries the steady-state transverse magnetisation of its tissue at the
-// echo (spoiled GRE: Ernst; SE: the SE closed form; both times exp(-TE/T2)),
+// for Cartesian spin-warp GRE, SE, SSFSE and bSSFP (2D and 3D GRE and bSSFP,
+// 2D SE and SSFSE), every sub-voxel spin carries the transverse magnetisation
+// of its tissue at the echo (spoiled GRE: Ernst; SE: the SE closed form; both
+// times exp(-TE/T2); SSFSE: each k-space line its own echo of the CPMG train,
+// sim/echo_train.hpp; bSSFP: the balanced steady state at the spin's own
+// off-resonance, sim/balanced_ssfp.hpp, so the bands near an object appear),
 // the phase exp(-i 2 pi f TE) for gradient echoes (none for spin echoes at the
 // echo), f = gamma_bar dBz plus the sampler's Lorentzian T2' spread, so T2*
 // and the intravoxel dephasing near an object come from the spins themselves.
@@ -11,7 +14,9 @@
 // inside an ideal rectangular slice profile, with the band-limited response of
 // the N acquired samples per axis (sim/band_limited_grid.hpp). Not modelled:
 // relaxation and motion during the readout, the real slice profile, RF
-// off-resonance effects of the pulses, SSFSE/bSSFP/EPI/non-Cartesian sequences.
+// off-resonance effects of slice-selective pulses (hard pulses are exact
+// rotations), the transient before the steady state, EPI and non-Cartesian
+// sequences.
 //
 // FastScanner caches the image of the scene without its objects (computed
 // once) and per frame re-simulates only the spins where the objects' field
@@ -21,6 +26,7 @@
 
 #include <Eigen/Core>
 #include <complex>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -32,6 +38,7 @@
 #include "mri/encoding.hpp"
 #include "mri/sequence_builders.hpp"
 #include "sim/band_limited_grid.hpp"
+#include "sim/echo_train.hpp"
 #include "sim/field_model.hpp"
 #include "sim/scene.hpp"
 #include "sim/spin_sampler.hpp"
@@ -39,10 +46,14 @@
 namespace mrnav::sim {
 
 struct FastSequence {
-  enum class Kind { kGradientEcho, kSpinEcho };
+  enum class Kind { kGradientEcho, kSpinEcho, kFastSpinEcho, kBalancedSsfp };
   Kind kind = Kind::kGradientEcho;
   mri::Encoding encoding;
-  double te_s = 0.0, tr_s = 0.0, flip_rad = 0.0;
+  double te_s = 0.0, tr_s = 0.0, flip_rad = 0.0;  // SSFSE: TE of the k-space centre line
+  double excitation_phase_rad = 0.0;
+  double refocus_flip_rad = 0.0, refocus_phase_rad = 0.0;  // SE, SSFSE
+  double echo_spacing_s = 0.0;                               // SSFSE
+  bool phase_cycled = false;  // bSSFP: 0/pi RF phase alternation, the ADC following
   double bandwidth_Hz_per_px = 0.0;
   bool slice_selective = false;         // 2D: the excitation plays under a slice gradient
   double slice_gradient_Hz_per_m = 0.0;  // gamma_bar G_slice during the excitation, along +slice
@@ -56,20 +67,28 @@ struct FastSequence {
   // Time of each k-space line's echo from the sequence start, by line + phase lines * partition
   // (from the ADC blocks' LIN/PAR labels): the k-space order, for objects moving during the scan.
   std::vector<double> line_time_s;
+  std::vector<std::size_t> line_echo;  // SSFSE: the echo of the train (0 = first) each line is read in
   double read_gradient_Hz_per_m() const;  // gamma_bar G_read = BW_px N / FOV_read
 };
 
-// The fast model's view of a builder's sequence ("gre" or "se"); throws kInvalidInput naming the
+// The SSFSE echo train a spin `f_Hz` off resonance sees: hard pulses as exact rotations at f, other
+// pulses as ideal rotations by their nominal flip and phase (their off-resonance response is the
+// slice profile).
+EchoTrain echo_train(const FastSequence& seq, double f_Hz);
+
+// The fast model's view of a builder's sequence ("gre", "se", "ssfse", "bssfp"); throws kInvalidInput naming the
 // reason when the model cannot represent it (e.g. "fast model: ssfse is not modelled (...)").
 FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& built);
 // The reason a sequence name cannot be imaged by the fast model; empty when it can.
 std::string fast_model_unsupported_reason(const std::string& name);
 
-// Steady-state transverse magnetisation at the echo (before the off-resonance phase), for M0 = 1.
+// Steady-state transverse magnetisation at the echo (before the off-resonance phase), for M0 = 1
+// (SSFSE: the k-space centre line's echo with ideal pulses; bSSFP: on resonance).
 double steady_state_signal(const FastSequence& seq, double t1_s, double t2_s);
 // The same for a spin `f_Hz` off resonance, with the hard pulses' exact rotations (equal to
 // i * steady_state_signal on resonance, and for slice-selective sequences at any f), before the
-// phase exp(-i 2 pi f TE) a gradient echo adds.
+// phase exp(-i 2 pi f TE) a gradient echo adds. bSSFP: the balanced steady state at f, its phase at
+// TE included, for any pulse. SSFSE: the k-space centre line's echo of echo_train(seq, f).
 std::complex<double> echo_magnetisation(const FastSequence& seq, double t1_s, double t2_s, double f_Hz);
 
 struct FastOptions {
@@ -137,11 +156,25 @@ class FastScanner {
   double region_cutoff_Hz() const;
 
  private:
-  void deposit(std::size_t spin, double f_Hz, double sign) { deposit(grid_, spin, f_Hz, sign); }
-  void deposit(BandLimitedGrid& grid, std::size_t spin, double f_Hz, double sign) const;
-  // Runs work(grid, begin, end) on two halves of [0, n) in two threads, each into its own grid, and
-  // gathers the second grid into grid_ (the machine has 2 cores).
-  void deposit_parallel(std::size_t n, const std::function<void(BandLimitedGrid&, std::size_t, std::size_t)>& work);
+  // Where spins are deposited: one grid per echo-train class (SSFSE: spins of one T1/T2, whose lines
+  // are weighted by that class's echoes when the k-space is taken; one grid for the other sequences),
+  // and for SSFSE spins so far off resonance that the hard pulses' response differs from the class's,
+  // their k-space summed directly with their own echoes.
+  struct Deposits {
+    std::vector<BandLimitedGrid> grids;
+    std::vector<std::complex<double>> direct_k;
+    void absorb(Deposits& other);
+  };
+  void deposit(std::size_t spin, double f_Hz, double sign) { deposit(deposits_, spin, f_Hz, sign); }
+  void deposit(Deposits& into, std::size_t spin, double f_Hz, double sign) const;
+  // The magnetisation spin i contributes at f (SSFSE: its class's echoes are applied per line later).
+  std::complex<double> echo_value(std::size_t spin, double f_Hz) const;
+  void deposit_direct(Deposits& into, const Eigen::Vector3d& u, double m0, double t1_s, double t2_s, double f_Hz) const;
+  std::vector<std::complex<double>> take_kspace(Deposits& from) const;
+  Deposits make_deposits() const;
+  // Runs work(deposits, begin, end) on two halves of [0, n) in two threads, each into its own
+  // deposits, and gathers the second into deposits_ (the machine has 2 cores).
+  void deposit_parallel(std::size_t n, const std::function<void(Deposits&, std::size_t, std::size_t)>& work);
   std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region (or the shifted kernel)
   std::vector<std::complex<double>> kspace_region();
   std::vector<std::complex<double>> kspace_translated();
@@ -154,8 +187,12 @@ class FastScanner {
   FieldModel objects_field_;  // the objects alone (no body susceptibility)
   std::vector<std::shared_ptr<ObjectFieldTable>> tables_;  // per object, or null
   std::vector<std::shared_ptr<FieldModel>> single_fields_;  // per object not tabulated
-  BandLimitedGrid grid_;
-  std::unique_ptr<BandLimitedGrid> grid2_;  // the second thread's deposits
+  Deposits deposits_;
+  std::unique_ptr<Deposits> deposits2_;  // the second thread's
+  // SSFSE echo-train classes: each spin's class, and per class its echo at every k-space line.
+  std::vector<std::uint8_t> class_of_;
+  std::vector<std::vector<std::complex<double>>> class_line_echo_;
+  double direct_above_Hz_ = 0.0;  // SSFSE with hard pulses: |f| beyond which a spin is summed directly
   Eigen::Vector3d axis_[3];
   // Spins (structure of arrays): position relative to the encoding centre along read, phase, slice;
   // off-resonance without the objects (background field + T2' spread); steady-state amplitude.

@@ -22,3 +22,6 @@ mrnav_test(sim_simulated_scanner_test LABEL unit
 mrnav_test(sim_translation_kernel_test LABEL physics
   SOURCES translation_kernel_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_echo_signal_test LABEL physics
+  SOURCES echo_signal_test.cpp
+  LINKS mrnav::sim mrnav::mri)
