@@ -1,5 +1,6 @@
 #include "sim/echo_train.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/constants.hpp"
@@ -33,8 +34,10 @@ class PhaseGraph {
     }
   }
 
-  // Free precession and relaxation over t, then one unit of dephasing.
-  void interval(double t_s, double t1_s, double t2_s, double f_Hz) {
+  // Free precession and relaxation over t, then one unit of dephasing. Orders above `useful` (the
+  // half intervals left to the last echo: one order back towards 0 per interval) never echo again.
+  void interval(double t_s, double t1_s, double t2_s, double f_Hz, std::size_t useful) {
+    top_ = std::min(top_, useful);
     const double e1 = std::exp(-t_s / t1_s), e2 = std::exp(-t_s / t2_s);
     const std::complex<double> turn = std::polar(e2, -2.0 * kPi * f_Hz * t_s);
     for (std::size_t k = 0; k <= top_; ++k) {
@@ -65,13 +68,14 @@ std::vector<std::complex<double>> cpmg_echoes(const EchoTrain& t, double t1_s, d
   const PhaseGraphPulse excitation(t.excitation), refocusing(t.refocusing);
   const double half = 0.5 * t.echo_spacing_s;
   graph.pulse(excitation);
-  graph.interval(half - 0.5 * (t.excitation_duration_s + t.refocusing_duration_s), t1_s, t2_s, f_Hz);
+  std::size_t left = 2 * t.echoes + 1;  // half intervals to the last echo
+  graph.interval(half - 0.5 * (t.excitation_duration_s + t.refocusing_duration_s), t1_s, t2_s, f_Hz, left--);
   std::vector<std::complex<double>> echoes(t.echoes);
   for (std::size_t n = 0; n < t.echoes; ++n) {
     graph.pulse(refocusing);
-    graph.interval(half - 0.5 * t.refocusing_duration_s, t1_s, t2_s, f_Hz);
+    graph.interval(half - 0.5 * t.refocusing_duration_s, t1_s, t2_s, f_Hz, left--);
     echoes[n] = graph.echo();
-    graph.interval(half - 0.5 * t.refocusing_duration_s, t1_s, t2_s, f_Hz);
+    if (n + 1 < t.echoes) graph.interval(half - 0.5 * t.refocusing_duration_s, t1_s, t2_s, f_Hz, left--);
   }
   return echoes;
 }

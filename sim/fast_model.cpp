@@ -413,9 +413,10 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
       std::vector<std::complex<double>>& line = class_line_echo_.emplace_back();
       for (std::size_t e : seq.line_echo) line.push_back(echoes.at(e));
     }
-    // A 2 % tilt of the hard refocusing pulse's axis changes its echo by ~4e-4 of a pulse: below that the
-    // class's on-resonance echoes serve.
-    direct_above_Hz_ = seq.hard_refocusing ? 0.02 * std::abs(seq.hard_refocusing->b1_Hz) : std::numeric_limits<double>::infinity();
+    // Below a 5 % tilt of the hard refocusing pulse's axis (its echo changes by ~0.25 % per pulse) the
+    // class's on-resonance echoes serve: against the exact engine, 2 % and 20 % gave the same NRMSE
+    // within 1e-3 (tests/sim/fast_model_test.cpp), with no direct sums 7-12 % instead of 3-4 %.
+    direct_above_Hz_ = seq.hard_refocusing ? 0.05 * std::abs(seq.hard_refocusing->b1_Hz) : std::numeric_limits<double>::infinity();
   }
   deposits_ = make_deposits();
   lap("spins");

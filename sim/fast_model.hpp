@@ -28,6 +28,7 @@
 #include <complex>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -192,7 +193,7 @@ class FastScanner {
   // SSFSE echo-train classes: each spin's class, and per class its echo at every k-space line.
   std::vector<std::uint8_t> class_of_;
   std::vector<std::vector<std::complex<double>>> class_line_echo_;
-  double direct_above_Hz_ = 0.0;  // SSFSE with hard pulses: |f| beyond which a spin is summed directly
+  double direct_above_Hz_ = std::numeric_limits<double>::infinity();  // SSFSE with hard pulses: |f| beyond which a spin is summed directly
   Eigen::Vector3d axis_[3];
   // Spins (structure of arrays): position relative to the encoding centre along read, phase, slice;
   // off-resonance without the objects (background field + T2' spread); steady-state amplitude.

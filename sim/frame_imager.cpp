@@ -36,6 +36,10 @@ std::string request_key(const mri::ImagingRequest& r) {
 PlayedSequence play_sequence(const mri::ImagingRequest& request) {
   if (const std::string why = fast_model_unsupported_reason(request.sequence); !why.empty())
     throw Error(ErrorCode::kInvalidInput, "imaging.sequence: the simulated scanner images with the fast model: " + why);
+  if (request.sequence == "bssfp" && request.propulsion_per_tr && request.propulsion_per_tr->duration_s() > 0.0)
+    throw Error(ErrorCode::kInvalidInput,
+                "imaging.sequence: bssfp cannot interleave propulsion per TR (the lobe unbalances its steady state); "
+                "use gre or ssfse");
   PlayedSequence p;
   p.name = request.sequence;
   mri::SequenceParams params = request.params;

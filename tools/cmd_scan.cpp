@@ -217,7 +217,9 @@ bool use_fast_engine(const ScanOptions& o, const sim::CompileOptions& co) {
     throw Error(ErrorCode::kInvalidInput, "--engine " + o.engine + ": expected auto, exact or fast");
   if (o.engine == "exact") return false;
   std::string why = sim::fast_model_unsupported_reason(o.sequence);
-  if (why.empty() && !co.ideal_spoiling)
+  if (why.empty() && o.sequence == "bssfp" && co.ideal_spoiling)
+    why = "the fast model's bssfp is the balanced (unspoiled) steady state (--spoiling " + o.spoiling + " spoils it)";
+  if (why.empty() && o.sequence != "bssfp" && !co.ideal_spoiling)
     why = "the fast model is the ideally spoiled steady state (--spoiling " + o.spoiling + " asks for real spoiling)";
   if (why.empty() && !o.raw_out.empty()) why = "the fast model makes no raw signal (--raw-out)";
   if (o.engine == "fast" && !why.empty())
@@ -363,7 +365,7 @@ void add_scan_command(CLI::App& app) {
       ->default_val("auto");
   cmd->add_option("--seed", o->seed, "seed of the spin jitter")->default_val(1);
   cmd->add_option("--engine", o->engine,
-                 "auto (the fast artifact model for gre and se, the exact Bloch engine otherwise) | exact | fast")
+                 "auto (the fast artifact model for gre, se, ssfse and bssfp, the exact Bloch engine otherwise) | exact | fast")
       ->default_val("auto");
   cmd->add_option("--threads", o->threads, "engine threads (0 = all cores)")->default_val(0);
   cmd->add_option("--out", o->out, "output folder: dicom/, scan.json, central_slice.png");

@@ -128,10 +128,24 @@ TEST(ScanEngine, GreDefaultsToTheFastModelAndRecordsIt) {
   EXPECT_EQ(a.series[0].frames.size(), b.series[0].frames.size());
 }
 
+TEST(ScanEngine, SsfseAndBssfpDefaultToTheFastModel) {
+  const fs::path dir = testing::scratch_dir();
+  for (const char* sequence : {"ssfse", "bssfp"}) {
+    const fs::path out = dir / sequence;
+    const auto r = run_command(engine_cmd(std::string("scan --example steel-in-tissue --matrix 32x32 --fov-mm 128 --sequence ") +
+                                          sequence + " --out '" + out.string() + "'"));
+    ASSERT_EQ(r.exit_code, 0) << sequence << ": " << r.err;
+    const nlohmann::json j = read_report(out);
+    EXPECT_EQ(j["engine"]["name"], "fast") << sequence;
+    const mri::DicomScan d = mri::scan_dicom(out / "dicom");
+    ASSERT_EQ(d.series.size(), 1u) << sequence;
+  }
+}
+
 TEST(ScanEngine, FastWhereItDoesNotApplyIsExitTwoNamingTheReason) {
   const fs::path dir = testing::scratch_dir();
-  for (const std::string& args :
-       {std::string("--sequence ssfse"), std::string("--sequence bssfp"), std::string("--sequence gre --spoiling none")}) {
+  for (const std::string& args : {std::string("--sequence gre --spoiling none"), std::string("--sequence bssfp --spoiling ideal"),
+                                  std::string("--sequence gre --raw-out '") + (dir / "raw.csv").string() + "'"}) {
     const fs::path out = dir / "x";
     const auto r = run_command(engine_cmd("scan --example steel-in-tissue --matrix 32x32 --engine fast " + args +
                                           " --out '" + out.string() + "'"));

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -78,12 +80,14 @@ mri::SequenceParams small_params(const std::string& name, mri::Plane plane) {
   p.encoding.matrix = {48, 48, 1};
   p.encoding.fov_m = {0.072, 0.072, 0.003};  // 1.5 mm pixels
   p.encoding.slice_thickness_m = 0.003;
-  p.te_s = name == "gre" ? 0.010 : 0.020;
-  p.tr_s = name == "gre" ? 0.030 : 0.300;
+  p.te_s = name == "gre" ? 0.010 : name == "se" ? 0.020 : 0.0;  // ssfse: the minimum ESP; bssfp: TR/2
+  p.tr_s = name == "gre" ? 0.030 : name == "se" ? 0.300 : 0.0;
   p.flip_rad = name == "gre" ? 30.0 * kPi / 180.0 : 0.0;
   p.bandwidth_Hz_per_px = 260.0;
   // The fast model is the steady state: 40 dummy TRs take Mz there ((cos 30 deg exp(-TR/T1))^40 ~ 2e-3).
-  p.dummy_scans = name == "gre" ? 40 : 0;
+  // bSSFP approaches its steady state with the rate ~ cos^2(a/2)/T1 + sin^2(a/2)/T2 (3.7/s for the
+  // 40 deg default in kBssfpWater): 400 TRs of ~5.5 ms are 8 of those time constants (3e-4).
+  p.dummy_scans = name == "gre" ? 40 : name == "bssfp" ? 400 : 0;
   // Hard pulses over a 3 mm slab of spins, as tests/sim/artifact_trends_test.cpp: 100 us pulses
   // excite and refocus the off-resonance near the object as broadly as a sinc's bandwidth.
   p.rf_shape = mri::RfShape::kHard;
@@ -110,9 +114,12 @@ SpinSampling lattice_sampling() {
   return sampling;
 }
 
-Scene phantom_with(const std::string& object_json) {
+// Water with a T1 short enough for the exact bSSFP to reach its steady state in 400 TRs.
+const char* kBssfpWater = R"({"base": "water", "t1_ms": 400})";
+
+Scene phantom_with(const std::string& object_json, const std::string& material_json = "\"water\"") {
   const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
-    "bodies": [{"shape": "box", "size_mm": [60, 60, 60], "center_mm": [0, 0, 0], "material": "water"}],
+    "bodies": [{"shape": "box", "size_mm": [60, 60, 60], "center_mm": [0, 0, 0], "material": )" + material_json + R"(}],
     "objects": [)" + object_json + "]}";
   return read_scene(json::Json::parse(text), "test");
 }
@@ -138,10 +145,13 @@ Compared compare(const Scene& scene, const std::string& name, mri::Plane plane) 
   // described at expect_agreement) steady.
   sampling.per_voxel_inplane = name == "se" ? 3 : 2;
   CompileOptions compile;
-  compile.ideal_spoiling = true;
+  compile.ideal_spoiling = name != "bssfp";  // balanced: nothing is spoiled
+  const auto t0 = std::chrono::steady_clock::now();
   const Volume<float> exact = run_scan(scene, built.sequence, built.encoding, sampling, {}, compile).image.magnitude();
+  const auto t1 = std::chrono::steady_clock::now();
   FastScanner fast_scanner(scene, fast_sequence(name, built), sampling);
   const Volume<float> fast = fast_scanner.image().magnitude();
+  const auto t2 = std::chrono::steady_clock::now();
   EXPECT_EQ(exact.geometry().dims, fast.geometry().dims);
   EXPECT_LT((exact.geometry().origin_m - fast.geometry().origin_m).norm(), 1e-12);
   const Volume<float> tissue = fast_scanner.tissue_image().magnitude();
@@ -173,9 +183,10 @@ Compared compare(const Scene& scene, const std::string& name, mri::Plane plane) 
   c.void_exact_m3 = ne * voxel;
   c.void_fast_m3 = nf * voxel;
   c.centroid_distance_px = ne > 0 && nf > 0 ? (ce / ne - cf / nf).norm() : 1e9;
-  std::printf("%s %s: NRMSE %.4f, void exact %.1f mm^3 fast %.1f mm^3, centroid distance %.3f px\n", name.c_str(),
-              mri::plane_name(plane).c_str(), c.nrmse, c.void_exact_m3 * 1e9, c.void_fast_m3 * 1e9,
-              c.centroid_distance_px);
+  std::printf("%s %s: NRMSE %.4f, void exact %.1f mm^3 fast %.1f mm^3, centroid distance %.3f px (exact %.2f s, fast %.2f s)\n",
+              name.c_str(), mri::plane_name(plane).c_str(), c.nrmse, c.void_exact_m3 * 1e9, c.void_fast_m3 * 1e9,
+              c.centroid_distance_px, std::chrono::duration<double>(t1 - t0).count(),
+              std::chrono::duration<double>(t2 - t1).count());
   return c;
 }
 
@@ -204,6 +215,21 @@ TEST(FastModelVsExact, SteelCubeGreCoronal) { expect_agreement(compare(phantom_w
 TEST(FastModelVsExact, CapsuleSeCoronal) {
   MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs 50-80 s; the GRE comparisons cover the code");
   expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal), 0.13);
+}
+TEST(FastModelVsExact, SteelSphereBssfpAxial) {
+  expect_agreement(compare(phantom_with(kSteelSphere, kBssfpWater), "bssfp", mri::Plane::kAxial), 0.05);
+}
+TEST(FastModelVsExact, SteelSphereBssfpCoronal) {
+  expect_agreement(compare(phantom_with(kSteelSphere, kBssfpWater), "bssfp", mri::Plane::kCoronal), 0.05);
+}
+TEST(FastModelVsExact, CapsuleBssfpCoronal) {
+  expect_agreement(compare(phantom_with(kCapsule, kBssfpWater), "bssfp", mri::Plane::kCoronal), 0.05);
+}
+TEST(FastModelVsExact, SteelSphereSsfseAxial) {
+  expect_agreement(compare(phantom_with(kSteelSphere), "ssfse", mri::Plane::kAxial), 0.05);
+}
+TEST(FastModelVsExact, CapsuleSsfseCoronal) {
+  expect_agreement(compare(phantom_with(kCapsule), "ssfse", mri::Plane::kCoronal), 0.05);
 }
 
 double magnitude_nrmse(const mri::Image& a, const mri::Image& ref) {
@@ -375,19 +401,20 @@ TEST(ImageNoise, MagnitudeIsRicianAtTheGivenSnr) {
 TEST(FastModel, UnsupportedSequencesAreNamedWithTheReason) {
   EXPECT_TRUE(fast_model_unsupported_reason("gre").empty());
   EXPECT_TRUE(fast_model_unsupported_reason("se").empty());
-  for (const char* name : {"ssfse", "bssfp", "file.seq", "spiral"}) {
+  EXPECT_TRUE(fast_model_unsupported_reason("ssfse").empty());
+  EXPECT_TRUE(fast_model_unsupported_reason("bssfp").empty());
+  for (const char* name : {"file.seq", "spiral"}) {
     const std::string why = fast_model_unsupported_reason(name);
     EXPECT_FALSE(why.empty()) << name;
   }
   mri::SequenceParams p = small_params("se", mri::Plane::kAxial);
-  p.te_s = p.tr_s = 0.0;
-  const mri::BuiltSequence built = mri::build_ssfse(p);
+  const mri::BuiltSequence built = mri::build_spin_echo(p);
   try {
-    fast_sequence("ssfse", built);
-    ADD_FAILURE() << "ssfse accepted";
+    fast_sequence("scan.seq", built);
+    ADD_FAILURE() << "a Pulseq file accepted";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
-    EXPECT_NE(std::string(e.what()).find("ssfse"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("Pulseq"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("exact"), std::string::npos);
   }
 }

@@ -73,8 +73,12 @@ TEST(PlaySequence, StretchesEveryTrByTheLobeOnTheRaster) {
   EXPECT_NEAR(played.duration_s, 16 * played.repetition_s, 1e-9);
   EXPECT_GT(played.k_center_s, 7 * played.repetition_s);  // line 8 of 16, linear order
   EXPECT_LT(played.k_center_s, 9 * played.repetition_s);
-  r.sequence = "ssfse";
+  r.sequence = "bssfp";  // a lobe in every TR would unbalance the steady state the fast model images
   EXPECT_THROW(play_sequence(r), Error);
+  r.sequence = "ssfse";  // one shot per frame, the lobe after the echo train
+  const PlayedSequence shot = play_sequence(r);
+  EXPECT_NEAR(shot.duration_s, shot.repetition_s, 1e-9);
+  EXPECT_NEAR(shot.lobe_offset_s + 4.01e-3, shot.repetition_s, 1e-9);
 }
 
 TEST(SimulatedScanner, FrameWaveformPlaysOneLobePerTrAfterTheImagingBlock) {
