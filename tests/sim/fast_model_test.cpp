@@ -137,8 +137,11 @@ struct Compared {
 // Inside the box with a 3 mm margin (the box edge's own Gibbs ringing is the same in both).
 bool in_phantom(const Eigen::Vector3d& p) { return p.cwiseAbs().maxCoeff() < 0.027; }
 
-Compared compare(const Scene& scene, const std::string& name, mri::Plane plane) {
-  const mri::BuiltSequence built = mri::build_sequence(name, small_params(name, plane));
+// tr_s > 0 replaces small_params' TR.
+Compared compare(const Scene& scene, const std::string& name, mri::Plane plane, double tr_s = 0.0) {
+  mri::SequenceParams params = small_params(name, plane);
+  if (tr_s > 0.0) params.tr_s = tr_s;
+  const mri::BuiltSequence built = mri::build_sequence(name, params);
   SpinSampling sampling = lattice_sampling();
   sampling.per_slice = std::max(3, crusher_resolving_per_slice(built.sequence, built.encoding));
   // SE: 3 x 3 spins per voxel keep the exact engine's void count (threshold crossings in the ripple
@@ -195,7 +198,7 @@ Compared compare(const Scene& scene, const std::string& name, mri::Plane plane) 
 // echo (crushed only partly there) show as a +-4 % pattern alternating along phase encoding in the read
 // columns where those spins land. The fast model keeps the echo pathway alone (what continuous spins
 // and a slice-selective refocusing pulse leave); verified not to be the spin lattice (3 x 3 spins give
-// the same pattern).
+// the same pattern). The cause is stimulated echoes between TRs (see the LongTr cases below).
 void expect_agreement(const Compared& c, double nrmse_bound) {
   EXPECT_LT(c.nrmse, nrmse_bound);
   EXPECT_GT(c.void_exact_m3, 0.0);
@@ -215,6 +218,19 @@ TEST(FastModelVsExact, SteelCubeGreCoronal) { expect_agreement(compare(phantom_w
 TEST(FastModelVsExact, CapsuleSeCoronal) {
   MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs 50-80 s; the GRE comparisons cover the code");
   expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal), 0.13);
+}
+// The SE difference above is the exact engine's stimulated echoes between TRs: ideal spoiling zeroes Mxy
+// before each excitation but keeps the longitudinal states the crushers and the off-resonance hard 180
+// leave dephased across the slab, and at TR 300 ms (T1 2 s) they come back in later TRs. The model
+// assumes them spoiled too. At TR 3 s they have decayed by exp(-1.5) per TR: the 5 % target holds
+// (measured 0.8 % for the sphere; 20 s gives 0.5 %).
+TEST(FastModelVsExact, SteelSphereSeAxialLongTr) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kSteelSphere), "se", mri::Plane::kAxial, 3.0), 0.05);
+}
+TEST(FastModelVsExact, CapsuleSeCoronalLongTr) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal, 3.0), 0.05);
 }
 TEST(FastModelVsExact, SteelSphereBssfpAxial) {
   expect_agreement(compare(phantom_with(kSteelSphere, kBssfpWater), "bssfp", mri::Plane::kAxial), 0.05);
