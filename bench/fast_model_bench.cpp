@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <tuple>
 
 #include "core/constants.hpp"
 #include "mri/sequence_builders.hpp"
@@ -64,7 +65,20 @@ sim::SpinSampling sampling(bool hard = true) {
 struct Rates {
   double cold_s = 0.0, frame_s = 0.0;
   std::size_t spins = 0, region = 0;
+  mri::Image last;  // the last frame
+  Eigen::Vector3d last_center_m = Eigen::Vector3d::Zero();
 };
+
+// Magnitude NRMSE over the whole field of view.
+double nrmse(const mri::Image& a, const mri::Image& ref) {
+  const Volume<float> ma = a.magnitude(), mr = ref.magnitude();
+  double e = 0, r = 0;
+  for (std::size_t i = 0; i < mr.voxels().size(); ++i) {
+    e += std::pow(ma.voxels()[i] - mr.voxels()[i], 2);
+    r += std::pow(mr.voxels()[i], 2);
+  }
+  return std::sqrt(e / r);
+}
 
 Rates fast_rates(const sim::Scene& scene, const mri::BuiltSequence& built, int frames, bool table, bool kernel = false) {
   Rates r;
@@ -79,8 +93,9 @@ Rates fast_rates(const sim::Scene& scene, const mri::BuiltSequence& built, int f
   const Eigen::Vector3d start = scene.objects[0].shape.center_m;
   const double t1 = now_s();
   for (int f = 0; f < frames; ++f) {
-    scanner.set_object_center(0, start + Eigen::Vector3d(0.0005 * f, 0.0003 * f, 0.0));
-    scanner.image();
+    r.last_center_m = start + Eigen::Vector3d(0.0005 * f, 0.0003 * f, 0.0);
+    scanner.set_object_center(0, r.last_center_m);
+    r.last = scanner.image();
     r.region += scanner.last_frame().region_spins;
   }
   r.frame_s = (now_s() - t1) / frames;
@@ -137,6 +152,15 @@ int main(int argc, char** argv) {
   const Rates k3 = fast_rates(scene, gre(128, 32, false), std::max(1, frames / 4), false, true);
   std::printf("3D 128x128x32 GRE (translation kernel): cold %.3f s; %.1f ms/volume = %.2f volumes/s (target 5)\n",
               k3.cold_s, k3.frame_s * 1e3, 1.0 / k3.frame_s);
+  // What the kernel costs in accuracy: its last frame against the region re-simulated there (the phantom's
+  // edge lies inside the capsule's region: the kernel carries its edge along with the shift).
+  for (const auto& [label, k, built] : {std::tuple{"2D", &k2, gre(256, 1, false)}, std::tuple{"3D", &k3, gre(128, 32, false)}}) {
+    sim::FastScanner region(scene, sim::fast_sequence("gre", built), sampling(false));
+    region.set_object_center(0, k->last_center_m);
+    const double shift_mm = 1e3 * (k->last_center_m - scene.objects[0].shape.center_m).norm();
+    std::printf("%s translation kernel after %.1f mm: magnitude NRMSE against the re-simulated region %.4f\n", label,
+                shift_mm, nrmse(k->last, region.image()));
+  }
   compare_exact("2D GRE", scene, gre(exact2d, 1, true));
   compare_exact("3D GRE", scene, gre(exact3d, std::max<std::size_t>(2, exact3d / 4), true));
   return 0;

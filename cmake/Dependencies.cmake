@@ -53,6 +53,8 @@ endif()
 # no CMake config for it, only pkg-config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# Its threaded planner (same Debian package, no pkg-config file of its own): large transforms on both cores.
+find_library(FFTW3_THREADS_LIBRARY fftw3_threads REQUIRED HINTS ${FFTW3_LIBRARY_DIRS})
 # PLplot (Debian libplplot-dev, PNG through plplot-driver-cairo): the run reports' plots.
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 # register/: SIFT and MSER (features2d), FLANN matching and, for the bench's

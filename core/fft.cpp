@@ -2,7 +2,9 @@
 
 #include <fftw3.h>
 
+#include <algorithm>
 #include <mutex>
+#include <thread>
 
 #include "core/error.hpp"
 
@@ -12,6 +14,14 @@ namespace {
 std::mutex& planner_mutex() {  // FFTW's planner is not thread-safe; execution is.
   static std::mutex m;
   return m;
+}
+
+// Threads for a transform of n points: a second core pays from ~32k points on (the fast model's
+// oversampled grids and volumes); smaller ones stay on the caller's thread. Call under the mutex.
+int plan_threads(std::size_t n) {
+  static const bool ready = fftw_init_threads() != 0;
+  const int cores = static_cast<int>(std::min(4u, std::max(1u, std::thread::hardware_concurrency())));
+  return ready && n >= 32768 ? cores : 1;
 }
 
 void circular_shift(std::vector<std::complex<double>>& data, const std::array<std::size_t, 3>& dims, bool forward) {
@@ -37,6 +47,7 @@ void transform(std::vector<std::complex<double>>& data, const std::array<std::si
   fftw_plan plan;
   {
     std::lock_guard lock(planner_mutex());
+    fftw_plan_with_nthreads(plan_threads(data.size()));
     // FFTW's dims are row-major (slowest first): z, y, x for our x-fastest layout.
     plan = fftw_plan_dft_3d(static_cast<int>(dims[2]), static_cast<int>(dims[1]), static_cast<int>(dims[0]), p, p, sign,
                             FFTW_ESTIMATE);

@@ -382,14 +382,55 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
   t1_s_.resize(n);
   t2_s_.resize(n);
   std::vector<std::size_t> next(count.begin(), count.end() - 1);
+  // For the translation kernel: per cell its one tissue and the background field's range (without
+  // the T2' spread).
+  std::vector<std::array<float, 3>> media;
+  std::vector<int> spin_medium(opt.translation_kernel ? n : 0);
+  cell_medium_.assign(ncell, -2);  // -2: no spin yet
+  cell_background_lo_Hz_.assign(ncell, std::numeric_limits<float>::infinity());
+  cell_background_hi_Hz_.assign(ncell, -std::numeric_limits<float>::infinity());
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = next[cell[i]]++;
+    if (opt.translation_kernel) {
+      const std::array<float, 3> key{static_cast<float>(s.m0[i]), static_cast<float>(1.0 / s.r1_per_s[i]),
+                                     static_cast<float>(1.0 / s.r2_per_s[i])};
+      auto it = std::find(media.begin(), media.end(), key);
+      if (it == media.end()) it = media.insert(media.end(), key);
+      int& cm = cell_medium_[cell[i]];
+      const int m = static_cast<int>(it - media.begin());
+      spin_medium[j] = m;
+      cm = cm == -2 || cm == m ? m : -1;
+      const float bg = static_cast<float>(kGammaBarProton_Hz_per_T * s.db_T[i]);
+      cell_background_lo_Hz_[cell[i]] = std::min(cell_background_lo_Hz_[cell[i]], bg);
+      cell_background_hi_Hz_[cell[i]] = std::max(cell_background_hi_Hz_[cell[i]], bg);
+    }
     for (int a = 0; a < 3; ++a) u_[a][j] = static_cast<float>(u3[3 * i + a]);
     f_base_Hz_[j] = static_cast<float>(s.off_resonance_Hz[i]);
     amplitude_[j] = static_cast<float>(s.m0[i] * steady_state_signal(seq, 1.0 / s.r1_per_s[i], 1.0 / s.r2_per_s[i]));
     m0_[j] = static_cast<float>(s.m0[i]);
     t1_s_[j] = static_cast<float>(1.0 / s.r1_per_s[i]);
     t2_s_[j] = static_cast<float>(1.0 / s.r2_per_s[i]);
+  }
+  if (opt.translation_kernel) {  // the sampler's lattice (sim/spin_sampler.cpp): one spin per lattice cell at most
+    for (int a = 0; a < 3; ++a) {
+      const bool inplane = a < 2 || enc.is_3d();
+      lattice_.n[a] = a < 2 ? static_cast<long>(enc.matrix[a]) * sampling.per_voxel_inplane
+                            : enc.is_3d() ? static_cast<long>(enc.matrix[2]) * sampling.per_slice
+                                          : static_cast<long>(std::ceil(sampling.slab_factor * sampling.per_slice));
+      lattice_.half_m[a] = 0.5 * (inplane ? enc.fov_m[a] : sampling.slab_factor * enc.slice_thickness_m);
+      lattice_.step_m[a] = 2.0 * lattice_.half_m[a] / static_cast<double>(lattice_.n[a]);
+    }
+    lattice_.medium.assign(static_cast<std::size_t>(lattice_.n[0] * lattice_.n[1] * lattice_.n[2]), -1);
+    for (std::size_t j = 0; j < n; ++j) {
+      const long c = lattice_.index(Eigen::Vector3d(u_[0][j], u_[1][j], u_[2][j]));
+      if (c >= 0) lattice_.medium[static_cast<std::size_t>(c)] = static_cast<std::int16_t>(std::min(spin_medium[j], 32767));
+    }
+  }
+  {  // a cell not filled like the fullest (air, a wall, an object's hole left out by the sampler) is mixed
+    std::size_t filled = 0;
+    for (std::size_t c = 0; c < ncell; ++c) filled = std::max(filled, cell_start_[c + 1] - cell_start_[c]);
+    for (std::size_t c = 0; c < ncell; ++c)
+      if (cell_start_[c + 1] - cell_start_[c] < filled || cell_medium_[c] == -2) cell_medium_[c] = -1;
   }
   if (seq.kind == FastSequence::Kind::kFastSpinEcho) {
     // Echo-train classes: the spins of one T1/T2 share their echoes (their own off-resonance is
@@ -478,8 +519,9 @@ std::complex<double> FastScanner::echo_value(std::size_t i, double f_Hz) const {
   return 0.0;
 }
 
-void FastScanner::deposit(Deposits& into, std::size_t i, double f_Hz, double sign) const {
+void FastScanner::deposit(Deposits& into, std::size_t i, double f_Hz, double sign, const Eigen::Vector3d& placed_m) const {
   Eigen::Vector3d u(u_[0][i], u_[1][i], u_[2][i]);
+  u += placed_m;
   if (seq_.slice_selective) {
     const double z_eff = u[2] + f_Hz / seq_.slice_gradient_Hz_per_m;
     if (std::abs(z_eff) > 0.5 * seq_.encoding.slice_thickness_m) return;  // ideal rectangular profile
@@ -562,10 +604,21 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
   }
   stats_ = {};
   stats_.translated = true;
+  const Eigen::Vector3d d(u[0] - kernel_u_[0], u[1] - kernel_u_[1], 0.0);
+  // Where the scene is not the same at p and p - d (tissue boundaries, air, another background field,
+  // the field of view's edge), the shifted kernel is wrong: there the spins are simulated (added) and
+  // the kernel's own spins that the shift carried there taken out of it.
+  std::vector<std::size_t> here, carried;
+  changed_cells(u, d, here, carried);
+  // The carried spins go in where the shift put them (a point moved by d is the linear phase the
+  // kernel gets), with the opposite sign: one transform for both.
+  deposit_object_change(here, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0);
+  deposit_object_change(carried, d[0] * axis_[0] + d[1] * axis_[1], d, -1.0);
+  const std::vector<std::complex<double>> change_k =
+      here.empty() && carried.empty() ? std::vector<std::complex<double>>(tissue_k_.size(), 0.0) : take_kspace(deposits_);
   // Sample i of N along an axis is k = (i - N/2) / FOV (the builders' convention); a shift d of
   // everything the object changed multiplies its k-space by exp(-i 2 pi k . d).
   const std::array<std::size_t, 3>& n = seq_.encoding.matrix;
-  const Eigen::Vector3d d(u[0] - kernel_u_[0], u[1] - kernel_u_[1], 0.0);
   std::array<std::vector<std::complex<double>>, 3> ramp;
   for (int a = 0; a < 3; ++a) {
     ramp[a].resize(n[a]);
@@ -579,14 +632,85 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
     for (std::size_t j = 0; j < n[1]; ++j) {
       const std::complex<double> line = ramp[1][j] * ramp[2][p];
       const std::size_t base = n[0] * (j + n[1] * p);
-      for (std::size_t i = 0; i < n[0]; ++i) k[base + i] = tissue_k_[base + i] + kernel_k_[base + i] * ramp[0][i] * line;
+      for (std::size_t i = 0; i < n[0]; ++i)
+        k[base + i] = tissue_k_[base + i] + change_k[base + i] + kernel_k_[base + i] * ramp[0][i] * line;
     }
   return k;
 }
 
+void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d& d, std::vector<std::size_t>& here,
+                                std::vector<std::size_t>& carried) const {
+  const double r = region_radius_m(0);
+  const double tolerance_Hz = 0.2 * region_cutoff_Hz();
+  // The spatial index's cell along axis a (positions beyond the grid clamp to its edge cells).
+  auto cell_along = [&](int a, double v) {
+    const double big = 1e6;
+    return std::clamp(static_cast<long>(std::clamp(std::floor((v - lo_m_[a]) / cell_m_[a]), -big, big)), 0L, cells_[a] - 1);
+  };
+  auto index = [&](const long c[3]) { return static_cast<std::size_t>(c[0] + cells_[0] * (c[1] + cells_[1] * c[2])); };
+  long lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = cell_along(a, u[a] - r);
+    hi[a] = cell_along(a, u[a] + r);
+  }
+  long x[3];
+  for (x[2] = lo[2]; x[2] <= hi[2]; ++x[2])
+    for (x[1] = lo[1]; x[1] <= hi[1]; ++x[1])
+      for (x[0] = lo[0]; x[0] <= hi[0]; ++x[0]) {
+        // The cells the kernel's spins for this one came from: its extent moved by -d. An edge cell
+        // along a moved axis always changes: the kernel carries spins across the field of view's edge.
+        long from[3], to[3];
+        bool same = cell_medium_[index(x)] >= 0;
+        for (int a = 0; a < 3; ++a) {
+          const double c0 = lo_m_[a] + static_cast<double>(x[a]) * cell_m_[a];
+          from[a] = cell_along(a, c0 - d[a]);
+          to[a] = cell_along(a, c0 + cell_m_[a] - d[a] - 1e-9);
+          if (d[a] != 0.0 && (x[a] == 0 || x[a] == cells_[a] - 1)) same = false;
+        }
+        const std::size_t cx = index(x);
+        long y[3];
+        for (y[2] = from[2]; same && y[2] <= to[2]; ++y[2])
+          for (y[1] = from[1]; same && y[1] <= to[1]; ++y[1])
+            for (y[0] = from[0]; same && y[0] <= to[0]; ++y[0]) {
+              const std::size_t cy = index(y);
+              same = cell_medium_[cy] == cell_medium_[cx] &&
+                     std::max(cell_background_hi_Hz_[cx], cell_background_hi_Hz_[cy]) -
+                             std::min(cell_background_lo_Hz_[cx], cell_background_lo_Hz_[cy]) <=
+                         tolerance_Hz;
+            }
+        if (same) continue;
+        // Within a changed cell only the spins whose counterpart across the shift has another tissue (or
+        // none) differ, unless the background field differs too.
+        bool background_same = true;
+        for (y[2] = from[2]; y[2] <= to[2]; ++y[2])
+          for (y[1] = from[1]; y[1] <= to[1]; ++y[1])
+            for (y[0] = from[0]; y[0] <= to[0]; ++y[0]) {
+              const std::size_t cy = index(y);
+              background_same = background_same && std::max(cell_background_hi_Hz_[cx], cell_background_hi_Hz_[cy]) -
+                                                           std::min(cell_background_lo_Hz_[cx], cell_background_lo_Hz_[cy]) <=
+                                                       tolerance_Hz;
+            }
+        auto counterpart_same = [&](std::size_t sp, double sign) {
+          const Eigen::Vector3d v(u_[0][sp], u_[1][sp], u_[2][sp]);
+          return background_same && lattice_.medium_at(v + sign * d) == lattice_.medium_at(v);
+        };
+        for (std::size_t sp = cell_start_[cx]; sp < cell_start_[cx + 1]; ++sp)
+          if (!counterpart_same(sp, -1.0)) here.push_back(sp);
+        for (y[2] = from[2]; y[2] <= to[2]; ++y[2])
+          for (y[1] = from[1]; y[1] <= to[1]; ++y[1])
+            for (y[0] = from[0]; y[0] <= to[0]; ++y[0]) {
+              const std::size_t cy = index(y);
+              for (std::size_t sp = cell_start_[cy]; sp < cell_start_[cy + 1]; ++sp) {
+                long landed[3];
+                for (int a = 0; a < 3; ++a) landed[a] = cell_along(a, u_[a][sp] + d[a]);
+                if (index(landed) == cx && !counterpart_same(sp, 1.0)) carried.push_back(sp);
+              }
+            }
+      }
+}
+
 std::vector<std::complex<double>> FastScanner::kspace_region() {
   stats_ = {};
-  const double cut_Hz = region_cutoff_Hz();
   std::vector<char> seen;  // cells already visited (objects with overlapping regions)
   seen.assign(cell_start_.size() - 1, 0);
   std::vector<std::size_t> candidates;
@@ -611,12 +735,22 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
           for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) candidates.push_back(s);
         }
   }
+  deposit_object_change(candidates, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0);
+  std::vector<std::complex<double>> k = take_kspace(deposits_);
+  for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
+  return k;
+}
+
+void FastScanner::deposit_object_change(const std::vector<std::size_t>& candidates, const Eigen::Vector3d& offset_m,
+                                        const Eigen::Vector3d& placed_m, double sign) {
+  const double cut_Hz = region_cutoff_Hz();
   // The objects' field at the candidates in parallel (the costly part), then the deposits in order.
   std::vector<float> df(candidates.size());
   parallel_for(candidates.size(), [&](std::size_t a, std::size_t b) {
     for (std::size_t c = a; c < b; ++c) {
       const std::size_t s = candidates[c];
-      const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+      const Eigen::Vector3d p =
+          seq_.encoding.center_m + offset_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
       df[c] = scene_.inside_object(p) ? std::numeric_limits<float>::quiet_NaN()
                                       : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
     }
@@ -632,13 +766,10 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
       const std::size_t s = candidates[c];
       const bool inside = std::isnan(df[c]);
       if (!inside && std::abs(df[c]) <= cut_Hz) continue;
-      deposit(g, s, f_base_Hz_[s], -1.0);  // out with its tissue contribution
-      if (!inside) deposit(g, s, f_base_Hz_[s] + df[c], 1.0);
+      deposit(g, s, f_base_Hz_[s], -sign, placed_m);  // out with its tissue contribution
+      if (!inside) deposit(g, s, f_base_Hz_[s] + df[c], sign, placed_m);
     }
   });
-  std::vector<std::complex<double>> k = take_kspace(deposits_);
-  for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
-  return k;
 }
 
 mri::Image FastScanner::image() {

@@ -25,6 +25,7 @@
 // where they lie inside an object).
 
 #include <Eigen/Core>
+#include <cmath>
 #include <complex>
 #include <cstdint>
 #include <functional>
@@ -167,7 +168,9 @@ class FastScanner {
     void absorb(Deposits& other);
   };
   void deposit(std::size_t spin, double f_Hz, double sign) { deposit(deposits_, spin, f_Hz, sign); }
-  void deposit(Deposits& into, std::size_t spin, double f_Hz, double sign) const;
+  // `placed_m` moves where the spin is deposited (read, phase, slice), not where it is.
+  void deposit(Deposits& into, std::size_t spin, double f_Hz, double sign,
+               const Eigen::Vector3d& placed_m = Eigen::Vector3d::Zero()) const;
   // The magnetisation spin i contributes at f (SSFSE: its class's echoes are applied per line later).
   std::complex<double> echo_value(std::size_t spin, double f_Hz) const;
   void deposit_direct(Deposits& into, const Eigen::Vector3d& u, double m0, double t1_s, double t2_s, double f_Hz) const;
@@ -178,6 +181,16 @@ class FastScanner {
   void deposit_parallel(std::size_t n, const std::function<void(Deposits&, std::size_t, std::size_t)>& work);
   std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region (or the shifted kernel)
   std::vector<std::complex<double>> kspace_region();
+  // Deposits, for each candidate spin where the objects' field exceeds the cut-off (or inside an object),
+  // `sign` x its change: out with its tissue contribution, in with it in the field of the objects moved
+  // by -offset_m (patient), deposited at its place + placed_m (read, phase, slice).
+  void deposit_object_change(const std::vector<std::size_t>& candidates, const Eigen::Vector3d& offset_m,
+                             const Eigen::Vector3d& placed_m, double sign);
+  // The translation kernel's corrections for the object at u, moved by d from where the kernel was made:
+  // `here`, the spins of the region's cells where the scene differs from the scene at p - d, and
+  // `carried`, the spins the shift by d carries into those cells.
+  void changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d& d, std::vector<std::size_t>& here,
+                     std::vector<std::size_t>& carried) const;
   std::vector<std::complex<double>> kspace_translated();
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
@@ -203,6 +216,31 @@ class FastScanner {
   std::array<long, 3> cells_{1, 1, 1};
   std::array<double, 3> cell_m_{1, 1, 1}, lo_m_{0, 0, 0};
   std::vector<std::size_t> cell_start_;
+  // Per cell (translation kernel only): the one tissue filling it (index of its PD/T1/T2), or -1 (mixed
+  // or not full), and the range of the background field over its spins.
+  std::vector<int> cell_medium_;
+  std::vector<float> cell_background_lo_Hz_, cell_background_hi_Hz_;
+  // The sampler's lattice (one spin per lattice cell at most) with the tissue index of its spin, -1
+  // where there is none: whether the scene at p - d holds the same tissue as at p.
+  struct Lattice {
+    long n[3] = {0, 0, 0};
+    double half_m[3] = {0, 0, 0}, step_m[3] = {1, 1, 1};
+    std::vector<std::int16_t> medium;
+    long index(const Eigen::Vector3d& u) const {
+      long c[3];
+      for (int a = 0; a < 3; ++a) {
+        const double t = std::floor((u[a] + half_m[a]) / step_m[a]);
+        if (!(t >= 0.0 && t < static_cast<double>(n[a]))) return -1;
+        c[a] = static_cast<long>(t);
+      }
+      return c[0] + n[0] * (c[1] + n[1] * c[2]);
+    }
+    int medium_at(const Eigen::Vector3d& u) const {
+      const long c = index(u);
+      return c < 0 ? -1 : medium[static_cast<std::size_t>(c)];
+    }
+  };
+  Lattice lattice_;
   std::vector<std::complex<double>> tissue_k_;
   // Translation kernel: the object's k-space contribution and where (read, phase, slice) it was made.
   std::vector<std::complex<double>> kernel_k_;

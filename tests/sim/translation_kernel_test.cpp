@@ -1,10 +1,12 @@
-// The fast model's translation kernel (FastOptions::translation_kernel): in a
-// uniform medium, an object's contribution shifted in k-space equals the
-// region re-simulated at the new place.
+// The fast model's translation kernel (FastOptions::translation_kernel): an
+// object's contribution shifted in k-space, corrected where the scene at p
+// differs from the scene at p - d (walls, the phantom's edge, the field of
+// view's edge), equals the region re-simulated at the new place.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/constants.hpp"
 #include "sim/fast_model.hpp"
@@ -15,6 +17,17 @@ namespace {
 Scene water_with_sphere() {
   return read_scene(json::Json::parse(R"({"b0_T": 3.0, "susceptibility_field": false,
     "bodies": [{"shape": "box", "size_mm": [300, 300, 300], "material": "water"}],
+    "objects": [{"shape": "sphere", "radius_mm": 1.5, "center_mm": [3.3, -2.1, 0.4], "material": "ferrofluid"}]})"),
+                    "test");
+}
+
+// A 100 mm water box (its edge inside the field of view) with an acrylic wall 12 mm from the sphere,
+// agarose behind it: the surroundings are not the same after a shift.
+Scene sphere_beside_a_wall() {
+  return read_scene(json::Json::parse(R"({"b0_T": 3.0, "susceptibility_field": false,
+    "bodies": [{"shape": "box", "size_mm": [100, 100, 100], "material": "water"},
+               {"shape": "box", "size_mm": [6, 100, 100], "center_mm": [18, 0, 0], "material": "acrylic"},
+               {"shape": "box", "size_mm": [29, 100, 100], "center_mm": [35.5, 0, 0], "material": "agarose"}],
     "objects": [{"shape": "sphere", "radius_mm": 1.5, "center_mm": [3.3, -2.1, 0.4], "material": "ferrofluid"}]})"),
                     "test");
 }
@@ -46,8 +59,8 @@ double nrmse(const mri::Image& a, const mri::Image& b) {
 // the kernel must then equal the re-simulated region up to float rounding. Between cells the re-simulated
 // region samples the object's field at other sub-voxel places: that difference is the model's own
 // lattice noise (the artifact covers ~5 % of the field of view), and the bound `tolerance` for it.
-void expect_kernel_matches_region(std::size_t n, std::size_t partitions, const Eigen::Vector3d& shift_m, double tolerance) {
-  const Scene scene = water_with_sphere();
+void expect_kernel_matches_region(std::size_t n, std::size_t partitions, const Eigen::Vector3d& shift_m, double tolerance,
+                                  const Scene& scene = water_with_sphere()) {
   const FastSequence seq = axial_gre(n, partitions);
   SpinSampling sampling;
   sampling.jitter = 0.0;
@@ -62,6 +75,8 @@ void expect_kernel_matches_region(std::size_t n, std::size_t partitions, const E
   const mri::Image shifted = kernel.image();
   EXPECT_TRUE(kernel.last_frame().translated);
   const mri::Image simulated = region.image();
+  std::printf("%zu x %zu x %zu, shift (%.1f, %.1f) mm: NRMSE kernel vs region %.5f, %zu spins corrected\n", n, n, partitions,
+              shift_m.x() * 1e3, shift_m.y() * 1e3, nrmse(shifted, simulated), kernel.last_frame().region_spins);
   EXPECT_LT(nrmse(shifted, simulated), tolerance);
   // A kernel shifted the wrong way (or not at all) is far off: the test can tell.
   FastScanner stale(scene, seq, sampling);
@@ -78,6 +93,17 @@ TEST(TranslationKernel, A2DFrameShiftedInPlaneEqualsTheResimulatedRegion) {
 TEST(TranslationKernel, A3DVolumeShiftsInPlane) {
   expect_kernel_matches_region(32, 8, {-0.008, 0.004, 0.0}, 0.002);  // whole 4 mm voxels
   expect_kernel_matches_region(32, 8, {-0.0052, 0.0061, 0.0}, 0.06);  // 4 mm voxels: fewer spins per artifact, more lattice noise
+}
+
+TEST(TranslationKernel, CorrectsWhereTheSurroundingsDiffer) {
+  // Whole voxels: the corrections (the spins of the wall's, the agarose's and the box edge's cells whose
+  // counterpart across the shift holds another tissue) make the shifted kernel the re-simulated region
+  // (measured 0 to float rounding; without them the wall's water-like kernel signal and the box edge
+  // carried along gave 8.7 % in bench/fast_model_bench). Between voxels the counterparts pair to the
+  // nearest lattice cell: lattice noise as in the uniform case (2.8 % there, 4.1 % measured here).
+  expect_kernel_matches_region(64, 1, {0.008, -0.004, 0.0}, 1e-4, sphere_beside_a_wall());
+  expect_kernel_matches_region(64, 1, {0.0073, -0.0041, 0.0}, 0.05, sphere_beside_a_wall());
+  expect_kernel_matches_region(32, 8, {-0.008, 0.004, 0.0}, 1e-4, sphere_beside_a_wall());
 }
 
 TEST(TranslationKernel, AMoveThroughTheSliceResimulates) {
