@@ -24,7 +24,7 @@ struct ScannerSettings {
   int spins_per_voxel = 2;           // in plane, per axis
   int spins_per_slice = 3;
   double reconstruction_s = 0.0;     // frame delay after the last line
-  bool translation_kernel = false;   // sim::FastOptions::translation_kernel (uniform surroundings only)
+  bool translation_kernel = false;   // sim::FastOptions::translation_kernel
   std::uint64_t seed = 1;
 };
 
