@@ -76,6 +76,7 @@ TEST(PlaySequence, StretchesEveryTrByTheLobeOnTheRaster) {
   r.sequence = "bssfp";  // a lobe in every TR would unbalance the steady state the fast model images
   EXPECT_THROW(play_sequence(r), Error);
   r.sequence = "ssfse";  // one shot per frame, the lobe after the echo train
+  r.params.te_s = r.params.tr_s = 0.0;  // the minimum echo spacing; TR the shot
   const PlayedSequence shot = play_sequence(r);
   EXPECT_NEAR(shot.duration_s, shot.repetition_s, 1e-9);
   EXPECT_NEAR(shot.lobe_offset_s + 4.01e-3, shot.repetition_s, 1e-9);
