@@ -64,12 +64,13 @@ class CapsuleLocalizer {
                             double bandwidth_Hz_per_px = std::numeric_limits<double>::quiet_NaN());
   // The stored readout bias in readout pixels at this pixel bandwidth. An off-resonance field dB
   // moves a spin gamma_bar dB / BW_px pixels along the readout, so the bias is stored as a frequency,
-  // "hz" (the offset in pixels times the pixel bandwidth, mean over the training objects), and
+  // "hz" (the offset in pixels times the pixel bandwidth, median over the training objects), and
   // divided by the bandwidth. A model with only "px" (the mean offset in pixels over the training
   // bandwidths), or no bandwidth given (NaN), gives "px" as it is. nullopt: none for the type.
   std::optional<double> readout_bias_px(const std::string& sequence_type, double bandwidth_Hz_per_px) const;
   const Eigen::Vector3d& position_bias() const { return position_bias_m_; }
   const classify::SvmClassifier& model() const { return model_; }
+  const classify::Pipeline& pipeline() const { return pipeline_; }
 
  private:
   classify::Pipeline pipeline_;

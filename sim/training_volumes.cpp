@@ -347,7 +347,7 @@ json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std
                                double match_radius_m) {
   struct Group {
     std::size_t objects = 0, detected = 0, false_detections = 0;
-    std::vector<double> error_m, read_m, read_px;
+    std::vector<double> error_m, read_m, read_px, read_hz;
   };
   std::map<std::string, Group> groups;
   for (const SimulatedVolume& v : volumes) {
@@ -375,6 +375,7 @@ json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std
         gr->error_m.push_back(best_m);
         gr->read_m.push_back(read_m);
         gr->read_px.push_back(read_m / read_voxel_m);
+        gr->read_hz.push_back(read_m / read_voxel_m * v.bandwidth_Hz_per_px);
       }
     }
     const auto extra = static_cast<std::size_t>(std::count(used.begin(), used.end(), false));
@@ -391,6 +392,22 @@ json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std
     for (double e : x) s2 += (e - m) * (e - m);
     return std::sqrt(s2 / static_cast<double>(x.size() - 1));
   };
+  // The median: a few large artifacts shift by several hundred Hz*px and pull the mean (docs/classify.md).
+  const auto median = [](std::vector<double> x) {
+    if (x.empty()) return 0.0;
+    std::sort(x.begin(), x.end());
+    const std::size_t n = x.size();
+    return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
+  };
+  // The distinct bandwidths of the hits (Hz*px / px), rounded to 1 Hz/px.
+  const auto bandwidths = [](const std::vector<double>& px, const std::vector<double>& hz) {
+    std::vector<long> bw;
+    for (std::size_t i = 0; i < px.size(); ++i)
+      if (px[i] != 0.0) bw.push_back(std::lround(hz[i] / px[i]));
+    std::sort(bw.begin(), bw.end());
+    bw.erase(std::unique(bw.begin(), bw.end()), bw.end());
+    return json::Json(bw);
+  };
   json::Json out = json::Json::object();
   for (const auto& [name, gr] : groups)
     out[name] = {{"objects", gr.objects},
@@ -401,8 +418,33 @@ json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std
                  {"read_bias_mm", mean(gr.read_m) / kMm},
                  {"read_bias_sd_mm", sd(gr.read_m) / kMm},
                  {"read_bias_px", mean(gr.read_px)},
-                 {"read_bias_sd_px", sd(gr.read_px)}};
+                 {"read_bias_sd_px", sd(gr.read_px)},
+                 {"read_bias_hz", median(gr.read_hz)},
+                 {"read_bias_hz_mean", mean(gr.read_hz)},
+                 {"read_bandwidths_Hz_per_px", bandwidths(gr.read_px, gr.read_hz)}};
   return out;
+}
+
+json::Json readout_bias_from_errors(const json::Json& errors) {
+  json::Json bias = json::Json::object();
+  for (const char* type : {"gre", "se"}) {
+    if (!errors.contains(type) || errors[type]["detected"].get<std::size_t>() == 0) continue;
+    const json::Json& e = errors[type];
+    json::Json entry{{"px", e["read_bias_px"]},
+                     {"sd_px", e["read_bias_sd_px"]},
+                     {"mm", e["read_bias_mm"]},
+                     {"hits", e["detected"]}};
+    if (e.contains("read_bias_hz")) {
+      std::string bws;
+      for (const json::Json& b : e["read_bandwidths_Hz_per_px"]) bws += (bws.empty() ? "" : "/") + std::to_string(b.get<long>());
+      entry["hz"] = e["read_bias_hz"];
+      entry["hz_mean"] = e["read_bias_hz_mean"];
+      entry["hz_note"] = "median over the hits of the offset along the readout in pixels times the pixel bandwidth (" + bws +
+                         " Hz/px); hz_mean is the mean, which outliers pull";
+    }
+    bias[type] = entry;
+  }
+  return bias;
 }
 
 json::Json SimulatedVolume::description() const {

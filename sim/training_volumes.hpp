@@ -77,9 +77,17 @@ std::vector<SimulatedVolume> simulated_training_set(std::size_t count, std::uint
 // detection within `match_radius_m` (once each); the rest are false detections. Per group: objects,
 // detected, false_detections, error_mean_mm, error_max_mm (3D distance), and the bias along the readout
 // direction, read_bias_mm (mean of (centroid - centre) . read) and read_bias_px (the same in readout
-// pixels, mean over hits of the offset / voxel size along read), with its standard deviation.
+// pixels, mean over hits of the offset / voxel size along read), with its standard deviation; and the
+// same offset as a frequency, offset_px x the volume's pixel bandwidth (the off-resonance shift is
+// gamma_bar dB / BW_px, so Hz*px does not depend on the bandwidth): read_bias_hz (median over hits),
+// read_bias_hz_mean and read_bandwidths_Hz_per_px (the distinct bandwidths of the hits).
 json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std::vector<SimulatedVolume>& volumes,
                                double match_radius_m = 10e-3);
+
+// The model's training-report "readout_bias" from localization_errors: per sequence type with hits,
+// px, sd_px, mm, hits and (when the errors have them) hz, hz_mean and hz_note, the entries
+// CapsuleLocalizer::readout_bias_px reads (hz / bandwidth when hz is there, else px).
+json::Json readout_bias_from_errors(const json::Json& errors);
 
 // Shapes used by the generator and by tests that build scenes by hand.
 MagneticObject steel_sphere(const Eigen::Vector3d& center_m, double radius_m);

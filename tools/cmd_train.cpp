@@ -241,13 +241,7 @@ int run_train(TrainOptions o) {
     const mri::CapsuleLocalizer localizer(pipeline, model);
     const json::Json errors = sim::localization_errors(localizer, simulated);
     report["localization_training_set"] = errors;
-    json::Json bias = json::Json::object();
-    for (const char* type : {"gre", "se"})
-      if (errors.contains(type) && errors[type]["detected"].get<std::size_t>() > 0)
-        bias[type] = {{"px", errors[type]["read_bias_px"]},
-                      {"sd_px", errors[type]["read_bias_sd_px"]},
-                      {"mm", errors[type]["read_bias_mm"]},
-                      {"hits", errors[type]["detected"]}};
+    const json::Json bias = sim::readout_bias_from_errors(errors);
     report["readout_bias"] = bias;
     std::cout << "localisation on the training volumes (capsule detections within 10 mm): " << errors.dump() << "\n";
   }
