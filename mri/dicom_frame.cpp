@@ -156,6 +156,16 @@ std::string text(DcmItem* item, const DcmTagKey& tag) {
   return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
 }
 
+// The first occurrence of `tag` anywhere in the dataset, functional groups included.
+std::string nested_text(DcmItem* item, const DcmTagKey& tag) {
+  OFString value;
+  if (item == nullptr || item->findAndGetOFStringArray(tag, value, OFTrue).bad()) return {};
+  std::string s(value.c_str());
+  const auto first = s.find_first_not_of(' ');
+  const auto last = s.find_last_not_of(' ');
+  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
+}
+
 std::optional<double> number(DcmItem* item, const DcmTagKey& tag, unsigned long pos = 0) {
   Float64 v = 0;
   if (item == nullptr || item->findAndGetFloat64(tag, v, pos).bad() || !std::isfinite(v)) return std::nullopt;
@@ -234,6 +244,9 @@ DicomMetadata read_metadata(DcmDataset* ds, const FrameAttributes& fa) {
   m.pixel_bandwidth_Hz_per_pixel = bw ? *bw : kUnknown;
   const auto b0 = number(ds, DCM_MagneticFieldStrength);
   m.field_strength_T = b0 ? *b0 : kUnknown;
+  m.phase_encoding_direction = nested_text(ds, DCM_InPlanePhaseEncodingDirection);
+  m.scanning_sequence = nested_text(ds, DCM_ScanningSequence);
+  m.echo_pulse_sequence = nested_text(ds, DCM_EchoPulseSequence);
   return m;
 }
 

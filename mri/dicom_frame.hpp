@@ -35,6 +35,12 @@ struct DicomMetadata {
   double flip_angle_rad = kUnknown;
   double pixel_bandwidth_Hz_per_pixel = kUnknown;
   double field_strength_T = kUnknown;
+  // What the readout-bias correction of `mrnav localize` needs (mri/localize_readout.hpp); empty when
+  // absent. Enhanced MR keeps them in functional groups (MRFOVGeometrySequence and others): the
+  // first occurrence in the dataset is taken, the shared group's or the first frame's.
+  std::string phase_encoding_direction;  // InPlanePhaseEncodingDirection (0018,1312): ROW | COL
+  std::string scanning_sequence;         // ScanningSequence (0018,0020), e.g. "GR", "SE", "GR\\IR"
+  std::string echo_pulse_sequence;       // EchoPulseSequence (0018,9008): SPIN | GRADIENT | BOTH
 };
 
 struct DicomFrame {

@@ -150,7 +150,11 @@ void write_slice_files(const VolumeGeometry& g, const std::uint16_t* stored, con
     set(DCM_SeriesNumber, std::to_string(meta.series_number > 0 ? meta.series_number : 1));
     set(DCM_InstanceNumber, std::to_string(written.files.size() + 1));
     set(DCM_SeriesDescription, meta.series_description.empty() ? "mrnav" : meta.series_description);
-    set(DCM_ScanningSequence, "RM");  // research mode: no vendor sequence class applies
+    // Research mode unless the caller names the class (GR, SE): `mrnav localize` reads it as the sequence type.
+    set(DCM_ScanningSequence, meta.scanning_sequence.empty() ? "RM" : meta.scanning_sequence);
+    if (!meta.echo_pulse_sequence.empty()) set(DCM_EchoPulseSequence, meta.echo_pulse_sequence);
+    // ROW | COL: where the readout runs (COL: phase encoded down the columns, readout along the rows).
+    if (!meta.phase_encoding_direction.empty()) set(DCM_InPlanePhaseEncodingDirection, meta.phase_encoding_direction);
     set(DCM_SequenceVariant, "NONE");
     set(DCM_ScanOptions, "");
     set(DCM_MRAcquisitionType, "");  // unknown: the volume may come from any acquisition

@@ -20,7 +20,8 @@
 namespace mrnav::mri {
 
 struct DicomWriteOptions {
-  // Description, sequence name, TE/TR/flip/bandwidth/B0 are written when set;
+  // Description, sequence name, TE/TR/flip/bandwidth/B0, InPlanePhaseEncodingDirection and
+  // EchoPulseSequence are written when set, ScanningSequence as set or RM (research mode);
   // empty UIDs are generated (study and frame of reference too).
   DicomMetadata meta;
   std::string patient_name = "MRNAV^PHANTOM";

@@ -1,70 +1,16 @@
 #include "mri/localize_readout.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 
 #include "core/error.hpp"
 #include "mri/dicom_series.hpp"
 
-// DCMTK headers define macros; keep them last.
-#include <dcmtk/config/osconfig.h>
-#include <dcmtk/dcmdata/dcistrmb.h>
-#include <dcmtk/dcmdata/dctk.h>
-
 namespace mrnav::mri {
 namespace fs = std::filesystem;
 namespace {
-
-// The header tags dicom_frame does not keep, of one file (gzip inflated in memory).
-struct ReadoutTags {
-  std::string phase_encoding_direction, echo_pulse_sequence, scanning_sequence, sequence_name;
-  bool read = false;
-};
-
-std::string found_text(DcmItem& item, const DcmTagKey& tag) {
-  OFString value;
-  // searchIntoSub: Enhanced MR keeps InPlanePhaseEncodingDirection in MRFOVGeometrySequence of the
-  // shared or per-frame functional groups; the first occurrence is the first frame's or the shared one.
-  if (item.findAndGetOFStringArray(tag, value, OFTrue).bad()) return {};
-  std::string s(value.c_str());
-  const auto first = s.find_first_not_of(' ');
-  const auto last = s.find_last_not_of(' ');
-  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
-}
-
-ReadoutTags read_tags(const fs::path& file) {
-  ReadoutTags tags;
-  DcmFileFormat ff;
-  std::vector<char> bytes;
-  if (gzFile gz = gzopen(file.c_str(), "rb")) {  // reads plain files as they are
-    char chunk[1 << 16];
-    int n = 0;
-    while ((n = gzread(gz, chunk, sizeof chunk)) > 0) bytes.insert(bytes.end(), chunk, chunk + n);
-    gzclose(gz);
-    if (n < 0) return tags;
-  }
-  if (bytes.empty()) return tags;
-  DcmInputBufferStream in;
-  in.setBuffer(bytes.data(), static_cast<offile_off_t>(bytes.size()));
-  in.setEos();
-  ff.transferInit();
-  const OFCondition cond = ff.read(in, EXS_Unknown, EGL_noChange, DCM_MaxReadLength);
-  ff.transferEnd();
-  if (cond.bad()) return tags;
-  DcmDataset& ds = *ff.getDataset();
-  tags.phase_encoding_direction = found_text(ds, DCM_InPlanePhaseEncodingDirection);
-  tags.echo_pulse_sequence = found_text(ds, DCM_EchoPulseSequence);
-  tags.scanning_sequence = found_text(ds, DCM_ScanningSequence);
-  tags.sequence_name = found_text(ds, DCM_SequenceName);
-  if (tags.sequence_name.empty()) tags.sequence_name = found_text(ds, DCM_PulseSequenceName);
-  tags.read = true;
-  return tags;
-}
 
 std::vector<std::string> split_values(const std::string& multi) {
   std::vector<std::string> out;
@@ -152,9 +98,9 @@ ReadoutInfo readout_from_dicom(const fs::path& path, const VolumeGeometry& g) {
   for (const DicomSeries& s : scan.series)
     if (s.readable() && !s.frames.empty()) series = series == nullptr ? &s : series;
   if (series == nullptr) return readout_unknown("no readable DICOM series to read the readout tags from");
+  // The tags as read with the series (mri/dicom_frame.cpp, functional groups searched too).
   const DicomFrame& frame = series->frames.front();
-  const ReadoutTags tags = read_tags(frame.file);
-  if (!tags.read) return readout_unknown(frame.file.string() + ": header not readable for the readout tags");
+  const DicomMetadata& tags = frame.meta;
 
   // Readout direction from the phase-encoding direction and the frame's orientation.
   const std::string& pe = tags.phase_encoding_direction;

@@ -296,6 +296,15 @@ int run_scan_command(const ScanOptions& o) {
   if (p.flip_rad >= 0) w.meta.flip_angle_rad = p.flip_rad;
   if (p.bandwidth >= 0) w.meta.pixel_bandwidth_Hz_per_pixel = p.bandwidth;
   w.meta.field_strength_T = scene.b0_T;
+  // The reconstruction puts the readout on the volume's first axis, along the rows (mri/cartesian_recon),
+  // the gradient towards increasing column index: phase encoded down the columns. With the sequence
+  // class, `mrnav localize` takes the readout bias off without flags. Only the two sequence types
+  // the model's bias was measured for are named; ssfse, bssfp and .seq files stay RM.
+  w.meta.phase_encoding_direction = "COL";
+  if (p.name == "gre" || p.name == "se") {
+    w.meta.scanning_sequence = p.name == "gre" ? "GR" : "SE";
+    w.meta.echo_pulse_sequence = p.name == "gre" ? "GRADIENT" : "SPIN";
+  }
   mri::write_dicom_series(magnitude, staged.staging() / "dicom", w);
   write_central_png(magnitude, staged.staging() / "central_slice.png");
   if (!o.write_seq.empty()) mri::write_pulseq(p.sequence, staged.staging() / o.write_seq.filename());

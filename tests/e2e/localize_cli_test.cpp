@@ -1,8 +1,9 @@
 // mrnav localize and mrnav train as a user runs them: a synthetic capsule
 // written as a DICOM series, NRRD volumes with no object, bad volumes, a
 // mismatched model and a bad pipeline (exit 2); the readout correction from
-// flags on NRRD and bad readout flags (exit 2). The correction from DICOM tags
-// on a simulated series: tests/mri/localize_readout_sim_test.cpp.
+// flags on NRRD and bad readout flags (exit 2); `mrnav scan` -> `mrnav localize`
+// corrected from the series' own tags. The correction from DICOM tags on a
+// simulated series: tests/mri/localize_readout_sim_test.cpp.
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,7 @@
 #include "classify/synthetic_capsule_scene.hpp"
 #include "core/nrrd.hpp"
 #include "mri/capsule_localizer.hpp"
+#include "mri/dicom_series.hpp"
 #include "mri/dicom_writer.hpp"
 #include "tests/testing/test_paths.hpp"
 #include "tests/testing/sanitizers.hpp"
@@ -110,6 +112,47 @@ TEST(LocalizeCli, BadPipelineOrArgumentsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
   r = run_command(mrnav_cmd("train --out " + quoted(dir / "m.json")));  // neither --data nor --synthetic
   EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
+  // `mrnav scan` writes InPlanePhaseEncodingDirection COL (readout along the rows, the volume's x),
+  // PixelBandwidth and ScanningSequence/EchoPulseSequence for gre and se: localize needs no flags.
+  const auto dir = testing::scratch_dir();
+  for (const std::string type : {"gre", "se"}) {
+    SCOPED_TRACE(type);
+    const fs::path out = dir / type;
+    const auto scan = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence " + type +
+                                            " --matrix 32x32 --fov-mm 128 --bandwidth-hz-per-px 200 --out " + quoted(out)));
+    ASSERT_EQ(scan.exit_code, 0) << scan.err;
+    const mri::DicomScan series = mri::scan_dicom(out / "dicom");
+    ASSERT_EQ(series.series.size(), 1u);
+    const mri::DicomMetadata& meta = series.series.front().frames.front().meta;
+    EXPECT_EQ(meta.phase_encoding_direction, "COL");
+    EXPECT_EQ(meta.scanning_sequence, type == "gre" ? "GR" : "SE");
+    EXPECT_EQ(meta.echo_pulse_sequence, type == "gre" ? "GRADIENT" : "SPIN");
+
+    const auto r = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_FALSE(j.empty());  // the steel sphere's artifact at least
+    const Volume<float> volume = mri::read_localize_input(out / "dicom");
+    // The bandwidth as built (the ADC dwell on the raster: near the 200 asked for) and written.
+    EXPECT_NEAR(meta.pixel_bandwidth_Hz_per_pixel, 200.0, 2.0);
+    const double px = *mri::CapsuleLocalizer::with_default_model().readout_bias_px(type, meta.pixel_bandwidth_Hz_per_pixel);
+    // The bias points along +x (the readout gradient, towards increasing column): the correction is -bias.
+    const Eigen::Vector3d expected_mm = -px * volume.geometry().spacing_m[0] * 1e3 * volume.geometry().direction.col(0);
+    for (const auto& o : j) {
+      ASSERT_TRUE(o["readout_correction_mm"].is_array()) << o.dump();
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(o["readout_correction_mm"][a].get<double>(), expected_mm[a], 1e-9) << o.dump();
+      const std::string note = o["readout_correction_note"].get<std::string>();
+      EXPECT_NE(note.find("InPlanePhaseEncodingDirection COL"), std::string::npos) << note;
+      EXPECT_NE(note.find(type == "gre" ? "EchoPulseSequence GRADIENT" : "EchoPulseSequence SPIN"), std::string::npos) << note;
+    }
+    // The user can still turn it off.
+    const auto off = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json --readout-axis none"));
+    ASSERT_EQ(off.exit_code, 0) << off.err;
+    EXPECT_TRUE(nlohmann::json::parse(off.out).at(0)["readout_correction_mm"].is_null());
+  }
 }
 
 TEST(LocalizeCli, ReadoutCorrectionFromFlagsOnNrrd) {

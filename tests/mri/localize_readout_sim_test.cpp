@@ -28,8 +28,8 @@ using testing::mrnav_cmd;
 using testing::quoted;
 using testing::run_command;
 
-// mrnav's writer leaves the phase-encoding direction out and writes ScanningSequence RM;
-// set them as a scanner would.
+// mrnav's writer, given no DicomWriteOptions, leaves the phase-encoding direction out and writes
+// ScanningSequence RM; set them as a scanner would.
 void add_scanner_readout_tags(const mri::WrittenSeries& series, const char* phase_encoding, const char* scanning) {
   for (const fs::path& file : series.files) {
     DcmFileFormat ff;
