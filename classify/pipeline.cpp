@@ -9,6 +9,7 @@
 #include <set>
 #include <variant>
 
+#include "classify/border_detach.hpp"
 #include "classify/color_space.hpp"
 #include "classify/edges.hpp"
 #include "classify/filters.hpp"
@@ -51,6 +52,7 @@ struct ComponentParams {
   Connectivity connectivity = Connectivity::k26;
   std::size_t min_voxels = 1;
   double min_volume_mm3 = 0.0;
+  int detach_border_voxels = 0;  // classify/border_detach.hpp; 0: plain labelling
 };
 struct FillParams {
   Connectivity connectivity = Connectivity::k26;
@@ -196,6 +198,9 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("connectivity", neighbours);
     r.optional("min_voxels", p.min_voxels);
     r.optional("min_volume_mm3", p.min_volume_mm3);
+    r.optional("detach_border_voxels", p.detach_border_voxels);
+    if (p.detach_border_voxels < 0 || p.detach_border_voxels > 8)
+      throw Error(ErrorCode::kInvalidInput, where + ".detach_border_voxels: must be 0..8");
     p.connectivity = connectivity_from_int(neighbours);
     out = p;
   } else if (op == "fill_holes") {
@@ -846,7 +851,9 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
       const VolumeGeometry& g = m.mask.geometry();
       const double cell_mm = g.dims[2] == 1 ? g.spacing_m[0] * g.spacing_m[1] * 1e6 : g.spacing_m.prod() * 1e9;
       const auto by_volume = static_cast<std::size_t>(std::ceil(p.min_volume_mm3 / cell_mm - 1e-9));
-      values.emplace(n.name, ObjectsValue{label_components(m.mask, p.connectivity, std::max(p.min_voxels, by_volume)), m.summary});
+      values.emplace(n.name, ObjectsValue{label_components_detached(m.mask, p.connectivity, std::max(p.min_voxels, by_volume),
+                                                                    p.detach_border_voxels),
+                                          m.summary});
     } else if (n.op == "features") {
       // The only features node is the only consumer of its objects: take them.
       ObjectsValue& o = std::get<ObjectsValue>(input(n, "objects"));
