@@ -75,9 +75,11 @@ ComponentSet from_labels(const Volume<std::int32_t>& labels, std::size_t min_vox
   return out;
 }
 
+// On the in-plane edge of the field of view (index axes 0 and 1). The slice axis' faces do not count:
+// a body usually reaches through the stack's first and last slices, and so does an artifact near them.
 bool on_border(std::size_t idx, const std::array<std::size_t, 3>& d) {
-  const std::size_t i = idx % d[0], j = (idx / d[0]) % d[1], k = idx / (d[0] * d[1]);
-  return i == 0 || i + 1 == d[0] || j == 0 || j + 1 == d[1] || (d[2] > 1 && (k == 0 || k + 1 == d[2]));
+  const std::size_t i = idx % d[0], j = (idx / d[0]) % d[1];
+  return i == 0 || i + 1 == d[0] || j == 0 || j + 1 == d[1];
 }
 
 }  // namespace

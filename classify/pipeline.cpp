@@ -47,6 +47,9 @@ struct EmParams {
   std::string mask = "outliers";
   std::string reference = "heaviest";
   double separation_sigmas = 4.0;
+  // < 1: a uniform-init fit whose heaviest class holds more than this fraction of the voxels is
+  // refitted from quantiles (run_em says why); 1: never.
+  double degenerate_weight = 1.0;
 };
 struct ComponentParams {
   Connectivity connectivity = Connectivity::k26;
@@ -185,6 +188,9 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("mask", p.mask);
     r.optional("reference", p.reference);
     r.optional("separation_sigmas", p.separation_sigmas);
+    r.optional("degenerate_weight", p.degenerate_weight);
+    if (!(p.degenerate_weight > 0.5 && p.degenerate_weight <= 1.0))
+      throw Error(ErrorCode::kInvalidInput, where + ".degenerate_weight: must be in (0.5, 1]");
     one_of<std::string>(init, {"uniform", "quantiles"}, where + ".init");
     one_of<std::string>(p.mask, {"outliers", "below", "above"}, where + ".mask");
     one_of<std::string>(p.reference, {"heaviest", "heaviest_signal"}, where + ".reference");
@@ -520,7 +526,24 @@ MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const st
 MaskValue run_em(const ImageValue& in, const EmParams& p, const std::string& where) {
   const Volume<float>& image = *in.image;
   const IntensityHistogram h = histogram_of(in, p.bins, where);
-  const GmmFit fit = fit_gaussian_mixture(h, p.gmm);
+  GmmFit fit = fit_gaussian_mixture(h, p.gmm);
+  if (p.degenerate_weight < 1.0 && p.gmm.init == GmmInit::kUniform) {
+    // One class holding nearly every voxel: from means spread evenly over the range, EM can settle
+    // with one class over air and tissue together and the others on a small bright structure (fat in
+    // GRE); the reference is then that structure and nearly the whole volume is masked. Refit from
+    // the quantiles, which start a class in each of the populous intensity ranges.
+    const auto heaviest = [](const GmmFit& f) {
+      double w = 0.0;
+      for (const GaussianClass& c : f.classes) w = std::max(w, c.weight);
+      return w;
+    };
+    if (heaviest(fit) > p.degenerate_weight) {
+      GmmOptions quantiles = p.gmm;
+      quantiles.init = GmmInit::kQuantiles;
+      GmmFit refit = fit_gaussian_mixture(h, quantiles);
+      if (heaviest(refit) < heaviest(fit)) fit = std::move(refit);
+    }
+  }
   const std::size_t k = fit.classes.size();
   // The reference class: the heaviest, or the heaviest above the lowest
   // (MRI: air and voids form the lowest class and may outweigh the tissue).
@@ -912,15 +935,20 @@ json::Json preset_pipeline_json(std::string_view name) {
     // Thesis 6.3.3: EM on the raw values (3 classes: air and signal voids,
     // tissue, bright misregistration peaks), 26-connected objects, artifact
     // volume and mean intensity (relative to the tissue level) into an SVM.
+    // Two guards the thesis' agar containers did not need (docs/classify.md
+    // "GRE detection"): a fit with one class over nearly every voxel (air and
+    // tissue together) is refitted from quantiles, and an artifact joined to
+    // the air at the edge of the field of view through a neck of 1-2 voxels
+    // is cut off it (classify/border_detach.hpp).
     return json::parse_text(R"({
       "pipeline": "capsule-mri", "version": 1,
       "nodes": [
         {"name": "volume", "op": "input"},
         {"name": "segment", "op": "em_segment", "inputs": {"image": "volume"},
          "params": {"classes": 3, "bins": 1024, "init": "uniform", "mask": "outliers", "reference": "heaviest_signal",
-                    "separation_sigmas": 4.0}},
+                    "separation_sigmas": 4.0, "degenerate_weight": 0.95}},
         {"name": "objects", "op": "connected_components", "inputs": {"mask": "segment"},
-         "params": {"connectivity": 26, "min_volume_mm3": 4.0}},
+         "params": {"connectivity": 26, "min_volume_mm3": 4.0, "detach_border_voxels": 1}},
         {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "volume"},
          "params": {"features": ["log10_volume_mm3", "mean_intensity_rel"]}},
         {"name": "classify", "op": "svm", "inputs": {"features": "features"}, "params": {"classes": {"capsule": 1, "other": -1}}}

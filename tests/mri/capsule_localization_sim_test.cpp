@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 
+#include "classify/pipeline.hpp"
 #include "core/constants.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "sim/training_volumes.hpp"
@@ -188,6 +189,75 @@ TEST(SimulatedVolumes, CapsuleNearThePhantomWall) {
       EXPECT_TRUE(found.empty());
     }
   }
+}
+
+
+// The two capsule-mri guards (docs/classify.md "GRE detection") on the training volumes they were
+// built for (seed 1): the preset against the same graph with each guard off.
+classify::Pipeline preset_with(const std::string& em_extra, const std::string& components_extra) {
+  json::Json j = classify::preset_pipeline_json("capsule-mri");
+  for (json::Json& n : j["nodes"]) {
+    if (n["name"] == "segment") n["params"].erase("degenerate_weight");
+    if (n["name"] == "objects") n["params"].erase("detach_border_voxels");
+    if (n["name"] == "segment" && !em_extra.empty()) n["params"]["degenerate_weight"] = std::stod(em_extra);
+    if (n["name"] == "objects" && !components_extra.empty()) n["params"]["detach_border_voxels"] = std::stoi(components_extra);
+  }
+  return classify::Pipeline::from_json(j, "test pipeline");
+}
+
+SimulatedVolume training_volume(std::size_t index) {
+  const TrainingScene ts = random_training_scene(1, index);
+  return image_training_scene(ts, "sim_" + std::to_string(index), 1u * 7919u + index);
+}
+
+TEST(SimulatedVolumes, DegenerateMixtureIsRefittedFromQuantiles) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "simulator training volumes take minutes under ASan; the Release suite runs this test";
+#endif
+  // Volume 33: muscle body (GRE signal ~0.026) in air, a fat ellipsoid (~0.115), a ferrofluid sphere
+  // at the centre. From means spread evenly over [0, 0.13], EM puts one class over air and muscle
+  // (weight 0.997) and the others on the fat: the fat is the reference and 99.8 % of the volume is masked.
+  const SimulatedVolume v = training_volume(33);
+  const auto n = static_cast<double>(v.labelled.volume.voxels().size());
+  const classify::PipelineResult old_fit = preset_with("", "").run(v.labelled.volume);
+  EXPECT_GT(static_cast<double>(old_fit.segmentation.masked_voxels) / n, 0.95);
+  const classify::PipelineResult refit = classify::pipeline_from_name_or_file("capsule-mri").run(v.labelled.volume);
+  // Refitted: air, partial volume, muscle; the mask is the air (about 60 % of this FOV) and the artifacts.
+  EXPECT_LT(static_cast<double>(refit.segmentation.masked_voxels) / n, 0.75);
+  ASSERT_TRUE(refit.segmentation.gmm.has_value());
+  for (const classify::GaussianClass& c : refit.segmentation.gmm->classes) EXPECT_LT(c.weight, 0.95);
+  // And the sphere is found where it is (the built-in model also calls one more dark object here a
+  // capsule: measured, 2 detections; the old fit gave none at all).
+  const mri::CapsuleLocalizer localizer = mri::CapsuleLocalizer::with_default_model();
+  const auto found = capsules(localizer.localize(v.labelled.volume));
+  ASSERT_FALSE(found.empty());
+  double best_m = 1.0;
+  for (const auto& d : found) best_m = std::min(best_m, (d.centroid_patient_m - v.labelled.capsule_centers_patient_m[0]).norm());
+  EXPECT_LT(best_m, 5e-3);
+}
+
+TEST(SimulatedVolumes, ArtifactJoinedToTheAirIsDetached) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "simulator training volumes take minutes under ASan; the Release suite runs this test";
+#endif
+  // Volume 25 (2D GRE): a ferrofluid sphere whose void reaches the air around the water body through
+  // the dark rim along the wall. 26-connected, it is part of one object of 35 000 voxels (background).
+  const SimulatedVolume v = training_volume(25);
+  const Eigen::Vector3d c = v.labelled.capsule_centers_patient_m.at(0);
+  const Eigen::Vector3d ijk = v.labelled.volume.geometry().patient_to_index(c).array().round();
+  const auto size_at = [&](const classify::PipelineResult& r) {
+    const int k = r.components.component_at(std::size_t(ijk.x()), std::size_t(ijk.y()), std::size_t(ijk.z()));
+    return k < 0 ? std::size_t(0) : r.components.components[std::size_t(k)].voxel_count;
+  };
+  EXPECT_GT(size_at(preset_with("0.95", "").run(v.labelled.volume)), 20000u);
+  // Detached: the artifact on its own (about 1000 voxels), and a capsule within 5 mm of the centre.
+  const std::size_t detached = size_at(classify::pipeline_from_name_or_file("capsule-mri").run(v.labelled.volume));
+  EXPECT_GT(detached, 100u);
+  EXPECT_LT(detached, 5000u);
+  const mri::CapsuleLocalizer localizer = mri::CapsuleLocalizer::with_default_model();
+  const auto found = capsules(localizer.localize(v.labelled.volume));
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].centroid_patient_m - c).norm(), 5e-3);
 }
 
 }  // namespace
