@@ -26,20 +26,29 @@ std::vector<std::array<int, 3>> offsets(Connectivity c, bool planar) {
   return out;
 }
 
-// One in-plane 3-tap minimum along `axis` (0 or 1); outside the volume counts as foreground, so the
-// border does not erode what touches it.
-void erode_along(std::vector<std::uint8_t>& m, const std::array<std::size_t, 3>& d, int axis) {
-  const std::size_t stride = axis == 0 ? 1 : d[0], n = d[axis];
-  std::vector<std::uint8_t> line(n);
-  const std::size_t lines = m.size() / n;
-  for (std::size_t l = 0; l < lines; ++l) {
-    // Line l: the start index of the l-th line along `axis`.
-    const std::size_t start = axis == 0 ? l * d[0] : (l % d[0]) + (l / d[0]) * d[0] * d[1];
-    for (std::size_t i = 0; i < n; ++i) line[i] = m[start + i * stride];
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint8_t lo = i > 0 ? line[i - 1] : 1, hi = i + 1 < n ? line[i + 1] : 1;
-      m[start + i * stride] = line[i] & lo & hi;
+// One in-plane erosion step by the 3 x 3 square, separable (x, then y), row by row so that every pass
+// reads contiguous memory. Outside the volume counts as foreground, so the edge erodes nothing.
+void erode_in_plane(std::vector<std::uint8_t>& m, const std::array<std::size_t, 3>& d) {
+  const std::size_t nx = d[0], ny = d[1], rows = d[1] * d[2];
+  std::vector<std::uint8_t> tmp(m.size());
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::uint8_t* in = m.data() + r * nx;
+    std::uint8_t* out = tmp.data() + r * nx;
+    if (nx == 1) {
+      out[0] = in[0];
+      continue;
     }
+    out[0] = in[0] & in[1];
+    for (std::size_t i = 1; i + 1 < nx; ++i) out[i] = in[i - 1] & in[i] & in[i + 1];
+    out[nx - 1] = in[nx - 2] & in[nx - 1];
+  }
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::size_t j = r % ny;
+    const std::uint8_t* mid = tmp.data() + r * nx;
+    const std::uint8_t* lo = j > 0 ? mid - nx : mid;
+    const std::uint8_t* hi = j + 1 < ny ? mid + nx : mid;
+    std::uint8_t* out = m.data() + r * nx;
+    for (std::size_t i = 0; i < nx; ++i) out[i] = lo[i] & mid[i] & hi[i];
   }
 }
 
@@ -111,10 +120,7 @@ ComponentSet label_components_detached(const Mask& mask, Connectivity connectivi
       for (const VoxelRun& r : all.components[c].runs) std::fill(b.begin() + static_cast<std::ptrdiff_t>(r.start),
                                                                   b.begin() + static_cast<std::ptrdiff_t>(r.start + r.length), 1);
   Mask eroded = border_mask;
-  for (int s = 0; s < radius_voxels; ++s) {
-    if (d[0] > 1) erode_along(eroded.voxels(), d, 0);
-    if (d[1] > 1) erode_along(eroded.voxels(), d, 1);
-  }
+  for (int s = 0; s < radius_voxels; ++s) erode_in_plane(eroded.voxels(), d);
   const ComponentSet pieces = label_components(eroded, connectivity, 1);
   // Inner pieces: no voxel on the border.
   std::vector<std::size_t> inner;
