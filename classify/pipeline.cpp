@@ -9,6 +9,7 @@
 #include <set>
 #include <variant>
 
+#include "classify/border_detach.hpp"
 #include "classify/color_space.hpp"
 #include "classify/edges.hpp"
 #include "classify/filters.hpp"
@@ -46,11 +47,15 @@ struct EmParams {
   std::string mask = "outliers";
   std::string reference = "heaviest";
   double separation_sigmas = 4.0;
+  // < 1: a uniform-init fit whose heaviest class holds more than this fraction of the voxels is
+  // refitted from quantiles (run_em says why); 1: never.
+  double degenerate_weight = 1.0;
 };
 struct ComponentParams {
   Connectivity connectivity = Connectivity::k26;
   std::size_t min_voxels = 1;
   double min_volume_mm3 = 0.0;
+  int detach_border_voxels = 0;  // classify/border_detach.hpp; 0: plain labelling
 };
 struct FillParams {
   Connectivity connectivity = Connectivity::k26;
@@ -183,6 +188,9 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("mask", p.mask);
     r.optional("reference", p.reference);
     r.optional("separation_sigmas", p.separation_sigmas);
+    r.optional("degenerate_weight", p.degenerate_weight);
+    if (!(p.degenerate_weight > 0.5 && p.degenerate_weight <= 1.0))
+      throw Error(ErrorCode::kInvalidInput, where + ".degenerate_weight: must be in (0.5, 1]");
     one_of<std::string>(init, {"uniform", "quantiles"}, where + ".init");
     one_of<std::string>(p.mask, {"outliers", "below", "above"}, where + ".mask");
     one_of<std::string>(p.reference, {"heaviest", "heaviest_signal"}, where + ".reference");
@@ -196,6 +204,9 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("connectivity", neighbours);
     r.optional("min_voxels", p.min_voxels);
     r.optional("min_volume_mm3", p.min_volume_mm3);
+    r.optional("detach_border_voxels", p.detach_border_voxels);
+    if (p.detach_border_voxels < 0 || p.detach_border_voxels > 8)
+      throw Error(ErrorCode::kInvalidInput, where + ".detach_border_voxels: must be 0..8");
     p.connectivity = connectivity_from_int(neighbours);
     out = p;
   } else if (op == "fill_holes") {
@@ -515,7 +526,24 @@ MaskValue run_threshold(const ImageValue& in, const ThresholdParams& p, const st
 MaskValue run_em(const ImageValue& in, const EmParams& p, const std::string& where) {
   const Volume<float>& image = *in.image;
   const IntensityHistogram h = histogram_of(in, p.bins, where);
-  const GmmFit fit = fit_gaussian_mixture(h, p.gmm);
+  GmmFit fit = fit_gaussian_mixture(h, p.gmm);
+  if (p.degenerate_weight < 1.0 && p.gmm.init == GmmInit::kUniform) {
+    // One class holding nearly every voxel: from means spread evenly over the range, EM can settle
+    // with one class over air and tissue together and the others on a small bright structure (fat in
+    // GRE); the reference is then that structure and nearly the whole volume is masked. Refit from
+    // the quantiles, which start a class in each of the populous intensity ranges.
+    const auto heaviest = [](const GmmFit& f) {
+      double w = 0.0;
+      for (const GaussianClass& c : f.classes) w = std::max(w, c.weight);
+      return w;
+    };
+    if (heaviest(fit) > p.degenerate_weight) {
+      GmmOptions quantiles = p.gmm;
+      quantiles.init = GmmInit::kQuantiles;
+      GmmFit refit = fit_gaussian_mixture(h, quantiles);
+      if (heaviest(refit) < heaviest(fit)) fit = std::move(refit);
+    }
+  }
   const std::size_t k = fit.classes.size();
   // The reference class: the heaviest, or the heaviest above the lowest
   // (MRI: air and voids form the lowest class and may outweigh the tissue).
@@ -846,7 +874,9 @@ PipelineResult Pipeline::run_graph(const Volume<float>* grey, const ColorImage* 
       const VolumeGeometry& g = m.mask.geometry();
       const double cell_mm = g.dims[2] == 1 ? g.spacing_m[0] * g.spacing_m[1] * 1e6 : g.spacing_m.prod() * 1e9;
       const auto by_volume = static_cast<std::size_t>(std::ceil(p.min_volume_mm3 / cell_mm - 1e-9));
-      values.emplace(n.name, ObjectsValue{label_components(m.mask, p.connectivity, std::max(p.min_voxels, by_volume)), m.summary});
+      values.emplace(n.name, ObjectsValue{label_components_detached(m.mask, p.connectivity, std::max(p.min_voxels, by_volume),
+                                                                    p.detach_border_voxels),
+                                          m.summary});
     } else if (n.op == "features") {
       // The only features node is the only consumer of its objects: take them.
       ObjectsValue& o = std::get<ObjectsValue>(input(n, "objects"));
@@ -905,15 +935,20 @@ json::Json preset_pipeline_json(std::string_view name) {
     // Thesis 6.3.3: EM on the raw values (3 classes: air and signal voids,
     // tissue, bright misregistration peaks), 26-connected objects, artifact
     // volume and mean intensity (relative to the tissue level) into an SVM.
+    // Two guards the thesis' agar containers did not need (docs/classify.md
+    // "GRE detection"): a fit with one class over nearly every voxel (air and
+    // tissue together) is refitted from quantiles, and an artifact joined to
+    // the air at the edge of the field of view through a neck of 1-2 voxels
+    // is cut off it (classify/border_detach.hpp).
     return json::parse_text(R"({
       "pipeline": "capsule-mri", "version": 1,
       "nodes": [
         {"name": "volume", "op": "input"},
         {"name": "segment", "op": "em_segment", "inputs": {"image": "volume"},
          "params": {"classes": 3, "bins": 1024, "init": "uniform", "mask": "outliers", "reference": "heaviest_signal",
-                    "separation_sigmas": 4.0}},
+                    "separation_sigmas": 4.0, "degenerate_weight": 0.95}},
         {"name": "objects", "op": "connected_components", "inputs": {"mask": "segment"},
-         "params": {"connectivity": 26, "min_volume_mm3": 4.0}},
+         "params": {"connectivity": 26, "min_volume_mm3": 4.0, "detach_border_voxels": 1}},
         {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "volume"},
          "params": {"features": ["log10_volume_mm3", "mean_intensity_rel"]}},
         {"name": "classify", "op": "svm", "inputs": {"features": "features"}, "params": {"classes": {"capsule": 1, "other": -1}}}
