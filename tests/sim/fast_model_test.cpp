@@ -291,13 +291,19 @@ TEST(FastScanner, ProjectionsMatchTheImageAlongReadAndShiftAlongTheirOwnReadout)
   // k-space line through the centre: it equals the image summed over the other axes (to the gridding
   // accuracy and float rounding, bound 1e-3). Along phase (and partition) the projection's own readout
   // moves the sphere's dipole lobes along that axis, so it differs from the image's sum, measurably.
+  // The same holds for bSSFP and SSFSE (whose k-space centre line is the train's centre echo, the echo
+  // its projection carries).
+  for (const std::string name : {"gre", "bssfp", "ssfse"})
   for (int dims : {2, 3}) {
-    const mri::BuiltSequence built = mri::build_gre(small_gre_params(dims, mri::Plane::kCoronal));
+    if (name == "ssfse" && dims == 3) continue;  // 2D only
+    mri::SequenceParams params = small_gre_params(dims, mri::Plane::kCoronal);
+    if (name != "gre") params.te_s = params.tr_s = params.flip_rad = 0.0;  // their minimum timing, default flip
+    const mri::BuiltSequence built = mri::build_sequence(name, params);
     const SpinSampling sampling = lattice_sampling();
     for (bool object : {true, false}) {
       Scene scene = phantom_with(kSteelSphere);
       if (!object) scene.objects.clear();
-      FastScanner scanner(scene, fast_sequence("gre", built), sampling);
+      FastScanner scanner(scene, fast_sequence(name, built), sampling);
       const mri::Image img = scanner.full_image();
       const auto& d = img.complex.geometry().dims;
       for (int axis = 0; axis < dims; ++axis) {
@@ -316,9 +322,13 @@ TEST(FastScanner, ProjectionsMatchTheImageAlongReadAndShiftAlongTheirOwnReadout)
           ref += std::norm(sum);
         }
         const double nrmse = std::sqrt(err / ref);
-        std::printf("%dD %s projection along axis %d vs image sum: NRMSE %.2e\n", dims, object ? "sphere" : "tissue",
-                    axis, nrmse);
-        if (axis == 0 || !object) {
+        std::printf("%s %dD %s projection along axis %d vs image sum: NRMSE %.2e\n", name.c_str(), dims,
+                    object ? "sphere" : "tissue", axis, nrmse);
+        if (axis != 0 && name == "ssfse") {
+          // Along phase the SSFSE image carries the train's T2 decay from line to line (its blur along
+          // phase encoding); a projection readout along that axis is one echo and has none.
+          EXPECT_GT(nrmse, 1e-2);
+        } else if (axis == 0 || !object) {
           // Without the object only the T2' spread (a few Hz: < 0.02 px) is shifted along that axis.
           EXPECT_LT(nrmse, axis == 0 ? 1e-3 : 1e-2);
         } else {
