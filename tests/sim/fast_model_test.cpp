@@ -232,6 +232,24 @@ TEST(FastModelVsExact, CapsuleSeCoronalLongTr) {
   MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
   expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal, 3.0), 0.05);
 }
+// The rest of the matrix (sphere, capsule, cube x GRE, SE x axial, coronal).
+TEST(FastModelVsExact, SteelCubeGreAxial) { expect_agreement(compare(phantom_with(kCube), "gre", mri::Plane::kAxial), 0.05); }
+TEST(FastModelVsExact, SteelSphereSeCoronalLongTr) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kSteelSphere), "se", mri::Plane::kCoronal, 3.0), 0.05);
+}
+TEST(FastModelVsExact, CapsuleSeAxialLongTr) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kAxial, 3.0), 0.05);
+}
+TEST(FastModelVsExact, SteelCubeSeAxialLongTr) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kCube), "se", mri::Plane::kAxial, 3.0), 0.05);
+}
+TEST(FastModelVsExact, SteelCubeSeCoronalLongTr) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare(phantom_with(kCube), "se", mri::Plane::kCoronal, 3.0), 0.05);
+}
 TEST(FastModelVsExact, SteelSphereBssfpAxial) {
   expect_agreement(compare(phantom_with(kSteelSphere, kBssfpWater), "bssfp", mri::Plane::kAxial), 0.05);
 }
