@@ -49,12 +49,45 @@ std::string acquisition_kind_name(TrainingAcquisition::Kind kind) {
     case TrainingAcquisition::Kind::kGre3d: return "gre3d";
     case TrainingAcquisition::Kind::kGre2dMultislice: return "gre2d";
     case TrainingAcquisition::Kind::kSe2dMultislice: return "se2d";
+    case TrainingAcquisition::Kind::kSsfse2dMultislice: return "ssfse2d";
+    case TrainingAcquisition::Kind::kBssfp3d: return "bssfp3d";
   }
   return "?";
 }
 
 std::string sequence_type(TrainingAcquisition::Kind kind) {
-  return kind == TrainingAcquisition::Kind::kSe2dMultislice ? "se" : "gre";
+  switch (kind) {
+    case TrainingAcquisition::Kind::kSe2dMultislice: return "se";
+    case TrainingAcquisition::Kind::kSsfse2dMultislice: return "ssfse";
+    case TrainingAcquisition::Kind::kBssfp3d: return "bssfp";
+    default: return "gre";
+  }
+}
+
+bool is_3d(TrainingAcquisition::Kind kind) {
+  return kind == TrainingAcquisition::Kind::kGre3d || kind == TrainingAcquisition::Kind::kBssfp3d;
+}
+
+TrainingAcquisition::Kind acquisition_kind_from_name(const std::string& name) {
+  using K = TrainingAcquisition::Kind;
+  for (K k : {K::kGre3d, K::kGre2dMultislice, K::kSe2dMultislice, K::kSsfse2dMultislice, K::kBssfp3d})
+    if (acquisition_kind_name(k) == name) return k;
+  throw Error(ErrorCode::kInvalidInput,
+              "acquisition kind \"" + name + "\": expected gre3d, gre2d, se2d, ssfse2d or bssfp3d");
+}
+
+std::vector<TrainingAcquisition::Kind> acquisition_kinds_from_list(const std::string& list) {
+  std::vector<TrainingAcquisition::Kind> kinds;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = list.find(',', start);
+    const std::string name = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (name.empty()) throw Error(ErrorCode::kInvalidInput, "acquisition kinds \"" + list + "\": empty entry");
+    kinds.push_back(acquisition_kind_from_name(name));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return kinds;
 }
 
 MagneticObject steel_sphere(const Eigen::Vector3d& center_m, double radius_m) {
@@ -111,7 +144,7 @@ TrainingAcquisition training_acquisition(TrainingAcquisition::Kind kind, mri::Pl
                                          double tr_s, double flip_rad, double bandwidth_Hz_per_px) {
   TrainingAcquisition a;
   a.kind = kind;
-  const bool three_d = kind == TrainingAcquisition::Kind::kGre3d;
+  const bool three_d = is_3d(kind);
   a.request.sequence = sequence_type(kind);
   mri::SequenceParams& p = a.request.params;
   p.encoding.plane = plane;
@@ -146,7 +179,27 @@ TrainingScene random_training_scene(std::uint64_t seed, std::size_t index, const
   const double bw = std::array{200.0, 260.0, 400.0}[pick(3)];
   const std::size_t matrix = 64;
   TrainingAcquisition acq;
-  if (kind == TrainingAcquisition::Kind::kSe2dMultislice) {
+  if (kind == TrainingAcquisition::Kind::kSsfse2dMultislice) {
+    // Single-shot FSE as used for abdominal and fetal T2 imaging: thick slices (4-5 mm), a high readout
+    // bandwidth and 1 ms pulses for the minimum echo spacing (4.2-5.2 ms here), and a reduced phase matrix
+    // (40 lines over the same FOV, phase pixels 1.6 x the read pixels, as clinical SSFSE runs 50-70 %
+    // phase resolution), so that the centre line (echo 21 of 40, linear order) falls at an effective TE
+    // of ~90-110 ms. The full train is one shot per slice.
+    const double ssfse_bw = std::array{500.0, 650.0, 800.0}[pick(3)];
+    acq = training_acquisition(kind, plane, matrix, voxel_m, 12, std::array{4.0, 5.0}[pick(2)] * kMm, 0.0, 0.0,
+                               90.0 * kDeg, ssfse_bw);
+    acq.request.params.encoding.matrix[1] = 40;
+    acq.request.params.rf_duration_s = 1e-3;
+    acq.request.params.refocus_duration_s = 1e-3;
+  } else if (kind == TrainingAcquisition::Kind::kBssfp3d) {
+    // 3D balanced SSFP (TrueFISP/FIESTA) at its minimum TR (TE = TR/2), flip 30-60 deg, the high
+    // bandwidths it is run with to keep TR short (banding).
+    const double flip = std::array{30.0, 45.0, 60.0}[pick(3)] * kDeg;
+    const double bssfp_bw = std::array{400.0, 600.0, 800.0}[pick(3)];
+    const double slice = voxel_m * std::array{1.0, 1.5}[pick(2)];
+    acq = training_acquisition(kind, plane, matrix, voxel_m, 20, slice, 0.0, 0.0, flip, bssfp_bw);
+    acq.request.params.rf_duration_s = 1e-3;
+  } else if (kind == TrainingAcquisition::Kind::kSe2dMultislice) {
     const double te = std::array{15.0, 25.0, 40.0}[pick(3)] * kMm;
     acq = training_acquisition(kind, plane, matrix, voxel_m, 12, std::array{2.0, 3.0}[pick(2)] * kMm, te,
                                std::array{400.0, 600.0}[pick(2)] * kMm, 90.0 * kDeg, bw);
@@ -284,7 +337,7 @@ SimulatedVolume image_training_scene(const TrainingScene& ts, const std::string&
   // Each slice (one for 3D) is its own fast-model acquisition; the noise is set once for the stack
   // from the brightest tissue (99th percentile of the object-free images), as FrameImager does per frame.
   std::vector<mri::Image> images, tissue;
-  const std::size_t slices = a.kind == TrainingAcquisition::Kind::kGre3d ? 1 : a.slices;
+  const std::size_t slices = is_3d(a.kind) ? 1 : a.slices;
   for (std::size_t k = 0; k < slices; ++k) {
     mri::SequenceParams p = a.request.params;
     const double offset_m = (static_cast<double>(k) - 0.5 * static_cast<double>(slices - 1)) * p.encoding.slice_thickness_m;
@@ -427,7 +480,7 @@ json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std
 
 json::Json readout_bias_from_errors(const json::Json& errors) {
   json::Json bias = json::Json::object();
-  for (const char* type : {"gre", "se"}) {
+  for (const char* type : {"gre", "se", "ssfse", "bssfp"}) {
     if (!errors.contains(type) || errors[type]["detected"].get<std::size_t>() == 0) continue;
     const json::Json& e = errors[type];
     json::Json entry{{"px", e["read_bias_px"]},

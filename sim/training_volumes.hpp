@@ -9,8 +9,10 @@
 // receiver noise (Rician magnitude). Labels are the objects' centres (LPS).
 // Everything is deterministic for (seed, index).
 //
-// SSFSE and bSSFP are not generated: the fast model does not represent them and
-// the exact engine (sim/scan.hpp) costs minutes per volume of this size.
+// Two more kinds are generated only when asked for (the default set, the one the
+// built-in model was trained on, is the first three): multi-slice 2D SSFSE (one
+// single-shot CPMG train per slice, by the fast model's echo-train EPG) and 3D
+// bSSFP (the balanced steady state per spin). docs/classify.md has their ranges.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -27,7 +29,7 @@ namespace mrnav::sim {
 
 // How a training volume is acquired.
 struct TrainingAcquisition {
-  enum class Kind { kGre3d, kGre2dMultislice, kSe2dMultislice };
+  enum class Kind { kGre3d, kGre2dMultislice, kSe2dMultislice, kSsfse2dMultislice, kBssfp3d };
   Kind kind = Kind::kGre3d;
   // The per-slice (2D) or whole-volume (3D) request; for 2D its encoding.center_m is the stack's centre.
   mri::ImagingRequest request;
@@ -39,9 +41,16 @@ struct TrainingAcquisition {
   int spins_inplane = 3, spins_per_slice = 4;
 };
 
-// "gre3d" | "gre2d" | "se2d"; the sequence type of the localisation tables ("gre" | "se").
+// "gre3d" | "gre2d" | "se2d" | "ssfse2d" | "bssfp3d"; the sequence type of the localisation tables
+// ("gre" | "se" | "ssfse" | "bssfp", also the builder's name).
 std::string acquisition_kind_name(TrainingAcquisition::Kind kind);
 std::string sequence_type(TrainingAcquisition::Kind kind);
+// The kind of a name above; throws kInvalidInput naming the choices.
+TrainingAcquisition::Kind acquisition_kind_from_name(const std::string& name);
+// A comma-separated list of names ("gre3d,ssfse2d"); throws kInvalidInput on an empty or unknown entry.
+std::vector<TrainingAcquisition::Kind> acquisition_kinds_from_list(const std::string& list);
+// The whole volume is one acquisition (3D); otherwise slices are stacked.
+bool is_3d(TrainingAcquisition::Kind kind);
 
 struct TrainingScene {
   Scene scene;  // objects at their centres
@@ -61,7 +70,7 @@ struct SimulatedVolume {
 struct TrainingSetOptions {
   std::size_t max_objects = 2;  // 0..max_objects objects per volume (cycled)
   int objects = -1;             // >= 0: this many objects in every volume instead
-  // Acquisition kinds cycled over the volumes (empty: all three).
+  // Acquisition kinds cycled over the volumes (empty: gre3d, gre2d, se2d, the built-in model's set).
   std::vector<TrainingAcquisition::Kind> kinds;
 };
 
@@ -72,8 +81,8 @@ SimulatedVolume image_training_scene(const TrainingScene& scene, const std::stri
 std::vector<SimulatedVolume> simulated_training_set(std::size_t count, std::uint64_t seed,
                                                     const TrainingSetOptions& options = {});
 
-// Localisation error against the simulator's ground truth, per sequence type ("gre", "se") and per
-// acquisition kind ("gre3d", "gre2d", "se2d"): each object centre is matched to the nearest capsule
+// Localisation error against the simulator's ground truth, per sequence type ("gre", "se", "ssfse",
+// "bssfp") and per acquisition kind ("gre3d", "gre2d", "se2d", "ssfse2d", "bssfp3d"): each object centre is matched to the nearest capsule
 // detection within `match_radius_m` (once each); the rest are false detections. Per group: objects,
 // detected, false_detections, error_mean_mm, error_max_mm (3D distance), and the bias along the readout
 // direction, read_bias_mm (mean of (centroid - centre) . read) and read_bias_px (the same in readout
@@ -96,7 +105,8 @@ MagneticObject ferrofluid_capsule(const Eigen::Vector3d& center_m, double radius
                                   const Eigen::Vector3d& axis);
 // A phantom box of `material` in air, with the body-susceptibility field on.
 Scene phantom_box(const Eigen::Vector3d& size_m, const std::string& material);
-// A 3D GRE, multi-slice GRE or SE acquisition with a square in-plane matrix.
+// An acquisition of `kind` with a square in-plane matrix (te_s / tr_s 0: the builder's minimum; for
+// SSFSE te_s is the effective TE and tr_s the shot, for bSSFP te_s must be 0 or TR/2).
 TrainingAcquisition training_acquisition(TrainingAcquisition::Kind kind, mri::Plane plane, std::size_t matrix,
                                          double voxel_m, std::size_t partitions_or_slices, double slice_m, double te_s,
                                          double tr_s, double flip_rad, double bandwidth_Hz_per_px);

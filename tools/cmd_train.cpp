@@ -38,6 +38,7 @@ struct TrainOptions {
   fs::path write_synthetic;  // also save the synthetic volumes here
   std::size_t simulated = 0;  // volumes of the simulator (sim/training_volumes.hpp)
   fs::path write_simulated;   // also save the simulated volumes, labels and acquisitions here
+  std::string kinds;          // --kinds: acquisition kinds cycled over the simulated volumes (empty: the default three)
   double max_capsule_volume_mm3 = -1.0;  // < 0: 25000 for --simulated, no limit otherwise
   fs::path report;           // also write training_report.json and grid_map.png here
 };
@@ -192,11 +193,20 @@ int run_train(TrainOptions o) {
     throw Error(ErrorCode::kInvalidInput, "train: --write-synthetic needs --synthetic N");
   if (!o.write_simulated.empty() && o.simulated == 0)
     throw Error(ErrorCode::kInvalidInput, "train: --write-simulated needs --simulated N");
+  if (!o.kinds.empty() && o.simulated == 0) throw Error(ErrorCode::kInvalidInput, "train: --kinds needs --simulated N");
+  sim::TrainingSetOptions set_options;
+  if (!o.kinds.empty()) {
+    try {
+      set_options.kinds = sim::acquisition_kinds_from_list(o.kinds);
+    } catch (const Error& e) {
+      throw Error(ErrorCode::kInvalidInput, std::string("train: --kinds: ") + e.what());
+    }
+  }
   const classify::Pipeline pipeline = classify::pipeline_from_name_or_file(o.pipeline);
   std::vector<mri::LabelledVolume> data;
   std::vector<sim::SimulatedVolume> simulated;
   if (o.simulated > 0) {
-    simulated = sim::simulated_training_set(o.simulated, o.seed);
+    simulated = sim::simulated_training_set(o.simulated, o.seed, set_options);
     for (const sim::SimulatedVolume& v : simulated) {
       if (!o.write_simulated.empty()) {
         mri::write_training_volume(v.labelled, o.write_simulated);
@@ -224,7 +234,8 @@ int run_train(TrainOptions o) {
   classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
   json::Json report = model.training_report();
   if (o.simulated > 0) {
-    report["data"] = "simulated (sim/training_volumes: fast-model GRE 3D, GRE and SE multi-slice), " +
+    report["data"] = "simulated (sim/training_volumes: fast-model " +
+                     (o.kinds.empty() ? std::string("GRE 3D, GRE and SE multi-slice") : "kinds " + o.kinds) + "), " +
                      std::to_string(o.simulated) + " volumes, seed " + std::to_string(o.seed);
     if (o.synthetic > 0)
       report["data"] = report["data"].get<std::string>() + "; and synthetic (classify/synthetic_capsule_scene), " +
@@ -275,6 +286,8 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--synthetic", o->synthetic, "train on N generated synthetic volumes (cnt-sem: SEM scenes) instead of --data");
   cmd->add_option("--simulated", o->simulated, "train on N simulator volumes (fast-model GRE/SE of random phantoms with "
                                                "0-2 steel spheres, ferrofluid spheres or capsules) instead of --data");
+  cmd->add_option("--kinds", o->kinds, "--simulated: acquisition kinds cycled over the volumes, comma-separated from "
+                                       "gre3d, gre2d, se2d, ssfse2d, bssfp3d (default gre3d,gre2d,se2d)");
   cmd->add_option("--seed", o->seed, "seed of the synthetic or simulated volumes")->default_val(1);
   cmd->add_option("--write-simulated", o->write_simulated,
                   "also write the simulated volumes, labels and NAME.acquisition.json to this folder");
