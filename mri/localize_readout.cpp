@@ -44,11 +44,24 @@ std::string sequence_type_from_name(const std::string& sequence_name) {
   return {};
 }
 
+// The single-shot FSE and balanced SSFP names (mrnav's builders, Siemens HASTE/TrueFISP, GE SSFSE/FIESTA):
+// each has its own stored bias, refining the spin-echo or gradient-echo class of the other tags.
+std::string specific_type_from_name(const std::string& sequence_name) {
+  std::string n = lower(sequence_name);
+  n.erase(0, n.find_first_not_of("*"));
+  if (starts_with(n, "ssfse") || starts_with(n, "haste")) return "ssfse";
+  if (starts_with(n, "bssfp") || starts_with(n, "trufi") || starts_with(n, "tfi") || starts_with(n, "fiesta")) return "bssfp";
+  return {};
+}
+
+// The class ("gre" | "se") a specific type belongs to.
+std::string class_of(const std::string& specific) { return specific == "ssfse" ? "se" : "gre"; }
+
 const char* axis_name(int axis) { return axis == 0 ? "x" : axis == 1 ? "y" : "z"; }
 
 }  // namespace
 
-std::string sequence_type_from_dicom(const std::string& echo_pulse_sequence, const std::string& scanning_sequence,
+static std::string sequence_class_from_dicom(const std::string& echo_pulse_sequence, const std::string& scanning_sequence,
                                      const std::string& sequence_name, std::string& note) {
   if (echo_pulse_sequence == "GRADIENT" || echo_pulse_sequence == "SPIN") {
     note = "EchoPulseSequence " + echo_pulse_sequence;
@@ -64,14 +77,30 @@ std::string sequence_type_from_dicom(const std::string& echo_pulse_sequence, con
     note = "ScanningSequence " + scanning_sequence;
     return has("GR") ? "gre" : "se";
   }
+  const std::string specific = specific_type_from_name(sequence_name);
+  if (!specific.empty()) {
+    note = "SequenceName " + sequence_name;
+    return specific;
+  }
   const std::string by_name = sequence_type_from_name(sequence_name);
   if (!by_name.empty()) {
     note = "SequenceName " + sequence_name;
     return by_name;
   }
   note = "sequence type unknown (EchoPulseSequence \"" + echo_pulse_sequence + "\", ScanningSequence \"" + scanning_sequence +
-         "\", SequenceName \"" + sequence_name + "\"); pass --sequence gre|se";
+         "\", SequenceName \"" + sequence_name + "\"); pass --sequence gre|se|ssfse|bssfp";
   return {};
+}
+
+std::string sequence_type_from_dicom(const std::string& echo_pulse_sequence, const std::string& scanning_sequence,
+                                     const std::string& sequence_name, std::string& note) {
+  const std::string type = sequence_class_from_dicom(echo_pulse_sequence, scanning_sequence, sequence_name, note);
+  const std::string specific = specific_type_from_name(sequence_name);
+  if ((type == "gre" || type == "se") && !specific.empty() && class_of(specific) == type) {
+    note += ", SequenceName " + sequence_name;
+    return specific;
+  }
+  return type;
 }
 
 void validate(const ReadoutOverrides& o) {
@@ -81,8 +110,9 @@ void validate(const ReadoutOverrides& o) {
   if (o.bandwidth_Hz_per_px && !(std::isfinite(*o.bandwidth_Hz_per_px) && *o.bandwidth_Hz_per_px > 0.0))
     throw Error(ErrorCode::kInvalidInput,
                 "--bandwidth-hz-per-px " + std::to_string(*o.bandwidth_Hz_per_px) + ": expected a positive number of Hz per pixel");
-  if (o.sequence_type && *o.sequence_type != "gre" && *o.sequence_type != "se")
-    throw Error(ErrorCode::kInvalidInput, "--sequence \"" + *o.sequence_type + "\": expected gre or se");
+  if (o.sequence_type && *o.sequence_type != "gre" && *o.sequence_type != "se" && *o.sequence_type != "ssfse" &&
+      *o.sequence_type != "bssfp")
+    throw Error(ErrorCode::kInvalidInput, "--sequence \"" + *o.sequence_type + "\": expected gre, se, ssfse or bssfp");
 }
 
 ReadoutInfo readout_unknown(const std::string& why) {

@@ -82,7 +82,7 @@ std::vector<TrainingAcquisition::Kind> acquisition_kinds_from_list(const std::st
   while (true) {
     const std::size_t comma = list.find(',', start);
     const std::string name = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (name.empty()) throw Error(ErrorCode::kInvalidInput, "acquisition kinds \"" + list + "\": empty entry");
+    if (name.empty()) throw Error(ErrorCode::kInvalidInput, "acquisition kinds \"" + list + "\": empty entry (expected gre3d, gre2d, se2d, ssfse2d or bssfp3d, comma-separated)");
     kinds.push_back(acquisition_kind_from_name(name));
     if (comma == std::string::npos) break;
     start = comma + 1;

@@ -96,7 +96,7 @@ void add_localize_command(CLI::App& app) {
       "receiver bandwidth per pixel along the readout (Hz); default: DICOM PixelBandwidth");
   cmd->add_option_function<std::string>(
       "--sequence", [o](const std::string& v) { o->readout.sequence_type = v; },
-      "gre|se, the sequence type of the stored readout bias; default: from DICOM ScanningSequence");
+      "gre|se|ssfse|bssfp, the sequence type of the stored readout bias; default: from DICOM ScanningSequence");
   cmd->callback([o] {
     if (const int rc = run_localize(*o); rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -114,6 +114,24 @@ TEST(LocalizeCli, BadPipelineOrArgumentsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
 }
 
+TEST(LocalizeCli, TrainSimulatedKindsAreCheckedBeforeAnythingIsWritten) {
+  const auto dir = testing::scratch_dir();
+  for (const std::string kinds : {"gre3d,epi", "ssfse2d,", "bssfp"}) {
+    SCOPED_TRACE(kinds);
+    const auto r = run_command(mrnav_cmd("train --simulated 2 --kinds " + kinds + " --write-simulated " + quoted(dir / "vols") +
+                                         " --out " + quoted(dir / "m.json")));
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--kinds"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("ssfse2d"), std::string::npos) << r.err;  // the choices are named
+    EXPECT_FALSE(fs::exists(dir / "m.json"));
+    EXPECT_FALSE(fs::exists(dir / "vols"));
+  }
+  // --kinds without --simulated
+  const auto r = run_command(mrnav_cmd("train --synthetic 2 --kinds gre3d --out " + quoted(dir / "m.json")));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--kinds needs --simulated"), std::string::npos) << r.err;
+}
+
 TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
   // `mrnav scan` writes InPlanePhaseEncodingDirection COL (readout along the rows, the volume's x),
   // PixelBandwidth and ScanningSequence/EchoPulseSequence for gre and se: localize needs no flags.

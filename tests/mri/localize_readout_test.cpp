@@ -34,7 +34,12 @@ TEST(LocalizeReadout, SequenceTypeFromDicomValues) {
   EXPECT_EQ(type_of("", "RM", "gre"), "gre");              // mrnav's writer: research mode, its preset name
   EXPECT_EQ(type_of("", "RM", "se"), "se");
   EXPECT_EQ(type_of("", "RM", "tse"), "");                 // turbo spin echo: no stored bias fits
-  EXPECT_EQ(type_of("", "RM", "bssfp"), "");
+  EXPECT_EQ(type_of("", "RM", "bssfp"), "bssfp");          // single-shot FSE and bSSFP have their own bias
+  EXPECT_EQ(type_of("", "RM", "ssfse"), "ssfse");
+  EXPECT_EQ(type_of("SPIN", "SE", "ssfse"), "ssfse");       // mrnav scan --sequence ssfse
+  EXPECT_EQ(type_of("GRADIENT", "GR", "bssfp"), "bssfp");   // mrnav scan --sequence bssfp
+  EXPECT_EQ(type_of("", "GR", "*tfi2d1_12"), "bssfp");      // Siemens TrueFISP
+  EXPECT_EQ(type_of("GRADIENT", "", "ssfse"), "gre");       // the classes disagree: the tag decides
   EXPECT_EQ(type_of("", "GR\\SE", "grase"), "");           // both: neither
   EXPECT_EQ(type_of("BOTH", "", ""), "");
 }
@@ -51,8 +56,10 @@ TEST(LocalizeReadout, FlagsAreCheckedAndOverrideTheFile) {
     EXPECT_THROW(validate(o), Error) << bad;
   }
   ReadoutOverrides seq;
-  seq.sequence_type = "ssfse";
+  seq.sequence_type = "epi";
   EXPECT_THROW(validate(seq), Error);
+  seq.sequence_type = "ssfse";
+  EXPECT_NO_THROW(validate(seq));
 
   ReadoutOverrides o;
   o.axis = "-y";
