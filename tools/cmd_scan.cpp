@@ -300,12 +300,17 @@ int run_scan_command(const ScanOptions& o) {
   w.meta.field_strength_T = scene.b0_T;
   // The reconstruction puts the readout on the volume's first axis, along the rows (mri/cartesian_recon),
   // the gradient towards increasing column index: phase encoded down the columns. With the sequence
-  // class, `mrnav localize` takes the readout bias off without flags. Only the two sequence types
-  // the model's bias was measured for are named; ssfse, bssfp and .seq files stay RM.
+  // class, `mrnav localize` takes the readout bias off without flags. SSFSE is a spin echo and bSSFP a
+  // gradient echo; their SequenceName (ssfse, bssfp) selects their own stored bias, which the built-in
+  // model does not have (docs/classify.md: not stable over held-out seeds), so localize says so. .seq
+  // files stay RM.
   w.meta.phase_encoding_direction = "COL";
-  if (p.name == "gre" || p.name == "se") {
-    w.meta.scanning_sequence = p.name == "gre" ? "GR" : "SE";
-    w.meta.echo_pulse_sequence = p.name == "gre" ? "GRADIENT" : "SPIN";
+  if (p.name == "gre" || p.name == "bssfp") {
+    w.meta.scanning_sequence = "GR";
+    w.meta.echo_pulse_sequence = "GRADIENT";
+  } else if (p.name == "se" || p.name == "ssfse") {
+    w.meta.scanning_sequence = "SE";
+    w.meta.echo_pulse_sequence = "SPIN";
   }
   mri::write_dicom_series(magnitude, staged.staging() / "dicom", w);
   write_central_png(magnitude, staged.staging() / "central_slice.png");

@@ -173,6 +173,46 @@ TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
   }
 }
 
+TEST(LocalizeCli, ScanSsfseAndBssfpSeriesAreRecognisedWithoutFlags) {
+  // ssfse is written SE/SPIN and bssfp GR/GRADIENT, with their SequenceName: localize finds their own
+  // type (not se or gre) and says that the built-in model stores no bias for it (docs/classify.md:
+  // the held-out seeds disagree), instead of applying the SE or GRE one.
+  const auto dir = testing::scratch_dir();
+  for (const std::string type : {"ssfse", "bssfp"}) {
+    SCOPED_TRACE(type);
+    const fs::path out = dir / type;
+    const auto scan = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence " + type +
+                                            " --matrix 32x32 --fov-mm 128 --bandwidth-hz-per-px 400 --out " + quoted(out)));
+    ASSERT_EQ(scan.exit_code, 0) << scan.err;
+    const mri::DicomMetadata meta = mri::scan_dicom(out / "dicom").series.front().frames.front().meta;
+    EXPECT_EQ(meta.scanning_sequence, type == "bssfp" ? "GR" : "SE");
+    EXPECT_EQ(meta.echo_pulse_sequence, type == "bssfp" ? "GRADIENT" : "SPIN");
+    EXPECT_FALSE(mri::CapsuleLocalizer::with_default_model().readout_bias_px(type, 400.0).has_value());
+    const auto r = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_FALSE(j.empty()) << r.out;  // the steel sphere's artifact at least
+    for (const auto& o : j) {
+      EXPECT_TRUE(o["readout_correction_mm"].is_null()) << o.dump();
+      const std::string note = o["readout_correction_note"].get<std::string>();
+      EXPECT_NE(note.find("no readout bias for " + type), std::string::npos) << note;
+    }
+    // With a model that stores one, the same series is corrected without flags.
+    auto model = nlohmann::json::parse(mri::default_capsule_model_text());
+    model["training"]["readout_bias"][type] = {{"px", 0.5}, {"hz", 200.0}};
+    std::ofstream(dir / "model.json") << model.dump();
+    const auto c = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json --model " + quoted(dir / "model.json")));
+    ASSERT_EQ(c.exit_code, 0) << c.err;
+    const auto k = nlohmann::json::parse(c.out);
+    ASSERT_FALSE(k.empty());
+    ASSERT_TRUE(k.at(0)["readout_correction_mm"].is_array()) << k.at(0).dump();
+    const Volume<float> volume = mri::read_localize_input(out / "dicom");
+    // -hz / BW pixels along +x
+    EXPECT_NEAR(k.at(0)["readout_correction_mm"][0].get<double>(),
+                -200.0 / meta.pixel_bandwidth_Hz_per_pixel * volume.geometry().spacing_m[0] * 1e3 * volume.geometry().direction(0, 0), 1e-9);
+  }
+}
+
 TEST(LocalizeCli, ReadoutCorrectionFromFlagsOnNrrd) {
   const auto dir = testing::scratch_dir();
   std::mt19937 rng(4321);
@@ -214,7 +254,7 @@ TEST(LocalizeCli, BadReadoutFlagsExitTwo) {
   write_nrrd(mri::synthetic_training_set(1, 2).front().volume, dir / "scan.nrrd");
   for (const char* flags : {"--readout-axis w", "--readout-axis xy", "--readout-axis", "--bandwidth-hz-per-px 0",
                             "--bandwidth-hz-per-px -260", "--bandwidth-hz-per-px abc", "--bandwidth-hz-per-px inf",
-                            "--sequence ssfse", "--sequence GRE"}) {
+                            "--sequence epi", "--sequence GRE"}) {
     const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "scan.nrrd") + " --json " + flags));
     EXPECT_EQ(r.exit_code, 2) << flags << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << flags << ": " << r.out;

@@ -61,6 +61,27 @@ TEST(SequenceKinds, AcquisitionsAreWhatTheFieldRuns) {
   }
 }
 
+TEST(SequenceKinds, ShippedModelLocalisesSsfseAndBssfpCapsules) {
+  MRNAV_SKIP_UNDER_ASAN("imaging 8 simulator volumes runs ~60 s in Release; the fast-model tests cover the imaging");
+  const json::Json ssfse = measure(Kind::kSsfse2dMultislice, 4, 3)["ssfse"];
+  const json::Json bssfp = measure(Kind::kBssfp3d, 4, 3)["bssfp"];
+  // Measured (fixed seeds, noise and lattice: deterministic up to floating point): SSFSE 3 of 4 found,
+  // no false detection, mean 2.31 mm, max 3.13 mm, readout bias -1.77 px (one hit at -2.5 px);
+  // bSSFP 1 of 4 found (the model, trained on GRE/SE only, misses the bright-fluid contrast's
+  // artifacts), 1.02 mm. Counts may only improve; the error bounds allow 0.4 mm (~1/3 of a 1.25 mm
+  // pixel) for a compiler's or library's rounding moving a threshold voxel.
+  EXPECT_EQ(ssfse["objects"].get<int>(), 4);
+  EXPECT_GE(ssfse["detected"].get<int>(), 3);
+  EXPECT_EQ(ssfse["false_detections"].get<int>(), 0);
+  EXPECT_LE(ssfse["error_max_mm"].get<double>(), 3.5);
+  EXPECT_LT(ssfse["read_bias_px"].get<double>(), 0.0);  // as on both held-out seeds (docs/classify.md)
+  EXPECT_EQ(bssfp["objects"].get<int>(), 4);
+  EXPECT_GE(bssfp["detected"].get<int>(), 1);
+  EXPECT_EQ(bssfp["false_detections"].get<int>(), 0);
+  EXPECT_LE(bssfp["error_max_mm"].get<double>(), 1.5);
+  
+}
+
 TEST(SequenceKinds, DISABLED_MeasureHeldOut) {
   const std::size_t count = std::getenv("MRNAV_SEQ_VOLUMES") ? std::strtoul(std::getenv("MRNAV_SEQ_VOLUMES"), nullptr, 10) : 20;
   for (std::uint64_t seed : {2u, 3u}) {
