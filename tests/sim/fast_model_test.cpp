@@ -260,9 +260,13 @@ TEST(FastModelVsExact, CapsuleBssfpCoronal) {
   expect_agreement(compare(phantom_with(kCapsule, kBssfpWater), "bssfp", mri::Plane::kCoronal), 0.05);
 }
 TEST(FastModelVsExact, SteelSphereSsfseAxial) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SSFSE and the fast model's per-spin phase graphs run minutes under ASan; the bSSFP "
+                        "comparisons and tests/sim/echo_signal_test.cpp cover the code");
   expect_agreement(compare(phantom_with(kSteelSphere), "ssfse", mri::Plane::kAxial), 0.05);
 }
 TEST(FastModelVsExact, CapsuleSsfseCoronal) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SSFSE and the fast model's per-spin phase graphs run minutes under ASan; the bSSFP "
+                        "comparisons and tests/sim/echo_signal_test.cpp cover the code");
   expect_agreement(compare(phantom_with(kCapsule), "ssfse", mri::Plane::kCoronal), 0.05);
 }
 
