@@ -198,7 +198,7 @@ Compared compare(const Scene& scene, const std::string& name, mri::Plane plane, 
 // echo (crushed only partly there) show as a +-4 % pattern alternating along phase encoding in the read
 // columns where those spins land. The fast model keeps the echo pathway alone (what continuous spins
 // and a slice-selective refocusing pulse leave); verified not to be the spin lattice (3 x 3 spins give
-// the same pattern). The cause is stimulated echoes between TRs (see the LongTr cases below).
+// the same pattern). The cause is stimulated echoes between TRs (see SeAtLongTr below).
 void expect_agreement(const Compared& c, double nrmse_bound) {
   EXPECT_LT(c.nrmse, nrmse_bound);
   EXPECT_GT(c.void_exact_m3, 0.0);
@@ -224,32 +224,27 @@ TEST(FastModelVsExact, CapsuleSeCoronal) {
 // leave dephased across the slab, and at TR 300 ms (T1 2 s) they come back in later TRs. The model
 // assumes them spoiled too. At TR 3 s they have decayed by exp(-1.5) per TR: the 5 % target holds
 // (measured 0.8 % for the sphere; 20 s gives 0.5 %).
-TEST(FastModelVsExact, SteelSphereSeAxialLongTr) {
+struct LongTrCase {
+  const char* name;
+  const char* object;
+  mri::Plane plane;
+};
+void PrintTo(const LongTrCase& c, std::ostream* os) { *os << c.name; }
+class SeAtLongTr : public ::testing::TestWithParam<LongTrCase> {};
+TEST_P(SeAtLongTr, AgreesWithTheExactEngine) {
   MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
-  expect_agreement(compare(phantom_with(kSteelSphere), "se", mri::Plane::kAxial, 3.0), 0.05);
+  expect_agreement(compare(phantom_with(GetParam().object), "se", GetParam().plane, 3.0), 0.05);
 }
-TEST(FastModelVsExact, CapsuleSeCoronalLongTr) {
-  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
-  expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kCoronal, 3.0), 0.05);
-}
-// The rest of the matrix (sphere, capsule, cube x GRE, SE x axial, coronal).
+// The matrix: sphere, capsule and cube, axial and coronal.
+INSTANTIATE_TEST_SUITE_P(FastModelVsExact, SeAtLongTr,
+                         ::testing::Values(LongTrCase{"SteelSphereAxial", kSteelSphere, mri::Plane::kAxial},
+                                           LongTrCase{"SteelSphereCoronal", kSteelSphere, mri::Plane::kCoronal},
+                                           LongTrCase{"CapsuleAxial", kCapsule, mri::Plane::kAxial},
+                                           LongTrCase{"CapsuleCoronal", kCapsule, mri::Plane::kCoronal},
+                                           LongTrCase{"SteelCubeAxial", kCube, mri::Plane::kAxial},
+                                           LongTrCase{"SteelCubeCoronal", kCube, mri::Plane::kCoronal}),
+                         [](const ::testing::TestParamInfo<LongTrCase>& tested) { return std::string(tested.param.name); });
 TEST(FastModelVsExact, SteelCubeGreAxial) { expect_agreement(compare(phantom_with(kCube), "gre", mri::Plane::kAxial), 0.05); }
-TEST(FastModelVsExact, SteelSphereSeCoronalLongTr) {
-  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
-  expect_agreement(compare(phantom_with(kSteelSphere), "se", mri::Plane::kCoronal, 3.0), 0.05);
-}
-TEST(FastModelVsExact, CapsuleSeAxialLongTr) {
-  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
-  expect_agreement(compare(phantom_with(kCapsule), "se", mri::Plane::kAxial, 3.0), 0.05);
-}
-TEST(FastModelVsExact, SteelCubeSeAxialLongTr) {
-  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
-  expect_agreement(compare(phantom_with(kCube), "se", mri::Plane::kAxial, 3.0), 0.05);
-}
-TEST(FastModelVsExact, SteelCubeSeCoronalLongTr) {
-  MRNAV_SKIP_UNDER_ASAN("the exact SE scan runs a minute under ASan; the GRE comparisons cover the code");
-  expect_agreement(compare(phantom_with(kCube), "se", mri::Plane::kCoronal, 3.0), 0.05);
-}
 TEST(FastModelVsExact, SteelSphereBssfpAxial) {
   expect_agreement(compare(phantom_with(kSteelSphere, kBssfpWater), "bssfp", mri::Plane::kAxial), 0.05);
 }
