@@ -360,8 +360,7 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
   }
   auto cell_of = [&](const double u[3]) {
     long c[3];
-    for (int a = 0; a < 3; ++a)
-      c[a] = std::clamp(static_cast<long>(std::floor((u[a] - lo_m_[a]) / cell_m_[a])), 0L, cells_[a] - 1);
+    for (int a = 0; a < 3; ++a) c[a] = cell_along(a, u[a]);
     return static_cast<std::size_t>(c[0] + cells_[0] * (c[1] + cells_[1] * c[2]));
   };
   const std::size_t ncell = static_cast<std::size_t>(cells_[0] * cells_[1] * cells_[2]);
@@ -638,15 +637,15 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
   return k;
 }
 
+long FastScanner::cell_along(int a, double u_m) const {
+  const double big = 1e6;  // cells; keeps the casts defined for an unbounded radius
+  return std::clamp(static_cast<long>(std::clamp(std::floor((u_m - lo_m_[a]) / cell_m_[a]), -big, big)), 0L, cells_[a] - 1);
+}
+
 void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d& d, std::vector<std::size_t>& here,
                                 std::vector<std::size_t>& carried) const {
   const double r = region_radius_m(0);
   const double tolerance_Hz = 0.2 * region_cutoff_Hz();
-  // The spatial index's cell along axis a (positions beyond the grid clamp to its edge cells).
-  auto cell_along = [&](int a, double v) {
-    const double big = 1e6;
-    return std::clamp(static_cast<long>(std::clamp(std::floor((v - lo_m_[a]) / cell_m_[a]), -big, big)), 0L, cells_[a] - 1);
-  };
   auto index = [&](const long c[3]) { return static_cast<std::size_t>(c[0] + cells_[0] * (c[1] + cells_[1] * c[2])); };
   long lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
@@ -668,28 +667,20 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
           if (d[a] != 0.0 && (x[a] == 0 || x[a] == cells_[a] - 1)) same = false;
         }
         const std::size_t cx = index(x);
+        bool medium_same = true, background_same = true;  // over the source cells
         long y[3];
-        for (y[2] = from[2]; same && y[2] <= to[2]; ++y[2])
-          for (y[1] = from[1]; same && y[1] <= to[1]; ++y[1])
-            for (y[0] = from[0]; same && y[0] <= to[0]; ++y[0]) {
-              const std::size_t cy = index(y);
-              same = cell_medium_[cy] == cell_medium_[cx] &&
-                     std::max(cell_background_hi_Hz_[cx], cell_background_hi_Hz_[cy]) -
-                             std::min(cell_background_lo_Hz_[cx], cell_background_lo_Hz_[cy]) <=
-                         tolerance_Hz;
-            }
-        if (same) continue;
-        // Within a changed cell only the spins whose counterpart across the shift has another tissue (or
-        // none) differ, unless the background field differs too.
-        bool background_same = true;
         for (y[2] = from[2]; y[2] <= to[2]; ++y[2])
           for (y[1] = from[1]; y[1] <= to[1]; ++y[1])
             for (y[0] = from[0]; y[0] <= to[0]; ++y[0]) {
               const std::size_t cy = index(y);
+              medium_same = medium_same && cell_medium_[cy] == cell_medium_[cx];
               background_same = background_same && std::max(cell_background_hi_Hz_[cx], cell_background_hi_Hz_[cy]) -
                                                            std::min(cell_background_lo_Hz_[cx], cell_background_lo_Hz_[cy]) <=
                                                        tolerance_Hz;
             }
+        if (same && medium_same && background_same) continue;
+        // Within a changed cell only the spins whose counterpart across the shift has another tissue (or
+        // none) differ, unless the background field differs too.
         auto counterpart_same = [&](std::size_t sp, double sign) {
           const Eigen::Vector3d v(u_[0][sp], u_[1][sp], u_[2][sp]);
           return background_same && lattice_.medium_at(v + sign * d) == lattice_.medium_at(v);
@@ -719,12 +710,8 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
     const double r = region_radius_m(o);
     long lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      const double uc = c.dot(axis_[a]);
-      const double big = 1e6;  // cells; keeps the casts defined for an unbounded radius
-      lo[a] = std::clamp(static_cast<long>(std::clamp(std::floor((uc - r - lo_m_[a]) / cell_m_[a]), -big, big)), 0L,
-                         cells_[a] - 1);
-      hi[a] = std::clamp(static_cast<long>(std::clamp(std::floor((uc + r - lo_m_[a]) / cell_m_[a]), -big, big)), 0L,
-                         cells_[a] - 1);
+      lo[a] = cell_along(a, c.dot(axis_[a]) - r);
+      hi[a] = cell_along(a, c.dot(axis_[a]) + r);
     }
     for (long k = lo[2]; k <= hi[2]; ++k)
       for (long j = lo[1]; j <= hi[1]; ++j)

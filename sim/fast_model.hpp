@@ -191,6 +191,8 @@ class FastScanner {
   // `carried`, the spins the shift by d carries into those cells.
   void changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d& d, std::vector<std::size_t>& here,
                      std::vector<std::size_t>& carried) const;
+  // The spatial index's cell along axis a of position u_m (beyond the grid: its edge cells).
+  long cell_along(int a, double u_m) const;
   std::vector<std::complex<double>> kspace_translated();
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
