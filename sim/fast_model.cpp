@@ -657,14 +657,19 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
     for (x[1] = lo[1]; x[1] <= hi[1]; ++x[1])
       for (x[0] = lo[0]; x[0] <= hi[0]; ++x[0]) {
         // The cells the kernel's spins for this one came from: its extent moved by -d. An edge cell
-        // along a moved axis always changes: the kernel carries spins across the field of view's edge.
+        // along a moved axis always changes: the kernel carries spins across the field of view's edge
+        // (they would wrap round to the other side), and every spin landing beyond the edge is counted
+        // in the edge cell (cell_along clamps), so its sources reach to the end of the index.
         long from[3], to[3];
         bool same = cell_medium_[index(x)] >= 0;
         for (int a = 0; a < 3; ++a) {
           const double c0 = lo_m_[a] + static_cast<double>(x[a]) * cell_m_[a];
           from[a] = cell_along(a, c0 - d[a]);
           to[a] = cell_along(a, c0 + cell_m_[a] - d[a] - 1e-9);
-          if (d[a] != 0.0 && (x[a] == 0 || x[a] == cells_[a] - 1)) same = false;
+          if (d[a] == 0.0) continue;
+          if (x[a] == 0) from[a] = 0;
+          if (x[a] == cells_[a] - 1) to[a] = cells_[a] - 1;
+          if (x[a] == 0 || x[a] == cells_[a] - 1) same = false;
         }
         const std::size_t cx = index(x);
         bool medium_same = true, background_same = true;  // over the source cells

@@ -84,9 +84,9 @@ void expect_kernel_matches_region(std::size_t n, std::size_t partitions, const E
 }
 
 TEST(TranslationKernel, A2DFrameShiftedInPlaneEqualsTheResimulatedRegion) {
-  // Whole voxels (2 mm at 64 x 64): 0.5 %, of which two thirds at the edge of the field of view, where the
-  // region the kernel was made of was cut and the shifted cut now lies inside.
-  expect_kernel_matches_region(64, 1, {0.008, -0.004, 0.0}, 0.006);
+  // Whole voxels (2 mm at 64 x 64): float rounding (0.47 % before the spins carried past the field of
+  // view's edge were taken out: the region the kernel was made of reaches past it).
+  expect_kernel_matches_region(64, 1, {0.008, -0.004, 0.0}, 1e-4);
   expect_kernel_matches_region(64, 1, {0.0073, -0.0041, 0.0}, 0.04);  // between them
 }
 
@@ -104,6 +104,15 @@ TEST(TranslationKernel, CorrectsWhereTheSurroundingsDiffer) {
   expect_kernel_matches_region(64, 1, {0.008, -0.004, 0.0}, 1e-4, sphere_beside_a_wall());
   expect_kernel_matches_region(64, 1, {0.0073, -0.0041, 0.0}, 0.05, sphere_beside_a_wall());
   expect_kernel_matches_region(32, 8, {-0.008, 0.004, 0.0}, 1e-4, sphere_beside_a_wall());
+}
+
+TEST(TranslationKernel, SpinsCarriedPastTheFieldOfViewEdgeAreTakenOut) {
+  // Far enough that the kernel's region reaches past the field of view's edge: the spins the shift
+  // carries beyond it would wrap round to the other side (the FOV is periodic in k-space) unless taken
+  // out. Before that was done these shifts gave 32 % (2D) and 16 % (3D); now whole voxels match to float
+  // rounding here too.
+  expect_kernel_matches_region(64, 1, {-0.046, 0.036, 0.0}, 1e-4, sphere_beside_a_wall());
+  expect_kernel_matches_region(32, 8, {-0.044, 0.036, 0.0}, 1e-4, sphere_beside_a_wall());
 }
 
 TEST(TranslationKernel, AMoveThroughTheSliceResimulates) {
