@@ -61,3 +61,9 @@ add_executable(oocyte_om_bench oocyte_om_bench.cpp)
 target_include_directories(oocyte_om_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(oocyte_om_bench PRIVATE mrnav::classify mrnav::core mrnav::opencv_video)
 mrnav_warnings(oocyte_om_bench)
+
+# core/fft beside FFTW planned on the contiguous array.
+add_executable(fft_bench fft_bench.cpp)
+target_include_directories(fft_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fft_bench PRIVATE mrnav::core ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3)
+mrnav_warnings(fft_bench)

@@ -39,22 +39,53 @@ void circular_shift(std::vector<std::complex<double>>& data, const std::array<st
 
 }  // namespace
 
-void transform(std::vector<std::complex<double>>& data, const std::array<std::size_t, 3>& dims, Direction direction) {
-  if (data.size() != dims[0] * dims[1] * dims[2] || data.empty())
-    throw Error(ErrorCode::kInternal, "fft::transform: data size does not match the dimensions");
-  auto* p = reinterpret_cast<fftw_complex*>(data.data());
+std::size_t padded_pitch(std::size_t n) { return n + 1; }
+
+void transform_pitched(std::complex<double>* data, const std::array<std::size_t, 3>& dims, std::size_t row_pitch,
+                       std::size_t plane_rows, Direction direction) {
+  const std::size_t nx = dims[0], ny = dims[1], nz = dims[2];
+  if (nx == 0 || ny == 0 || nz == 0 || row_pitch < nx || (nz > 1 && plane_rows < ny))
+    throw Error(ErrorCode::kInternal, "fft::transform_pitched: pitches smaller than the dimensions");
+  auto* p = reinterpret_cast<fftw_complex*>(data);
   const int sign = direction == Direction::kForward ? FFTW_FORWARD : FFTW_BACKWARD;
+  // FFTW's dims are row-major (slowest first): z, y, x for our x-fastest layout.
+  const int plane = static_cast<int>(row_pitch * plane_rows);
+  const fftw_iodim axes[3] = {{static_cast<int>(nz), plane, plane},
+                              {static_cast<int>(ny), static_cast<int>(row_pitch), static_cast<int>(row_pitch)},
+                              {static_cast<int>(nx), 1, 1}};
+  const int rank = nz > 1 ? 3 : ny > 1 ? 2 : 1;
   fftw_plan plan;
   {
     std::lock_guard lock(planner_mutex());
-    fftw_plan_with_nthreads(plan_threads(data.size()));
-    // FFTW's dims are row-major (slowest first): z, y, x for our x-fastest layout.
-    plan = fftw_plan_dft_3d(static_cast<int>(dims[2]), static_cast<int>(dims[1]), static_cast<int>(dims[0]), p, p, sign,
-                            FFTW_ESTIMATE);
+    fftw_plan_with_nthreads(plan_threads(nx * ny * nz));
+    plan = fftw_plan_guru_dft(rank, axes + (3 - rank), 0, nullptr, p, p, sign, FFTW_ESTIMATE);
   }
+  if (!plan) throw Error(ErrorCode::kInternal, "fft: FFTW made no plan");
   fftw_execute(plan);
   std::lock_guard lock(planner_mutex());
   fftw_destroy_plan(plan);
+}
+
+void transform(std::vector<std::complex<double>>& data, const std::array<std::size_t, 3>& dims, Direction direction) {
+  if (data.size() != dims[0] * dims[1] * dims[2] || data.empty())
+    throw Error(ErrorCode::kInternal, "fft::transform: data size does not match the dimensions");
+  const std::size_t nx = dims[0], ny = dims[1], nz = dims[2];
+  const std::size_t px = padded_pitch(nx), py = nz > 1 ? padded_pitch(ny) : ny;
+  // Up to 8M points the transform runs in a copy with padded pitches (header: 10x at 512 x 512), kept per
+  // thread: fresh pages cost ~18 us each on this machine (a new 64 MB buffer ~300 ms). Beyond, and in 1D, in place.
+  constexpr std::size_t kLargestCopy = std::size_t{1} << 23;
+  if (ny == 1 || px * py * nz > kLargestCopy) {
+    transform_pitched(data.data(), dims, nx, ny, direction);
+    return;
+  }
+  thread_local std::vector<std::complex<double>> padded;
+  if (padded.size() < px * py * nz) padded.resize(px * py * nz);
+  auto row = [&](std::size_t j, std::size_t k) { return padded.data() + px * (j + py * k); };
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t j = 0; j < ny; ++j) std::copy_n(data.data() + nx * (j + ny * k), nx, row(j, k));
+  transform_pitched(padded.data(), dims, px, py, direction);
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t j = 0; j < ny; ++j) std::copy_n(row(j, k), nx, data.data() + nx * (j + ny * k));
 }
 
 void shift(std::vector<std::complex<double>>& data, const std::array<std::size_t, 3>& dims) {
