@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
   std::printf("3D 128x128x32 GRE (translation kernel): cold %.3f s; %.1f ms/volume = %.2f volumes/s (target 5)\n",
               k3.cold_s, k3.frame_s * 1e3, 1.0 / k3.frame_s);
   // What the kernel costs in accuracy: its last frame against the region re-simulated there (the phantom's
-  // edge lies inside the capsule's region: the kernel carries its edge along with the shift).
+  // edge lies inside the capsule's region: the kernel's corrections there are what keep it right).
   for (const auto& [label, k, built] : {std::tuple{"2D", &k2, gre(256, 1, false)}, std::tuple{"3D", &k3, gre(128, 32, false)}}) {
     sim::FastScanner region(scene, sim::fast_sequence("gre", built), sampling(false));
     region.set_object_center(0, k->last_center_m);

@@ -48,8 +48,11 @@ BandLimitedGrid::BandLimitedGrid(const mri::Encoding& enc, const GridOptions& op
       deapod_[a][n] = 1.0 / (sum * w / steps / 3.0);
     }
   }
-  grid_.assign(m_[0] * m_[1] * m_[2], 0.0);
-  touched_.assign(m_[1] * m_[2], 0);
+  // Rows (and in 3D planes) one longer than the grid: FFTW's strided passes then stay out of cache conflicts.
+  pitch_ = fft::padded_pitch(m_[0]);
+  plane_rows_ = dims_ == 3 ? fft::padded_pitch(m_[1]) : m_[1];
+  grid_.assign(pitch_ * plane_rows_ * m_[2], 0.0);
+  touched_.assign(plane_rows_ * m_[2], 0);
 }
 
 double BandLimitedGrid::kernel(double t) const {
@@ -62,30 +65,32 @@ double BandLimitedGrid::kernel(double t) const {
 
 void BandLimitedGrid::deposit(const Eigen::Vector3d& u_m, std::complex<double> value) {
   const int w = opt_.kernel_width;
-  long first[3] = {0, 0, 0};
+  // Per axis the W grid indices the kernel covers, wrapped once (W < m: at most one wrap inside them).
+  std::size_t index[3][13];
   double weight[3][13];
   int count[3] = {1, 1, 1};
+  index[2][0] = 0;
   weight[2][0] = 1.0;
   for (int a = 0; a < dims_; ++a) {
-    const double m = static_cast<double>(m_[a]);
-    const double t = u_m[a] / enc_.fov_m[a] * m;  // grid points from the centre (index 0 of the periodic grid)
-    first[a] = static_cast<long>(std::ceil(t - w / 2.0));
+    const long m = static_cast<long>(m_[a]);
+    const double t = u_m[a] / enc_.fov_m[a] * static_cast<double>(m);  // grid points from the centre (index 0)
+    const long first = static_cast<long>(std::ceil(t - w / 2.0));
+    long i0 = first % m;
+    if (i0 < 0) i0 += m;
     count[a] = w;
-    for (int i = 0; i < w; ++i) weight[a][i] = kernel(static_cast<double>(first[a] + i) - t);
+    for (int i = 0; i < w; ++i) {
+      weight[a][i] = kernel(static_cast<double>(first + i) - t);
+      const long g = i0 + i;
+      index[a][i] = static_cast<std::size_t>(g < m ? g : g - m);
+    }
   }
-  auto wrap = [](long i, std::size_t m) {
-    const long mm = static_cast<long>(m);
-    return static_cast<std::size_t>(((i % mm) + mm) % mm);
-  };
   for (int k = 0; k < count[2]; ++k) {
-    const std::size_t kz = dims_ == 3 ? wrap(first[2] + k, m_[2]) : 0;
     for (int j = 0; j < count[1]; ++j) {
-      const std::size_t jy = wrap(first[1] + j, m_[1]);
-      const std::size_t row = jy + m_[1] * kz;
+      const std::size_t row = index[1][j] + plane_rows_ * index[2][k];
       touched_[row] = 1;
-      std::complex<double>* line = grid_.data() + m_[0] * row;
+      std::complex<double>* line = grid_.data() + pitch_ * row;
       const std::complex<double> vjk = value * (weight[2][k] * weight[1][j]);
-      for (int i = 0; i < count[0]; ++i) line[wrap(first[0] + i, m_[0])] += vjk * weight[0][i];
+      for (int i = 0; i < count[0]; ++i) line[index[0][i]] += vjk * weight[0][i];
     }
   }
 }
@@ -93,7 +98,7 @@ void BandLimitedGrid::deposit(const Eigen::Vector3d& u_m, std::complex<double> v
 void BandLimitedGrid::clear() {
   for (std::size_t row = 0; row < touched_.size(); ++row)
     if (touched_[row]) {
-      std::fill_n(grid_.begin() + static_cast<std::ptrdiff_t>(m_[0] * row), m_[0], std::complex<double>(0.0));
+      std::fill_n(grid_.begin() + static_cast<std::ptrdiff_t>(pitch_ * row), m_[0], std::complex<double>(0.0));
       touched_[row] = 0;
     }
 }
@@ -103,13 +108,13 @@ void BandLimitedGrid::absorb(BandLimitedGrid& other) {
   for (std::size_t row = 0; row < touched_.size(); ++row)
     if (other.touched_[row]) {
       touched_[row] = 1;
-      for (std::size_t i = m_[0] * row; i < m_[0] * (row + 1); ++i) grid_[i] += other.grid_[i];
+      for (std::size_t i = pitch_ * row; i < pitch_ * row + m_[0]; ++i) grid_[i] += other.grid_[i];
     }
   other.clear();
 }
 
 std::vector<std::complex<double>> BandLimitedGrid::take_kspace() {
-  fft::transform(grid_, m_, fft::Direction::kForward);
+  fft::transform_pitched(grid_.data(), m_, pitch_, plane_rows_, fft::Direction::kForward);
   std::vector<std::complex<double>> k(n_[0] * n_[1] * n_[2]);
   auto index = [&](std::size_t n, int a) {  // grid index of frequency n - floor(N/2)
     const long f = static_cast<long>(n) - static_cast<long>(n_[a] / 2);
@@ -123,7 +128,7 @@ std::vector<std::complex<double>> BandLimitedGrid::take_kspace() {
       const std::size_t gb = index(b, 1);
       const double dbc = dc * deapod_[1][b];
       for (std::size_t a = 0; a < n_[0]; ++a)
-        k[a + n_[0] * (b + n_[1] * c)] = grid_[index(a, 0) + m_[0] * (gb + m_[1] * gc)] * (dbc * deapod_[0][a]);
+        k[a + n_[0] * (b + n_[1] * c)] = grid_[index(a, 0) + pitch_ * (gb + plane_rows_ * gc)] * (dbc * deapod_[0][a]);
     }
   }
   std::fill(grid_.begin(), grid_.end(), std::complex<double>(0.0));

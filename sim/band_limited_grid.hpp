@@ -54,6 +54,7 @@ class BandLimitedGrid {
   double beta_ = 0.0;
   std::array<std::vector<double>, 3> deapod_;  // 1 / kernel transform per acquired k index
   std::vector<double> table_;  // the kernel over half its width
+  std::size_t pitch_ = 1, plane_rows_ = 1;  // elements per grid row (>= m_[0]), rows per plane (>= m_[1])
   std::vector<std::complex<double>> grid_;
   std::vector<char> touched_;  // per grid row (phase, slice): holds a deposit
   double kernel(double t) const;  // t in grid points, |t| <= W/2

@@ -70,6 +70,49 @@ void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size
   for (auto& th : pool) th.join();
 }
 
+// Per lattice point, the in-plane chessboard distance (lattice steps, capped at 255) to the nearest point
+// of another tissue, of none, or beyond the lattice's edge: a spin whose clearance exceeds a shift's
+// steps has the same tissue at its counterpart across it. The translation kernel moves in plane only.
+// Two raster passes per plane from the points beside another tissue (clearance 1).
+std::vector<std::uint8_t> in_plane_clearance(const std::vector<std::int16_t>& medium, const long n[3]) {
+  std::vector<std::uint8_t> c(medium.size(), 255);
+  const long nx = n[0], ny = n[1];
+  for (long z = 0; z < n[2]; ++z) {
+    const std::int16_t* m = medium.data() + nx * ny * z;
+    std::uint8_t* d = c.data() + nx * ny * z;
+    for (long y = 0; y < ny; ++y)
+      for (long x = 0; x < nx; ++x)
+        for (long dy = -1; dy <= 1 && d[x + nx * y] == 255; ++dy)
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long qx = x + dx, qy = y + dy;
+            if (qx < 0 || qy < 0 || qx >= nx || qy >= ny || m[qx + nx * qy] != m[x + nx * y]) {
+              d[x + nx * y] = 1;
+              break;
+            }
+          }
+    auto relax = [&](long x, long y, long qx, long qy) {
+      if (qx < 0 || qy < 0 || qx >= nx || qy >= ny) return;
+      std::uint8_t& v = d[x + nx * y];
+      v = std::min<std::uint8_t>(v, static_cast<std::uint8_t>(std::min(254, int{d[qx + nx * qy]}) + 1));
+    };
+    for (long y = 0; y < ny; ++y)
+      for (long x = 0; x < nx; ++x) {
+        relax(x, y, x - 1, y);
+        relax(x, y, x - 1, y - 1);
+        relax(x, y, x, y - 1);
+        relax(x, y, x + 1, y - 1);
+      }
+    for (long i = nx * ny - 1; i >= 0; --i) {  // backwards
+      const long x = i % nx, y = i / nx;
+      relax(x, y, x + 1, y);
+      relax(x, y, x + 1, y + 1);
+      relax(x, y, x, y + 1);
+      relax(x, y, x - 1, y + 1);
+    }
+  }
+  return c;
+}
+
 double dipole_dbz_T(double mu0_moment, const Eigen::Vector3d& d) {
   const double r2 = d.squaredNorm();
   if (r2 < 1e-18) return 0.0;
@@ -424,6 +467,12 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
       const long c = lattice_.index(Eigen::Vector3d(u_[0][j], u_[1][j], u_[2][j]));
       if (c >= 0) lattice_.medium[static_cast<std::size_t>(c)] = static_cast<std::int16_t>(std::min(spin_medium[j], 32767));
     }
+    const std::vector<std::uint8_t> clearance = in_plane_clearance(lattice_.medium, lattice_.n);
+    clearance_steps_.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const long c = lattice_.index(Eigen::Vector3d(u_[0][j], u_[1][j], u_[2][j]));
+      clearance_steps_[j] = c < 0 ? 0 : clearance[static_cast<std::size_t>(c)];
+    }
   }
   {  // a cell not filled like the fullest (air, a wall, an object's hole left out by the sampler) is mixed
     std::size_t filled = 0;
@@ -603,7 +652,27 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
   }
   stats_ = {};
   stats_.translated = true;
-  const Eigen::Vector3d d(u[0] - kernel_u_[0], u[1] - kernel_u_[1], 0.0);
+  // The whole voxels of the shift move the kernel for good: shifted by them and corrected, it is the
+  // object's contribution there (to float rounding on an unjittered lattice, tests/sim/translation_kernel_test),
+  // so a frame shifts it by at most half a voxel and its corrections cover a strip that thin, however far
+  // the object has gone since the kernel was made.
+  Eigen::Vector3d whole = Eigen::Vector3d::Zero();
+  for (int a = 0; a < 2; ++a) {
+    const double voxel_m = seq_.encoding.fov_m[a] / static_cast<double>(seq_.encoding.matrix[a]);
+    whole[a] = std::round((u[a] - kernel_u_[a]) / voxel_m) * voxel_m;
+  }
+  const Eigen::Vector3d d(u[0] - kernel_u_[0] - whole[0], u[1] - kernel_u_[1] - whole[1], 0.0);
+  if (whole != Eigen::Vector3d::Zero()) {
+    kernel_k_ = moved_kernel(kernel_u_ + whole, whole, d);  // the object is d beyond that place
+    kernel_u_ += whole;
+  }
+  std::vector<std::complex<double>> k = d == Eigen::Vector3d::Zero() ? kernel_k_ : moved_kernel(u, d, Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
+  return k;
+}
+
+std::vector<std::complex<double>> FastScanner::moved_kernel(const Eigen::Vector3d& u, const Eigen::Vector3d& d,
+                                                             const Eigen::Vector3d& beyond) {
   // Where the scene is not the same at p and p - d (tissue boundaries, air, another background field,
   // the field of view's edge), the shifted kernel is wrong: there the spins are simulated (added) and
   // the kernel's own spins that the shift carried there taken out of it.
@@ -611,9 +680,10 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
   changed_cells(u, d, here, carried);
   // The carried spins go in where the shift put them (a point moved by d is the linear phase the
   // kernel gets), with the opposite sign: one transform for both.
-  deposit_object_change(here, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0);
-  deposit_object_change(carried, d[0] * axis_[0] + d[1] * axis_[1], d, -1.0);
-  const std::vector<std::complex<double>> change_k =
+  const Eigen::Vector3d beyond_m = beyond[0] * axis_[0] + beyond[1] * axis_[1];
+  deposit_object_change(here, beyond_m, Eigen::Vector3d::Zero(), 1.0);
+  deposit_object_change(carried, d[0] * axis_[0] + d[1] * axis_[1] + beyond_m, d, -1.0);
+  std::vector<std::complex<double>> k =
       here.empty() && carried.empty() ? std::vector<std::complex<double>>(tissue_k_.size(), 0.0) : take_kspace(deposits_);
   // Sample i of N along an axis is k = (i - N/2) / FOV (the builders' convention); a shift d of
   // everything the object changed multiplies its k-space by exp(-i 2 pi k . d).
@@ -622,17 +692,15 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
   for (int a = 0; a < 3; ++a) {
     ramp[a].resize(n[a]);
     for (std::size_t i = 0; i < n[a]; ++i) {
-      const double k = (static_cast<double>(i) - static_cast<double>(n[a] / 2)) / seq_.encoding.fov_m[a];
-      ramp[a][i] = std::polar(1.0, -2.0 * kPi * k * d[a]);
+      const double kk = (static_cast<double>(i) - static_cast<double>(n[a] / 2)) / seq_.encoding.fov_m[a];
+      ramp[a][i] = std::polar(1.0, -2.0 * kPi * kk * d[a]);
     }
   }
-  std::vector<std::complex<double>> k(tissue_k_.size());
   for (std::size_t p = 0; p < n[2]; ++p)
     for (std::size_t j = 0; j < n[1]; ++j) {
       const std::complex<double> line = ramp[1][j] * ramp[2][p];
       const std::size_t base = n[0] * (j + n[1] * p);
-      for (std::size_t i = 0; i < n[0]; ++i)
-        k[base + i] = tissue_k_[base + i] + change_k[base + i] + kernel_k_[base + i] * ramp[0][i] * line;
+      for (std::size_t i = 0; i < n[0]; ++i) k[base + i] += kernel_k_[base + i] * ramp[0][i] * line;
     }
   return k;
 }
@@ -652,7 +720,12 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
     lo[a] = cell_along(a, u[a] - r);
     hi[a] = cell_along(a, u[a] + r);
   }
-  long x[3];
+  // Per cell: 0 unchanged (or outside the region), 1 changed with the same background field as the cells
+  // its kernel spins came from, 2 changed with another. And the cells the changed ones' kernel spins came from.
+  enum : std::uint8_t { kSame = 0, kChangedMedium = 1, kChangedField = 2 };
+  std::vector<std::uint8_t> state(cell_start_.size() - 1, kSame);
+  std::vector<char> source(state.size(), 0);
+  long x[3], y[3];
   for (x[2] = lo[2]; x[2] <= hi[2]; ++x[2])
     for (x[1] = lo[1]; x[1] <= hi[1]; ++x[1])
       for (x[0] = lo[0]; x[0] <= hi[0]; ++x[0]) {
@@ -661,7 +734,8 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
         // (they would wrap round to the other side), and every spin landing beyond the edge is counted
         // in the edge cell (cell_along clamps), so its sources reach to the end of the index.
         long from[3], to[3];
-        bool same = cell_medium_[index(x)] >= 0;
+        const std::size_t cx = index(x);
+        bool same = cell_medium_[cx] >= 0;
         for (int a = 0; a < 3; ++a) {
           const double c0 = lo_m_[a] + static_cast<double>(x[a]) * cell_m_[a];
           from[a] = cell_along(a, c0 - d[a]);
@@ -671,9 +745,7 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
           if (x[a] == cells_[a] - 1) to[a] = cells_[a] - 1;
           if (x[a] == 0 || x[a] == cells_[a] - 1) same = false;
         }
-        const std::size_t cx = index(x);
         bool medium_same = true, background_same = true;  // over the source cells
-        long y[3];
         for (y[2] = from[2]; y[2] <= to[2]; ++y[2])
           for (y[1] = from[1]; y[1] <= to[1]; ++y[1])
             for (y[0] = from[0]; y[0] <= to[0]; ++y[0]) {
@@ -684,24 +756,36 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
                                                        tolerance_Hz;
             }
         if (same && medium_same && background_same) continue;
-        // Within a changed cell only the spins whose counterpart across the shift has another tissue (or
-        // none) differ, unless the background field differs too.
-        auto counterpart_same = [&](std::size_t sp, double sign) {
-          const Eigen::Vector3d v(u_[0][sp], u_[1][sp], u_[2][sp]);
-          return background_same && lattice_.medium_at(v + sign * d) == lattice_.medium_at(v);
-        };
-        for (std::size_t sp = cell_start_[cx]; sp < cell_start_[cx + 1]; ++sp)
-          if (!counterpart_same(sp, -1.0)) here.push_back(sp);
+        state[cx] = background_same ? kChangedMedium : kChangedField;
         for (y[2] = from[2]; y[2] <= to[2]; ++y[2])
           for (y[1] = from[1]; y[1] <= to[1]; ++y[1])
-            for (y[0] = from[0]; y[0] <= to[0]; ++y[0]) {
-              const std::size_t cy = index(y);
-              for (std::size_t sp = cell_start_[cy]; sp < cell_start_[cy + 1]; ++sp) {
-                long landed[3];
-                for (int a = 0; a < 3; ++a) landed[a] = cell_along(a, u_[a][sp] + d[a]);
-                if (index(landed) == cx && !counterpart_same(sp, 1.0)) carried.push_back(sp);
-              }
-            }
+            for (y[0] = from[0]; y[0] <= to[0]; ++y[0]) source[index(y)] = 1;
+      }
+  // Within a changed cell only the spins whose counterpart across the shift has another tissue (or none)
+  // differ, unless the background field differs too.
+  // A spin further from any other tissue than the shift's lattice steps has the same across it.
+  double steps = 0.0;
+  for (int a = 0; a < 2; ++a) steps = std::max(steps, std::ceil(std::abs(d[a]) / lattice_.step_m[a]));
+  auto counterpart_same = [&](std::size_t sp, double sign, std::uint8_t cell_state) {
+    if (cell_state != kChangedMedium) return false;
+    if (clearance_steps_[sp] > steps) return true;
+    const Eigen::Vector3d v(u_[0][sp], u_[1][sp], u_[2][sp]);
+    return lattice_.medium_at(v + sign * d) == lattice_.medium_at(v);
+  };
+  for (std::size_t c = 0; c < state.size(); ++c)
+    if (state[c] != kSame)
+      for (std::size_t sp = cell_start_[c]; sp < cell_start_[c + 1]; ++sp)
+        if (!counterpart_same(sp, -1.0, state[c])) here.push_back(sp);
+  // The kernel's spins that the shift put into a changed cell: each source cell's spins once.
+  const bool field_changes = std::find(state.begin(), state.end(), kChangedField) != state.end();
+  for (std::size_t c = 0; c < state.size(); ++c)
+    if (source[c])
+      for (std::size_t sp = cell_start_[c]; sp < cell_start_[c + 1]; ++sp) {
+        if (!field_changes && clearance_steps_[sp] > steps) continue;  // not carried, wherever it lands
+        long landed[3];
+        for (int a = 0; a < 3; ++a) landed[a] = cell_along(a, u_[a][sp] + d[a]);
+        const std::uint8_t s = state[index(landed)];
+        if (s != kSame && !counterpart_same(sp, 1.0, s)) carried.push_back(sp);
       }
 }
 

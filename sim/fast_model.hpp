@@ -194,6 +194,10 @@ class FastScanner {
   // The spatial index's cell along axis a of position u_m (beyond the grid: its edge cells).
   long cell_along(int a, double u_m) const;
   std::vector<std::complex<double>> kspace_translated();
+  // The kernel's object contribution moved by d (in plane: read, phase) to u and corrected there, for
+  // the object at u; the object itself may be `beyond` further (read, phase, slice).
+  std::vector<std::complex<double>> moved_kernel(const Eigen::Vector3d& u, const Eigen::Vector3d& d,
+                                                 const Eigen::Vector3d& beyond);
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
 
@@ -243,6 +247,7 @@ class FastScanner {
     }
   };
   Lattice lattice_;
+  std::vector<std::uint8_t> clearance_steps_;  // per spin: in-plane lattice steps to another tissue (or none), capped
   std::vector<std::complex<double>> tissue_k_;
   // Translation kernel: the object's k-space contribution and where (read, phase, slice) it was made.
   std::vector<std::complex<double>> kernel_k_;

@@ -100,7 +100,9 @@ TEST(TranslationKernel, CorrectsWhereTheSurroundingsDiffer) {
   // counterpart across the shift holds another tissue) make the shifted kernel the re-simulated region
   // (measured 0 to float rounding; without them the wall's water-like kernel signal and the box edge
   // carried along gave 8.7 % in bench/fast_model_bench). Between voxels the counterparts pair to the
-  // nearest lattice cell: lattice noise as in the uniform case (2.8 % there, 4.1 % measured here).
+  // nearest lattice cell: lattice noise as in the uniform case (2.8 % there, 4.5 % measured here; 4.1 %
+  // before the kernel moved for good by whole voxels, when the 7 mm strips of re-simulated spins covered
+  // more of the field).
   expect_kernel_matches_region(64, 1, {0.008, -0.004, 0.0}, 1e-4, sphere_beside_a_wall());
   expect_kernel_matches_region(64, 1, {0.0073, -0.0041, 0.0}, 0.05, sphere_beside_a_wall());
   expect_kernel_matches_region(32, 8, {-0.008, 0.004, 0.0}, 1e-4, sphere_beside_a_wall());
@@ -113,6 +115,41 @@ TEST(TranslationKernel, SpinsCarriedPastTheFieldOfViewEdgeAreTakenOut) {
   // rounding here too.
   expect_kernel_matches_region(64, 1, {-0.046, 0.036, 0.0}, 1e-4, sphere_beside_a_wall());
   expect_kernel_matches_region(32, 8, {-0.044, 0.036, 0.0}, 1e-4, sphere_beside_a_wall());
+}
+
+TEST(TranslationKernel, StepsOfLessThanAVoxelKeepItExactAtWholeVoxels) {
+  // Ten steps of 0.8 x 0.4 voxels beside the wall: the kernel moves for good whenever the object has
+  // gone half a voxel further, each time by whole voxels and corrected (exact on this lattice), so the
+  // last frame, 4 x 2 voxels from the start, equals the re-simulated region to float rounding however
+  // many moves it took. The frames between carry the lattice noise above: 4.1-5.5 % measured, the same
+  // in steps 6-9 as in steps 1-4 (nothing accumulates).
+  const Scene scene = sphere_beside_a_wall();
+  const FastSequence seq = axial_gre(64, 1);
+  SpinSampling sampling;
+  sampling.jitter = 0.0;
+  FastOptions o;
+  o.translation_kernel = true;
+  FastScanner kernel(scene, seq, sampling, o);
+  kernel.image();
+  const Eigen::Vector3d start = scene.objects[0].shape.center_m;
+  mri::Image last;
+  for (int step = 1; step <= 10; ++step) {
+    const Eigen::Vector3d at = start + step * Eigen::Vector3d(0.0008, -0.0004, 0.0);
+    kernel.set_object_center(0, at);
+    last = kernel.image();
+    EXPECT_TRUE(kernel.last_frame().translated);
+    if (step % 5 == 0) continue;  // whole voxels: below
+    FastScanner region(scene, seq, sampling);
+    region.set_object_center(0, at);
+    const double between = nrmse(last, region.image());
+    std::printf("step %d: NRMSE kernel vs region %.4f\n", step, between);
+    EXPECT_LT(between, 0.06) << "step " << step;
+  }
+  FastScanner region(scene, seq, sampling);
+  region.set_object_center(0, start + Eigen::Vector3d(0.008, -0.004, 0.0));
+  const double error = nrmse(last, region.image());
+  std::printf("after 10 steps of (0.8, -0.4) mm: NRMSE kernel vs region %.2e\n", error);
+  EXPECT_LT(error, 1e-4);
 }
 
 TEST(TranslationKernel, AMoveThroughTheSliceResimulates) {
