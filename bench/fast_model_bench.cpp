@@ -69,17 +69,6 @@ struct Rates {
   Eigen::Vector3d last_center_m = Eigen::Vector3d::Zero();
 };
 
-// Magnitude NRMSE over the whole field of view.
-double nrmse(const mri::Image& a, const mri::Image& ref) {
-  const Volume<float> ma = a.magnitude(), mr = ref.magnitude();
-  double e = 0, r = 0;
-  for (std::size_t i = 0; i < mr.voxels().size(); ++i) {
-    e += std::pow(ma.voxels()[i] - mr.voxels()[i], 2);
-    r += std::pow(mr.voxels()[i], 2);
-  }
-  return std::sqrt(e / r);
-}
-
 Rates fast_rates(const sim::Scene& scene, const mri::BuiltSequence& built, int frames, bool table, bool kernel = false) {
   Rates r;
   const double t0 = now_s();
@@ -159,7 +148,7 @@ int main(int argc, char** argv) {
     region.set_object_center(0, k->last_center_m);
     const double shift_mm = 1e3 * (k->last_center_m - scene.objects[0].shape.center_m).norm();
     std::printf("%s translation kernel after %.1f mm: magnitude NRMSE against the re-simulated region %.4f\n", label,
-                shift_mm, nrmse(k->last, region.image()));
+                shift_mm, mri::magnitude_nrmse(k->last, region.image()));
   }
   compare_exact("2D GRE", scene, gre(exact2d, 1, true));
   compare_exact("3D GRE", scene, gre(exact3d, std::max<std::size_t>(2, exact3d / 4), true));

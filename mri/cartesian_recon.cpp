@@ -47,6 +47,18 @@ std::vector<double> fov_definition(const Sequence& seq) {
 
 }  // namespace
 
+double magnitude_nrmse(const Image& a, const Image& ref) {
+  if (a.complex.voxels().size() != ref.complex.voxels().size())
+    throw Error(ErrorCode::kInvalidInput, "magnitude NRMSE: images of different sizes");
+  double e = 0.0, r = 0.0;
+  for (std::size_t i = 0; i < ref.complex.voxels().size(); ++i) {
+    const double m = std::abs(ref.complex.voxels()[i]);
+    e += std::pow(std::abs(a.complex.voxels()[i]) - m, 2);
+    r += m * m;
+  }
+  return std::sqrt(e / r);
+}
+
 Volume<float> Image::magnitude() const {
   Volume<float> out(complex.geometry());
   for (std::size_t i = 0; i < out.voxels().size(); ++i) out.voxels()[i] = std::abs(complex.voxels()[i]);

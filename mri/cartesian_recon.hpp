@@ -29,6 +29,10 @@ struct Image {
   Volume<float> phase_rad() const;
 };
 
+// sqrt(sum (|a| - |ref|)^2 / sum |ref|^2) over every voxel: how far one simulation's image is from another's
+// of the same geometry (the fast model's checks against its references).
+double magnitude_nrmse(const Image& a, const Image& ref);
+
 // Encoding of a sequence read from a file: the plane spanned by the two axes along which k varies
 // most, FOV from the "FOV" definition (or from the k spacing), matrix from the distinct k lines.
 Encoding infer_encoding(const Sequence& sequence, const KSpaceTrajectory& k);

@@ -13,3 +13,4 @@ mrnav_test(mri_localize_readout_sim_test LABEL physics SOURCES localize_readout_
 add_dependencies(mri_localize_readout_sim_test mrnav)
 mrnav_test(mri_readout_bias_summary_test LABEL unit SOURCES readout_bias_summary_test.cpp LINKS mrnav::sim mrnav::mri)
 mrnav_test(mri_sequence_kinds_localization_test LABEL physics SOURCES sequence_kinds_localization_test.cpp LINKS mrnav::sim mrnav::mri)
+mrnav_test(mri_magnitude_nrmse_test LABEL unit SOURCES magnitude_nrmse_test.cpp LINKS mrnav::mri)

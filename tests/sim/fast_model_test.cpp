@@ -265,16 +265,6 @@ TEST(FastModelVsExact, CapsuleSsfseCoronal) {
   expect_agreement(compare(phantom_with(kCapsule), "ssfse", mri::Plane::kCoronal), 0.05);
 }
 
-double magnitude_nrmse(const mri::Image& a, const mri::Image& ref) {
-  double e = 0, r = 0;
-  for (std::size_t i = 0; i < ref.complex.voxels().size(); ++i) {
-    const double d = std::abs(a.complex.voxels()[i]) - std::abs(ref.complex.voxels()[i]);
-    e += d * d;
-    r += std::norm(ref.complex.voxels()[i]);
-  }
-  return std::sqrt(e / r);
-}
-
 TEST(FastScanner, TissueCacheAndObjectRegionMatchTheFullRecomputation) {
   // A moving steel sphere: the cached tissue image plus the re-simulated region against every spin
   // recomputed in the full field (magnitude, what the navigation sees). The spins left out have |dB| below
@@ -292,13 +282,13 @@ TEST(FastScanner, TissueCacheAndObjectRegionMatchTheFullRecomputation) {
       const mri::Image cached = scanner.image();
       const std::size_t region = scanner.last_frame().region_spins;
       const mri::Image full = scanner.full_image();
-      const double err = magnitude_nrmse(cached, full);
+      const double err = mri::magnitude_nrmse(cached, full);
       std::printf("%dD frame %d: region %zu of %zu spins (%zu removed), NRMSE vs full %.2e, tissue vs full %.3f\n",
                   dims, frame, region, scanner.spin_count(), scanner.last_frame().removed_spins, err,
-                  magnitude_nrmse(scanner.tissue_image(), full));
+                  mri::magnitude_nrmse(scanner.tissue_image(), full));
       EXPECT_LT(err, 0.01);
       EXPECT_GT(region, 0u);  // (a 1.7 T sphere reaches the cut-off 5 Hz some 5 cm away: most of this small FOV)
-      EXPECT_GT(magnitude_nrmse(scanner.tissue_image(), full), 10 * err);  // the object does matter
+      EXPECT_GT(mri::magnitude_nrmse(scanner.tissue_image(), full), 10 * err);  // the object does matter
     }
   }
 }

@@ -44,17 +44,6 @@ FastSequence axial_gre(std::size_t n, std::size_t partitions) {
   return fast_sequence("gre", mri::build_gre(p));
 }
 
-// NRMSE of the magnitude images over the whole field of view.
-double nrmse(const mri::Image& a, const mri::Image& b) {
-  const Volume<float> ma = a.magnitude(), mb = b.magnitude();
-  double e = 0.0, r = 0.0;
-  for (std::size_t i = 0; i < ma.voxels().size(); ++i) {
-    e += std::pow(ma.voxels()[i] - mb.voxels()[i], 2);
-    r += std::pow(mb.voxels()[i], 2);
-  }
-  return std::sqrt(e / r);
-}
-
 // A shift by whole voxels moves the object onto the same sub-voxel sampling (lattice and T2' spread):
 // the kernel must then equal the re-simulated region up to float rounding. Between cells the re-simulated
 // region samples the object's field at other sub-voxel places: that difference is the model's own
@@ -76,11 +65,11 @@ void expect_kernel_matches_region(std::size_t n, std::size_t partitions, const E
   EXPECT_TRUE(kernel.last_frame().translated);
   const mri::Image simulated = region.image();
   std::printf("%zu x %zu x %zu, shift (%.1f, %.1f) mm: NRMSE kernel vs region %.5f, %zu spins corrected\n", n, n, partitions,
-              shift_m.x() * 1e3, shift_m.y() * 1e3, nrmse(shifted, simulated), kernel.last_frame().region_spins);
-  EXPECT_LT(nrmse(shifted, simulated), tolerance);
+              shift_m.x() * 1e3, shift_m.y() * 1e3, mri::magnitude_nrmse(shifted, simulated), kernel.last_frame().region_spins);
+  EXPECT_LT(mri::magnitude_nrmse(shifted, simulated), tolerance);
   // A kernel shifted the wrong way (or not at all) is far off: the test can tell.
   FastScanner stale(scene, seq, sampling);
-  EXPECT_GT(nrmse(stale.image(), simulated), 0.05);
+  EXPECT_GT(mri::magnitude_nrmse(stale.image(), simulated), 0.05);
 }
 
 TEST(TranslationKernel, A2DFrameShiftedInPlaneEqualsTheResimulatedRegion) {
@@ -141,13 +130,13 @@ TEST(TranslationKernel, StepsOfLessThanAVoxelKeepItExactAtWholeVoxels) {
     if (step % 5 == 0) continue;  // whole voxels: below
     FastScanner region(scene, seq, sampling);
     region.set_object_center(0, at);
-    const double between = nrmse(last, region.image());
+    const double between = mri::magnitude_nrmse(last, region.image());
     std::printf("step %d: NRMSE kernel vs region %.4f\n", step, between);
     EXPECT_LT(between, 0.06) << "step " << step;
   }
   FastScanner region(scene, seq, sampling);
   region.set_object_center(0, start + Eigen::Vector3d(0.008, -0.004, 0.0));
-  const double error = nrmse(last, region.image());
+  const double error = mri::magnitude_nrmse(last, region.image());
   std::printf("after 10 steps of (0.8, -0.4) mm: NRMSE kernel vs region %.2e\n", error);
   EXPECT_LT(error, 1e-4);
 }
