@@ -7,21 +7,13 @@
 
 #include "classify/border_detach.hpp"
 #include "core/error.hpp"
+#include "tests/classify/crafted_mask.hpp"
 
 namespace mrnav::classify {
 namespace {
 
-Mask empty_mask(std::size_t nx, std::size_t ny, std::size_t nz) {
-  VolumeGeometry g;
-  g.dims = {nx, ny, nz};
-  return Mask(g, 0);
-}
-
-void box(Mask& m, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1, std::size_t k0, std::size_t k1) {
-  for (std::size_t k = k0; k <= k1; ++k)
-    for (std::size_t j = j0; j <= j1; ++j)
-      for (std::size_t i = i0; i <= i1; ++i) m(i, j, k) = 1;
-}
+using testing::box;
+using testing::empty_mask;
 
 std::vector<std::size_t> sizes(const ComponentSet& s) {
   std::vector<std::size_t> out;

@@ -10,15 +10,12 @@
 #include <tuple>
 
 #include "core/error.hpp"
+#include "tests/classify/crafted_mask.hpp"
 
 namespace mrnav::classify {
 namespace {
 
-Mask empty_mask(std::size_t nx, std::size_t ny, std::size_t nz) {
-  VolumeGeometry g;
-  g.dims = {nx, ny, nz};
-  return Mask(g, 0);
-}
+using testing::empty_mask;
 
 std::size_t count(const Mask& m, Connectivity c) { return label_components(m, c).components.size(); }
 

@@ -132,6 +132,15 @@ TEST(LocalizeCli, TrainSimulatedKindsAreCheckedBeforeAnythingIsWritten) {
   EXPECT_NE(r.err.find("--kinds needs --simulated"), std::string::npos) << r.err;
 }
 
+// `mrnav scan` of the steel-in-tissue example (32 x 32, 128 mm) as `type` at `bandwidth` Hz/px into `out`.
+::testing::AssertionResult scanned(const fs::path& out, const std::string& type, int bandwidth) {
+  const auto scan = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence " + type +
+                                          " --matrix 32x32 --fov-mm 128 --bandwidth-hz-per-px " + std::to_string(bandwidth) +
+                                          " --out " + quoted(out)));
+  if (scan.exit_code == 0) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "mrnav scan exit " << scan.exit_code << ": " << scan.err;
+}
+
 TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
   // `mrnav scan` writes InPlanePhaseEncodingDirection COL (readout along the rows, the volume's x),
   // PixelBandwidth and ScanningSequence/EchoPulseSequence for gre and se: localize needs no flags.
@@ -139,9 +148,7 @@ TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
   for (const std::string type : {"gre", "se"}) {
     SCOPED_TRACE(type);
     const fs::path out = dir / type;
-    const auto scan = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence " + type +
-                                            " --matrix 32x32 --fov-mm 128 --bandwidth-hz-per-px 200 --out " + quoted(out)));
-    ASSERT_EQ(scan.exit_code, 0) << scan.err;
+    ASSERT_TRUE(scanned(out, type, 200));
     const mri::DicomScan series = mri::scan_dicom(out / "dicom");
     ASSERT_EQ(series.series.size(), 1u);
     const mri::DicomMetadata& meta = series.series.front().frames.front().meta;
@@ -181,9 +188,7 @@ TEST(LocalizeCli, ScanSsfseAndBssfpSeriesAreRecognisedWithoutFlags) {
   for (const std::string type : {"ssfse", "bssfp"}) {
     SCOPED_TRACE(type);
     const fs::path out = dir / type;
-    const auto scan = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence " + type +
-                                            " --matrix 32x32 --fov-mm 128 --bandwidth-hz-per-px 400 --out " + quoted(out)));
-    ASSERT_EQ(scan.exit_code, 0) << scan.err;
+    ASSERT_TRUE(scanned(out, type, 400));
     const mri::DicomMetadata meta = mri::scan_dicom(out / "dicom").series.front().frames.front().meta;
     EXPECT_EQ(meta.scanning_sequence, type == "bssfp" ? "GR" : "SE");
     EXPECT_EQ(meta.echo_pulse_sequence, type == "bssfp" ? "GRADIENT" : "SPIN");
