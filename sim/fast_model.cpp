@@ -643,11 +643,10 @@ std::vector<std::complex<double>> FastScanner::kspace_translated() {
   const Eigen::Vector3d c = scene_.objects[0].magnetic_shape().center_m - seq_.encoding.center_m;
   const Eigen::Vector3d u(c.dot(axis_[0]), c.dot(axis_[1]), c.dot(axis_[2]));
   if (kernel_k_.empty() || std::abs(u[2] - kernel_u_[2]) > opt_.kernel_slice_tolerance_m) {
-    kernel_k_ = kspace_region();
-    for (std::size_t i = 0; i < kernel_k_.size(); ++i) kernel_k_[i] -= tissue_k_[i];
+    std::vector<std::complex<double>> k = kspace_region();
+    kernel_k_.resize(k.size());
+    for (std::size_t i = 0; i < k.size(); ++i) kernel_k_[i] = k[i] - tissue_k_[i];
     kernel_u_ = u;
-    std::vector<std::complex<double>> k = kernel_k_;
-    for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
     return k;
   }
   stats_ = {};
