@@ -50,6 +50,10 @@ struct EmParams {
   // < 1: a uniform-init fit whose heaviest class holds more than this fraction of the voxels is
   // refitted from quantiles (run_em says why); 1: never.
   double degenerate_weight = 1.0;
+  // When separation_sigmas below the reference mean reach the darkest class's mean, also mask the bins
+  // below the reference mean that a darker class (air, voids) explains best: a reference class as wide
+  // as its distance from the air (thick-slice SSFSE, bSSFP) otherwise keeps the voids (run_em says why).
+  bool darker_classes_masked = false;
 };
 struct ComponentParams {
   Connectivity connectivity = Connectivity::k26;
@@ -189,6 +193,7 @@ Params parse_params(const std::string& op, const json::Json& params, const std::
     r.optional("reference", p.reference);
     r.optional("separation_sigmas", p.separation_sigmas);
     r.optional("degenerate_weight", p.degenerate_weight);
+    r.optional("darker_classes_masked", p.darker_classes_masked);
     if (!(p.degenerate_weight > 0.5 && p.degenerate_weight <= 1.0))
       throw Error(ErrorCode::kInvalidInput, where + ".degenerate_weight: must be in (0.5, 1]");
     one_of<std::string>(init, {"uniform", "quantiles"}, where + ".init");
@@ -566,6 +571,21 @@ MaskValue run_em(const ImageValue& in, const EmParams& p, const std::string& whe
     const double offset = h.bin_center(b) - ref.mean;
     bin_masked[b] = p.mask == "outliers" ? std::abs(offset) > reach : p.mask == "below" ? offset < -reach : offset > reach;
   }
+  const GaussianClass& darkest = fit.classes[0];
+  if (p.darker_classes_masked && p.mask != "above" && reference > 0 && ref.mean - reach <= darkest.mean &&
+      ref.mean - darkest.mean > p.separation_sigmas * darkest.sigma) {
+    // The reference class is so wide against its distance from the darkest class (its spread is the
+    // tissue's texture, not noise: T2 blurring along an SSFSE echo train, bSSFP's mix of fluid and
+    // tissue) that separation_sigmas below its mean reach the air, while the air's own, narrow class
+    // lies far below the tissue: no void is masked. The Bayes split between the classes still holds,
+    // so a bin below the reference mean that a darker class explains better is masked. Only then: a
+    // fit that separates the air keeps its mask bit for bit, and classes that split one level between
+    // them (a phantom that fills the field of view) are left alone.
+    const std::vector<std::size_t> winner = fit.bin_classes(h);
+    for (std::size_t b = 0; b < h.bins(); ++b) {
+      if (h.bin_center(b) < ref.mean && winner[b] < reference) bin_masked[b] = 1;
+    }
+  }
   apply_bin_mask(image, h, bin_masked, out.mask, out.summary);
   out.summary.gmm = fit;
   return out;
@@ -937,7 +957,9 @@ json::Json preset_pipeline_json(std::string_view name) {
     // volume and mean intensity (relative to the tissue level) into an SVM.
     // Two guards the thesis' agar containers did not need (docs/classify.md
     // "GRE detection"): a fit with one class over nearly every voxel (air and
-    // tissue together) is refitted from quantiles, and an artifact joined to
+    // tissue together) is refitted from quantiles; a tissue class so wide that
+    // 4 sigmas below it reach the air (SSFSE, bSSFP: "Bright-fluid and
+    // thick-slice contrasts") masks what the darker classes explain; an artifact joined to
     // the air at the edge of the field of view through a neck of 1-2 voxels
     // is cut off it (classify/border_detach.hpp).
     return json::parse_text(R"({
@@ -946,7 +968,7 @@ json::Json preset_pipeline_json(std::string_view name) {
         {"name": "volume", "op": "input"},
         {"name": "segment", "op": "em_segment", "inputs": {"image": "volume"},
          "params": {"classes": 3, "bins": 1024, "init": "uniform", "mask": "outliers", "reference": "heaviest_signal",
-                    "separation_sigmas": 4.0, "degenerate_weight": 0.95}},
+                    "separation_sigmas": 4.0, "degenerate_weight": 0.9, "darker_classes_masked": true}},
         {"name": "objects", "op": "connected_components", "inputs": {"mask": "segment"},
          "params": {"connectivity": 26, "min_volume_mm3": 4.0, "detach_border_voxels": 1}},
         {"name": "features", "op": "features", "inputs": {"objects": "objects", "image": "volume"},

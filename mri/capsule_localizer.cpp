@@ -216,6 +216,7 @@ classify::SvmClassifier train_capsule_model(const classify::Pipeline& pipeline, 
   }
   classify::SvmParameters base;
   base.kernel = options.kernel;
+  base.class_weights = options.class_weights;
   const classify::GridSearchResult grid = classify::grid_search(set, base, options.grid);
   classify::SvmClassifier model = classify::SvmClassifier::train(set, grid.best);
   const auto positives = static_cast<std::size_t>(std::count(set.labels.begin(), set.labels.end(), kCapsuleLabel));

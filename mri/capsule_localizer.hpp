@@ -115,6 +115,9 @@ struct CapsuleTrainingOptions {
   // Store the capsule objects' volume range in the report ("capsule_volume_mm3"), which turns on the
   // localiser's extrapolation guard for the model (`mrnav train` does; the loop's calibration does not).
   bool store_volume_range = false;
+  // libsvm's class weights (C of a class is weight x C), e.g. {{kCapsuleLabel, 0.5}}: fewer false
+  // detections for more misses where the two features overlap.
+  std::vector<std::pair<int, double>> class_weights;
 };
 
 // Runs the pipeline (without classifier) on every volume, labels each object

@@ -21,3 +21,4 @@ mrnav_test(classify_cnt_sem_real_test LABEL physics SOURCES cnt_sem_real_test.cp
 mrnav_test(classify_oocyte_om_test LABEL physics SOURCES oocyte_om_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_video_source_test LABEL unit SOURCES video_source_test.cpp LINKS mrnav::classify mrnav::opencv_video)
 mrnav_test(classify_border_detach_test LABEL unit SOURCES border_detach_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_darker_classes_mask_test LABEL unit SOURCES darker_classes_mask_test.cpp LINKS mrnav::classify)
