@@ -1,9 +1,12 @@
 // mrnav train: an SVM model for a pipeline from labelled volumes.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <iostream>
+#include <sstream>
 
 #include "classify/image_training.hpp"
 #include "classify/labelled_image.hpp"
@@ -40,6 +43,10 @@ struct TrainOptions {
   fs::path write_simulated;   // also save the simulated volumes, labels and acquisitions here
   std::string kinds;          // --kinds: acquisition kinds cycled over the simulated volumes (empty: the default three)
   double max_capsule_volume_mm3 = -1.0;  // < 0: 25000 for --simulated, no limit otherwise
+  double capsule_weight = 1.0;  // capsule-mri: C of the capsule class is this x C (libsvm -w1)
+  // --simulated: the sequence types whose readout bias is stored with the model (the localiser applies
+  // it); the others are kept in the report under readout_bias_not_stored.
+  std::string readout_bias_types = "gre,se";
   fs::path report;           // also write training_report.json and grid_map.png here
 };
 
@@ -194,6 +201,17 @@ int run_train(TrainOptions o) {
   if (!o.write_simulated.empty() && o.simulated == 0)
     throw Error(ErrorCode::kInvalidInput, "train: --write-simulated needs --simulated N");
   if (!o.kinds.empty() && o.simulated == 0) throw Error(ErrorCode::kInvalidInput, "train: --kinds needs --simulated N");
+  if (!(o.capsule_weight > 0.0 && std::isfinite(o.capsule_weight)))
+    throw Error(ErrorCode::kInvalidInput, "train: --capsule-weight: must be a number > 0");
+  std::vector<std::string> bias_types;
+  {
+    std::stringstream list(o.readout_bias_types);
+    for (std::string t; std::getline(list, t, ',');) {
+      if (t != "gre" && t != "se" && t != "ssfse" && t != "bssfp")
+        throw Error(ErrorCode::kInvalidInput, "train: --readout-bias-types: \"" + t + "\" is not one of gre, se, ssfse, bssfp");
+      bias_types.push_back(t);
+    }
+  }
   sim::TrainingSetOptions set_options;
   if (!o.kinds.empty()) {
     try {
@@ -231,8 +249,10 @@ int run_train(TrainOptions o) {
   options.label_search_m = o.simulated > 0 ? 3e-3 : 0.0;
   options.store_volume_range = true;
   options.max_capsule_volume_m3 = (o.max_capsule_volume_mm3 >= 0.0 ? o.max_capsule_volume_mm3 : o.simulated > 0 ? 25000.0 : 0.0) * 1e-9;
+  if (o.capsule_weight != 1.0) options.class_weights = {{mri::kCapsuleLabel, o.capsule_weight}};
   classify::SvmClassifier model = mri::train_capsule_model(pipeline, data, options);
   json::Json report = model.training_report();
+  if (o.capsule_weight != 1.0) report["capsule_weight"] = o.capsule_weight;
   if (o.simulated > 0) {
     report["data"] = "simulated (sim/training_volumes: fast-model " +
                      (o.kinds.empty() ? std::string("GRE 3D, GRE and SE multi-slice") : "kinds " + o.kinds) + "), " +
@@ -253,7 +273,17 @@ int run_train(TrainOptions o) {
     const json::Json errors = sim::localization_errors(localizer, simulated);
     report["localization_training_set"] = errors;
     const json::Json bias = sim::readout_bias_from_errors(errors);
-    report["readout_bias"] = bias;
+    report["readout_bias"] = json::Json::object();
+    for (const auto& [type, entry] : bias.items()) {
+      if (std::find(bias_types.begin(), bias_types.end(), type) != bias_types.end()) {
+        report["readout_bias"][type] = entry;
+      } else {
+        report["readout_bias_not_stored"][type] = entry;
+      }
+    }
+    if (report.contains("readout_bias_not_stored"))
+      report["readout_bias_not_stored"]["note"] = "measured on the training volumes but not applied by the localiser: "
+                                                  "not in --readout-bias-types (" + o.readout_bias_types + ")";
     std::cout << "localisation on the training volumes (capsule detections within 10 mm): " << errors.dump() << "\n";
   }
   model.set_training_report(report);
@@ -296,6 +326,11 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--max-capsule-volume-mm3", o->max_capsule_volume_mm3,
                   "leave out of training a labelled object larger than this (a capsule merged with air or phantom); "
                   "0: no limit; default 25000 with --simulated, no limit otherwise");
+  cmd->add_option("--capsule-weight", o->capsule_weight,
+                  "capsule-mri: C of the capsule class is this x C (< 1: fewer false detections, more misses)")->default_val(1.0);
+  cmd->add_option("--readout-bias-types", o->readout_bias_types,
+                  "--simulated: sequence types whose readout bias is stored with the model, comma-separated from gre, se, "
+                  "ssfse, bssfp (the others go to the report's readout_bias_not_stored)")->default_val("gre,se");
   cmd->add_option("--folds", o->folds, "cross-validation folds")->default_val(5);
   cmd->add_option("--kernel", o->kernel, "linear | polynomial | rbf")->default_val("rbf");
   cmd->add_option("--out", o->out, "model file to write (JSON)")->required();

@@ -132,6 +132,27 @@ TEST(LocalizeCli, TrainSimulatedKindsAreCheckedBeforeAnythingIsWritten) {
   EXPECT_NE(r.err.find("--kinds needs --simulated"), std::string::npos) << r.err;
 }
 
+TEST(LocalizeCli, TrainCapsuleWeightAndReadoutBiasTypesAreChecked) {
+  const auto dir = testing::scratch_dir();
+  for (const std::string w : {"0", "-1", "nan"}) {
+    SCOPED_TRACE(w);
+    const auto r = run_command(mrnav_cmd("train --synthetic 2 --capsule-weight " + w + " --out " + quoted(dir / "m.json")));
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--capsule-weight"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "m.json"));
+  }
+  const auto types = run_command(mrnav_cmd("train --simulated 2 --readout-bias-types gre,epi --out " + quoted(dir / "m.json")));
+  EXPECT_EQ(types.exit_code, 2);
+  EXPECT_NE(types.err.find("--readout-bias-types: \"epi\""), std::string::npos) << types.err;
+  EXPECT_FALSE(fs::exists(dir / "m.json"));
+  const auto r = run_command(mrnav_cmd("train --synthetic 6 --capsule-weight 0.5 --out " + quoted(dir / "m.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json::Json model = json::parse_file(dir / "m.json");
+  EXPECT_EQ(model["training"]["capsule_weight"].get<double>(), 0.5);
+  // libsvm's weight of the capsule class (label 1), stored with the model.
+  EXPECT_NE(model["class_weights"].dump().find("0.5"), std::string::npos) << model["class_weights"].dump();
+}
+
 // `mrnav scan` of the steel-in-tissue example (32 x 32, 128 mm) as `type` at `bandwidth` Hz/px into `out`.
 ::testing::AssertionResult scanned(const fs::path& out, const std::string& type, int bandwidth) {
   const auto scan = run_command(mrnav_cmd("scan --example steel-in-tissue --sequence " + type +

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "classify/pipeline.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "mri/sequence_builders.hpp"
 #include "sim/training_volumes.hpp"
@@ -80,6 +81,51 @@ TEST(SequenceKinds, ShippedModelLocalisesSsfseAndBssfpCapsules) {
   EXPECT_EQ(bssfp["false_detections"].get<int>(), 0);
   EXPECT_LE(bssfp["error_max_mm"].get<double>(), 1.5);
   
+}
+
+// Held-out volume `index` of a kind, imaged as simulated_training_set images it.
+SimulatedVolume held_out(Kind kind, std::uint64_t seed, std::size_t index) {
+  TrainingSetOptions options;
+  options.kinds = {kind};
+  options.objects = 1;
+  const TrainingScene scene = random_training_scene(seed, index, options);
+  return image_training_scene(scene, "held_out_" + std::to_string(index), seed * 7919u + index);
+}
+
+// The nearest object to a point whose centroid lies within `within_m`, not touching the edge of the
+// volume; its voxel count, or 0.
+std::size_t void_object_near(const classify::PipelineResult& r, const Eigen::Vector3d& p, double within_m) {
+  std::size_t voxels = 0;
+  double best_m = within_m;
+  for (const classify::ObjectFeatures& o : r.objects) {
+    const double d = (o.centroid_patient_m - p).norm();
+    if (d < best_m && !o.touches_border) best_m = d, voxels = o.voxel_count;
+  }
+  return voxels;
+}
+
+TEST(SequenceKinds, WideTissueClassNoLongerHidesTheVoid) {
+  MRNAV_SKIP_UNDER_ASAN("imaging 2 simulator volumes runs ~5 s in Release; tests/classify/darker_classes_mask_test covers the rule");
+  // bSSFP seed 2 volumes 0 and 4 (a steel sphere of 0.6 mm radius): the tissue class is 0.031 +- 0.014
+  // and 0.025 +- 0.010 against air at ~0.002, so 4 sigmas below it reach past zero and the 4-sigma
+  // rule masks nothing at all (measured: 0 voxels). With darker_classes_masked the void is an object of
+  // its own (measured 227 and 392 voxels, 665 and 588 mm^3, 0.70 and 0.13 mm from the centre) and the
+  // air is masked (43 411 and 63 080 of 81 920 voxels).
+  json::Json off = classify::preset_pipeline_json("capsule-mri");
+  for (json::Json& n : off["nodes"])
+    if (n["name"] == "segment") n["params"]["darker_classes_masked"] = false;
+  const classify::Pipeline without = classify::Pipeline::from_json(off, "capsule-mri without the guard");
+  const classify::Pipeline with = classify::pipeline_from_name_or_file("capsule-mri");
+  for (const std::size_t index : {0u, 4u}) {
+    SCOPED_TRACE(index);
+    const SimulatedVolume v = held_out(Kind::kBssfp3d, 2, index);
+    const Eigen::Vector3d c = v.labelled.capsule_centers_patient_m.at(0);
+    EXPECT_EQ(without.run(v.labelled.volume).segmentation.masked_voxels, 0u);
+    const classify::PipelineResult r = with.run(v.labelled.volume);
+    EXPECT_GT(r.segmentation.masked_voxels, v.labelled.volume.voxels().size() / 4);  // the air around the body
+    // Within 1.5 mm: about one voxel, the void's centroid against the sphere's centre.
+    EXPECT_GT(void_object_near(r, c, 1.5e-3), 100u);
+  }
 }
 
 TEST(SequenceKinds, DISABLED_MeasureHeldOut) {
