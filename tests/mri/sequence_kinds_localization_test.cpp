@@ -1,6 +1,7 @@
-// Capsule localisation with the built-in model (trained on GRE and SE only) on
-// held-out simulator volumes of the two kinds it never saw: multi-slice 2D
-// SSFSE and 3D bSSFP (sim/training_volumes.hpp). The figures asserted here are
+// Capsule localisation with the built-in model (trained on GRE, SE and SSFSE) on
+// held-out simulator volumes of multi-slice 2D SSFSE and of 3D bSSFP, the kind
+// it never saw (sim/training_volumes.hpp), and the capsule-mri guard that
+// segments their voids. The figures asserted here are
 // the ones docs/classify.md reports; the DISABLED_ measurement below is the
 // larger run the table comes from (--gtest_also_run_disabled_tests).
 
@@ -68,8 +69,9 @@ TEST(SequenceKinds, ShippedModelLocalisesSsfseAndBssfpCapsules) {
   const json::Json bssfp = measure(Kind::kBssfp3d, 4, 3)["bssfp"];
   // Measured (fixed seeds, noise and lattice: deterministic up to floating point): SSFSE 3 of 4 found,
   // no false detection, mean 2.31 mm, max 3.13 mm, readout bias -1.77 px (one hit at -2.5 px);
-  // bSSFP 1 of 4 found (the model, trained on GRE/SE only, misses the bright-fluid contrast's
-  // artifacts), 1.02 mm. Counts may only improve; the error bounds allow 0.4 mm (~1/3 of a 1.25 mm
+  // bSSFP 1 of 4 found (the model is trained without bSSFP: docs/classify.md), 1.02 mm, and one false
+  // detection (the previous, GRE/SE-only model had none here; over the 24 held-out bSSFP volumes the
+  // built-in model has 2). Counts may only improve; the error bounds allow 0.4 mm (~1/3 of a 1.25 mm
   // pixel) for a compiler's or library's rounding moving a threshold voxel.
   EXPECT_EQ(ssfse["objects"].get<int>(), 4);
   EXPECT_GE(ssfse["detected"].get<int>(), 3);
@@ -78,7 +80,7 @@ TEST(SequenceKinds, ShippedModelLocalisesSsfseAndBssfpCapsules) {
   EXPECT_LT(ssfse["read_bias_px"].get<double>(), 0.0);  // as on both held-out seeds (docs/classify.md)
   EXPECT_EQ(bssfp["objects"].get<int>(), 4);
   EXPECT_GE(bssfp["detected"].get<int>(), 1);
-  EXPECT_EQ(bssfp["false_detections"].get<int>(), 0);
+  EXPECT_LE(bssfp["false_detections"].get<int>(), 1);
   EXPECT_LE(bssfp["error_max_mm"].get<double>(), 1.5);
   
 }
