@@ -109,10 +109,12 @@ TEST(LocalizeReadoutSim, CorrectedCentroidIsCloserToTheCapsuleThanTheRawOne) {
 
   // Raw, this sphere's artifact centroid sits -0.40 px along the readout (measured at 100 Hz/px,
   // -36 Hz x px: -0.25 px at 150, -0.13 px at 260 Hz/px, i.e. the 1/bandwidth of an off-resonance
-  // shift); the model stores the median over its training objects, -57 Hz x px, so -0.57 px here.
-  // The corrected centroid is closer to the capsule; along the readout it is left within 0.3 px
-  // (0.37 mm): the expected residual is the difference of this object's shift and the training
-  // median, (57 - 36) / 100 = 0.2 px, plus the ~0.05 px scatter between positions in the probe.
+  // shift); the model stores the median over its training objects, -29 Hz x px, so -0.29 px here
+  // (measured: corrected -0.10 px, 3D error 0.50 -> 0.14 mm). The corrected centroid is closer to the
+  // capsule; along the readout it is left within 0.3 px (0.37 mm): the residual is the difference of
+  // this object's shift and the training median, |36 - 29| / 100 = 0.07 px, plus the ~0.05 px scatter
+  // between positions in the probe; the bound leaves room for a median of another training set (the
+  // previous model's, -57 Hz x px, left +0.17 px).
   const double raw_read_px = (raw - truth_mm).x() / read_voxel_mm;
   const double corrected_read_px = (corrected - truth_mm).x() / read_voxel_mm;
   std::cout << "readout offset: raw " << raw_read_px << " px, corrected " << corrected_read_px << " px; 3D error raw "
