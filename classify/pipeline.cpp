@@ -50,9 +50,10 @@ struct EmParams {
   // < 1: a uniform-init fit whose heaviest class holds more than this fraction of the voxels is
   // refitted from quantiles (run_em says why); 1: never.
   double degenerate_weight = 1.0;
-  // When separation_sigmas below the reference mean reach the darkest class's mean, also mask the bins
-  // below the reference mean that a darker class (air, voids) explains best: a reference class as wide
-  // as its distance from the air (thick-slice SSFSE, bSSFP) otherwise keeps the voids (run_em says why).
+  // When separation_sigmas below the reference mean reach the darkest class's mean, and that class lies
+  // more than separation_sigmas of its own sigma below the reference, also mask the bins below the
+  // reference mean that a darker class (air, voids) explains best: a reference class as wide as its
+  // distance from the air (thick-slice SSFSE, bSSFP) otherwise keeps the voids (run_em says why).
   bool darker_classes_masked = false;
 };
 struct ComponentParams {
