@@ -70,7 +70,7 @@ struct SimulatedVolume {
 struct TrainingSetOptions {
   std::size_t max_objects = 2;  // 0..max_objects objects per volume (cycled)
   int objects = -1;             // >= 0: this many objects in every volume instead
-  // Acquisition kinds cycled over the volumes (empty: gre3d, gre2d, se2d, the built-in model's set).
+  // Acquisition kinds cycled over the volumes (empty: gre3d, gre2d, se2d; the built-in model also has ssfse2d).
   std::vector<TrainingAcquisition::Kind> kinds;
 };
 
