@@ -463,16 +463,15 @@ FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const Spin
       lattice_.step_m[a] = 2.0 * lattice_.half_m[a] / static_cast<double>(lattice_.n[a]);
     }
     lattice_.medium.assign(static_cast<std::size_t>(lattice_.n[0] * lattice_.n[1] * lattice_.n[2]), -1);
+    std::vector<long> spin_point(n);  // each spin's lattice point (< 0: outside), for the medium and the clearance
     for (std::size_t j = 0; j < n; ++j) {
-      const long c = lattice_.index(Eigen::Vector3d(u_[0][j], u_[1][j], u_[2][j]));
+      const long c = spin_point[j] = lattice_.index(Eigen::Vector3d(u_[0][j], u_[1][j], u_[2][j]));
       if (c >= 0) lattice_.medium[static_cast<std::size_t>(c)] = static_cast<std::int16_t>(std::min(spin_medium[j], 32767));
     }
     const std::vector<std::uint8_t> clearance = in_plane_clearance(lattice_.medium, lattice_.n);
     clearance_steps_.resize(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      const long c = lattice_.index(Eigen::Vector3d(u_[0][j], u_[1][j], u_[2][j]));
-      clearance_steps_[j] = c < 0 ? 0 : clearance[static_cast<std::size_t>(c)];
-    }
+    for (std::size_t j = 0; j < n; ++j)
+      clearance_steps_[j] = spin_point[j] < 0 ? 0 : clearance[static_cast<std::size_t>(spin_point[j])];
   }
   {  // a cell not filled like the fullest (air, a wall, an object's hole left out by the sampler) is mixed
     std::size_t filled = 0;
