@@ -64,6 +64,11 @@ std::string sequence_type(TrainingAcquisition::Kind kind) {
   }
 }
 
+const std::vector<std::string>& sequence_types() {
+  static const std::vector<std::string> types{"gre", "se", "ssfse", "bssfp"};
+  return types;
+}
+
 bool is_3d(TrainingAcquisition::Kind kind) {
   return kind == TrainingAcquisition::Kind::kGre3d || kind == TrainingAcquisition::Kind::kBssfp3d;
 }
@@ -480,7 +485,7 @@ json::Json localization_errors(const mri::CapsuleLocalizer& localizer, const std
 
 json::Json readout_bias_from_errors(const json::Json& errors) {
   json::Json bias = json::Json::object();
-  for (const char* type : {"gre", "se", "ssfse", "bssfp"}) {
+  for (const std::string& type : sequence_types()) {
     if (!errors.contains(type) || errors[type]["detected"].get<std::size_t>() == 0) continue;
     const json::Json& e = errors[type];
     json::Json entry{{"px", e["read_bias_px"]},

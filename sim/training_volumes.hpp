@@ -45,6 +45,8 @@ struct TrainingAcquisition {
 // ("gre" | "se" | "ssfse" | "bssfp", also the builder's name).
 std::string acquisition_kind_name(TrainingAcquisition::Kind kind);
 std::string sequence_type(TrainingAcquisition::Kind kind);
+// Every sequence type the kinds have, in table order: gre, se, ssfse, bssfp.
+const std::vector<std::string>& sequence_types();
 // The kind of a name above; throws kInvalidInput naming the choices.
 TrainingAcquisition::Kind acquisition_kind_from_name(const std::string& name);
 // A comma-separated list of names ("gre3d,ssfse2d"); throws kInvalidInput on an empty or unknown entry.

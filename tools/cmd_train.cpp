@@ -207,7 +207,8 @@ int run_train(TrainOptions o) {
   {
     std::stringstream list(o.readout_bias_types);
     for (std::string t; std::getline(list, t, ',');) {
-      if (t != "gre" && t != "se" && t != "ssfse" && t != "bssfp")
+      const std::vector<std::string>& known = sim::sequence_types();
+      if (std::find(known.begin(), known.end(), t) == known.end())
         throw Error(ErrorCode::kInvalidInput, "train: --readout-bias-types: \"" + t + "\" is not one of gre, se, ssfse, bssfp");
       bias_types.push_back(t);
     }
