@@ -113,8 +113,13 @@ std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& vo
     d.volume_m3 = f.volume_m3;
     d.mean_intensity = f.intensity.mean;
     d.score = r.predictions.at(i).decision_value;
+    d.touches_border = f.touches_border;
     const bool capsule = r.predictions[i].label == kCapsuleLabel && f.volume_m3 >= lo_m3 && f.volume_m3 <= hi_m3;
     d.object_class = capsule ? "capsule" : f.touches_border ? "background" : "anatomy";
+    // The score says the class: an object the volume guard refuses scores by how far its volume lies
+    // outside the guard's range (log_1.5 of the ratio, negative), not by the SVM's extrapolation.
+    if (!capsule && d.score > 0.0)
+      d.score = -std::log(std::max(lo_m3 / f.volume_m3, f.volume_m3 / hi_m3)) / std::log(kVolumeGuardFactor) - 1e-9;
     out.push_back(std::move(d));
   }
   return out;
@@ -124,11 +129,24 @@ json::Json detections_json(const std::vector<CapsuleDetection>& detections) {
   json::Json out = json::Json::array();
   for (const auto& d : detections) {
     const Eigen::Vector3d c = d.centroid_patient_m * kMmPerM;
-    out.push_back({{"centroid_mm", {c.x(), c.y(), c.z()}},
-                   {"volume_mm3", d.volume_m3 * 1e9},
-                   {"mean_intensity", d.mean_intensity},
-                   {"class", d.object_class},
-                   {"score", d.score}});
+    json::Json o = {{"centroid_mm", {c.x(), c.y(), c.z()}},
+                    {"volume_mm3", d.volume_m3 * 1e9},
+                    {"mean_intensity", d.mean_intensity},
+                    {"class", d.object_class},
+                    {"score", d.score},
+                    {"method", d.method}};
+    if (d.fit) {
+      const Eigen::Vector3d u = d.fit->uncertainty_m * kMmPerM;
+      o["uncertainty_mm"] = {u.x(), u.y(), u.z()};
+      o["fit"] = {{"residual", d.fit->residual},
+                  {"explained", d.fit->explained},
+                  {"iterations", d.fit->iterations},
+                  {"moment_A_m2", d.fit->moment_A_m2}};
+    } else {
+      o["uncertainty_mm"] = nullptr;
+      o["fit"] = nullptr;
+    }
+    out.push_back(std::move(o));
   }
   return out;
 }

@@ -35,7 +35,19 @@ struct CapsuleDetection {
   double volume_m3 = 0.0;       // artifact volume: voxel count x voxel volume
   double mean_intensity = 0.0;  // raw values of the input
   std::string object_class;     // "capsule" | "background" | "anatomy"
-  double score = 0.0;           // SVM decision value, > 0 for capsule
+  double score = 0.0;           // > 0 exactly when the class is "capsule" (svm: the decision value, model: the fit's)
+  bool touches_border = false;  // the segmented object reaches the volume's edge
+  std::string method = "svm";   // "svm" | "model": what placed and classed it
+  // The model fit (sim/artifact_fit.hpp) of a "model" detection: 1 sigma of the position along
+  // patient x, y, z, and the fit's figures.
+  struct Fit {
+    Eigen::Vector3d uncertainty_m = Eigen::Vector3d::Zero();
+    double residual = 0.0;   // RMS residual / medium level
+    double explained = 0.0;  // fraction of the patch's variance the model explains
+    int iterations = 0;
+    double moment_A_m2 = 0.0;  // of the object the model was made for
+  };
+  std::optional<Fit> fit;
 };
 
 // A DICOM folder or file (one readable series) or a .nrrd file.

@@ -247,6 +247,7 @@ DicomMetadata read_metadata(DcmDataset* ds, const FrameAttributes& fa) {
   m.phase_encoding_direction = nested_text(ds, DCM_InPlanePhaseEncodingDirection);
   m.scanning_sequence = nested_text(ds, DCM_ScanningSequence);
   m.echo_pulse_sequence = nested_text(ds, DCM_EchoPulseSequence);
+  m.acquisition_type = nested_text(ds, DCM_MRAcquisitionType);
   return m;
 }
 

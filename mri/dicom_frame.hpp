@@ -41,6 +41,7 @@ struct DicomMetadata {
   std::string phase_encoding_direction;  // InPlanePhaseEncodingDirection (0018,1312): ROW | COL
   std::string scanning_sequence;         // ScanningSequence (0018,0020), e.g. "GR", "SE", "GR\\IR"
   std::string echo_pulse_sequence;       // EchoPulseSequence (0018,9008): SPIN | GRADIENT | BOTH
+  std::string acquisition_type;          // MRAcquisitionType (0018,0023): 2D | 3D; empty when absent
 };
 
 struct DicomFrame {

@@ -521,19 +521,28 @@ Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& opt
   return volume;
 }
 
-Volume<float> read_single_volume(const fs::path& path, const DicomReadOptions& options) {
-  const DicomScan scan = scan_dicom(path, options);
+const DicomSeries& single_series(const DicomScan& scan, const fs::path& path, const std::string& series_uid) {
   std::vector<const DicomSeries*> readable;
   std::string found;
   for (const auto& s : scan.series) {
+    if (!series_uid.empty() && s.uid != series_uid && s.name() != series_uid) continue;
     if (s.readable()) readable.push_back(&s);
     found += (found.empty() ? "" : "; ") + s.name() + (s.readable() ? "" : " (refused: " + s.problems.front() + ")");
   }
   if (readable.size() != 1) {
-    throw Error(ErrorCode::kInvalidInput, path.string() + ": expected exactly one readable series, found " +
-                                              std::to_string(readable.size()) + (found.empty() ? "" : " among: " + found));
+    std::string all;
+    if (found.empty())
+      for (const auto& s : scan.series) all += (all.empty() ? "" : "; ") + s.name();
+    throw Error(ErrorCode::kInvalidInput,
+                path.string() + ": expected exactly one readable series" + (series_uid.empty() ? "" : " " + series_uid) +
+                    ", found " + std::to_string(readable.size()) + (found.empty() ? "" : " among: " + found) +
+                    (all.empty() ? "" : "; the series there: " + all) + (readable.size() > 1 ? "; name one with --series UID" : ""));
   }
-  return read_volume(*readable.front(), options);
+  return *readable.front();
+}
+
+Volume<float> read_single_volume(const fs::path& path, const DicomReadOptions& options) {
+  return read_volume(single_series(scan_dicom(path, options), path), options);
 }
 
 }  // namespace mrnav::mri

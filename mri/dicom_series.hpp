@@ -59,6 +59,10 @@ DicomScan scan_dicom(const std::filesystem::path& input, const DicomReadOptions&
 // mrnav::Error naming the series and its problems when it is not readable.
 Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& options = {});
 
+// The one readable series of a scan of `path` (with `series_uid`: the one of that UID, or of that
+// name, "UID [label]"), or an error naming what was found.
+const DicomSeries& single_series(const DicomScan& scan, const std::filesystem::path& path, const std::string& series_uid = {});
+
 // Convenience: the one readable series under `path`, or an error naming what was found.
 Volume<float> read_single_volume(const std::filesystem::path& path, const DicomReadOptions& options = {});
 

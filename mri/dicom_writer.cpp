@@ -157,7 +157,9 @@ void write_slice_files(const VolumeGeometry& g, const std::uint16_t* stored, con
     if (!meta.phase_encoding_direction.empty()) set(DCM_InPlanePhaseEncodingDirection, meta.phase_encoding_direction);
     set(DCM_SequenceVariant, "NONE");
     set(DCM_ScanOptions, "");
-    set(DCM_MRAcquisitionType, "");  // unknown: the volume may come from any acquisition
+    // 2D | 3D when the caller knows it (model-based localisation reads it); else unknown: the volume
+    // may come from any acquisition.
+    set(DCM_MRAcquisitionType, meta.acquisition_type);
     if (!meta.sequence_name.empty()) set(DCM_SequenceName, meta.sequence_name);
     auto set_known = [&](const DcmTagKey& tag, double value) {
       set(tag, std::isfinite(value) ? format_decimal_string(value) : std::string());

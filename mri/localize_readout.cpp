@@ -122,12 +122,18 @@ ReadoutInfo readout_unknown(const std::string& why) {
 }
 
 ReadoutInfo readout_from_dicom(const fs::path& path, const VolumeGeometry& g) {
-  ReadoutInfo info;
   const DicomScan scan = scan_dicom(path);
   const DicomSeries* series = nullptr;
   for (const DicomSeries& s : scan.series)
     if (s.readable() && !s.frames.empty()) series = series == nullptr ? &s : series;
   if (series == nullptr) return readout_unknown("no readable DICOM series to read the readout tags from");
+  return readout_from_series(*series, g);
+}
+
+ReadoutInfo readout_from_series(const DicomSeries& s, const VolumeGeometry& g) {
+  ReadoutInfo info;
+  if (s.frames.empty()) return readout_unknown("the series has no frames to read the readout tags from");
+  const DicomSeries* series = &s;
   // The tags as read with the series (mri/dicom_frame.cpp, functional groups searched too).
   const DicomFrame& frame = series->frames.front();
   const DicomMetadata& tags = frame.meta;
@@ -216,9 +222,10 @@ json::Json detections_json(const std::vector<CapsuleDetection>& detections, cons
   json::Json out = detections_json(detections);
   json::Json shift = nullptr;
   if (correction.shift_m) shift = {correction.shift_m->x() * 1e3, correction.shift_m->y() * 1e3, correction.shift_m->z() * 1e3};
-  for (json::Json& o : out) {
-    o["readout_correction_mm"] = shift;
-    o["readout_correction_note"] = correction.note;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const bool fitted = detections[i].method == "model";
+    out[i]["readout_correction_mm"] = fitted ? json::Json(nullptr) : shift;
+    out[i]["readout_correction_note"] = fitted ? "none: the model's fit places the object itself" : correction.note;
   }
   return out;
 }

@@ -27,6 +27,7 @@
 #include "core/json.hpp"
 #include "core/volume.hpp"
 #include "mri/capsule_localizer.hpp"
+#include "mri/dicom_series.hpp"
 
 namespace mrnav::mri {
 
@@ -59,6 +60,8 @@ void validate(const ReadoutOverrides& overrides);
 // From the DICOM header of the series the volume was read from (`path` as for
 // read_localize_input); `geometry` is the volume's, to find the index axis of the readout.
 ReadoutInfo readout_from_dicom(const std::filesystem::path& path, const VolumeGeometry& geometry);
+// The same from a series already scanned (its first frame's tags).
+ReadoutInfo readout_from_series(const DicomSeries& series, const VolumeGeometry& geometry);
 
 // Nothing known (an NRRD volume): every note says `why`.
 ReadoutInfo readout_unknown(const std::string& why);

@@ -6,9 +6,8 @@
 #include "core/error.hpp"
 
 namespace mrnav::sim {
-namespace {
 
-MagneticObject read_object(const json::Json& j, const std::string& where) {
+MagneticObject read_magnetic_object(const json::Json& j, const std::string& where) {
   if (!j.is_object()) throw Error(ErrorCode::kInvalidInput, where + ": expected an object");
   json::ObjectReader r(j, where);
   MagneticObject o;
@@ -53,7 +52,6 @@ MagneticObject read_object(const json::Json& j, const std::string& where) {
   return o;
 }
 
-}  // namespace
 
 double MagneticObject::magnetisation_A_per_m(double b0_T) const {
   if (magnetisation == Magnetisation::kSaturated) return material.ms_A_per_m;
@@ -113,7 +111,7 @@ Scene read_scene(const json::Json& j, const std::string& where) {
     if (!objects.is_array()) throw Error(ErrorCode::kInvalidInput, where + ".objects: expected an array");
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const std::string w = where + ".objects[" + std::to_string(i) + "]";
-      MagneticObject o = read_object(objects[i], w);
+      MagneticObject o = read_magnetic_object(objects[i], w);
       // Every extreme point of the object must lie in some body: a capsule in air is a mistake.
       const Eigen::Vector3d lo = o.shape.min_corner_m(), hi = o.shape.max_corner_m();
       for (int e = 0; e < 3; ++e)

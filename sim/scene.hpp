@@ -52,6 +52,8 @@ struct Scene {
 };
 
 Scene read_scene(const json::Json& j, const std::string& where);
+// One entry of a scene's "objects" (shape, size, material or capsule core, magnetisation).
+MagneticObject read_magnetic_object(const json::Json& j, const std::string& where);
 Scene read_scene_file(const std::filesystem::path& path);
 json::Json scene_to_json(const Scene& scene);
 

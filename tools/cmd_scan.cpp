@@ -305,6 +305,7 @@ int run_scan_command(const ScanOptions& o) {
   // model does not have (docs/classify.md: not stable over held-out seeds), so localize says so. .seq
   // files stay RM.
   w.meta.phase_encoding_direction = "COL";
+  w.meta.acquisition_type = p.encoding.is_3d() ? "3D" : "2D";
   if (p.name == "gre" || p.name == "bssfp") {
     w.meta.scanning_sequence = "GR";
     w.meta.echo_pulse_sequence = "GRADIENT";

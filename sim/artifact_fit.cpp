@@ -1,0 +1,225 @@
+#include "sim/artifact_fit.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace mrnav::sim {
+namespace {
+
+// The volume's voxels the patch covers around a home voxel, with their place in the patch.
+struct PatchSamples {
+  std::vector<double> y;
+  std::vector<std::size_t> at;  // index into the predicted patch
+  std::array<long, 3> home{0, 0, 0};
+};
+
+PatchSamples gather(const ArtifactModel& model, const Volume<float>& v, const Volume<std::uint8_t>* mask,
+                    const std::array<long, 3>& home) {
+  PatchSamples s;
+  s.home = home;
+  const std::array<std::size_t, 3>& pd = model.patch_dims();
+  const std::array<std::size_t, 3>& vd = v.dims();
+  for (std::size_t k = 0; k < pd[2]; ++k)
+    for (std::size_t j = 0; j < pd[1]; ++j)
+      for (std::size_t i = 0; i < pd[0]; ++i) {
+        const long p[3] = {home[0] + static_cast<long>(i) - static_cast<long>(pd[0] / 2),
+                           home[1] + static_cast<long>(j) - static_cast<long>(pd[1] / 2),
+                           home[2] + static_cast<long>(k) - static_cast<long>(pd[2] / 2)};
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) inside = inside && p[a] >= 0 && p[a] < static_cast<long>(vd[static_cast<std::size_t>(a)]);
+        if (!inside) continue;
+        const std::size_t vi = v.linear_index(static_cast<std::size_t>(p[0]), static_cast<std::size_t>(p[1]), static_cast<std::size_t>(p[2]));
+        if (mask && mask->voxels()[vi] == 0) continue;
+        const double y = v.voxels()[vi];
+        if (!std::isfinite(y)) continue;
+        s.y.push_back(y);
+        s.at.push_back(i + pd[0] * (j + pd[1] * k));
+      }
+  return s;
+}
+
+// The variable-projection residual y - a m over the samples, a = <y, m> / <m, m>.
+struct Evaluation {
+  Eigen::VectorXd r;
+  double scale = 0.0, rss = std::numeric_limits<double>::infinity();
+};
+
+Evaluation project(const PatchSamples& s, const std::vector<double>& m) {
+  double ym = 0.0, mm = 0.0;
+  for (std::size_t n = 0; n < s.y.size(); ++n) {
+    ym += s.y[n] * m[s.at[n]];
+    mm += m[s.at[n]] * m[s.at[n]];
+  }
+  Evaluation e;
+  e.scale = mm > 0.0 ? ym / mm : 0.0;
+  e.r.resize(static_cast<Eigen::Index>(s.y.size()));
+  for (std::size_t n = 0; n < s.y.size(); ++n) e.r[static_cast<Eigen::Index>(n)] = s.y[n] - e.scale * m[s.at[n]];
+  e.rss = e.r.squaredNorm();
+  return e;
+}
+
+}  // namespace
+
+ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
+                         const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options) {
+  ArtifactFit fit;
+  const VolumeGeometry& g = volume.geometry();
+  const int p = model.observable_axes();
+  Eigen::Vector3d start = g.patient_to_index(start_patient_m);
+  if (p == 2) start.z() = 0.0;
+  if (!start.allFinite()) return fit;
+  const std::array<long, 3> home0{std::lround(start.x()), std::lround(start.y()), std::lround(start.z())};
+  std::vector<double> m;
+  // Whole-voxel shifts first: the prediction at the start's fraction, moved by +-2 voxels (the
+  // prediction of a home voxel n further on is the same patch read n further on).
+  Eigen::Vector3d frac = start - Eigen::Vector3d(static_cast<double>(home0[0]), static_cast<double>(home0[1]), static_cast<double>(home0[2]));
+  model.predict(frac, m);
+  std::array<long, 3> home = home0;
+  PatchSamples samples;
+  double best = std::numeric_limits<double>::infinity();
+  const int reach_z = p == 3 ? 2 : 0;
+  for (int dz = -reach_z; dz <= reach_z; ++dz)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const std::array<long, 3> h{home0[0] + dx, home0[1] + dy, home0[2] + dz};
+        PatchSamples s = gather(model, volume, mask, h);
+        if (s.y.size() < 16) continue;
+        const Evaluation e = project(s, m);
+        // Compare per voxel: patches near the edge hold fewer.
+        const double per_voxel = e.rss / static_cast<double>(s.y.size());
+        if (e.scale > 0.0 && per_voxel < best) best = per_voxel, home = h, samples = std::move(s);
+      }
+  if (samples.y.size() < 16) return fit;
+
+  // Levenberg-Marquardt on the sub-voxel offset from the home voxel.
+  Eigen::Vector3d delta = frac;
+  auto evaluate = [&](const Eigen::Vector3d& d) {
+    model.predict(d, m);
+    return project(samples, m);
+  };
+  Evaluation current = evaluate(delta);
+  Eigen::MatrixXd jac(static_cast<Eigen::Index>(samples.y.size()), p);
+  constexpr double kStep = 0.02;  // voxels: the forward-difference step
+  double lambda = 1e-3;
+  auto jacobian = [&] {
+    for (int a = 0; a < p; ++a) {
+      Eigen::Vector3d d = delta;
+      d[a] += kStep;
+      jac.col(a) = (evaluate(d).r - current.r) / kStep;
+    }
+  };
+  jacobian();
+  for (fit.iterations = 0; fit.iterations < options.max_iterations;) {
+    ++fit.iterations;
+    const Eigen::MatrixXd jtj = jac.transpose() * jac;
+    Eigen::MatrixXd damped = jtj;
+    damped.diagonal() += lambda * jtj.diagonal().cwiseMax(1e-12);
+    const Eigen::VectorXd step = damped.ldlt().solve(-jac.transpose() * current.r);
+    Eigen::Vector3d trial = delta;
+    for (int a = 0; a < p; ++a) trial[a] += std::clamp(step[a], -1.0, 1.0);
+    const Evaluation next = evaluate(trial);
+    if (next.rss < current.rss) {
+      const double moved = (trial - delta).cwiseAbs().maxCoeff();
+      delta = trial;
+      current = next;
+      lambda = std::max(1e-7, lambda * 0.3);
+      if (moved < 1e-3) {
+        fit.converged = true;
+        break;
+      }
+      jacobian();
+    } else {
+      lambda *= 4.0;
+      if (lambda > 1e6) {  // no step lowers the residual: a minimum within the step's resolution
+        fit.converged = true;
+        break;
+      }
+    }
+  }
+  // A position that ran off its patch is no fit of this candidate.
+  const std::array<std::size_t, 3>& pd = model.patch_dims();
+  for (int a = 0; a < p; ++a)
+    if (std::abs(delta[a]) > 0.25 * static_cast<double>(pd[static_cast<std::size_t>(a)])) return fit;
+
+  fit.valid = true;
+  fit.voxels = samples.y.size();
+  fit.medium_level = current.scale;
+  const double n = static_cast<double>(samples.y.size());
+  double mean = 0.0, total = 0.0;
+  for (double y : samples.y) mean += y / n;
+  for (double y : samples.y) total += (y - mean) * (y - mean);
+  fit.explained = total > 0.0 ? 1.0 - current.rss / total : 0.0;
+  fit.residual = current.scale > 0.0 ? std::sqrt(current.rss / n) / current.scale : std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d index = Eigen::Vector3d(static_cast<double>(home[0]), static_cast<double>(home[1]), static_cast<double>(home[2])) + delta;
+  fit.position_patient_m = g.index_to_patient(index);
+  // Covariance of the fitted index offsets, then in patient axes.
+  const double sigma2 = current.rss / std::max(1.0, n - p - 1.0);
+  const Eigen::MatrixXd cov_index = sigma2 * (jac.transpose() * jac).ldlt().solve(Eigen::MatrixXd::Identity(p, p));
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int a = 0; a < p; ++a)
+    for (int b = 0; b < p; ++b)
+      cov += cov_index(a, b) * g.spacing_m[a] * g.spacing_m[b] * g.direction.col(a) * g.direction.col(b).transpose();
+  if (p == 2) {
+    const ArtifactAcquisition& acq = model.acquisition();
+    fit.position_patient_m += acq.slice_offset_m * g.slice_normal();
+    const double thickness = acq.slice_thickness_m > 0.0 ? acq.slice_thickness_m : g.spacing_m[2];
+    cov += thickness * thickness / 12.0 * g.slice_normal() * g.slice_normal().transpose();
+  }
+  fit.uncertainty_m = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+  return fit;
+}
+
+std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer& segmentation, const ArtifactModel& model,
+                                                     const Volume<float>& volume, const Volume<std::uint8_t>* mask,
+                                                     const ModelLocalizeOptions& options) {
+  std::vector<mri::CapsuleDetection> objects = segmentation.localize(volume);
+  std::stable_sort(objects.begin(), objects.end(), [](const auto& a, const auto& b) { return a.score > b.score; });
+  const VolumeGeometry& g = volume.geometry();
+  // Fits within this of a better one are the same object (a voxel's diagonal).
+  const double same_m = g.spacing_m.norm();
+  std::vector<mri::CapsuleDetection> found, others;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    mri::CapsuleDetection d = objects[i];
+    d.method = "model";
+    const bool svm_capsule = d.object_class == "capsule";
+    if (i >= options.max_candidates) {
+      d.object_class = d.touches_border ? "background" : "anatomy";
+      d.score = -options.fit.min_explained;
+      others.push_back(std::move(d));
+      continue;
+    }
+    // The segmentation's raw centroid: the model places the object itself, no bias to take off.
+    const ArtifactFit f = fit_artifact(model, volume, d.centroid_patient_m + segmentation.position_bias(), mask, options.fit);
+    d.score = (f.valid ? f.explained : 0.0) - options.fit.min_explained;
+    const bool capsule = f.valid && f.medium_level > 0.0 && d.score > 0.0;
+    if (f.valid) {
+      d.fit = mri::CapsuleDetection::Fit{f.uncertainty_m, f.residual, f.explained, f.iterations, model.moment_A_m2()};
+    }
+    if (!capsule) {
+      if (svm_capsule || d.score > 0.0) d.object_class = d.touches_border ? "background" : "anatomy";
+      d.score = std::min(d.score, -1e-9);
+      others.push_back(std::move(d));
+      continue;
+    }
+    d.object_class = "capsule";
+    d.centroid_patient_m = f.position_patient_m;
+    bool merged = false;
+    for (mri::CapsuleDetection& e : found)
+      if ((e.centroid_patient_m - d.centroid_patient_m).norm() < same_m) {
+        e.volume_m3 += d.volume_m3;  // the artifact's segmented parts together
+        if (d.score > e.score) {
+          d.volume_m3 = e.volume_m3;
+          e = d;
+        }
+        merged = true;
+        break;
+      }
+    if (!merged) found.push_back(std::move(d));
+  }
+  found.insert(found.end(), std::make_move_iterator(others.begin()), std::make_move_iterator(others.end()));
+  return found;
+}
+
+}  // namespace mrnav::sim

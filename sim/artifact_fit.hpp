@@ -1,0 +1,63 @@
+#pragma once
+// Model-based localisation (SMART-tracking-like: the image against fast simulations of the object's
+// artifact): the position of a magnetic object fitted to a magnitude volume by nonlinear least
+// squares on the forward model of sim/artifact_model.hpp, with the medium's level as a linear
+// parameter solved at every step (variable projection). Levenberg-Marquardt in Eigen, numerical
+// Jacobian (2-3 parameters, one inverse FFT of the patch per evaluation): Ceres would add a
+// dependency for a problem this small and gives the same covariance.
+//
+// The fit starts at the nearest voxel to a start position (a segmented candidate's centroid), first
+// on whole-voxel shifts within +-2 voxels (a shift of the predicted patch), then LM on the sub-voxel
+// position. The uncertainty is the fit's covariance sigma^2 (J^T J)^-1, sigma^2 from the residual;
+// along the normal of a single 2D slice (not observable) it is the slice profile's sd, thickness/sqrt(12).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "core/volume.hpp"
+#include "mri/capsule_localizer.hpp"
+#include "sim/artifact_model.hpp"
+
+namespace mrnav::sim {
+
+struct ArtifactFitOptions {
+  int max_iterations = 30;
+  // A candidate is the object when the fit explains at least this fraction of the patch's variance
+  // (1 - RSS / sum (y - mean y)^2): the model cannot make a flat patch (noise alone explains <= 0),
+  // and a wall or the air explain little of it. Noise lowers it for the object too: 0.72-0.85 at
+  // SNR 20, 0.8-0.94 at SNR 40 (tests/sim/artifact_fit_test.cpp).
+  double min_explained = 0.35;
+};
+
+struct ArtifactFit {
+  bool valid = false;              // false: too few voxels of the patch in the volume (and mask)
+  Eigen::Vector3d position_patient_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d uncertainty_m = Eigen::Vector3d::Zero();  // 1 sigma along patient x, y, z
+  double medium_level = 0.0;       // the fitted uniform medium's magnitude, in image units
+  double residual = 0.0;           // RMS residual over the patch / medium_level
+  double explained = 0.0;          // 1 - RSS / sum (y - mean y)^2
+  int iterations = 0;              // LM steps tried
+  bool converged = false;          // the last step moved less than 1e-3 voxel
+  std::size_t voxels = 0;          // of the patch inside the volume (and mask)
+};
+
+// `mask`: where the volume may be compared (the fluid's region of interest), same grid, nonzero = use.
+ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
+                         const Volume<std::uint8_t>* mask = nullptr, const ArtifactFitOptions& options = {});
+
+// The model method of `mrnav localize` and the loop: every object the segmentation finds (the SVM's
+// candidates, whatever their class) is fitted from its raw centroid; a fit that explains the patch is
+// the object ("capsule", score = explained - min_explained > 0), fits that converge to the same place
+// (lobes of one artifact segmented apart) are one detection. Other objects keep their segmentation
+// centroid and a non-capsule class. At most `max_candidates` objects are fitted, capsule-scored first.
+struct ModelLocalizeOptions {
+  ArtifactFitOptions fit;
+  std::size_t max_candidates = 32;
+};
+std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer& segmentation, const ArtifactModel& model,
+                                                     const Volume<float>& volume, const Volume<std::uint8_t>* mask = nullptr,
+                                                     const ModelLocalizeOptions& options = {});
+
+}  // namespace mrnav::sim

@@ -1,0 +1,145 @@
+// Model-based localisation (sim/artifact_model.hpp, sim/artifact_fit.hpp) on images made another
+// way than its templates: full-FOV fast-model images on a jittered spin lattice (the templates use
+// a regular one on a small patch), and the exact Bloch engine playing the sequence's own RF and
+// gradients. The object lies at random sub-voxel positions; the bounds are the issue's (mean error
+// < 0.2 voxel at SNR 40, < 0.3 at SNR 20), and empty phantoms give no capsule.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/constants.hpp"
+#include "mri/sequence_builders.hpp"
+#include "sim/artifact_fit.hpp"
+#include "sim/fast_model.hpp"
+#include "sim/image_noise.hpp"
+#include "sim/scan.hpp"
+#include "tests/testing/sanitizers.hpp"
+
+namespace mrnav::sim {
+namespace {
+
+Scene water_with_sphere(const Eigen::Vector3d& center_m, double radius_mm = 0.5) {
+  const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
+    "bodies": [{"shape": "box", "size_mm": [200, 200, 200], "center_mm": [0, 0, 0], "material": "water"}],
+    "objects": [{"shape": "sphere", "radius_mm": )" + std::to_string(radius_mm) + R"(, "center_mm": [0, 0, 0], "material": "chrome_steel"}]})";
+  Scene s = read_scene(json::Json::parse(text), "test");
+  s.objects[0].shape.center_m = center_m;
+  return s;
+}
+
+mri::SequenceParams gre_params(int dims) {
+  mri::SequenceParams p;
+  p.encoding.plane = mri::Plane::kAxial;
+  p.encoding.matrix = {48, 48, dims == 3 ? std::size_t(16) : std::size_t(1)};
+  p.encoding.fov_m = {0.072, 0.072, dims == 3 ? 0.032 : 0.003};  // 1.5 mm pixels; 3D: 2 mm partitions
+  p.encoding.slice_thickness_m = dims == 3 ? 0.002 : 0.003;
+  p.te_s = 0.008;
+  p.tr_s = 0.030;
+  p.flip_rad = 20.0 * kPi / 180.0;
+  p.bandwidth_Hz_per_px = 260.0;
+  return p;
+}
+
+ArtifactAcquisition acquisition_of(const mri::SequenceParams& p) {
+  ArtifactAcquisition a;
+  a.sequence = "gre";
+  a.b0_T = 3.0;
+  a.te_s = p.te_s;
+  a.tr_s = p.tr_s;
+  a.flip_rad = p.flip_rad;
+  a.bandwidth_Hz_per_px = p.bandwidth_Hz_per_px;
+  a.is_3d = p.encoding.is_3d();
+  a.slice_thickness_m = p.encoding.slice_thickness_m;
+  return a;
+}
+
+// Error of the fit from a start 1.5 voxels off the truth, in voxels of the volume.
+double fit_error_vox(const ArtifactModel& model, const Volume<float>& image, const Eigen::Vector3d& truth, int axes) {
+  const VolumeGeometry& g = image.geometry();
+  const Eigen::Vector3d start = truth + 1.5 * g.spacing_m[0] * g.direction.col(0) - 1.0 * g.spacing_m[1] * g.direction.col(1);
+  const ArtifactFit f = fit_artifact(model, image, start);
+  EXPECT_TRUE(f.valid);
+  EXPECT_GT(f.explained, 0.6);  // well above the capsule threshold at SNR 20 (measured 0.72-0.94)
+
+  Eigen::Vector3d d = g.patient_to_index(f.position_patient_m) - g.patient_to_index(truth);
+  if (axes == 2) d.z() = 0.0;
+  return d.norm();
+}
+
+TEST(ArtifactFit, FastModelImagesAtSubVoxelPositions2dAnd3d) {
+  MRNAV_SKIP_UNDER_ASAN("dozens of fast-model images");
+  for (int dims : {2, 3}) {
+    const mri::SequenceParams params = gre_params(dims);
+    const mri::BuiltSequence built = mri::build_gre(params);
+    const FastSequence fast = fast_sequence("gre", built);
+    Scene scene = water_with_sphere(Eigen::Vector3d::Zero());
+    FastScanner scanner(scene, fast, SpinSampling{2, 3, 2.0, 1.0, 7});
+    const ArtifactModel model(scene.objects[0], find_material("water", "test"), acquisition_of(params),
+                              scanner.tissue_image().complex.geometry());
+    for (double snr : {40.0, 20.0}) {
+      std::mt19937_64 rng(11);
+      std::uniform_real_distribution<double> u(-6e-3, 6e-3);
+      double sum = 0.0;
+      const int n = 6;
+      for (int t = 0; t < n; ++t) {
+        const Eigen::Vector3d truth(u(rng), u(rng), dims == 3 ? u(rng) : 0.0);
+        scanner.set_object_center(0, truth);
+        mri::Image img = scanner.full_image();
+        const double level = std::abs(std::complex<double>(scanner.tissue_image().complex(24, 24, 0)));
+        add_complex_noise(img, noise_sigma(level, snr), 100 + static_cast<std::uint64_t>(t));
+        sum += fit_error_vox(model, img.magnitude(), truth, model.observable_axes());
+      }
+      EXPECT_LT(sum / n, snr >= 40.0 ? 0.2 : 0.3) << dims << "D at SNR " << snr;
+    }
+  }
+}
+
+TEST(ArtifactFit, ExactBlochEngineImageOf3dGre) {
+  MRNAV_SKIP_UNDER_ASAN("an exact Bloch simulation of a 3D GRE");
+  mri::SequenceParams params = gre_params(3);
+  // A slab wide enough that the artifact does not alias along partitions (the model's patch has no
+  // such wrap; real slabs are wider than an artifact).
+  params.encoding.matrix = {32, 32, 12};
+  params.encoding.fov_m = {0.048, 0.048, 0.024};
+  params.rf_shape = mri::RfShape::kHard;
+  params.rf_duration_s = 1e-4;
+  params.dummy_scans = 40;  // to the steady state the model assumes
+  const mri::BuiltSequence built = mri::build_gre(params);
+  const Eigen::Vector3d truth(0.6e-3, -0.45e-3, 0.3e-3);
+  const Scene scene = water_with_sphere(truth, 0.3);
+  CompileOptions compile;
+  compile.ideal_spoiling = true;
+  SpinSampling sampling;
+  sampling.jitter = 0.0;
+  const Volume<float> exact = run_scan(scene, built.sequence, built.encoding, sampling, {}, compile).image.magnitude();
+  const ArtifactModel model(scene.objects[0], find_material("water", "test"), acquisition_of(params), exact.geometry());
+  // The exact engine plays the hard pulse's off-resonance response and the real readout; the bound
+  // is the issue's SNR-40 one (no noise here: what is left is model error).
+  EXPECT_LT(fit_error_vox(model, exact, truth, 3), 0.2);
+}
+
+TEST(ArtifactFit, NoObjectExplainsNoise) {
+  const mri::SequenceParams params = gre_params(2);
+  const mri::BuiltSequence built = mri::build_gre(params);
+  Scene scene = water_with_sphere(Eigen::Vector3d::Zero());
+  const ArtifactModel model(scene.objects[0], find_material("water", "test"), acquisition_of(params),
+                            FastScanner(scene, fast_sequence("gre", built), SpinSampling{}).tissue_image().complex.geometry());
+  scene.objects.clear();
+  FastScanner empty(scene, fast_sequence("gre", built), SpinSampling{});
+  mri::Image img = empty.tissue_image();
+  add_complex_noise(img, noise_sigma(std::abs(std::complex<double>(img.complex(24, 24, 0))), 20.0), 5);
+  const ArtifactFit f = fit_artifact(model, img.magnitude(), Eigen::Vector3d(1e-3, 2e-3, 0.0));
+  EXPECT_LT(f.explained, ArtifactFitOptions{}.min_explained);
+}
+
+TEST(ArtifactModel, RefusesObliqueSlices) {
+  VolumeGeometry g;
+  g.dims = {32, 32, 1};
+  g.direction = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Scene scene = water_with_sphere(Eigen::Vector3d::Zero());
+  EXPECT_THROW(ArtifactModel(scene.objects[0], find_material("water", "test"), ArtifactAcquisition{}, g), Error);
+}
+
+}  // namespace
+}  // namespace mrnav::sim
