@@ -60,6 +60,34 @@ Evaluation project(const PatchSamples& s, const std::vector<double>& m) {
   return e;
 }
 
+double explained_of(const PatchSamples& s, const Evaluation& e) {
+  const double n = static_cast<double>(s.y.size());
+  double mean = 0.0, total = 0.0;
+  for (double y : s.y) mean += y / n;
+  for (double y : s.y) total += (y - mean) * (y - mean);
+  return total > 0.0 ? 1.0 - e.rss / total : 0.0;
+}
+
+// The best whole-voxel match of the object's predicted patch `m0` (at its home voxel) within +-2
+// voxels of the voxel nearest to `start`: the explained fraction there (-inf: no patch fits).
+double coarse_explained(const ArtifactModel& model, const Volume<float>& volume, const Volume<std::uint8_t>* mask,
+                        const Eigen::Vector3d& start_patient_m, const std::vector<double>& m0) {
+  Eigen::Vector3d start = volume.geometry().patient_to_index(start_patient_m);
+  if (model.observable_axes() == 2) start.z() = 0.0;
+  if (!start.allFinite()) return -std::numeric_limits<double>::infinity();
+  double best = -std::numeric_limits<double>::infinity();
+  const int reach_z = model.observable_axes() == 3 ? 2 : 0;
+  for (int dz = -reach_z; dz <= reach_z; ++dz)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const PatchSamples s = gather(model, volume, mask, {std::lround(start.x()) + dx, std::lround(start.y()) + dy, std::lround(start.z()) + dz});
+        if (s.y.size() < 16) continue;
+        const Evaluation e = project(s, m0);
+        if (e.scale > 0.0) best = std::max(best, explained_of(s, e));
+      }
+  return best;
+}
+
 }  // namespace
 
 ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
@@ -93,19 +121,24 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
       }
   if (samples.y.size() < 16) return fit;
 
-  // Levenberg-Marquardt on the sub-voxel offset from the home voxel.
-  Eigen::Vector3d delta = frac;
-  auto evaluate = [&](const Eigen::Vector3d& d) {
-    model.predict(d, m);
+  // Levenberg-Marquardt on the sub-voxel offset from the home voxel (and the motion: parameters p, p + 1).
+  const bool motion = options.fit_motion && !model.acquisition().is_3d;
+  const int np = p + (motion ? 2 : 0);
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(np);
+  for (int a = 0; a < p; ++a) delta[a] = frac[a];
+  auto evaluate = [&](const Eigen::VectorXd& d) {
+    Eigen::Vector3d position = Eigen::Vector3d::Zero();
+    for (int a = 0; a < p; ++a) position[a] = d[a];
+    model.predict(position, m, motion ? Eigen::Vector2d(d[p], d[p + 1]) : Eigen::Vector2d::Zero());
     return project(samples, m);
   };
   Evaluation current = evaluate(delta);
-  Eigen::MatrixXd jac(static_cast<Eigen::Index>(samples.y.size()), p);
+  Eigen::MatrixXd jac(static_cast<Eigen::Index>(samples.y.size()), np);
   constexpr double kStep = 0.02;  // voxels: the forward-difference step
   double lambda = 1e-3;
   auto jacobian = [&] {
-    for (int a = 0; a < p; ++a) {
-      Eigen::Vector3d d = delta;
+    for (int a = 0; a < np; ++a) {
+      Eigen::VectorXd d = delta;
       d[a] += kStep;
       jac.col(a) = (evaluate(d).r - current.r) / kStep;
     }
@@ -117,8 +150,8 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     Eigen::MatrixXd damped = jtj;
     damped.diagonal() += lambda * jtj.diagonal().cwiseMax(1e-12);
     const Eigen::VectorXd step = damped.ldlt().solve(-jac.transpose() * current.r);
-    Eigen::Vector3d trial = delta;
-    for (int a = 0; a < p; ++a) trial[a] += std::clamp(step[a], -1.0, 1.0);
+    Eigen::VectorXd trial = delta;
+    for (int a = 0; a < np; ++a) trial[a] += std::clamp(step[a], -1.0, 1.0);
     const Evaluation next = evaluate(trial);
     if (next.rss < current.rss) {
       const double moved = (trial - delta).cwiseAbs().maxCoeff();
@@ -147,16 +180,15 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
   fit.voxels = samples.y.size();
   fit.medium_level = current.scale;
   const double n = static_cast<double>(samples.y.size());
-  double mean = 0.0, total = 0.0;
-  for (double y : samples.y) mean += y / n;
-  for (double y : samples.y) total += (y - mean) * (y - mean);
-  fit.explained = total > 0.0 ? 1.0 - current.rss / total : 0.0;
+  fit.explained = explained_of(samples, current);
   fit.residual = current.scale > 0.0 ? std::sqrt(current.rss / n) / current.scale : std::numeric_limits<double>::infinity();
-  const Eigen::Vector3d index = Eigen::Vector3d(static_cast<double>(home[0]), static_cast<double>(home[1]), static_cast<double>(home[2])) + delta;
+  Eigen::Vector3d index(static_cast<double>(home[0]), static_cast<double>(home[1]), static_cast<double>(home[2]));
+  for (int a = 0; a < p; ++a) index[a] += delta[a];
+  if (motion) fit.motion_vox = Eigen::Vector2d(delta[p], delta[p + 1]);
   fit.position_patient_m = g.index_to_patient(index);
   // Covariance of the fitted index offsets, then in patient axes.
-  const double sigma2 = current.rss / std::max(1.0, n - p - 1.0);
-  const Eigen::MatrixXd cov_index = sigma2 * (jac.transpose() * jac).ldlt().solve(Eigen::MatrixXd::Identity(p, p));
+  const double sigma2 = current.rss / std::max(1.0, n - np - 1.0);
+  const Eigen::MatrixXd cov_index = sigma2 * (jac.transpose() * jac).ldlt().solve(Eigen::MatrixXd::Identity(np, np));
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (int a = 0; a < p; ++a)
     for (int b = 0; b < p; ++b)
@@ -175,7 +207,19 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
                                                      const Volume<float>& volume, const Volume<std::uint8_t>* mask,
                                                      const ModelLocalizeOptions& options) {
   std::vector<mri::CapsuleDetection> objects = segmentation.localize(volume);
-  std::stable_sort(objects.begin(), objects.end(), [](const auto& a, const auto& b) { return a.score > b.score; });
+  // Candidates by how well the object's artifact matches them on whole voxels (one prediction for
+  // all): the fits go to the likeliest first.
+  std::vector<double> m0;
+  model.predict(Eigen::Vector3d::Zero(), m0);
+  std::vector<std::pair<double, std::size_t>> order;
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    order.emplace_back(coarse_explained(model, volume, mask, objects[i].centroid_patient_m + segmentation.position_bias(), m0), i);
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  {
+    std::vector<mri::CapsuleDetection> sorted;
+    for (const auto& [coarse, i] : order) sorted.push_back(objects[i]);
+    objects = std::move(sorted);
+  }
   const VolumeGeometry& g = volume.geometry();
   // Fits within this of a better one are the same object (a voxel's diagonal).
   const double same_m = g.spacing_m.norm();

@@ -29,6 +29,9 @@ struct ArtifactFitOptions {
   // and a wall or the air explain little of it. Noise lowers it for the object too: 0.72-0.85 at
   // SNR 20, 0.8-0.94 at SNR 40 (tests/sim/artifact_fit_test.cpp).
   double min_explained = 0.35;
+  // 2D: fit the object's in-plane motion during the acquisition too (linear line order; the position
+  // is then the one at the k-space centre line). For frames of a moving capsule (the navigation loop).
+  bool fit_motion = false;
 };
 
 struct ArtifactFit {
@@ -38,6 +41,7 @@ struct ArtifactFit {
   double medium_level = 0.0;       // the fitted uniform medium's magnitude, in image units
   double residual = 0.0;           // RMS residual over the patch / medium_level
   double explained = 0.0;          // 1 - RSS / sum (y - mean y)^2
+  Eigen::Vector2d motion_vox = Eigen::Vector2d::Zero();  // fit_motion: first to last line, volume axes 0 and 1
   int iterations = 0;              // LM steps tried
   bool converged = false;          // the last step moved less than 1e-3 voxel
   std::size_t voxels = 0;          // of the patch inside the volume (and mask)
@@ -51,7 +55,8 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
 // candidates, whatever their class) is fitted from its raw centroid; a fit that explains the patch is
 // the object ("capsule", score = explained - min_explained > 0), fits that converge to the same place
 // (lobes of one artifact segmented apart) are one detection. Other objects keep their segmentation
-// centroid and a non-capsule class. At most `max_candidates` objects are fitted, capsule-scored first.
+// centroid and a non-capsule class. At most `max_candidates` objects are fitted, those whose
+// whole-voxel match of the predicted artifact explains most first.
 struct ModelLocalizeOptions {
   ArtifactFitOptions fit;
   std::size_t max_candidates = 32;

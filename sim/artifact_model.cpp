@@ -176,7 +176,7 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   }
 }
 
-void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& magnitude) const {
+void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& magnitude, const Eigen::Vector2d& motion) const {
   const bool planes = !acq_.is_3d;
   const std::array<std::size_t, 3> fdims{dims_[0], dims_[1], planes ? 1 : dims_[2]};
   std::array<std::vector<std::complex<double>>, 3> ramp;
@@ -186,6 +186,17 @@ void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& m
     for (std::size_t m = 0; m < n; ++m)
       ramp[a][m] = n == 1 ? 1.0 : std::polar(1.0, -2.0 * kPi * signed_frequency(m, n) * delta[a] / static_cast<double>(n));
   }
+  // A moving object: phase line m (signed frequency f of N) is read a fraction f / N of the
+  // acquisition from its centre, with the object moved by that fraction of `motion` further on:
+  // a shift along both in-plane axes per line (a 2D frame's patch has one line per phase frequency).
+  const bool moving = planes && motion != Eigen::Vector2d::Zero();
+  const std::size_t q = static_cast<std::size_t>(phase_axis()), r = 1 - q;
+  auto moved_ramp = [&](std::size_t mr, std::size_t mq) {
+    const double fq = signed_frequency(mq, fdims[q]), fr = signed_frequency(mr, fdims[r]);
+    const double along = fq / static_cast<double>(fdims[q]);
+    return std::polar(1.0, -2.0 * kPi * (fr * (delta[static_cast<int>(r)] + along * motion[static_cast<int>(r)]) / static_cast<double>(fdims[r]) +
+                                         fq * (delta[static_cast<int>(q)] + along * motion[static_cast<int>(q)]) / static_cast<double>(fdims[q])));
+  };
   const std::size_t plane_size = fdims[0] * fdims[1] * fdims[2];
   const double norm = 1.0 / static_cast<double>(plane_size);
   magnitude.assign(dims_[0] * dims_[1] * dims_[2], 0.0);
@@ -194,7 +205,8 @@ void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& m
     for (std::size_t c = 0; c < fdims[2]; ++c)
       for (std::size_t b = 0; b < fdims[1]; ++b) {
         const std::complex<double> line = ramp[1][b] * ramp[2][c];
-        for (std::size_t a = 0; a < fdims[0]; ++a) k[a + fdims[0] * (b + fdims[1] * c)] *= ramp[0][a] * line;
+        for (std::size_t a = 0; a < fdims[0]; ++a)
+          k[a + fdims[0] * (b + fdims[1] * c)] *= moving ? (r == 0 ? moved_ramp(a, b) : moved_ramp(b, a)) : ramp[0][a] * line;
       }
     fft::transform(k, fdims, fft::Direction::kBackward);
     for (std::size_t i = 0; i < plane_size; ++i) magnitude[out_offset + i] = std::abs(medium_level_ + k[i] * norm);

@@ -62,7 +62,11 @@ class ArtifactModel {
   // The predicted magnitude over the patch (x fastest), the uniform medium far from the object at
   // 1, for the object `delta_vox` voxels (volume axes) from its home voxel. In a 2D stack slice k
   // images the object at (delta_z - (k - nz/2)) * slice spacing + slice_offset from its centre.
-  void predict(const Eigen::Vector3d& delta_vox, std::vector<double>& magnitude) const;
+  // `motion_vox` (2D only): the object's displacement from the first phase-encoding line to the last
+  // of a linear (sequential) line order; each line sees it where it was (delta_vox at the k-space centre).
+  void predict(const Eigen::Vector3d& delta_vox, std::vector<double>& magnitude,
+               const Eigen::Vector2d& motion_vox = Eigen::Vector2d::Zero()) const;
+  int phase_axis() const { return 1 - acq_.read_axis; }
   double moment_A_m2() const { return moment_A_m2_; }
   const ArtifactAcquisition& acquisition() const { return acq_; }
 

@@ -12,7 +12,9 @@
 #include "control/scheduler.hpp"
 #include "core/error.hpp"
 #include "mri/localizer_calibration.hpp"
+#include "sim/artifact_fit.hpp"
 #include "sim/calibration_frames.hpp"
+#include "sim/world_scene.hpp"
 
 namespace mrnav::tools {
 namespace {
@@ -104,7 +106,8 @@ mri::ImagingRequest loop_request(const Scenario& s) {
 mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& scanner, const Preprocessing& preprocess,
                                      json::Json& report) {
   const classify::Pipeline pipeline = classify::pipeline_from_name_or_file("capsule-mri");
-  if (s.localizer.model == "builtin") {
+  // The model method fits every candidate, whatever its class: no classifier to calibrate.
+  if (s.localizer.model == "builtin" || (s.localizer.method == "model" && s.localizer.model == "calibrate")) {
     report = {{"model", "builtin"}};
     return mri::CapsuleLocalizer::with_default_model();
   }
@@ -172,6 +175,7 @@ struct NavigationLocalizer::Impl {
   std::vector<Preprocessing> moved;  // of frames on a moved plane, by their ROI's geometry
   std::size_t moved_built = 0;
   std::optional<mri::CapsuleLocalizer> localizer;
+  std::optional<sim::ArtifactModel> model;  // method "model": the first capsule's, on the frame's grid
 
   const Preprocessing& for_frame(const VolumeGeometry& g) {
     if (same_grid(g, preprocess.roi.geometry())) return preprocess;
@@ -207,11 +211,43 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   preprocessing_wall_s_ = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
   impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
+  if (s.localizer.method == "model") impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
+  report_["method"] = s.localizer.method;
   calibration_wall_s_ = seconds_since(t0);
 }
 
+sim::ArtifactModel NavigationLocalizer::artifact_model(const Scenario& s, sim::SimulatedScanner& world,
+                                                       const VolumeGeometry& frame) {
+  const mri::ImagingRequest request = loop_request(s);
+  const sim::PlayedSequence& played = world.imager().prepare(request);
+  const mri::SequenceParams& p = request.params;
+  sim::ArtifactAcquisition a;
+  a.sequence = request.sequence;
+  a.b0_T = s.scanner.b0_T;
+  a.te_s = played.built.te_s;
+  a.tr_s = played.repetition_s;
+  a.flip_rad = p.flip_rad;
+  a.bandwidth_Hz_per_px = played.built.bandwidth_Hz_per_px;
+  a.is_3d = p.encoding.is_3d();
+  a.slice_thickness_m = p.encoding.slice_thickness_m;
+  a.read_axis = 0;  // the fast model's frames: the readout along the first axis, towards increasing index
+  // A 2D frame cannot tell the capsule's height: it stays where it started (floating, or on the floor
+  // of a planar scenario).
+  a.slice_offset_m = (s.world.start_positions_m.front() - frame.origin_m).dot(frame.slice_normal());
+  const sim::Scene scene = sim::world_scene(s.world, s.scanner.b0_T, s.scanner.field_grid_mm);
+  return sim::ArtifactModel(scene.objects.front(), sim::find_material(sim::PhantomMaterials{}.fluid, "localizer"), a, frame);
+}
+
 std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<float>& frame) const {
-  return impl_->localizer->localize(impl_->for_frame(frame.geometry())(frame));
+  const Preprocessing& p = impl_->for_frame(frame.geometry());
+  const Volume<float> seen = p(frame);
+  if (impl_->model) {
+    sim::ModelLocalizeOptions options;
+    options.fit.fit_motion = true;  // the capsule moves during the frame: its position at the k-space centre
+    options.max_candidates = 8;     // the best-matching candidates: the lobes of one artifact and few capsules
+    return sim::localize_by_model(*impl_->localizer, *impl_->model, seen, &p.roi, options);
+  }
+  return impl_->localizer->localize(seen);
 }
 
 std::size_t NavigationLocalizer::moved_geometries() const { return impl_->moved_built; }

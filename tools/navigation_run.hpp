@@ -13,6 +13,7 @@
 #include "control/navigator.hpp"
 #include "core/json.hpp"
 #include "core/volume.hpp"
+#include "sim/artifact_model.hpp"
 #include "sim/capsule_dynamics.hpp"
 #include "sim/simulated_scanner.hpp"
 #include "tools/scenario.hpp"
@@ -62,6 +63,8 @@ class NavigationLocalizer {
   double calibration_wall_s() const { return calibration_wall_s_; }
 
  private:
+  // The capsule's artifact model under the loop's sequence on the frame's grid (localizer.method "model").
+  static sim::ArtifactModel artifact_model(const Scenario& s, sim::SimulatedScanner& world, const VolumeGeometry& frame);
   struct Impl;
   std::shared_ptr<Impl> impl_;
   json::Json report_;

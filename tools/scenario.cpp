@@ -39,6 +39,7 @@ ScannerSettings read_scanner(const json::Json& j, const std::string& where) {
 LocalizerSettings read_localizer(const json::Json& j, const std::string& where) {
   json::ObjectReader r(j, where);
   LocalizerSettings s;
+  r.optional("method", s.method);
   r.optional("model", s.model);
   r.optional("calibration_frames", s.calibration_frames);
   r.optional("roi_margin_voxels", s.roi_margin_voxels);
@@ -47,6 +48,7 @@ LocalizerSettings read_localizer(const json::Json& j, const std::string& where) 
   r.optional("match_radius_mm", match_mm);
   s.match_radius_m = match_mm * 1e-3;
   r.finish();
+  if (s.method != "model" && s.method != "svm") invalid(where, ".method: expected \"model\" or \"svm\"");
   if (s.model.empty()) invalid(where, ".model: expected \"calibrate\", \"builtin\" or a model file");
   if (s.model == "calibrate" && (s.calibration_frames < 4 || s.calibration_frames > 1000))
     invalid(where, ".calibration_frames: must lie in 4..1000");
@@ -167,7 +169,8 @@ json::Json scenario_to_json(const Scenario& s) {
             {"seed", s.scanner.seed},
             {"translation_kernel", s.scanner.translation_kernel}}},
           {"localizer",
-           {{"model", s.localizer.model},
+           {{"method", s.localizer.method},
+            {"model", s.localizer.model},
             {"calibration_frames", s.localizer.calibration_frames},
             {"roi_margin_voxels", s.localizer.roi_margin_voxels},
             {"reference_frames", s.localizer.reference_frames},

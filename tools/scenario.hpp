@@ -29,6 +29,9 @@ struct ScannerSettings {
 };
 
 struct LocalizerSettings {
+  // "model": every segmented candidate is fitted by the capsule's artifact model under the loop's
+  // sequence (sim/artifact_fit.hpp); "svm": the classifier's class and centroid less its bias.
+  std::string method = "model";
   // "calibrate": train on frames of this world with the capsules at random places (sim::calibration_frames)
   // before the run; "builtin": mrnav's default capsule model; otherwise a model file (mrnav train).
   std::string model = "calibrate";
