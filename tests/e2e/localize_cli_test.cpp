@@ -12,6 +12,7 @@
 #include <random>
 
 #include "classify/synthetic_capsule_scene.hpp"
+#include "core/json.hpp"
 #include "core/nrrd.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "mri/dicom_series.hpp"
@@ -177,7 +178,7 @@ TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
     EXPECT_EQ(meta.scanning_sequence, type == "gre" ? "GR" : "SE");
     EXPECT_EQ(meta.echo_pulse_sequence, type == "gre" ? "GRADIENT" : "SPIN");
 
-    const auto r = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json"));
+    const auto r = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json --method svm"));  // the SVM's correction (the model places objects itself)
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     ASSERT_FALSE(j.empty());  // the steel sphere's artifact at least
@@ -195,7 +196,7 @@ TEST(LocalizeCli, ScanSeriesIsCorrectedWithoutFlags) {
       EXPECT_NE(note.find(type == "gre" ? "EchoPulseSequence GRADIENT" : "EchoPulseSequence SPIN"), std::string::npos) << note;
     }
     // The user can still turn it off.
-    const auto off = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json --readout-axis none"));
+    const auto off = run_command(mrnav_cmd("localize " + quoted(out / "dicom") + " --json --method svm --readout-axis none"));
     ASSERT_EQ(off.exit_code, 0) << off.err;
     EXPECT_TRUE(nlohmann::json::parse(off.out).at(0)["readout_correction_mm"].is_null());
   }
@@ -309,6 +310,68 @@ TEST(LocalizeCli, RealSeriesWithZeroedPixelsIsRefused) {
   const auto r = run_command(mrnav_cmd("localize " + quoted(file)));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("constant image"), std::string::npos) << r.err;
+}
+
+// Every object's score says its class, whatever the method.
+void expect_class_follows_score(const nlohmann::json& objects) {
+  for (const auto& o : objects) EXPECT_EQ(o["class"] == "capsule", o["score"].get<double>() > 0.0) << o.dump();
+}
+
+TEST(LocalizeCli, ModelMethodFitsTheScannedCapsule) {
+  // `mrnav scan` writes everything the model needs (B0, TE, TR, flip, bandwidth, readout, GR, 2D):
+  // auto fits the capsule's artifact (the object as the scene has it) where the SVM lists the
+  // artifact's parts, one of them "capsule" 0.8 mm off (measured), the other a refused 18 cm3 blob.
+  MRNAV_SKIP_UNDER_ASAN("a 128x128 scan and the model's templates");
+  const auto dir = testing::scratch_dir();
+  const auto scan = run_command(mrnav_cmd("scan --example ferrofluid --sequence gre --out " + quoted(dir / "scan")));
+  ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  const nlohmann::json report = json::parse_file(dir / "scan" / "scan.json");
+  nlohmann::json object = report["scene"]["objects"][0];
+  object["medium"] = report["scene"]["bodies"].back()["material"];
+  std::ofstream(dir / "capsule.json") << object.dump();
+  const Eigen::Vector3d truth_mm(object["center_mm"][0].get<double>(), object["center_mm"][1].get<double>(),
+                                 object["center_mm"][2].get<double>());
+
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "scan" / "dicom") + " --json --object " + quoted(dir / "capsule.json")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("method: model"), std::string::npos) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  expect_class_follows_score(j);
+  int capsules = 0;
+  for (const auto& o : j) {
+    EXPECT_EQ(o["method"], "model");
+    if (o["class"] != "capsule") continue;
+    ++capsules;
+    const Eigen::Vector3d c(o["centroid_mm"][0].get<double>(), o["centroid_mm"][1].get<double>(), o["centroid_mm"][2].get<double>());
+    // In plane (a single 2D slice does not tell the height): measured 0.45 mm on 1.02 mm pixels; the
+    // phantom's own susceptibility field is not in the model.
+    EXPECT_LT((c - truth_mm).head<2>().norm(), 0.75) << o.dump();
+    ASSERT_TRUE(o["uncertainty_mm"].is_array());
+    EXPECT_GT(o["uncertainty_mm"][0].get<double>(), 0.0);
+    for (const char* key : {"residual", "explained", "iterations", "moment_A_m2"}) EXPECT_TRUE(o["fit"].contains(key)) << key;
+  }
+  EXPECT_EQ(capsules, 1) << r.out;
+
+  const auto svm = run_command(mrnav_cmd("localize " + quoted(dir / "scan" / "dicom") + " --json --method svm"));
+  ASSERT_EQ(svm.exit_code, 0) << svm.err;
+  expect_class_follows_score(nlohmann::json::parse(svm.out));
+}
+
+TEST(LocalizeCli, ModelMethodNamesWhatIsMissing) {
+  const auto dir = testing::scratch_dir();
+  Volume<float> v(VolumeGeometry{{16, 16, 4}});
+  for (std::size_t i = 0; i < v.voxels().size(); ++i) v.voxels()[i] = static_cast<float>(100 + i % 7);
+  write_nrrd(v, dir / "v.nrrd");
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "v.nrrd") + " --method model"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("TE"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--readout-axis"), std::string::npos) << r.err;
+  const auto bad = run_command(mrnav_cmd("localize " + quoted(dir / "v.nrrd") + " --method fit"));
+  EXPECT_EQ(bad.exit_code, 2);
+  std::ofstream(dir / "object.json") << R"({"shape": "sphere", "radius_mm": -1, "material": "chrome_steel"})";
+  const auto obj = run_command(mrnav_cmd("localize " + quoted(dir / "v.nrrd") + " --object " + quoted(dir / "object.json")));
+  EXPECT_EQ(obj.exit_code, 2);
+  EXPECT_NE(obj.err.find("object.json"), std::string::npos) << obj.err;
 }
 
 }  // namespace
