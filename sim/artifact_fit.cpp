@@ -144,6 +144,27 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     }
   };
   jacobian();
+  // The patch is centred on the home voxel: when the fit has moved more than half a voxel from it,
+  // the home follows (and the patch with it), so the result does not depend on where it started.
+  int recentred = 0;
+  auto recentre = [&] {
+    std::array<long, 3> shift{0, 0, 0};
+    for (int a = 0; a < p; ++a) shift[static_cast<std::size_t>(a)] = std::lround(delta[a]);
+    if (shift == std::array<long, 3>{0, 0, 0} || recentred >= 4) return false;
+    std::array<long, 3> h = home;
+    for (int a = 0; a < 3; ++a) h[static_cast<std::size_t>(a)] += shift[static_cast<std::size_t>(a)];
+    PatchSamples s = gather(model, volume, mask, h);
+    if (s.y.size() < 16) return false;
+    ++recentred;
+    home = h;
+    samples = std::move(s);
+    for (int a = 0; a < p; ++a) delta[a] -= static_cast<double>(shift[static_cast<std::size_t>(a)]);
+    current = evaluate(delta);
+    jac.resize(static_cast<Eigen::Index>(samples.y.size()), np);
+    jacobian();
+    lambda = 1e-3;
+    return true;
+  };
   for (fit.iterations = 0; fit.iterations < options.max_iterations;) {
     ++fit.iterations;
     const Eigen::MatrixXd jtj = jac.transpose() * jac;
@@ -159,6 +180,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
       current = next;
       lambda = std::max(1e-7, lambda * 0.3);
       if (moved < 1e-3) {
+        if (recentre()) continue;
         fit.converged = true;
         break;
       }
@@ -166,6 +188,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     } else {
       lambda *= 4.0;
       if (lambda > 1e6) {  // no step lowers the residual: a minimum within the step's resolution
+        if (recentre()) continue;
         fit.converged = true;
         break;
       }
@@ -249,6 +272,18 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
     }
     d.object_class = "capsule";
     d.centroid_patient_m = f.position_patient_m;
+    if (options.background_Hz) {
+      const ArtifactAcquisition& a = model.acquisition();
+      const int r = a.read_axis;
+      // Where the artifact's spins are: in a single slice, the slice's face nearest the object.
+      Eigen::Vector3d at = f.position_patient_m;
+      if (model.observable_axes() == 2) {
+        const double s = (at - g.origin_m).dot(g.slice_normal()), half = 0.5 * (a.slice_thickness_m > 0.0 ? a.slice_thickness_m : g.spacing_m[2]);
+        at -= (s - std::clamp(s, -half, half)) * g.slice_normal();
+      }
+      const double px = options.background_Hz(at) / a.bandwidth_Hz_per_px;
+      d.centroid_patient_m -= px * g.spacing_m[r] * (a.read_sign < 0 ? -1.0 : 1.0) * g.direction.col(r);
+    }
     bool merged = false;
     for (mri::CapsuleDetection& e : found)
       if ((e.centroid_patient_m - d.centroid_patient_m).norm() < same_m) {

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -60,6 +61,10 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
 struct ModelLocalizeOptions {
   ArtifactFitOptions fit;
   std::size_t max_candidates = 32;
+  // The medium's own off-resonance at a place (a field map; Hz), where known: it moves the whole
+  // artifact along the readout by f / BW_px pixels, which no fit can tell from a move, so the
+  // fitted position is moved back by it. Empty: none.
+  std::function<double(const Eigen::Vector3d& p_patient_m)> background_Hz;
 };
 std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer& segmentation, const ArtifactModel& model,
                                                      const Volume<float>& volume, const Volume<std::uint8_t>* mask = nullptr,

@@ -50,7 +50,7 @@ double signed_frequency(std::size_t m, std::size_t n) {
 }  // namespace
 
 ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& medium, const ArtifactAcquisition& acq,
-                             const VolumeGeometry& volume)
+                             const VolumeGeometry& volume, const std::optional<MediumSurface>& surface)
     : acq_(acq), spacing_m_(volume.spacing_m) {
   if (acq.read_axis != 0 && acq.read_axis != 1) unmodelled("the readout must run along a row or a column of the slices");
   if (!(acq.bandwidth_Hz_per_px > 0.0) || !(acq.b0_T > 0.0)) unmodelled("the pixel bandwidth and B0 must be positive");
@@ -121,6 +121,16 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   body.shape.size_m = Eigen::Vector3d::Constant(4.0 * std::max({e.fov_m[0], e.fov_m[1], e.fov_m[2], 6.0 * thickness_m}));
   body.material = medium;
   scene.bodies.push_back(body);
+  if (surface) {  // air beyond the surface: a box as large as the medium's, beyond the plane
+    const Eigen::Vector3d n = surface->normal.normalized();
+    if (n.cwiseAbs().maxCoeff() < 0.999) unmodelled("a medium surface must be normal to a scanner axis");
+    if (!acq.is_3d && offsets_m.size() > 1) unmodelled("a medium surface is modelled for one 2D slice or a 3D volume");
+    Body air = body;
+    air.material = find_material("air", "artifact model surface");
+    const Eigen::Vector3d object_at = acq.is_3d ? Eigen::Vector3d(Eigen::Vector3d::Zero()) : Eigen::Vector3d(offsets_m.front() * volume.slice_normal());
+    air.shape.center_m = object_at + (surface->offset_m + 0.5 * body.shape.size_m.x()) * n;
+    scene.bodies.push_back(air);
+  }
   MagneticObject o = object;
   const Eigen::Vector3d to_origin = -o.magnetic_shape().center_m;
   o.shape.center_m += to_origin;

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <complex>
+#include <optional>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -47,12 +48,20 @@ struct ArtifactAcquisition {
   double slice_offset_m = 0.0;
 };
 
+// Where the medium ends: a plane (a water surface) beyond which lies air, as seen from the object:
+// points p with (p - object) . normal > offset_m carry no signal. The in-plane moves the model makes
+// keep it only when the plane contains the moves' directions (a surface parallel to the slice).
+struct MediumSurface {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit, towards the air
+  double offset_m = 0.0;
+};
+
 class ArtifactModel {
  public:
   // Throws mrnav::Error(kInvalidInput) naming why the acquisition cannot be modelled (an oblique
   // plane, a readout along no image axis, a sequence the fast model does not image).
   ArtifactModel(const MagneticObject& object, const Material& medium, const ArtifactAcquisition& acquisition,
-                const VolumeGeometry& volume);
+                const VolumeGeometry& volume, const std::optional<MediumSurface>& surface = std::nullopt);
 
   // The patch, along the volume's index axes: the object's home voxel is at dims / 2 (integer
   // division). A 2D series' patch is a stack of slices (one for a single slice).

@@ -10,10 +10,12 @@
 #include "classify/pipeline.hpp"
 #include "classify/region_of_interest.hpp"
 #include "control/scheduler.hpp"
+#include "core/constants.hpp"
 #include "core/error.hpp"
 #include "mri/localizer_calibration.hpp"
 #include "sim/artifact_fit.hpp"
 #include "sim/calibration_frames.hpp"
+#include "sim/field_model.hpp"
 #include "sim/world_scene.hpp"
 
 namespace mrnav::tools {
@@ -176,6 +178,7 @@ struct NavigationLocalizer::Impl {
   std::size_t moved_built = 0;
   std::optional<mri::CapsuleLocalizer> localizer;
   std::optional<sim::ArtifactModel> model;  // method "model": the first capsule's, on the frame's grid
+  std::optional<sim::FieldModel> phantom_field;  // the phantom's own field (its field map), for the model's readout shift
 
   const Preprocessing& for_frame(const VolumeGeometry& g) {
     if (same_grid(g, preprocess.roi.geometry())) return preprocess;
@@ -211,7 +214,12 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   preprocessing_wall_s_ = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
   impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
-  if (s.localizer.method == "model") impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
+  if (s.localizer.method == "model") {
+    impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
+    sim::Scene phantom = world_scanner.imager().scene();
+    phantom.objects.clear();
+    impl_->phantom_field.emplace(phantom);
+  }
   report_["method"] = s.localizer.method;
   calibration_wall_s_ = seconds_since(t0);
 }
@@ -235,7 +243,9 @@ sim::ArtifactModel NavigationLocalizer::artifact_model(const Scenario& s, sim::S
   // of a planar scenario).
   a.slice_offset_m = (s.world.start_positions_m.front() - frame.origin_m).dot(frame.slice_normal());
   const sim::Scene scene = sim::world_scene(s.world, s.scanner.b0_T, s.scanner.field_grid_mm);
-  return sim::ArtifactModel(scene.objects.front(), sim::find_material(sim::PhantomMaterials{}.fluid, "localizer"), a, frame);
+  // The water surface above the capsule (half a floating capsule's field lies in the air).
+  const sim::MediumSurface surface{s.world.up(), s.world.container.water_surface_m - s.world.start_positions_m.front().dot(s.world.up())};
+  return sim::ArtifactModel(scene.objects.front(), sim::find_material(sim::PhantomMaterials{}.fluid, "localizer"), a, frame, surface);
 }
 
 std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<float>& frame) const {
@@ -245,6 +255,8 @@ std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<
     sim::ModelLocalizeOptions options;
     options.fit.fit_motion = true;  // the capsule moves during the frame: its position at the k-space centre
     options.max_candidates = 8;     // the best-matching candidates: the lobes of one artifact and few capsules
+    const sim::FieldModel& field = *impl_->phantom_field;
+    options.background_Hz = [&field](const Eigen::Vector3d& at) { return kGammaBarProton_Hz_per_T * field.background_dbz_T(at); };
     return sim::localize_by_model(*impl_->localizer, *impl_->model, seen, &p.roi, options);
   }
   return impl_->localizer->localize(seen);

@@ -143,3 +143,57 @@ TEST(ArtifactModel, RefusesObliqueSlices) {
 
 }  // namespace
 }  // namespace mrnav::sim
+
+namespace mrnav::sim {
+namespace {
+
+// The navigation frame of the parcours (coronal 64 x 64 of 5 mm, 10 mm slice 12 mm above the
+// capsule's core, TE 5 ms, TR 9 ms) of a capsule moving during the acquisition: the fit with the
+// motion gives the position at the k-space centre line.
+TEST(ArtifactFit, MovingCapsuleAtTheKSpaceCentre) {
+  MRNAV_SKIP_UNDER_ASAN("moving-object fast-model images");
+  mri::SequenceParams p;
+  p.encoding.plane = mri::Plane::kCoronal;
+  p.encoding.matrix = {64, 64, 1};
+  p.encoding.fov_m = {0.32, 0.32, 0.01};
+  p.encoding.slice_thickness_m = 0.01;
+  p.encoding.center_m = {0.0, -0.008, 0.0};
+  p.te_s = 0.005;
+  p.tr_s = 0.018;  // as the loop plays it: the propulsion lobe after each imaging block
+  p.flip_rad = 20.0 * kPi / 180.0;
+  p.bandwidth_Hz_per_px = 260.0;
+  const mri::BuiltSequence built = mri::build_gre(p);
+  const FastSequence fast = fast_sequence("gre", built);
+  const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
+    "bodies": [{"shape": "box", "size_mm": [400, 400, 400], "center_mm": [0, 0, 0], "material": "water"}],
+    "objects": [{"shape": "sphere", "radius_mm": 1.8842, "center_mm": [0, -20, 0], "material": "ferrofluid"}]})";
+  const Scene scene = read_scene(json::Json::parse(text), "test");
+  FastScanner scanner(scene, fast, SpinSampling{2, 3, 2.0, 1.0, 3});
+  ArtifactAcquisition a = acquisition_of(p);
+  const VolumeGeometry& g = scanner.tissue_image().complex.geometry();
+  a.slice_offset_m = (Eigen::Vector3d(0, -0.020, 0) - g.origin_m).dot(g.slice_normal());
+  const ArtifactModel model(scene.objects[0], find_material("water", "test"), a, g);
+  const double first = fast.line_time_s.front(), last = fast.line_time_s.back();
+  const double centre_s = fast.line_time_s[32];
+  // The parcours' speeds: 22 mm/s along read or phase, or both.
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(0.022, 0, 0), Eigen::Vector3d(-0.022, 0, 0), Eigen::Vector3d(0, 0, 0.022),
+                                  Eigen::Vector3d(-0.02, 0, 0.015)}) {
+    const Eigen::Vector3d start(0.016, -0.020, -0.090);  // where the parcours' first leg runs
+    auto at = [&](double t) { return std::vector<Eigen::Vector3d>{start + v * (t - centre_s)}; };
+    mri::Image img = scanner.image_during(at, 64);
+    add_complex_noise(img, noise_sigma(std::abs(std::complex<double>(scanner.tissue_image().complex(32, 32, 0))), 40.0), 9);
+    ArtifactFitOptions o;
+    o.fit_motion = true;
+    const ArtifactFit f = fit_artifact(model, img.magnitude(), start + Eigen::Vector3d(4e-3, 0, -3e-3), nullptr, o);
+    ASSERT_TRUE(f.valid);
+    const Eigen::Vector3d err = f.position_patient_m - start;
+    const ArtifactFit s = fit_artifact(model, img.magnitude(), start + Eigen::Vector3d(4e-3, 0, -3e-3));
+    // Measured: 0.1-0.35 mm with the motion (4.4-5.1 of the true 4.5-5.0 voxels), 0.1-2.3 mm without.
+    EXPECT_LT(err.norm(), 0.5e-3) << "moved " << (v * (last - first) * 1e3).transpose() << " mm; fitted motion "
+                                  << f.motion_vox.transpose() << " voxels; static fit off by " << ((s.position_patient_m - start) * 1e3).transpose();
+    EXPECT_NEAR(f.motion_vox.norm(), v.norm() * (last - first) / 5e-3, 0.6);
+  }
+}
+
+}  // namespace
+}  // namespace mrnav::sim
