@@ -170,7 +170,7 @@ TEST(ArtifactFit, MovingCapsuleAtTheKSpaceCentre) {
   const Scene scene = read_scene(json::Json::parse(text), "test");
   FastScanner scanner(scene, fast, SpinSampling{2, 3, 2.0, 1.0, 3});
   ArtifactAcquisition a = acquisition_of(p);
-  const VolumeGeometry& g = scanner.tissue_image().complex.geometry();
+  const VolumeGeometry g = scanner.tissue_image().complex.geometry();
   a.slice_offset_m = (Eigen::Vector3d(0, -0.020, 0) - g.origin_m).dot(g.slice_normal());
   const ArtifactModel model(scene.objects[0], find_material("water", "test"), a, g);
   const double first = fast.line_time_s.front(), last = fast.line_time_s.back();
