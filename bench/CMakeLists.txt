@@ -67,3 +67,9 @@ add_executable(fft_bench fft_bench.cpp)
 target_include_directories(fft_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(fft_bench PRIVATE mrnav::core ${FFTW3_THREADS_LIBRARY} PkgConfig::FFTW3)
 mrnav_warnings(fft_bench)
+
+# Model-based localisation: the issue's static-series matrix (error in voxels) and the fit's frame time.
+add_executable(model_localize_bench model_localize_bench.cpp)
+target_include_directories(model_localize_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(model_localize_bench PRIVATE mrnav::sim)
+mrnav_warnings(model_localize_bench)

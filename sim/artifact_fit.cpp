@@ -165,6 +165,27 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     lambda = 1e-3;
     return true;
   };
+  // Across 2D slices the residual ripples (a gradient echo's phase turns fast with the object's offset
+  // from a slice): at a minimum, the slice axis is scanned over +-1 slice for a lower one (twice at most).
+  int scans = p == 3 && !model.acquisition().is_3d ? 2 : 0;
+  auto scan_slices = [&] {
+    if (scans == 0) return false;
+    --scans;
+    Eigen::VectorXd best_d = delta;
+    double best_rss = current.rss;
+    for (double dz = -1.0; dz <= 1.0 + 1e-9; dz += 0.125) {
+      Eigen::VectorXd d = delta;
+      d[2] += dz;
+      const Evaluation e = evaluate(d);
+      if (e.rss < best_rss) best_rss = e.rss, best_d = d;
+    }
+    if (best_d == delta) return false;
+    delta = best_d;
+    current = evaluate(delta);
+    jacobian();
+    lambda = 1e-3;
+    return true;
+  };
   for (fit.iterations = 0; fit.iterations < options.max_iterations;) {
     ++fit.iterations;
     const Eigen::MatrixXd jtj = jac.transpose() * jac;
@@ -180,7 +201,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
       current = next;
       lambda = std::max(1e-7, lambda * 0.3);
       if (moved < 1e-3) {
-        if (recentre()) continue;
+        if (recentre() || scan_slices()) continue;
         fit.converged = true;
         break;
       }
@@ -188,7 +209,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     } else {
       lambda *= 4.0;
       if (lambda > 1e6) {  // no step lowers the residual: a minimum within the step's resolution
-        if (recentre()) continue;
+        if (recentre() || scan_slices()) continue;
         fit.converged = true;
         break;
       }

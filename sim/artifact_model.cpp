@@ -42,6 +42,11 @@ std::size_t even_size(double half_width_vox, std::size_t lo, std::size_t hi) {
   return std::clamp(n, lo, hi);
 }
 
+// Tabulated offsets of the object from a 2D slice's centre, at most: linear interpolation between
+// offsets a quarter slice apart (or this many over the artifact's reach) is within 0.05 voxel of the
+// object's position (bench/model_localize_bench: 40 offsets left 0.3 voxel for 1 mm steel at 3 T).
+constexpr double kMaxOffsets = 120.0;
+
 // DFT index m of N as a signed frequency in [-N/2, N/2): the acquired sample n = m + N/2 (mod N).
 double signed_frequency(std::size_t m, std::size_t n) {
   return m < (n + 1) / 2 ? static_cast<double>(m) : static_cast<double>(m) - static_cast<double>(n);
@@ -83,7 +88,7 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   } else {
     const double span_m = reach_m + 0.5 * thickness_m;
     dims_[2] = 2 * std::min<std::size_t>(15, static_cast<std::size_t>(std::ceil(span_m / slice_spacing_m))) + 1;
-    table_step_m_ = std::max(0.25 * thickness_m, 2.0 * span_m / 40.0);
+    table_step_m_ = std::max(0.25 * thickness_m, 2.0 * span_m / kMaxOffsets);
     const auto steps = static_cast<long>(std::ceil(span_m / table_step_m_));
     table_first_m_ = -static_cast<double>(steps) * table_step_m_;
     for (long j = -steps; j <= steps; ++j) offsets_m.push_back(static_cast<double>(j) * table_step_m_);
