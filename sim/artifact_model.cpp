@@ -14,11 +14,15 @@ namespace {
 
 [[noreturn]] void unmodelled(const std::string& why) { throw Error(ErrorCode::kInvalidInput, "artifact model: " + why); }
 
+// Axes within this (cosine, ~11 deg) of a plane's are that plane's: B0's angle to them changes the
+// dipole pattern by less than the cosine's 2 %.
+constexpr double kAligned = 0.98;
+
 // The plane whose slice axis is the volume's third axis; oblique series are not modelled.
 mri::Plane plane_of(const VolumeGeometry& g) {
   const Eigen::Vector3d n = g.slice_normal();
   for (mri::Plane p : {mri::Plane::kAxial, mri::Plane::kCoronal, mri::Plane::kSagittal})
-    if (std::abs(mri::plane_axes(p).slice.dot(n)) > 0.999) return p;
+    if (std::abs(mri::plane_axes(p).slice.dot(n)) > kAligned) return p;
   unmodelled("the slices are oblique (normal " + std::to_string(n.x()) + ", " + std::to_string(n.y()) + ", " +
              std::to_string(n.z()) + "); only axial, coronal and sagittal series are modelled");
 }
@@ -66,9 +70,9 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   const Eigen::Vector3d read_dir = volume.direction.col(r), phase_dir = volume.direction.col(q);
   // The fast model reads along its plane's read axis; an axial series read along the other in-plane
   // axis is the same physics turned a quarter about B0 (objects symmetric about B0).
-  const bool turned = std::abs(ax.read.dot(read_dir)) < 0.999;
+  const bool turned = std::abs(ax.read.dot(read_dir)) < kAligned;
   if (turned && plane != mri::Plane::kAxial)
-    unmodelled("a " + mri::plane_name(plane) + " series read along " + (std::abs(read_dir.z()) > 0.999 ? "z" : "its phase axis") +
+    unmodelled("a " + mri::plane_name(plane) + " series read along " + (std::abs(read_dir.z()) > kAligned ? "z" : "its phase axis") +
                " is not modelled (the fast model reads " + mri::plane_name(plane) + " planes along " +
                (plane == mri::Plane::kSagittal ? "y" : "x") + ")");
   const double slice_spacing_m = volume.spacing_m[2];
@@ -109,6 +113,10 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   params.tr_s = acq.tr_s;
   params.flip_rad = acq.flip_rad;
   params.bandwidth_Hz_per_px = acq.bandwidth_Hz_per_px;
+  // The series was acquired: the builder's scanner limits (which a thin slice's 2 ms sinc exceeds)
+  // are not the model's to enforce; only its timing and slice gradient are used.
+  params.limits.max_amplitude_T_per_m = 10.0;
+  params.limits.max_slew_T_per_m_per_s = 1e6;
   FastSequence fast;
   try {
     fast = fast_sequence(acq.sequence, mri::build_sequence(acq.sequence, params));
@@ -157,7 +165,7 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   // Logical axis (read, phase, partition) -> patch axis and direction.
   const std::size_t to_axis[3] = {static_cast<std::size_t>(r), static_cast<std::size_t>(q), 2};
   const double sign[3] = {acq.read_sign < 0 ? -1.0 : 1.0,
-                          std::abs(ax.phase.dot(phase_dir)) > 0.999 && ax.phase.dot(phase_dir) < 0 ? -1.0 : 1.0,
+                          std::abs(ax.phase.dot(phase_dir)) > kAligned && ax.phase.dot(phase_dir) < 0 ? -1.0 : 1.0,
                           ax.slice.dot(volume.slice_normal()) < 0 ? -1.0 : 1.0};
   auto to_patch = [&](const Volume<std::complex<float>>& img) {
     std::vector<std::complex<double>> k(dims_[0] * dims_[1] * (acq.is_3d ? dims_[2] : 1));

@@ -374,5 +374,31 @@ TEST(LocalizeCli, ModelMethodNamesWhatIsMissing) {
   EXPECT_NE(obj.err.find("object.json"), std::string::npos) << obj.err;
 }
 
+TEST(LocalizeCli, ModelFindsNoCapsuleInARealHeadScanNorAnEmptyPhantom) {
+  // NEMA's MR1 head (pydicom's MR_small: Toshiba SE, 64x64, 0.8 mm slice) lacks B0, the readout and
+  // the bandwidth: given by flags, the model calls none of its objects a capsule, for the navigation
+  // capsule and for a 2 mm steel sphere.
+  MRNAV_REQUIRE_SHARED(head, "dicom/pydicom/MR_small.dcm");
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "steel.json") << R"({"shape": "sphere", "radius_mm": 1, "material": "chrome_steel"})";
+  for (const std::string& object : {std::string(), " --object " + quoted(dir / "steel.json")}) {
+    const auto r = run_command(mrnav_cmd("localize " + quoted(head) + " --json --method model --acquisition 2d --b0-t 1.5 " +
+                                         "--readout-axis x --bandwidth-hz-per-px 150 --sequence se" + object));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_FALSE(j.empty());  // the air around the head is segmented
+    expect_class_follows_score(j);
+    for (const auto& o : j) EXPECT_NE(o["class"], "capsule") << o.dump();
+  }
+  // A water phantom with nothing in it, as `mrnav scan` images it (GRE, every tag written).
+  std::ofstream(dir / "empty.json") << R"({"b0_T": 3.0, "bodies": [{"shape": "box", "size_mm": [100, 100, 60], "material": "water"}], "objects": []})";
+  const auto scan = run_command(mrnav_cmd("scan " + quoted(dir / "empty.json") + " --sequence gre --matrix 64x64 --out " + quoted(dir / "scan")));
+  ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  const auto r = run_command(mrnav_cmd("localize " + quoted(dir / "scan" / "dicom") + " --json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("method: model"), std::string::npos) << r.err;
+  for (const auto& o : nlohmann::json::parse(r.out)) EXPECT_NE(o["class"], "capsule") << o.dump();
+}
+
 }  // namespace
 }  // namespace mrnav

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <random>
 
 #include "core/constants.hpp"
@@ -91,6 +92,44 @@ TEST(ArtifactFit, FastModelImagesAtSubVoxelPositions2dAnd3d) {
         sum += fit_error_vox(model, img.magnitude(), truth, model.observable_axes());
       }
       EXPECT_LT(sum / n, snr >= 40.0 ? 0.2 : 0.3) << dims << "D at SNR " << snr;
+    }
+  }
+}
+
+TEST(ArtifactFit, MultiSliceSpinEchoAtSeveralFields) {
+  // Five 3 mm slices, each its own acquisition; the object between them: the fit finds it along the
+  // slice axis from how its artifact falls into the slices (bench/model_localize_bench: 0.02-0.04 voxel).
+  MRNAV_SKIP_UNDER_ASAN("a stack of fast-model slices per field");
+  for (double b0 : {1.5, 7.0}) {
+    SCOPED_TRACE(b0);
+    mri::SequenceParams p = gre_params(2);
+    p.te_s = 0.020;
+    p.tr_s = 0.500;
+    p.flip_rad = 0.0;
+    Scene scene = water_with_sphere(Eigen::Vector3d::Zero(), 0.4);
+    scene.b0_T = b0;
+    std::vector<std::unique_ptr<FastScanner>> slices;
+    for (int k = 0; k < 5; ++k) {
+      p.encoding.center_m = {0.0, 0.0, (k - 2) * 0.003};
+      slices.push_back(std::make_unique<FastScanner>(scene, fast_sequence("se", mri::build_spin_echo(p)), SpinSampling{2, 3, 2.0, 1.0, 7}));
+    }
+    VolumeGeometry g = slices.front()->tissue_image().complex.geometry();
+    g.dims[2] = 5;
+    g.spacing_m[2] = 0.003;
+    ArtifactAcquisition a = acquisition_of(p);
+    a.sequence = "se";
+    a.b0_T = b0;
+    const ArtifactModel model(scene.objects[0], find_material("water", "test"), a, g);
+    for (const Eigen::Vector3d& truth : {Eigen::Vector3d(0.4e-3, -0.6e-3, 1.1e-3), Eigen::Vector3d(-0.7e-3, 0.2e-3, -0.5e-3)}) {
+      Volume<float> v(g);
+      for (std::size_t k = 0; k < slices.size(); ++k) {
+        slices[k]->set_object_center(0, truth);
+        mri::Image img = slices[k]->full_image();
+        add_complex_noise(img, noise_sigma(std::abs(std::complex<double>(slices[k]->tissue_image().complex(24, 24, 0))), 40.0), 20 + k);
+        const std::vector<float> m = img.magnitude().voxels();
+        std::copy(m.begin(), m.end(), v.voxels().begin() + static_cast<std::ptrdiff_t>(k * m.size()));
+      }
+      EXPECT_LT(fit_error_vox(model, v, truth, 3), 0.2);
     }
   }
 }
