@@ -3,6 +3,9 @@
 #include <fftw3.h>
 
 #include <algorithm>
+#include <array>
+#include <compare>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -37,6 +40,21 @@ void circular_shift(std::vector<std::complex<double>>& data, const std::array<st
   data.swap(out);
 }
 
+struct PlanKey {
+  int rank;
+  std::array<int, 5> shape;  // nx, ny, nz, row pitch, plane pitch
+  int sign, alignment;
+  auto operator<=>(const PlanKey&) const = default;
+};
+constexpr std::size_t kMaxPlans = 256;
+
+// Under planner_mutex(). Executing a kept plan while another thread makes a new one is safe
+// (FFTW: only the planner is not thread-safe); kept plans live as long as the process.
+std::map<PlanKey, fftw_plan>& plan_cache() {
+  static std::map<PlanKey, fftw_plan> plans;
+  return plans;
+}
+
 }  // namespace
 
 std::size_t padded_pitch(std::size_t n) { return n + 1; }
@@ -54,16 +72,33 @@ void transform_pitched(std::complex<double>* data, const std::array<std::size_t,
                               {static_cast<int>(ny), static_cast<int>(row_pitch), static_cast<int>(row_pitch)},
                               {static_cast<int>(nx), 1, 1}};
   const int rank = nz > 1 ? 3 : ny > 1 ? 2 : 1;
-  fftw_plan plan;
+  // Plans are kept by shape, pitches, direction and the array's alignment (FFTW's condition for
+  // executing a plan on another array): making one costs more than running a small transform
+  // (the model localiser's 24 x 24 patches, hundreds per frame).
+  const PlanKey key{rank, {static_cast<int>(nx), static_cast<int>(ny), static_cast<int>(nz), static_cast<int>(row_pitch), plane},
+                    sign, fftw_alignment_of(reinterpret_cast<double*>(p))};
+  fftw_plan plan = nullptr;
+  bool kept = true;
   {
     std::lock_guard lock(planner_mutex());
-    fftw_plan_with_nthreads(plan_threads(nx * ny * nz));
-    plan = fftw_plan_guru_dft(rank, axes + (3 - rank), 0, nullptr, p, p, sign, FFTW_ESTIMATE);
+    std::map<PlanKey, fftw_plan>& plans = plan_cache();
+    if (const auto it = plans.find(key); it != plans.end()) {
+      plan = it->second;
+    } else {
+      fftw_plan_with_nthreads(plan_threads(nx * ny * nz));
+      plan = fftw_plan_guru_dft(rank, axes + (3 - rank), 0, nullptr, p, p, sign, FFTW_ESTIMATE);
+      if (!plan) throw Error(ErrorCode::kInternal, "fft: FFTW made no plan");
+      // Bounded: past kMaxPlans shapes a plan is made for the call and destroyed after it (a kept plan
+      // may be running in another thread, so none is ever destroyed).
+      kept = plans.size() < kMaxPlans;
+      if (kept) plans.emplace(key, plan);
+    }
   }
-  if (!plan) throw Error(ErrorCode::kInternal, "fft: FFTW made no plan");
-  fftw_execute(plan);
-  std::lock_guard lock(planner_mutex());
-  fftw_destroy_plan(plan);
+  fftw_execute_dft(plan, p, p);
+  if (!kept) {
+    std::lock_guard lock(planner_mutex());
+    fftw_destroy_plan(plan);
+  }
 }
 
 void transform(std::vector<std::complex<double>>& data, const std::array<std::size_t, 3>& dims, Direction direction) {

@@ -95,16 +95,28 @@ bool CapsuleLocalizer::correct_readout_bias(const std::string& sequence_type, co
   return true;
 }
 
-std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& volume) const {
-  const classify::PipelineResult r = pipeline_.run(volume, &model_);
+CapsuleClass capsule_class(const classify::ObjectFeatures& f, const classify::SvmPrediction& p, const classify::SvmClassifier& model) {
   // An RBF model extrapolates badly: an object far outside the volumes of the capsule artifacts it
   // was trained on (a factor 1.5 beyond either end) is not called a capsule, whatever its score.
   double lo_m3 = 0.0, hi_m3 = std::numeric_limits<double>::infinity();
-  const json::Json& report = model_.training_report();
+  const json::Json& report = model.training_report();
   if (report.is_object() && report.contains("capsule_volume_mm3") && report["capsule_volume_mm3"].at(1).get<double>() > 0.0) {
     lo_m3 = report["capsule_volume_mm3"].at(0).get<double>() * 1e-9 / kVolumeGuardFactor;
     hi_m3 = report["capsule_volume_mm3"].at(1).get<double>() * 1e-9 * kVolumeGuardFactor;
   }
+  CapsuleClass c;
+  c.score = p.decision_value;
+  const bool capsule = p.label == kCapsuleLabel && f.volume_m3 >= lo_m3 && f.volume_m3 <= hi_m3;
+  c.name = capsule ? "capsule" : f.touches_border ? "background" : "anatomy";
+  // The score says the class: an object the volume guard refuses scores by how far its volume lies
+  // outside the guard's range (log_1.5 of the ratio, negative), not by the SVM's extrapolation.
+  if (!capsule && c.score > 0.0)
+    c.score = -std::log(std::max(lo_m3 / f.volume_m3, f.volume_m3 / hi_m3)) / std::log(kVolumeGuardFactor) - 1e-9;
+  return c;
+}
+
+std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& volume) const {
+  const classify::PipelineResult r = pipeline_.run(volume, &model_);
   std::vector<CapsuleDetection> out;
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const classify::ObjectFeatures& f = r.objects[i];
@@ -112,14 +124,10 @@ std::vector<CapsuleDetection> CapsuleLocalizer::localize(const Volume<float>& vo
     d.centroid_patient_m = f.centroid_patient_m - position_bias_m_;
     d.volume_m3 = f.volume_m3;
     d.mean_intensity = f.intensity.mean;
-    d.score = r.predictions.at(i).decision_value;
     d.touches_border = f.touches_border;
-    const bool capsule = r.predictions[i].label == kCapsuleLabel && f.volume_m3 >= lo_m3 && f.volume_m3 <= hi_m3;
-    d.object_class = capsule ? "capsule" : f.touches_border ? "background" : "anatomy";
-    // The score says the class: an object the volume guard refuses scores by how far its volume lies
-    // outside the guard's range (log_1.5 of the ratio, negative), not by the SVM's extrapolation.
-    if (!capsule && d.score > 0.0)
-      d.score = -std::log(std::max(lo_m3 / f.volume_m3, f.volume_m3 / hi_m3)) / std::log(kVolumeGuardFactor) - 1e-9;
+    const CapsuleClass c = capsule_class(f, r.predictions.at(i), model_);
+    d.object_class = c.name;
+    d.score = c.score;
     out.push_back(std::move(d));
   }
   return out;

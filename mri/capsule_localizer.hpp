@@ -90,6 +90,16 @@ class CapsuleLocalizer {
   Eigen::Vector3d position_bias_m_ = Eigen::Vector3d::Zero();
 };
 
+// The class and score of one segmented object by the SVM model and its volume guard (class comment
+// above): `mrnav localize` and `mrnav classify --preset capsule-mri` name objects alike, and the
+// score is > 0 exactly for "capsule".
+struct CapsuleClass {
+  std::string name;
+  double score = 0.0;
+};
+CapsuleClass capsule_class(const classify::ObjectFeatures& object, const classify::SvmPrediction& prediction,
+                           const classify::SvmClassifier& model);
+
 json::Json detections_json(const std::vector<CapsuleDetection>& detections);
 
 // The model text built into the binary (mri/default_capsule_model.json).

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "classify/color_space.hpp"
+#include "mri/capsule_localizer.hpp"
 
 namespace mrnav::tools {
 namespace {
@@ -41,7 +42,7 @@ cv::Mat to_8bit(const Volume<float>& v) {
 }  // namespace
 
 json::Json object_json(const ClassifyInput& input, const classify::Pipeline& pipeline, const classify::PipelineResult& r,
-                       std::size_t i) {
+                       std::size_t i, const classify::SvmClassifier* capsule_model) {
   const classify::ObjectFeatures& f = r.objects[i];
   const VolumeGeometry& g = input.grey.geometry();
   json::Json j = json::Json::object();
@@ -52,6 +53,11 @@ json::Json object_json(const ClassifyInput& input, const classify::Pipeline& pip
     j["class"] = pipeline.class_name(p.label);
     j["label"] = p.label;
     j["score"] = p.decision_value;
+    if (capsule_model) {
+      const mri::CapsuleClass c = mri::capsule_class(f, p, *capsule_model);
+      j["class"] = c.name;
+      j["score"] = c.score;
+    }
     if (!p.probabilities.empty()) j["probabilities"] = p.probabilities;
   } else {
     j["class"] = "unclassified";

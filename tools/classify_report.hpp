@@ -18,8 +18,10 @@ constexpr double kElongatedPcE = 0.5;
 
 // The record of object `index` of `result`. Without predictions (no model)
 // "class" is "unclassified" and "score" null.
+// `capsule_model` (the capsule-mri preset's model): class and score by mri::capsule_class, as
+// `mrnav localize` names them.
 json::Json object_json(const ClassifyInput& input, const classify::Pipeline& pipeline, const classify::PipelineResult& result,
-                       std::size_t index);
+                       std::size_t index, const classify::SvmClassifier* capsule_model = nullptr);
 
 // The image (8-bit, windowed to its 1st-99th percentile; a volume: its minimum
 // projection along k, where voids are dark) with each object's outline or box

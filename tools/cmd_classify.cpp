@@ -116,7 +116,9 @@ int run_classify(const ClassifyOptions& o) {
       r = pipeline.run(in.grey, m, &state);
     }
     std::vector<json::Json> objects;
-    for (std::size_t i = 0; i < r.objects.size(); ++i) objects.push_back(object_json(in, pipeline, r, i));
+    // capsule-mri names its objects as `mrnav localize` does (mri::capsule_class).
+    const classify::SvmClassifier* capsule_model = pipeline.name() == "capsule-mri" ? m : nullptr;
+    for (std::size_t i = 0; i < r.objects.size(); ++i) objects.push_back(object_json(in, pipeline, r, i, capsule_model));
     if (!o.out.empty()) {
       std::string name = in.path.stem().string();
       for (int k = 2; names.count(name); ++k) name = in.path.stem().string() + "-" + std::to_string(k);
