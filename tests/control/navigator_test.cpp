@@ -84,10 +84,18 @@ struct FakeLocalizer {
     const std::size_t k = call++;
     if (throw_on.count(k)) throw Error(ErrorCode::kInvalidInput, "constant volume");
     std::vector<mri::CapsuleDetection> out;
-    out.push_back({Eigen::Vector3d(0.14, 0.0, 0.14), 1e-6, 0.0, "background", -1.0});
+    auto detection = [](const Eigen::Vector3d& at_m, double volume_m3, const char* object_class, double score) {
+      mri::CapsuleDetection d;
+      d.centroid_patient_m = at_m;
+      d.volume_m3 = volume_m3;
+      d.object_class = object_class;
+      d.score = score;
+      return d;
+    };
+    out.push_back(detection(Eigen::Vector3d(0.14, 0.0, 0.14), 1e-6, "background", -1.0));
     if (blind_on.count(k)) return out;
     std::normal_distribution<double> noise(0.0, 0.5e-3);
-    out.push_back({scanner->truth_at_k_center_m + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)), 1e-7, 0.0, "capsule", 1.0});
+    out.push_back(detection(scanner->truth_at_k_center_m + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)), 1e-7, "capsule", 1.0));
     return out;
   }
 };
