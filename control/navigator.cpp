@@ -113,7 +113,10 @@ RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const 
       rec.arrival_s = frame->arrival_s;
       try {
         for (const mri::CapsuleDetection& d : localize(frame->image))
-          if (d.object_class == "capsule") rec.detections_m.push_back(d.centroid_patient_m);
+          if (d.object_class == "capsule") {
+            rec.detections_m.push_back(d.centroid_patient_m);
+            rec.capsules.push_back(d);
+          }
       } catch (const std::exception& e) {
         localizer_error = std::string("localiser threw: ") + e.what();
       }

@@ -28,6 +28,7 @@ struct CycleRecord {
   double start_s = 0.0, end_s = 0.0;        // scanner clock, the whole cycle (frame and block)
   double k_center_s = 0.0, arrival_s = 0.0;  // of the frame (0 when it is missing)
   std::vector<Eigen::Vector3d> detections_m;  // capsule detections only
+  std::vector<mri::CapsuleDetection> capsules;  // the same detections as the localiser gave them (fit, uncertainty)
   std::vector<Track> tracks;                  // after the update, at k_center_s
   std::size_t waypoint_index = 0;             // current waypoint after this cycle's acceptance
   Eigen::Vector3d command_T_per_m = Eigen::Vector3d::Zero();  // lobe amplitude played in this cycle

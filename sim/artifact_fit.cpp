@@ -241,7 +241,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     const ArtifactAcquisition& acq = model.acquisition();
     fit.position_patient_m += acq.slice_offset_m * g.slice_normal();
     const double thickness = acq.slice_thickness_m > 0.0 ? acq.slice_thickness_m : g.spacing_m[2];
-    cov += thickness * thickness / 12.0 * g.slice_normal() * g.slice_normal().transpose();
+    if (!acq.slice_offset_known) cov += thickness * thickness / 12.0 * g.slice_normal() * g.slice_normal().transpose();
   }
   fit.uncertainty_m = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
   return fit;

@@ -9,7 +9,8 @@
 // The fit starts at the nearest voxel to a start position (a segmented candidate's centroid), first
 // on whole-voxel shifts within +-2 voxels (a shift of the predicted patch), then LM on the sub-voxel
 // position. The uncertainty is the fit's covariance sigma^2 (J^T J)^-1, sigma^2 from the residual;
-// along the normal of a single 2D slice (not observable) it is the slice profile's sd, thickness/sqrt(12).
+// along the normal of a single 2D slice (not observable) it is the slice profile's sd, thickness/sqrt(12),
+// unless the object's offset from the slice is known (ArtifactAcquisition::slice_offset_known).
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -46,6 +46,7 @@ struct ArtifactAcquisition {
   // One 2D slice: where the object lies from the slice centre along the slice normal (the volume's
   // third axis); a single slice cannot tell, so it is given (0: in the slice).
   double slice_offset_m = 0.0;
+  bool slice_offset_known = false;  // true: the offset is the object's (a floating capsule), not a guess
 };
 
 // Where the medium ends: a plane (a water surface) beyond which lies air, as seen from the object:

@@ -79,12 +79,13 @@ std::string trajectory_csv(const Scenario& s, const NavigationResult& r) {
   for (const FrameRecord& f : r.frames) frame_of_cycle[f.cycle] = &f;
   std::ostringstream out;
   out << "cycle,time_s,true_x_mm,true_y_mm,true_z_mm,est_x_mm,est_y_mm,est_z_mm,detected,det_x_mm,det_y_mm,det_z_mm,"
-         "gx_mT_per_m,gy_mT_per_m,gz_mT_per_m,duty_cycle,waypoint,track_status,events\n";
+         "gx_mT_per_m,gy_mT_per_m,gz_mT_per_m,duty_cycle,waypoint,track_status,events,measurement,fit_residual,"
+         "sigma_x_mm,sigma_y_mm,sigma_z_mm\n";
   char buf[512];
   for (const control::CycleRecord& c : r.run.cycles) {
     const auto it = frame_of_cycle.find(c.cycle);
     const FrameRecord* f = it == frame_of_cycle.end() ? nullptr : it->second;
-    std::string truth = ",,", est = ",,", det = ",,", status = "none";
+    std::string truth = ",,", est = ",,", det = ",,", status = "none", fit = ",,,";
     bool detected = false;
     if (f) {
       const Eigen::Vector3d t = f->truth_m.at(target) * kMm;
@@ -94,6 +95,12 @@ std::string trajectory_csv(const Scenario& s, const NavigationResult& r) {
         std::snprintf(buf, sizeof buf, "%.3f,%.3f,%.3f", d->x() * kMm, d->y() * kMm, d->z() * kMm);
         det = buf;
         detected = true;
+        const mri::CapsuleDetection& m = c.capsules.at(static_cast<std::size_t>(d - c.detections_m.data()));
+        if (m.fit) {
+          const Eigen::Vector3d u = m.fit->uncertainty_m * kMm;
+          std::snprintf(buf, sizeof buf, "%.4f,%.3f,%.3f,%.3f", m.fit->residual, u.x(), u.y(), u.z());
+          fit = buf;
+        }
       }
     }
     if (target < c.tracks.size()) {
@@ -105,9 +112,9 @@ std::string trajectory_csv(const Scenario& s, const NavigationResult& r) {
     std::string events;
     for (const control::Event& e : c.events) events += (events.empty() ? "" : ";") + e.kind;
     const Eigen::Vector3d g = c.command_T_per_m * kMm;
-    std::snprintf(buf, sizeof buf, "%zu,%.4f,%s,%s,%d,%s,%.4f,%.4f,%.4f,%.4f,%zu,%s,%s\n", c.cycle, f ? f->k_center_s : c.end_s,
+    std::snprintf(buf, sizeof buf, "%zu,%.4f,%s,%s,%d,%s,%.4f,%.4f,%.4f,%.4f,%zu,%s,%s,%s,%s\n", c.cycle, f ? f->k_center_s : c.end_s,
                   truth.c_str(), est.c_str(), detected ? 1 : 0, det.c_str(), g.x(), g.y(), g.z(), c.duty_cycle, c.waypoint_index,
-                  status.c_str(), events.c_str());
+                  status.c_str(), events.c_str(), f ? "frame" : "", fit.c_str());
     out << buf;
   }
   return out.str();
@@ -306,7 +313,7 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
   Stat path_error;
   for (const auto& [t, pos] : r.history)
     if (t <= lap_end + 1e-9) path_error.add(control::distance_to_polyline(pos.at(target), path));
-  Stat localization, estimate;
+  Stat localization, estimate, residual, uncertainty;
   std::size_t detected = 0;
   for (const FrameRecord& f : r.frames) {
     const control::CycleRecord& c = cycle_of(r, f);
@@ -314,6 +321,10 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
     if (const Eigen::Vector3d* d = nearest(c.detections_m, truth); d && (*d - truth).norm() <= s.localizer.match_radius_m) {
       localization.add((*d - truth).norm());
       ++detected;
+      if (const auto& fit = c.capsules.at(static_cast<std::size_t>(d - c.detections_m.data())).fit) {
+        residual.add(fit->residual);
+        uncertainty.add(fit->uncertainty_m.norm());
+      }
     }
     if (target < c.tracks.size() && c.tracks[target].status != control::TrackStatus::kLost)
       estimate.add((c.tracks[target].position_m() - truth).norm());
@@ -344,6 +355,13 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
       {"localization_error_mm", stat_json(localization, kMm)},
       {"estimate_error_mm", stat_json(estimate, kMm)},
       {"detection_rate", r.frames.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(r.frames.size())},
+      // Position measurements (frames; projections are not played yet) per second of scanner time.
+      {"measurements", {{"frame", r.frames.size()}, {"projection", 0}}},
+      {"update_rate_hz", r.simulated_s > 0.0 ? static_cast<double>(r.frames.size()) / r.simulated_s : 0.0},
+      // The model fit of the target's matched detections (localizer.method model): RMS residual over the
+      // medium level, and the 1-sigma position uncertainty (length of the x, y, z sigmas).
+      {"fit_residual", stat_json(residual, 1.0)},
+      {"uncertainty_mm", stat_json(uncertainty, kMm)},
       {"duty_cycle", {{"mean", duty.mean()}, {"max", duty.max}, {"budget", s.navigator.limits.max_duty_cycle}}},
       {"latency_ms",
        {{"acquire_wall", stat_json(acquire, 1e3)},

@@ -242,6 +242,7 @@ sim::ArtifactModel NavigationLocalizer::artifact_model(const Scenario& s, sim::S
   // A 2D frame cannot tell the capsule's height: it stays where it started (floating, or on the floor
   // of a planar scenario).
   a.slice_offset_m = (s.world.start_positions_m.front() - frame.origin_m).dot(frame.slice_normal());
+  a.slice_offset_known = true;
   const sim::Scene scene = sim::world_scene(s.world, s.scanner.b0_T, s.scanner.field_grid_mm);
   // The water surface above the capsule (half a floating capsule's field lies in the air).
   const sim::MediumSurface surface{s.world.up(), s.world.container.water_surface_m - s.world.start_positions_m.front().dot(s.world.up())};
