@@ -121,15 +121,17 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
       }
   if (samples.y.size() < 16) return fit;
 
-  // Levenberg-Marquardt on the sub-voxel offset from the home voxel (and the motion: parameters p, p + 1).
-  const bool motion = options.fit_motion && !model.acquisition().is_3d;
-  const int np = p + (motion ? 2 : 0);
+  // Levenberg-Marquardt on the sub-voxel offset from the home voxel (and the motion: parameters p..).
+  const int motion_axes = !options.fit_motion ? 0 : model.acquisition().is_3d ? p : 2;  // 2D: in plane
+  const int np = p + motion_axes;
   Eigen::VectorXd delta = Eigen::VectorXd::Zero(np);
   for (int a = 0; a < p; ++a) delta[a] = frac[a];
   auto evaluate = [&](const Eigen::VectorXd& d) {
     Eigen::Vector3d position = Eigen::Vector3d::Zero();
     for (int a = 0; a < p; ++a) position[a] = d[a];
-    model.predict(position, m, motion ? Eigen::Vector2d(d[p], d[p + 1]) : Eigen::Vector2d::Zero());
+    Eigen::Vector3d moved = Eigen::Vector3d::Zero();
+    for (int a = 0; a < motion_axes; ++a) moved[a] = d[p + a];
+    model.predict(position, m, moved);
     return project(samples, m);
   };
   Evaluation current = evaluate(delta);
@@ -228,7 +230,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
   fit.residual = current.scale > 0.0 ? std::sqrt(current.rss / n) / current.scale : std::numeric_limits<double>::infinity();
   Eigen::Vector3d index(static_cast<double>(home[0]), static_cast<double>(home[1]), static_cast<double>(home[2]));
   for (int a = 0; a < p; ++a) index[a] += delta[a];
-  if (motion) fit.motion_vox = Eigen::Vector2d(delta[p], delta[p + 1]);
+  for (int a = 0; a < motion_axes; ++a) fit.motion_vox[a] = delta[p + a];
   fit.position_patient_m = g.index_to_patient(index);
   // Covariance of the fitted index offsets, then in patient axes.
   const double sigma2 = current.rss / std::max(1.0, n - np - 1.0);

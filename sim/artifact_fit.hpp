@@ -31,8 +31,9 @@ struct ArtifactFitOptions {
   // and a wall or the air explain little of it. Noise lowers it for the object too: 0.72-0.85 at
   // SNR 20, 0.8-0.94 at SNR 40 (tests/sim/artifact_fit_test.cpp).
   double min_explained = 0.35;
-  // 2D: fit the object's in-plane motion during the acquisition too (linear line order; the position
-  // is then the one at the k-space centre line). For frames of a moving capsule (the navigation loop).
+  // Fit the object's motion during the acquisition too (sequential line order; 2D in plane, 3D along
+  // every axis; the position is then the one at the k-space centre line). For frames of a moving
+  // capsule (the navigation loop).
   bool fit_motion = false;
 };
 
@@ -43,7 +44,7 @@ struct ArtifactFit {
   double medium_level = 0.0;       // the fitted uniform medium's magnitude, in image units
   double residual = 0.0;           // RMS residual over the patch / medium_level
   double explained = 0.0;          // 1 - RSS / sum (y - mean y)^2
-  Eigen::Vector2d motion_vox = Eigen::Vector2d::Zero();  // fit_motion: first to last line, volume axes 0 and 1
+  Eigen::Vector3d motion_vox = Eigen::Vector3d::Zero();  // fit_motion: first to last line, volume axes
   int iterations = 0;              // LM steps tried
   bool converged = false;          // the last step moved less than 1e-3 voxel
   std::size_t voxels = 0;          // of the patch inside the volume (and mask)

@@ -60,7 +60,7 @@ double signed_frequency(std::size_t m, std::size_t n) {
 
 ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& medium, const ArtifactAcquisition& acq,
                              const VolumeGeometry& volume, const std::optional<MediumSurface>& surface)
-    : acq_(acq), spacing_m_(volume.spacing_m) {
+    : acq_(acq), spacing_m_(volume.spacing_m), acquired_partitions_(std::max<std::size_t>(1, volume.dims[2])) {
   if (acq.read_axis != 0 && acq.read_axis != 1) unmodelled("the readout must run along a row or a column of the slices");
   if (!(acq.bandwidth_Hz_per_px > 0.0) || !(acq.b0_T > 0.0)) unmodelled("the pixel bandwidth and B0 must be positive");
   if (!medium.has_signal()) unmodelled("the medium \"" + medium.name + "\" gives no signal");
@@ -199,7 +199,7 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
   }
 }
 
-void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& magnitude, const Eigen::Vector2d& motion) const {
+void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& magnitude, const Eigen::Vector3d& motion) const {
   const bool planes = !acq_.is_3d;
   const std::array<std::size_t, 3> fdims{dims_[0], dims_[1], planes ? 1 : dims_[2]};
   std::array<std::vector<std::complex<double>>, 3> ramp;
@@ -209,16 +209,19 @@ void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& m
     for (std::size_t m = 0; m < n; ++m)
       ramp[a][m] = n == 1 ? 1.0 : std::polar(1.0, -2.0 * kPi * signed_frequency(m, n) * delta[a] / static_cast<double>(n));
   }
-  // A moving object: phase line m (signed frequency f of N) is read a fraction f / N of the
-  // acquisition from its centre, with the object moved by that fraction of `motion` further on:
-  // a shift along both in-plane axes per line (a 2D frame's patch has one line per phase frequency).
-  const bool moving = planes && motion != Eigen::Vector2d::Zero();
-  const std::size_t q = static_cast<std::size_t>(phase_axis()), r = 1 - q;
-  auto moved_ramp = [&](std::size_t mr, std::size_t mq) {
-    const double fq = signed_frequency(mq, fdims[q]), fr = signed_frequency(mr, fdims[r]);
-    const double along = fq / static_cast<double>(fdims[q]);
-    return std::polar(1.0, -2.0 * kPi * (fr * (delta[static_cast<int>(r)] + along * motion[static_cast<int>(r)]) / static_cast<double>(fdims[r]) +
-                                         fq * (delta[static_cast<int>(q)] + along * motion[static_cast<int>(q)]) / static_cast<double>(fdims[q])));
+  // A moving object: the k-space line of phase frequency fq (and partition fz) is read a fraction of
+  // the acquisition from its centre, fq / Nq in 2D, fz / Nz + fq / (Nq nz) in 3D (partitions outer,
+  // lines inner, as the builders play them; nz the series' partitions), with the object moved by that
+  // fraction of `motion` further on: each line its own shift.
+  const Eigen::Vector3d move = planes ? Eigen::Vector3d(motion.x(), motion.y(), 0.0) : motion;
+  const bool moving = move != Eigen::Vector3d::Zero();
+  const std::size_t q = static_cast<std::size_t>(phase_axis());
+  auto moved_ramp = [&](const std::size_t (&m)[3]) {
+    double f[3], phase = 0.0;
+    for (std::size_t a = 0; a < 3; ++a) f[a] = fdims[a] == 1 ? 0.0 : signed_frequency(m[a], fdims[a]) / static_cast<double>(fdims[a]);
+    const double along = planes ? f[q] : f[2] + f[q] / static_cast<double>(acquired_partitions_);
+    for (std::size_t a = 0; a < 3; ++a) phase += f[a] * (delta[static_cast<int>(a)] + along * move[static_cast<int>(a)]);
+    return std::polar(1.0, -2.0 * kPi * phase);
   };
   const std::size_t plane_size = fdims[0] * fdims[1] * fdims[2];
   const double norm = 1.0 / static_cast<double>(plane_size);
@@ -228,8 +231,10 @@ void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& m
     for (std::size_t c = 0; c < fdims[2]; ++c)
       for (std::size_t b = 0; b < fdims[1]; ++b) {
         const std::complex<double> line = ramp[1][b] * ramp[2][c];
-        for (std::size_t a = 0; a < fdims[0]; ++a)
-          k[a + fdims[0] * (b + fdims[1] * c)] *= moving ? (r == 0 ? moved_ramp(a, b) : moved_ramp(b, a)) : ramp[0][a] * line;
+        for (std::size_t a = 0; a < fdims[0]; ++a) {
+          const std::size_t m[3] = {a, b, c};
+          k[a + fdims[0] * (b + fdims[1] * c)] *= moving ? moved_ramp(m) : ramp[0][a] * line;
+        }
       }
     fft::transform(k, fdims, fft::Direction::kBackward);
     for (std::size_t i = 0; i < plane_size; ++i) magnitude[out_offset + i] = std::abs(medium_level_ + k[i] * norm);

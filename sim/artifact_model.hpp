@@ -72,10 +72,11 @@ class ArtifactModel {
   // The predicted magnitude over the patch (x fastest), the uniform medium far from the object at
   // 1, for the object `delta_vox` voxels (volume axes) from its home voxel. In a 2D stack slice k
   // images the object at (delta_z - (k - nz/2)) * slice spacing + slice_offset from its centre.
-  // `motion_vox` (2D only): the object's displacement from the first phase-encoding line to the last
-  // of a linear (sequential) line order; each line sees it where it was (delta_vox at the k-space centre).
+  // `motion_vox`: the object's displacement (volume axes; 2D: in plane) from the first k-space line
+  // to the last of a sequential order (3D: partitions outer, lines inner); each line sees it where
+  // it was, delta_vox at the k-space centre.
   void predict(const Eigen::Vector3d& delta_vox, std::vector<double>& magnitude,
-               const Eigen::Vector2d& motion_vox = Eigen::Vector2d::Zero()) const;
+               const Eigen::Vector3d& motion_vox = Eigen::Vector3d::Zero()) const;
   int phase_axis() const { return 1 - acq_.read_axis; }
   double moment_A_m2() const { return moment_A_m2_; }
   const ArtifactAcquisition& acquisition() const { return acq_; }
@@ -85,6 +86,7 @@ class ArtifactModel {
   int observable_ = 3;
   ArtifactAcquisition acq_;
   Eigen::Vector3d spacing_m_;
+  std::size_t acquired_partitions_ = 1;  // 3D: the series' partitions (the k-space order's outer loop)
   double moment_A_m2_ = 0.0;
   std::complex<double> medium_level_;  // the uniform medium's complex value (normalised to magnitude 1)
   // The object's contribution (the image less the medium's) as the DFT of the patch, for shifting:
