@@ -77,16 +77,7 @@ std::pair<double, double> run_case(const Case& c, int n, double& model_s) {
     g.dims[2] = kSlices;
     g.spacing_m[2] = kSliceSpacing_m;
   }
-  ArtifactAcquisition a;
-  const mri::SequenceParams p0 = params_of(c, 0.0);
-  a.sequence = c.sequence;
-  a.b0_T = c.b0_T;
-  a.te_s = p0.te_s;
-  a.tr_s = p0.tr_s;
-  a.flip_rad = p0.flip_rad;
-  a.bandwidth_Hz_per_px = p0.bandwidth_Hz_per_px;
-  a.is_3d = c.is_3d;
-  a.slice_thickness_m = p0.encoding.slice_thickness_m;
+  const ArtifactAcquisition a = artifact_acquisition(c.sequence, params_of(c, 0.0), c.b0_T);
   const auto t0 = std::chrono::steady_clock::now();
   const ArtifactModel model(scene.objects[0], find_material("water", "bench"), a, g);
   model_s = seconds_since(t0);
@@ -138,12 +129,7 @@ void time_frame_fit() {
   mri::Image img = scanner.full_image();
   add_complex_noise(img, noise_sigma(std::abs(std::complex<double>(scanner.tissue_image().complex(32, 32, 0))), 40.0), 3);
   const Volume<float> frame = img.magnitude();
-  ArtifactAcquisition a;
-  a.te_s = p.te_s;
-  a.tr_s = p.tr_s;
-  a.flip_rad = p.flip_rad;
-  a.bandwidth_Hz_per_px = p.bandwidth_Hz_per_px;
-  a.slice_thickness_m = 0.01;
+  ArtifactAcquisition a = artifact_acquisition("gre", p, 3.0);
   a.slice_offset_m = -0.012;
   auto t0 = std::chrono::steady_clock::now();
   const ArtifactModel model(scene.objects[0], find_material("water", "bench"), a, frame.geometry());

@@ -58,6 +58,19 @@ double signed_frequency(std::size_t m, std::size_t n) {
 
 }  // namespace
 
+ArtifactAcquisition artifact_acquisition(const std::string& sequence, const mri::SequenceParams& p, double b0_T) {
+  ArtifactAcquisition a;
+  a.sequence = sequence;
+  a.b0_T = b0_T;
+  a.te_s = p.te_s;
+  a.tr_s = p.tr_s;
+  a.flip_rad = p.flip_rad;
+  a.bandwidth_Hz_per_px = p.bandwidth_Hz_per_px;
+  a.is_3d = p.encoding.is_3d();
+  a.slice_thickness_m = p.encoding.slice_thickness_m;
+  return a;
+}
+
 ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& medium, const ArtifactAcquisition& acq,
                              const VolumeGeometry& volume, const std::optional<MediumSurface>& surface)
     : acq_(acq), spacing_m_(volume.spacing_m), acquired_partitions_(std::max<std::size_t>(1, volume.dims[2])) {

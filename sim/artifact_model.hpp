@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/volume.hpp"
+#include "mri/sequence_builders.hpp"
 #include "sim/material.hpp"
 #include "sim/scene.hpp"
 
@@ -48,6 +49,10 @@ struct ArtifactAcquisition {
   double slice_offset_m = 0.0;
   bool slice_offset_known = false;  // true: the offset is the object's (a floating capsule), not a guess
 };
+
+// The acquisition a builder's parameters describe (readout along the volume's first axis, towards
+// increasing index: the fast model's and the builders' images).
+ArtifactAcquisition artifact_acquisition(const std::string& sequence, const mri::SequenceParams& params, double b0_T);
 
 // Where the medium ends: a plane (a water surface) beyond which lies air, as seen from the object:
 // points p with (p - object) . normal > offset_m carry no signal. The in-plane moves the model makes

@@ -228,17 +228,10 @@ sim::ArtifactModel NavigationLocalizer::artifact_model(const Scenario& s, sim::S
                                                        const VolumeGeometry& frame) {
   const mri::ImagingRequest request = loop_request(s);
   const sim::PlayedSequence& played = world.imager().prepare(request);
-  const mri::SequenceParams& p = request.params;
-  sim::ArtifactAcquisition a;
-  a.sequence = request.sequence;
-  a.b0_T = s.scanner.b0_T;
-  a.te_s = played.built.te_s;
+  sim::ArtifactAcquisition a = sim::artifact_acquisition(request.sequence, request.params, s.scanner.b0_T);
+  a.te_s = played.built.te_s;  // as built and played (TR with the propulsion lobe)
   a.tr_s = played.repetition_s;
-  a.flip_rad = p.flip_rad;
   a.bandwidth_Hz_per_px = played.built.bandwidth_Hz_per_px;
-  a.is_3d = p.encoding.is_3d();
-  a.slice_thickness_m = p.encoding.slice_thickness_m;
-  a.read_axis = 0;  // the fast model's frames: the readout along the first axis, towards increasing index
   // A 2D frame cannot tell the capsule's height: it stays where it started (floating, or on the floor
   // of a planar scenario).
   a.slice_offset_m = (s.world.start_positions_m.front() - frame.origin_m).dot(frame.slice_normal());

@@ -42,18 +42,7 @@ mri::SequenceParams gre_params(int dims) {
   return p;
 }
 
-ArtifactAcquisition acquisition_of(const mri::SequenceParams& p) {
-  ArtifactAcquisition a;
-  a.sequence = "gre";
-  a.b0_T = 3.0;
-  a.te_s = p.te_s;
-  a.tr_s = p.tr_s;
-  a.flip_rad = p.flip_rad;
-  a.bandwidth_Hz_per_px = p.bandwidth_Hz_per_px;
-  a.is_3d = p.encoding.is_3d();
-  a.slice_thickness_m = p.encoding.slice_thickness_m;
-  return a;
-}
+ArtifactAcquisition acquisition_of(const mri::SequenceParams& p) { return artifact_acquisition("gre", p, 3.0); }
 
 // Error of the fit from a start 1.5 voxels off the truth, in voxels of the volume.
 double fit_error_vox(const ArtifactModel& model, const Volume<float>& image, const Eigen::Vector3d& truth, int axes) {
