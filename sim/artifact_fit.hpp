@@ -30,7 +30,7 @@ struct ArtifactFitOptions {
   // (1 - RSS / sum (y - mean y)^2): the model cannot make a flat patch (noise alone explains <= 0),
   // and a wall or the air explain little of it. Noise lowers it for the object too: 0.72-0.85 at
   // SNR 20, 0.8-0.94 at SNR 40 (tests/sim/artifact_fit_test.cpp).
-  double min_explained = 0.35;
+  double min_explained = 0.45;
   // Fit the object's motion during the acquisition too (sequential line order; 2D in plane, 3D along
   // every axis; the position is then the one at the k-space centre line). For frames of a moving
   // capsule (the navigation loop).
