@@ -49,10 +49,20 @@ struct PlanKey {
 constexpr std::size_t kMaxPlans = 256;
 
 // Under planner_mutex(). Executing a kept plan while another thread makes a new one is safe
-// (FFTW: only the planner is not thread-safe); kept plans live as long as the process.
+// (FFTW: only the planner is not thread-safe); kept plans live until the process exits.
+struct PlanCache {
+  std::map<PlanKey, fftw_plan> plans;
+  PlanCache() = default;
+  PlanCache(const PlanCache&) = delete;
+  PlanCache& operator=(const PlanCache&) = delete;
+  ~PlanCache() {
+    for (auto& [key, plan] : plans) fftw_destroy_plan(plan);
+  }
+};
+
 std::map<PlanKey, fftw_plan>& plan_cache() {
-  static std::map<PlanKey, fftw_plan> plans;
-  return plans;
+  static PlanCache cache;
+  return cache.plans;
 }
 
 }  // namespace
