@@ -237,8 +237,11 @@ sim::ArtifactModel NavigationLocalizer::artifact_model(const Scenario& s, sim::S
   a.slice_offset_m = (s.world.start_positions_m.front() - frame.origin_m).dot(frame.slice_normal());
   a.slice_offset_known = true;
   const sim::Scene scene = sim::world_scene(s.world, s.scanner.b0_T, s.scanner.field_grid_mm);
-  // The water surface above the capsule (half a floating capsule's field lies in the air).
-  const sim::MediumSurface surface{s.world.up(), s.world.container.water_surface_m - s.world.start_positions_m.front().dot(s.world.up())};
+  // The water surface at a floating capsule's centre (half its field lies in the air); a capsule that
+  // rises and sinks has no fixed surface beside it.
+  std::optional<sim::MediumSurface> surface;
+  if (s.world.capsules.front().floating)
+    surface = sim::MediumSurface{s.world.up(), s.world.container.water_surface_m - s.world.start_positions_m.front().dot(s.world.up())};
   return sim::ArtifactModel(scene.objects.front(), sim::find_material(sim::PhantomMaterials{}.fluid, "localizer"), a, frame, surface);
 }
 
