@@ -225,13 +225,13 @@ void add_localize_command(CLI::App& app) {
                   "default water); default: the navigation capsule's core (28 mm3 ferrofluid sphere)");
   cmd->add_option("--series", o->series_uid, "the SeriesInstanceUID (or `mrnav dicom info` name) to read where PATH holds several");
   cmd->add_flag("--allow-gaps", o->allow_gaps, "resample a series with missing slices or uneven gaps (as mrnav dicom)");
-  cmd->add_option_function<double>("--b0-t", [o](const double& v) { o->b0_T = v; }, "B0 (T) where MagneticFieldStrength is absent");
-  cmd->add_option_function<double>("--te-ms", [o](const double& v) { o->te_ms = v; }, "echo time (ms) where EchoTime is absent");
-  cmd->add_option_function<double>("--tr-ms", [o](const double& v) { o->tr_ms = v; }, "repetition time (ms)");
-  cmd->add_option_function<double>("--flip-deg", [o](const double& v) { o->flip_deg = v; }, "flip angle (deg)");
-  cmd->add_option_function<double>("--slice-mm", [o](const double& v) { o->slice_mm = v; }, "2D slice thickness (mm)");
+  cmd->add_option_function<double>("--b0-t", [o](const double& v) { o->b0_T = v; }, "B0 (T); default: MagneticFieldStrength");
+  cmd->add_option_function<double>("--te-ms", [o](const double& v) { o->te_ms = v; }, "echo time (ms); default: EchoTime");
+  cmd->add_option_function<double>("--tr-ms", [o](const double& v) { o->tr_ms = v; }, "repetition time (ms); default: RepetitionTime (else the minimum)");
+  cmd->add_option_function<double>("--flip-deg", [o](const double& v) { o->flip_deg = v; }, "flip angle (deg); default: FlipAngle (else the builder's)");
+  cmd->add_option_function<double>("--slice-mm", [o](const double& v) { o->slice_mm = v; }, "2D slice thickness (mm); default: SliceThickness");
   cmd->add_option_function<std::string>("--acquisition", [o](const std::string& v) { o->acquisition = v; },
-                                        "2d|3d where MRAcquisitionType is absent");
+                                        "2d|3d; default: MRAcquisitionType");
   cmd->callback([o] {
     if (const int rc = run_localize(*o); rc != 0) throw CLI::RuntimeError(rc);
   });
