@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/error.hpp"
+
 namespace mrnav::sim {
 namespace {
 
@@ -322,6 +324,50 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
   }
   found.insert(found.end(), std::make_move_iterator(others.begin()), std::make_move_iterator(others.end()));
   return found;
+}
+
+std::vector<mri::CapsuleDetection> localize_by_model_and_moment(const mri::CapsuleLocalizer& segmentation,
+                                                                const MagneticObject& object, const Material& medium,
+                                                                const ArtifactAcquisition& acquisition,
+                                                                const Volume<float>& volume, const std::vector<double>& scales,
+                                                                const ModelLocalizeOptions& options) {
+  if (scales.empty()) throw Error(ErrorCode::kInvalidInput, "moment search: no scales");
+  const VolumeGeometry& g = volume.geometry();
+  // Each fitted capsule with the reach of its model's artifact (a quarter of its patch in plane):
+  // a weaker fit within a better one's reach is a lobe of the same artifact under a smaller moment.
+  std::vector<std::pair<mri::CapsuleDetection, double>> fitted;
+  std::vector<mri::CapsuleDetection> first_others;
+  for (std::size_t s = 0; s < scales.size(); ++s) {
+    MagneticObject scaled = object;
+    scaled.material.ms_A_per_m *= scales[s];
+    scaled.material.chi *= scales[s];
+    const ArtifactModel model(scaled, medium, acquisition, g);
+    const double reach_m = 0.25 * static_cast<double>(std::min(model.patch_dims()[0], model.patch_dims()[1])) *
+                           std::min(g.spacing_m[0], g.spacing_m[1]);
+    for (mri::CapsuleDetection& d : localize_by_model(segmentation, model, volume, nullptr, options)) {
+      if (d.object_class == "capsule") fitted.emplace_back(std::move(d), reach_m);
+      else if (s == 0) first_others.push_back(std::move(d));
+    }
+  }
+  std::stable_sort(fitted.begin(), fitted.end(), [](const auto& a, const auto& b) { return a.first.score > b.first.score; });
+  std::vector<mri::CapsuleDetection> capsules;
+  std::vector<double> reach;
+  for (auto& [d, r] : fitted) {
+    bool within = false;
+    for (std::size_t k = 0; k < capsules.size(); ++k)
+      within = within || (capsules[k].centroid_patient_m - d.centroid_patient_m).norm() < reach[k];
+    if (within) continue;
+    capsules.push_back(std::move(d));
+    reach.push_back(r);
+  }
+  // An object within a capsule's reach is a part of its artifact, not listed again.
+  const std::size_t found = capsules.size();
+  for (mri::CapsuleDetection& o : first_others) {
+    bool taken = false;
+    for (std::size_t k = 0; k < found; ++k) taken = taken || (capsules[k].centroid_patient_m - o.centroid_patient_m).norm() < reach[k];
+    if (!taken) capsules.push_back(std::move(o));
+  }
+  return capsules;
 }
 
 }  // namespace mrnav::sim

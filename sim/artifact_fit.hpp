@@ -72,4 +72,15 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
                                                      const Volume<float>& volume, const Volume<std::uint8_t>* mask = nullptr,
                                                      const ModelLocalizeOptions& options = {});
 
+// The same with the object's moment fitted too, on a log grid: a model per moment `scales` x the
+// object's (its magnetisation scaled: the void is the object's), each fitted detection kept from the
+// model that explains it best (its fit's moment_A_m2 says which); a weaker fit within a quarter of a
+// better one's patch is a lobe of the same artifact and dropped. Objects no model calls a capsule
+// are reported as the first scale's run reports them. Cost: one model and one localisation per scale.
+std::vector<mri::CapsuleDetection> localize_by_model_and_moment(const mri::CapsuleLocalizer& segmentation,
+                                                                const MagneticObject& object, const Material& medium,
+                                                                const ArtifactAcquisition& acquisition,
+                                                                const Volume<float>& volume, const std::vector<double>& scales,
+                                                                const ModelLocalizeOptions& options = {});
+
 }  // namespace mrnav::sim

@@ -42,7 +42,25 @@ struct LocalizeOptions {
   // The acquisition where the tags do not say (NRRD, missing tags).
   std::optional<double> b0_T, te_ms, tr_ms, flip_deg, slice_mm;
   std::optional<std::string> acquisition;  // "2d" | "3d"
+  bool fit_moment = false;
 };
+
+// --fit-moment: the moment on a grid of 1/8 to 8 times the object's in factors of 2, then within
+// a factor sqrt(2) of the best scale (the best capsule's).
+std::vector<mri::CapsuleDetection> localize_fitting_moment(const mri::CapsuleLocalizer& localizer, const sim::MagneticObject& object,
+                                                           const sim::Material& medium, const sim::ArtifactAcquisition& acquisition,
+                                                           const Volume<float>& volume) {
+  std::vector<double> coarse;
+  for (int k = -3; k <= 3; ++k) coarse.push_back(std::ldexp(1.0, k));
+  const std::vector<mri::CapsuleDetection> first = sim::localize_by_model_and_moment(localizer, object, medium, acquisition, volume, coarse);
+  const double nominal = std::abs(object.moment_A_m2(acquisition.b0_T));
+  double best = 1.0, best_score = 0.0;
+  for (const mri::CapsuleDetection& d : first)
+    if (d.object_class == "capsule" && d.fit && d.score > best_score) best_score = d.score, best = std::abs(d.fit->moment_A_m2) / nominal;
+  if (best_score <= 0.0) return first;
+  return sim::localize_by_model_and_moment(localizer, object, medium, acquisition, volume,
+                                           {best, best / std::sqrt(2.0), best * std::sqrt(2.0)});
+}
 
 // The object to fit and the medium around it: an entry of a scene's "objects", with an optional
 // "medium" (a material name or object; default water).
@@ -172,7 +190,12 @@ int run_localize(const LocalizeOptions& o) {
     method_note = "method: svm (--method svm)";
   }
   const mri::ReadoutCorrection correction = mri::apply_readout_correction(localizer, readout, volume.geometry());
-  const auto detections = model ? sim::localize_by_model(localizer, *model, volume) : localizer.localize(volume);
+  std::vector<mri::CapsuleDetection> detections;
+  if (model && o.fit_moment)
+    detections = localize_fitting_moment(localizer, object, medium, model->acquisition(), volume);
+  else
+    detections = model ? sim::localize_by_model(localizer, *model, volume) : localizer.localize(volume);
+  if (o.fit_moment && !model) method_note += "; --fit-moment needs the model";
   if (o.json) {
     std::cerr << method_note << "\n";
     std::cout << mri::detections_json(detections, correction).dump(2) << "\n";
@@ -223,6 +246,9 @@ void add_localize_command(CLI::App& app) {
   cmd->add_option("--object", o->object,
                   "the object to fit, as an entry of a scene's \"objects\" (shape, size, material; optional \"medium\", "
                   "default water); default: the navigation capsule's core (28 mm3 ferrofluid sphere)");
+  cmd->add_flag("--fit-moment", o->fit_moment,
+                "model: fit the object's moment too (1/8 to 8 times the object's by factors of 2, then sqrt(2) about the best: "
+                "10 models; fit.moment_A_m2 is the one that explains the object best)");
   cmd->add_option("--series", o->series_uid, "the SeriesInstanceUID (or `mrnav dicom info` name) to read where PATH holds several");
   cmd->add_flag("--allow-gaps", o->allow_gaps, "resample a series with missing slices or uneven gaps (as mrnav dicom)");
   cmd->add_option_function<double>("--b0-t", [o](const double& v) { o->b0_T = v; }, "B0 (T); default: MagneticFieldStrength");

@@ -355,6 +355,25 @@ TEST(LocalizeCli, ModelMethodFitsTheScannedCapsule) {
   const auto svm = run_command(mrnav_cmd("localize " + quoted(dir / "scan" / "dicom") + " --json --method svm"));
   ASSERT_EQ(svm.exit_code, 0) << svm.err;
   expect_class_follows_score(nlohmann::json::parse(svm.out));
+
+  // Without --object the navigation capsule's core (28 mm3 sphere) stands in for this capsule's
+  // 63 mm3 cylinder: fitting the moment too finds it (measured 0.26 mm off, 1.34e-3 of its 1.50e-3 A m2).
+  const auto moment = run_command(mrnav_cmd("localize " + quoted(dir / "scan" / "dicom") + " --json --fit-moment"));
+  ASSERT_EQ(moment.exit_code, 0) << moment.err;
+  const auto jm = nlohmann::json::parse(moment.out);
+  expect_class_follows_score(jm);
+  const double true_moment = 23873.0 * 3.14159265 * 4e-6 * 5e-3;  // mu0 Ms 30 mT over the 2 mm x 5 mm core
+  int found = 0;
+  for (const auto& o : jm) {
+    if (o["class"] != "capsule") continue;
+    ++found;
+    const Eigen::Vector3d c(o["centroid_mm"][0].get<double>(), o["centroid_mm"][1].get<double>(), o["centroid_mm"][2].get<double>());
+    EXPECT_LT((c - truth_mm).head<2>().norm(), 0.75) << o.dump();
+    const double m = o["fit"]["moment_A_m2"].get<double>();
+    EXPECT_GT(m, true_moment / 1.5) << o.dump();  // the grid's last step is a factor sqrt(2)
+    EXPECT_LT(m, true_moment * 1.5) << o.dump();
+  }
+  EXPECT_EQ(found, 1) << moment.out;
 }
 
 TEST(LocalizeCli, ModelMethodNamesWhatIsMissing) {
