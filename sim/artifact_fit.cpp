@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/fft.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -91,6 +92,61 @@ double coarse_explained(const ArtifactModel& model, const Volume<float>& volume,
 }
 
 }  // namespace
+
+std::vector<Eigen::Vector3d> template_peaks(const ArtifactModel& model, const Volume<float>& volume,
+                                            const Volume<std::uint8_t>* mask, std::size_t count) {
+  const std::array<std::size_t, 3>& n = volume.dims();
+  const std::size_t total = volume.voxels().size();
+  if (total == 0 || total > (std::size_t{1} << 24) || count == 0) return {};
+  std::vector<float> inside;
+  for (std::size_t i = 0; i < total; ++i)
+    if ((!mask || mask->voxels()[i]) && std::isfinite(volume.voxels()[i])) inside.push_back(volume.voxels()[i]);
+  if (inside.empty()) return {};
+  std::nth_element(inside.begin(), inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2), inside.end());
+  const double median = inside[inside.size() / 2];
+  std::vector<std::complex<double>> y(total, 0.0), t(total, 0.0);
+  for (std::size_t i = 0; i < total; ++i)
+    if ((!mask || mask->voxels()[i]) && std::isfinite(volume.voxels()[i])) y[i] = volume.voxels()[i] - median;
+  // The predicted artifact at the home voxel, its offsets from the home wrapped onto the volume.
+  std::vector<double> m0;
+  model.predict(Eigen::Vector3d::Zero(), m0);
+  const std::array<std::size_t, 3>& pd = model.patch_dims();
+  for (std::size_t k = 0; k < pd[2]; ++k)
+    for (std::size_t j = 0; j < pd[1]; ++j)
+      for (std::size_t i = 0; i < pd[0]; ++i) {
+        const std::size_t q[3] = {i, j, k};
+        std::size_t at[3];
+        for (std::size_t a = 0; a < 3; ++a) {
+          const long off = static_cast<long>(q[a]) - static_cast<long>(pd[a] / 2), na = static_cast<long>(n[a]);
+          at[a] = static_cast<std::size_t>(((off % na) + na) % na);
+        }
+        t[at[0] + n[0] * (at[1] + n[1] * at[2])] += m0[i + pd[0] * (j + pd[1] * k)] - 1.0;
+      }
+  fft::transform(y, n, fft::Direction::kForward);
+  fft::transform(t, n, fft::Direction::kForward);
+  for (std::size_t i = 0; i < total; ++i) y[i] *= std::conj(t[i]);
+  fft::transform(y, n, fft::Direction::kBackward);  // y[h] = sum over x of (v[x] - median) t[x - h]
+  std::vector<double> score(total);
+  for (std::size_t i = 0; i < total; ++i) score[i] = y[i].real();
+  const double apart = 0.25 * static_cast<double>(std::min(pd[0], pd[1]));
+  std::vector<Eigen::Vector3d> peaks_index, out;
+  std::vector<std::size_t> order(total);
+  for (std::size_t i = 0; i < total; ++i) order[i] = i;
+  const std::size_t look = std::min(total, std::max<std::size_t>(64, 32 * count));
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(look), order.end(),
+                    [&](std::size_t a, std::size_t b) { return score[a] > score[b]; });
+  for (std::size_t r = 0; r < look && out.size() < count; ++r) {
+    const std::size_t i = order[r];
+    if (!(score[i] > 0.0)) break;
+    const Eigen::Vector3d ijk(static_cast<double>(i % n[0]), static_cast<double>((i / n[0]) % n[1]), static_cast<double>(i / (n[0] * n[1])));
+    bool near = false;
+    for (const Eigen::Vector3d& p : peaks_index) near = near || (p - ijk).cwiseAbs().maxCoeff() < apart;
+    if (near) continue;
+    peaks_index.push_back(ijk);
+    out.push_back(volume.geometry().index_to_patient(ijk));
+  }
+  return out;
+}
 
 ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
                          const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options) {
@@ -255,6 +311,14 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
                                                      const Volume<float>& volume, const Volume<std::uint8_t>* mask,
                                                      const ModelLocalizeOptions& options) {
   std::vector<mri::CapsuleDetection> objects = segmentation.localize(volume);
+  if (objects.empty())
+    for (const Eigen::Vector3d& p : template_peaks(model, volume, mask, 4)) {
+      mri::CapsuleDetection d;
+      d.centroid_patient_m = p - segmentation.position_bias();  // the fits add the bias back
+      d.object_class = "anatomy";
+      d.score = -1.0;
+      objects.push_back(std::move(d));
+    }
   // Candidates by how well the object's artifact matches them on whole voxels (one prediction for
   // all): the fits go to the likeliest first.
   std::vector<double> m0;

@@ -54,12 +54,21 @@ struct ArtifactFit {
 ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
                          const Volume<std::uint8_t>* mask = nullptr, const ArtifactFitOptions& options = {});
 
+// Where the volume looks most like the object's artifact, for when the segmentation finds nothing:
+// the cross-correlation (by FFT over the whole volume) of the predicted artifact's deviation from
+// the medium with the volume's deviation from its median (voxels outside `mask` count 0), and its
+// `count` highest peaks at least a quarter of the model's patch apart, as patient positions. Empty
+// for volumes above 2^24 voxels.
+std::vector<Eigen::Vector3d> template_peaks(const ArtifactModel& model, const Volume<float>& volume,
+                                            const Volume<std::uint8_t>* mask, std::size_t count);
+
 // The model method of `mrnav localize` and the loop: every object the segmentation finds (the SVM's
 // candidates, whatever their class) is fitted from its raw centroid; a fit that explains the patch is
 // the object ("capsule", score = explained - min_explained > 0), fits that converge to the same place
 // (lobes of one artifact segmented apart) are one detection. Other objects keep their segmentation
 // centroid and a non-capsule class. At most `max_candidates` objects are fitted, those whose
-// whole-voxel match of the predicted artifact explains most first.
+// whole-voxel match of the predicted artifact explains most first. When the segmentation finds no
+// object at all (a noiseless frame defeats its EM fit), template_peaks gives the candidates.
 struct ModelLocalizeOptions {
   ArtifactFitOptions fit;
   std::size_t max_candidates = 32;

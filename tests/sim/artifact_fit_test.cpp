@@ -147,6 +147,24 @@ TEST(ArtifactFit, ExactBlochEngineImageOf3dGre) {
   EXPECT_LT(fit_error_vox(model, exact, truth, 3), 0.2);
 }
 
+TEST(ArtifactFit, TemplatePeaksFindTheArtifactWithoutASegmentation) {
+  // The candidates of last resort: the highest correlation of the predicted artifact with the frame.
+  MRNAV_SKIP_UNDER_ASAN("fast-model images");
+  const mri::SequenceParams params = gre_params(2);
+  const Eigen::Vector3d truth(7.3e-3, -11.6e-3, 0.0);
+  const Scene scene = water_with_sphere(truth);
+  FastScanner scanner(scene, fast_sequence("gre", mri::build_gre(params)), SpinSampling{2, 3, 2.0, 1.0, 7});
+  const Volume<float> image = scanner.full_image().magnitude();
+  const ArtifactModel model(scene.objects[0], find_material("water", "test"), acquisition_of(params), image.geometry());
+  const std::vector<Eigen::Vector3d> peaks = template_peaks(model, image, nullptr, 3);
+  ASSERT_FALSE(peaks.empty());
+  const VolumeGeometry& g = image.geometry();
+  EXPECT_LT((g.patient_to_index(peaks.front()) - g.patient_to_index(truth)).head<2>().cwiseAbs().maxCoeff(), 1.5);
+  // One position, no noise: what is left is the image's own 2-spin lattice (measured 0.24 voxel).
+  const ArtifactFit f = fit_artifact(model, image, peaks.front());
+  EXPECT_LT((g.patient_to_index(f.position_patient_m) - g.patient_to_index(truth)).head<2>().norm(), 0.3);
+}
+
 TEST(ArtifactFit, NoObjectExplainsNoise) {
   const mri::SequenceParams params = gre_params(2);
   const mri::BuiltSequence built = mri::build_gre(params);
