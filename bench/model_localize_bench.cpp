@@ -24,6 +24,7 @@
 #include "sim/artifact_fit.hpp"
 #include "sim/fast_model.hpp"
 #include "sim/image_noise.hpp"
+#include "tests/testing/parcours_frame.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -111,16 +112,7 @@ std::pair<double, double> run_case(const Case& c, int n, double& model_s) {
 
 // The loop's frame (coronal 64 x 64 of 5 mm, the navigation capsule's core 12 mm below a 10 mm slice).
 void time_frame_fit() {
-  mri::SequenceParams p;
-  p.encoding.plane = mri::Plane::kCoronal;
-  p.encoding.matrix = {64, 64, 1};
-  p.encoding.fov_m = {0.32, 0.32, 0.01};
-  p.encoding.slice_thickness_m = 0.01;
-  p.encoding.center_m = {0.0, -0.008, 0.0};
-  p.te_s = 0.005;
-  p.tr_s = 0.018;
-  p.flip_rad = 20.0 * kPi / 180.0;
-  p.bandwidth_Hz_per_px = 260.0;
+  const mri::SequenceParams p = testing::parcours_frame_params();
   const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
     "bodies": [{"shape": "box", "size_mm": [400, 400, 400], "material": "water"}],
     "objects": [{"shape": "sphere", "radius_mm": 1.8842, "center_mm": [20, -20, -30], "material": "ferrofluid"}]})";

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "core/error.hpp"
 #include "core/fft.hpp"
@@ -15,13 +16,11 @@ namespace {
 struct PatchSamples {
   std::vector<double> y;
   std::vector<std::size_t> at;  // index into the predicted patch
-  std::array<long, 3> home{0, 0, 0};
 };
 
 PatchSamples gather(const ArtifactModel& model, const Volume<float>& v, const Volume<std::uint8_t>* mask,
                     const std::array<long, 3>& home) {
   PatchSamples s;
-  s.home = home;
   const std::array<std::size_t, 3>& pd = model.patch_dims();
   const std::array<std::size_t, 3>& vd = v.dims();
   for (std::size_t k = 0; k < pd[2]; ++k)
@@ -71,23 +70,45 @@ double explained_of(const PatchSamples& s, const Evaluation& e) {
   return total > 0.0 ? 1.0 - e.rss / total : 0.0;
 }
 
+// The voxel nearest to a patient position along the model's observable axes (one 2D slice: that
+// slice) and the position's offset from it, in voxels; nullopt for a position that is not finite.
+struct HomeVoxel {
+  std::array<long, 3> index;
+  Eigen::Vector3d fraction;
+};
+
+std::optional<HomeVoxel> home_voxel(const ArtifactModel& model, const VolumeGeometry& g, const Eigen::Vector3d& p_patient_m) {
+  Eigen::Vector3d start = g.patient_to_index(p_patient_m);
+  if (model.observable_axes() == 2) start.z() = 0.0;
+  if (!start.allFinite()) return std::nullopt;
+  HomeVoxel h{{std::lround(start.x()), std::lround(start.y()), std::lround(start.z())}, Eigen::Vector3d::Zero()};
+  for (int a = 0; a < 3; ++a) h.fraction[a] = start[a] - static_cast<double>(h.index[static_cast<std::size_t>(a)]);
+  return h;
+}
+
+// The homes of the whole-voxel search: within +-2 voxels along each observable axis.
+std::vector<std::array<long, 3>> nearby_homes(const ArtifactModel& model, const std::array<long, 3>& home) {
+  std::vector<std::array<long, 3>> out;
+  const int reach_z = model.observable_axes() == 3 ? 2 : 0;
+  for (int dz = -reach_z; dz <= reach_z; ++dz)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) out.push_back({home[0] + dx, home[1] + dy, home[2] + dz});
+  return out;
+}
+
 // The best whole-voxel match of the object's predicted patch `m0` (at its home voxel) within +-2
 // voxels of the voxel nearest to `start`: the explained fraction there (-inf: no patch fits).
 double coarse_explained(const ArtifactModel& model, const Volume<float>& volume, const Volume<std::uint8_t>* mask,
                         const Eigen::Vector3d& start_patient_m, const std::vector<double>& m0) {
-  Eigen::Vector3d start = volume.geometry().patient_to_index(start_patient_m);
-  if (model.observable_axes() == 2) start.z() = 0.0;
-  if (!start.allFinite()) return -std::numeric_limits<double>::infinity();
   double best = -std::numeric_limits<double>::infinity();
-  const int reach_z = model.observable_axes() == 3 ? 2 : 0;
-  for (int dz = -reach_z; dz <= reach_z; ++dz)
-    for (int dy = -2; dy <= 2; ++dy)
-      for (int dx = -2; dx <= 2; ++dx) {
-        const PatchSamples s = gather(model, volume, mask, {std::lround(start.x()) + dx, std::lround(start.y()) + dy, std::lround(start.z()) + dz});
-        if (s.y.size() < 16) continue;
-        const Evaluation e = project(s, m0);
-        if (e.scale > 0.0) best = std::max(best, explained_of(s, e));
-      }
+  const std::optional<HomeVoxel> start = home_voxel(model, volume.geometry(), start_patient_m);
+  if (!start) return best;
+  for (const std::array<long, 3>& h : nearby_homes(model, start->index)) {
+    const PatchSamples s = gather(model, volume, mask, h);
+    if (s.y.size() < 16) continue;
+    const Evaluation e = project(s, m0);
+    if (e.scale > 0.0) best = std::max(best, explained_of(s, e));
+  }
   return best;
 }
 
@@ -153,30 +174,24 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
   ArtifactFit fit;
   const VolumeGeometry& g = volume.geometry();
   const int p = model.observable_axes();
-  Eigen::Vector3d start = g.patient_to_index(start_patient_m);
-  if (p == 2) start.z() = 0.0;
-  if (!start.allFinite()) return fit;
-  const std::array<long, 3> home0{std::lround(start.x()), std::lround(start.y()), std::lround(start.z())};
+  const std::optional<HomeVoxel> start = home_voxel(model, g, start_patient_m);
+  if (!start) return fit;
   std::vector<double> m;
   // Whole-voxel shifts first: the prediction at the start's fraction, moved by +-2 voxels (the
   // prediction of a home voxel n further on is the same patch read n further on).
-  Eigen::Vector3d frac = start - Eigen::Vector3d(static_cast<double>(home0[0]), static_cast<double>(home0[1]), static_cast<double>(home0[2]));
+  const Eigen::Vector3d frac = start->fraction;
   model.predict(frac, m);
-  std::array<long, 3> home = home0;
+  std::array<long, 3> home = start->index;
   PatchSamples samples;
   double best = std::numeric_limits<double>::infinity();
-  const int reach_z = p == 3 ? 2 : 0;
-  for (int dz = -reach_z; dz <= reach_z; ++dz)
-    for (int dy = -2; dy <= 2; ++dy)
-      for (int dx = -2; dx <= 2; ++dx) {
-        const std::array<long, 3> h{home0[0] + dx, home0[1] + dy, home0[2] + dz};
-        PatchSamples s = gather(model, volume, mask, h);
-        if (s.y.size() < 16) continue;
-        const Evaluation e = project(s, m);
-        // Compare per voxel: patches near the edge hold fewer.
-        const double per_voxel = e.rss / static_cast<double>(s.y.size());
-        if (e.scale > 0.0 && per_voxel < best) best = per_voxel, home = h, samples = std::move(s);
-      }
+  for (const std::array<long, 3>& h : nearby_homes(model, start->index)) {
+    PatchSamples s = gather(model, volume, mask, h);
+    if (s.y.size() < 16) continue;
+    const Evaluation e = project(s, m);
+    // Compare per voxel: patches near the edge hold fewer.
+    const double per_voxel = e.rss / static_cast<double>(s.y.size());
+    if (e.scale > 0.0 && per_voxel < best) best = per_voxel, home = h, samples = std::move(s);
+  }
   if (samples.y.size() < 16) return fit;
 
   // Levenberg-Marquardt on the sub-voxel offset from the home voxel (and the motion: parameters p..).

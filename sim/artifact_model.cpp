@@ -46,9 +46,10 @@ std::size_t even_size(double half_width_vox, std::size_t lo, std::size_t hi) {
   return std::clamp(n, lo, hi);
 }
 
-// Tabulated offsets of the object from a 2D slice's centre, at most: linear interpolation between
-// offsets a quarter slice apart (or this many over the artifact's reach) is within 0.05 voxel of the
-// object's position (bench/model_localize_bench: 40 offsets left 0.3 voxel for 1 mm steel at 3 T).
+// Tabulated offsets of the object from a 2D slice's centre, at most: a quarter slice apart, or this
+// many over the artifact's reach (bench/model_localize_bench, 1 mm steel at 3 T, before the fit
+// scanned the slice axis: 40 and 120 gave 0.33 and 0.34 voxel, the slice axis' ripple, not the
+// table; the documented figures are at 120, whose multi-slice models take ~3 s to build).
 constexpr double kMaxOffsets = 120.0;
 
 // DFT index m of N as a signed frequency in [-N/2, N/2): the acquired sample n = m + N/2 (mod N).

@@ -15,6 +15,7 @@
 #include "sim/fast_model.hpp"
 #include "sim/image_noise.hpp"
 #include "sim/scan.hpp"
+#include "tests/testing/parcours_frame.hpp"
 #include "tests/testing/sanitizers.hpp"
 
 namespace mrnav::sim {
@@ -193,21 +194,11 @@ TEST(ArtifactModel, RefusesObliqueSlices) {
 namespace mrnav::sim {
 namespace {
 
-// The navigation frame of the parcours (coronal 64 x 64 of 5 mm, 10 mm slice 12 mm above the
-// capsule's core, TE 5 ms, TR 9 ms) of a capsule moving during the acquisition: the fit with the
-// motion gives the position at the k-space centre line.
+// The navigation frame of the parcours (tests/testing/parcours_frame.hpp) of a capsule moving
+// during the acquisition: the fit with the motion gives the position at the k-space centre line.
 TEST(ArtifactFit, MovingCapsuleAtTheKSpaceCentre) {
   MRNAV_SKIP_UNDER_ASAN("moving-object fast-model images");
-  mri::SequenceParams p;
-  p.encoding.plane = mri::Plane::kCoronal;
-  p.encoding.matrix = {64, 64, 1};
-  p.encoding.fov_m = {0.32, 0.32, 0.01};
-  p.encoding.slice_thickness_m = 0.01;
-  p.encoding.center_m = {0.0, -0.008, 0.0};
-  p.te_s = 0.005;
-  p.tr_s = 0.018;  // as the loop plays it: the propulsion lobe after each imaging block
-  p.flip_rad = 20.0 * kPi / 180.0;
-  p.bandwidth_Hz_per_px = 260.0;
+  const mri::SequenceParams p = testing::parcours_frame_params();
   const mri::BuiltSequence built = mri::build_gre(p);
   const FastSequence fast = fast_sequence("gre", built);
   const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
