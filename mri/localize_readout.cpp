@@ -130,12 +130,11 @@ ReadoutInfo readout_from_dicom(const fs::path& path, const VolumeGeometry& g) {
   return readout_from_series(*series, g);
 }
 
-ReadoutInfo readout_from_series(const DicomSeries& s, const VolumeGeometry& g) {
+ReadoutInfo readout_from_series(const DicomSeries& series, const VolumeGeometry& g) {
   ReadoutInfo info;
-  if (s.frames.empty()) return readout_unknown("the series has no frames to read the readout tags from");
-  const DicomSeries* series = &s;
+  if (series.frames.empty()) return readout_unknown("the series has no frames to read the readout tags from");
   // The tags as read with the series (mri/dicom_frame.cpp, functional groups searched too).
-  const DicomFrame& frame = series->frames.front();
+  const DicomFrame& frame = series.frames.front();
   const DicomMetadata& tags = frame.meta;
 
   // Readout direction from the phase-encoding direction and the frame's orientation.
@@ -154,7 +153,7 @@ ReadoutInfo readout_from_series(const DicomSeries& s, const VolumeGeometry& g) {
                                 : "InPlanePhaseEncodingDirection \"" + pe + "\" is neither ROW nor COL; pass --readout-axis";
   }
 
-  const double bw = series->meta.pixel_bandwidth_Hz_per_pixel;
+  const double bw = series.meta.pixel_bandwidth_Hz_per_pixel;
   if (std::isfinite(bw) && bw > 0.0) {
     info.bandwidth_Hz_per_px = bw;
     info.bandwidth_note = "PixelBandwidth";

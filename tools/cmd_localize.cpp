@@ -81,8 +81,9 @@ struct ModelAcquisition {
   std::string why;  // what is missing for the model
 };
 
-ModelAcquisition model_acquisition(const LocalizeOptions& o, const mri::ReadoutInfo& readout, const mri::DicomMetadata* tags,
-                                   const mri::DicomSeries* series) {
+// `series`: null for an NRRD volume (no tags).
+ModelAcquisition model_acquisition(const LocalizeOptions& o, const mri::ReadoutInfo& readout, const mri::DicomSeries* series) {
+  const mri::DicomMetadata* tags = series ? &series->meta : nullptr;
   ModelAcquisition m;
   sim::ArtifactAcquisition& a = m.acquisition;
   std::vector<std::string> missing;
@@ -173,7 +174,7 @@ int run_localize(const LocalizeOptions& o) {
   std::string method_note;
   std::optional<sim::ArtifactModel> model;
   if (o.method != "svm") {
-    const ModelAcquisition acq = model_acquisition(o, readout, series ? &series->meta : nullptr, series ? &*series : nullptr);
+    const ModelAcquisition acq = model_acquisition(o, readout, series ? &*series : nullptr);
     std::string why = acq.why;
     if (why.empty()) {
       try {
