@@ -20,7 +20,11 @@ Eigen::Vector3d vec3(const std::vector<double>& v, const std::string& key, doubl
   return Eigen::Vector3d(v[0], v[1], v[2]) * to_si;
 }
 
+// A lap of the thesis has 8 waypoints; a route of more than this is a mistake.
+constexpr std::size_t kMaxPoints = 10000;
+
 std::vector<Eigen::Vector3d> points_mm(json::ObjectReader& r, const std::string& key, const std::string& where) {
+  r.array(key, kMaxPoints);
   const auto list = r.required<std::vector<std::vector<double>>>(key);
   std::vector<Eigen::Vector3d> out;
   for (std::size_t i = 0; i < list.size(); ++i)

@@ -1,5 +1,7 @@
 #include "core/error.hpp"
 
+#include <cstdio>
+
 namespace mrnav {
 
 std::string_view to_string(ErrorCode code) {
@@ -14,6 +16,22 @@ std::string_view to_string(ErrorCode code) {
 }
 
 Error::Error(ErrorCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
+
+std::string quote_found(std::string_view found, std::size_t max_chars) {
+  std::string out;
+  for (const char c : found) {
+    if (out.size() >= max_chars) return out + "...";
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte < 0x7f) {
+      out += c;
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", byte);
+      out += hex;
+    }
+  }
+  return out;
+}
 
 int exit_status(ErrorCode code) {
   switch (code) {

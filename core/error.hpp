@@ -28,6 +28,11 @@ class Error : public std::runtime_error {
   ErrorCode code_;
 };
 
+// A value found in the input, as an error message shows it: on one line,
+// non-printable bytes as \xNN, cut to `max_chars` with "..." (a refusal must
+// not echo kilobytes of a hostile file).
+std::string quote_found(std::string_view found, std::size_t max_chars = 40);
+
 // Exit status of the CLI for an error of this code: 2 for bad input, 1 otherwise.
 int exit_status(ErrorCode code);
 

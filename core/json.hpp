@@ -4,11 +4,15 @@
 // error, units in key names). This header is the project's adapter to
 // nlohmann_json.
 
+#include <array>
+#include <cstddef>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <string_view>
+#include <type_traits>
+#include <vector>
 
 #include "core/error.hpp"
 
@@ -16,9 +20,47 @@ namespace mrnav::json {
 
 using Json = nlohmann::json;
 
-// Parses a file; errors name the file, line and column.
+// What a JSON input may be, checked before it is parsed: nothing after the
+// parser walks a value recursively deeper than this (nlohmann's dump, copy
+// and compare recurse), and no config of mrnav is near these sizes.
+inline constexpr int kMaxNesting = 64;
+inline constexpr std::size_t kMaxTextBytes = std::size_t{64} << 20;
+inline constexpr std::size_t kMaxStringBytes = std::size_t{1} << 20;
+
+// Parses a file; errors name the file, line and column (and, for nesting,
+// the path of keys: "scene.json: objects[0].center_mm: nesting deeper than 64").
 Json parse_file(const std::filesystem::path& path);
 Json parse_text(std::string_view text, std::string_view where);
+
+// "a number", "an array of 3 numbers", ...: what a value of type T must be,
+// for error messages (plural: "numbers", for the elements of an array).
+template <typename T>
+std::string expected_kind(bool plural = false) {
+  const auto name = [plural](const char* one, const char* many) { return std::string(plural ? many : one); };
+  if constexpr (std::is_same_v<T, Json>) {
+    return name("a JSON value", "JSON values");
+  } else if constexpr (std::is_same_v<T, bool>) {
+    return name("a boolean (true or false)", "booleans");
+  } else if constexpr (std::is_integral_v<T> && std::is_unsigned_v<T>) {
+    return name("a whole number >= 0", "whole numbers >= 0");
+  } else if constexpr (std::is_integral_v<T>) {
+    return name("a whole number", "whole numbers");
+  } else if constexpr (std::is_floating_point_v<T>) {
+    return name("a number", "numbers");
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return name("a string", "strings");
+  } else if constexpr (requires { typename T::value_type; std::tuple_size<T>::value; }) {
+    return name("an array of ", "arrays of ") + std::to_string(std::tuple_size<T>::value) + " " +
+           expected_kind<typename T::value_type>(true);
+  } else if constexpr (requires { typename T::value_type; typename T::allocator_type; }) {
+    return name("an array of ", "arrays of ") + expected_kind<typename T::value_type>(true);
+  } else {
+    return name("a value of another type", "values of another type");
+  }
+}
+
+// The value as an error message shows it: its type and, cut short, its text.
+std::string describe_found(const Json& value);
 
 // Reads one JSON object. `where` names it in errors ("scene.json: bodies[2]").
 class ObjectReader {
@@ -48,6 +90,9 @@ class ObjectReader {
 
   // The sub-object at `key` (marked read); for nested readers.
   const Json& child(std::string_view key);
+  // The array at `key` (marked read), refused when it has more than
+  // `max_entries` entries: sizes are bounded before any work starts.
+  const Json& array(std::string_view key, std::size_t max_entries);
   std::string child_where(std::string_view key) const { return where_ + "." + std::string(key); }
 
   // Throws if the object has keys that were never read, naming them.
@@ -58,11 +103,10 @@ class ObjectReader {
   T convert(const Json& value, const std::string& key) const {
     try {
       return value.get<T>();
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(ErrorCode::kInvalidInput, where_ + "." + key + ": " + type_mismatch(value, e.what()));
+    } catch (const nlohmann::json::exception&) {  // its text names nlohmann's types, not the user's field
+      throw Error(ErrorCode::kInvalidInput, where_ + "." + key + ": expected " + expected_kind<T>() + ", got " + describe_found(value));
     }
   }
-  static std::string type_mismatch(const Json& value, const char* what);
 
   const Json& object_;
   std::string where_;

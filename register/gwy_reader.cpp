@@ -1,11 +1,13 @@
 #include "register/gwy_reader.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <memory>
-#include <regex>
+
 
 #include "core/error.hpp"
 
@@ -26,11 +28,17 @@ struct GwyObject {
   std::map<std::string, GwyValue> items;
 };
 
+// Gwyddion's own files nest 3-4 objects deep (container, data field, SI
+// unit); the parser recurses per object, so the depth is bounded here.
+constexpr int kMaxObjectDepth = 32;
+
 class GwyParser {
  public:
   GwyParser(const std::vector<char>& bytes, std::string where) : b_(bytes), where_(std::move(where)) {}
 
-  std::shared_ptr<GwyObject> object(std::size_t& at) {
+  std::shared_ptr<GwyObject> object(std::size_t& at, int depth = 0) {
+    if (depth >= kMaxObjectDepth)
+      fail("objects nested deeper than " + std::to_string(kMaxObjectDepth) + " at byte " + std::to_string(at));
     auto obj = std::make_shared<GwyObject>();
     obj->type = cstring(at);
     const std::size_t size = u32(at);
@@ -40,7 +48,7 @@ class GwyParser {
       const std::string name = cstring(at);
       need(at + 1);
       const char type = b_[at++];
-      obj->items[name] = value(type, at);
+      obj->items[name] = value(type, at, depth);
     }
     if (at != end) fail("component overruns its object " + obj->type);
     return obj;
@@ -76,7 +84,7 @@ class GwyParser {
     at += sizeof(T);
     return v;
   }
-  GwyValue value(char type, std::size_t& at) {
+  GwyValue value(char type, std::size_t& at, int depth) {
     GwyValue v;
     switch (type) {
       case 'b': case 'c': v.number = static_cast<unsigned char>(scalar<char>(at)); break;
@@ -84,7 +92,7 @@ class GwyParser {
       case 'q': v.number = static_cast<double>(scalar<std::int64_t>(at)); break;
       case 'd': v.number = scalar<double>(at); break;
       case 's': v.text = cstring(at); break;
-      case 'o': v.object = object(at); break;
+      case 'o': v.object = object(at, depth + 1); break;
       case 'C': { const std::size_t n = u32(at); need(at + n); at += n; break; }
       case 'I': { const std::size_t n = u32(at); need(at + 4 * n); at += 4 * n; break; }
       case 'Q': { const std::size_t n = u32(at); need(at + 8 * n); at += 8 * n; break; }
@@ -97,8 +105,8 @@ class GwyParser {
         break;
       }
       case 'S': { const std::size_t n = u32(at); for (std::size_t i = 0; i < n; ++i) cstring(at); break; }
-      case 'O': { const std::size_t n = u32(at); for (std::size_t i = 0; i < n; ++i) object(at); break; }
-      default: fail(std::string("unknown component type '") + type + "'");
+      case 'O': { const std::size_t n = u32(at); for (std::size_t i = 0; i < n; ++i) object(at, depth + 1); break; }
+      default: fail("unknown component type '" + quote_found(std::string_view(&type, 1)) + "' at byte " + std::to_string(at - 1));
     }
     return v;
   }
@@ -112,11 +120,27 @@ double number_or(const GwyObject& o, const std::string& key, double fallback) {
   return it == o.items.end() ? fallback : it->second.number;
 }
 
+// xres/yres as a pixel count: 0 (refused by the caller) when not a whole number in [1, 2^20].
+int resolution(const GwyObject& o, const std::string& key) {
+  const double v = number_or(o, key, 0);
+  return v >= 1.0 && v <= double(1 << 20) && v == std::floor(v) ? static_cast<int>(v) : 0;
+}
+
 std::string unit_of(const GwyObject& o, const std::string& key) {
   const auto it = o.items.find(key);
   if (it == o.items.end() || !it->second.object) return "";
   const auto u = it->second.object->items.find("unitstr");
   return u == it->second.object->items.end() ? "" : u->second.text;
+}
+
+// "12" of a channel's key "/12/data"; empty for any other key. (Not std::regex:
+// libstdc++'s matcher recurses per character of a key the file decides.)
+std::string_view channel_digits(std::string_view key) {
+  if (!key.starts_with('/') || !key.ends_with("/data") || key.size() < 7) return {};
+  const std::string_view digits = key.substr(1, key.size() - 6);
+  for (const char c : digits)
+    if (c < '0' || c > '9') return {};
+  return digits;
 }
 
 }  // namespace
@@ -137,14 +161,13 @@ std::vector<Scan> read_gwy(const std::filesystem::path& path) {
   std::size_t at = 4;
   const auto root = parser.object(at);
 
-  static const std::regex channel_key(R"(^/(\d+)/data$)");
   std::map<int, Scan> channels;
   for (const auto& [key, value] : root->items) {
-    std::smatch m;
-    if (!std::regex_match(key, m, channel_key) || !value.object || value.object->type != "GwyDataField") continue;
+    const std::string_view digits = channel_digits(key);
+    if (digits.empty() || !value.object || value.object->type != "GwyDataField") continue;
     const GwyObject& field = *value.object;
-    const int xres = static_cast<int>(number_or(field, "xres", 0));
-    const int yres = static_cast<int>(number_or(field, "yres", 0));
+    const int xres = resolution(field, "xres");
+    const int yres = resolution(field, "yres");
     const auto data = field.items.find("data");
     if (xres <= 0 || yres <= 0 || data == field.items.end() ||
         data->second.doubles.size() != static_cast<std::size_t>(xres) * static_cast<std::size_t>(yres))
@@ -164,7 +187,10 @@ std::vector<Scan> read_gwy(const std::filesystem::path& path) {
       scan.x_offset_m = number_or(field, "xoff", 0);
       scan.y_offset_m = number_or(field, "yoff", 0);
     }
-    channels.emplace(std::stoi(m[1].str()), std::move(scan));
+    int id = 0;
+    if (std::from_chars(digits.data(), digits.data() + digits.size(), id).ec != std::errc())
+      throw Error(ErrorCode::kInvalidInput, path.string() + ": channel number " + quote_found(digits) + " is out of range");
+    channels.emplace(id, std::move(scan));
   }
   if (channels.empty()) throw Error(ErrorCode::kInvalidInput, path.string() + ": GWY file holds no data channel (/N/data)");
   std::vector<Scan> out;

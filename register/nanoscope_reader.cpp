@@ -26,11 +26,23 @@ struct Header {
   }
 };
 
-Header parse_header(const std::string& text) {
+[[noreturn]] void bad(const std::filesystem::path& path, const std::string& what) {
+  throw Error(ErrorCode::kInvalidInput, path.string() + ": NanoScope header: " + what);
+}
+
+// NanoScope's header lines are under 200 characters; the bound also keeps
+// std::regex (whose matcher recurses per character) off hostile lines.
+constexpr std::size_t kMaxHeaderLine = 4096;
+// Larger than any NanoScope scan (5120 x 5120 at most).
+constexpr double kMaxImageSide = 1 << 15;
+
+Header parse_header(const std::string& text, const std::filesystem::path& path) {
   Header h;
   std::istringstream in(text);
   std::string line;
-  while (std::getline(in, line)) {
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (line.size() > kMaxHeaderLine)
+      bad(path, "line " + std::to_string(number) + " is longer than " + std::to_string(kMaxHeaderLine) + " characters");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.rfind("\\*", 0) == 0) {
       if (line == "\\*File list end") break;
@@ -59,10 +71,6 @@ std::optional<double> length_unit_m(const std::string& unit) {
   return std::nullopt;
 }
 
-[[noreturn]] void bad(const std::filesystem::path& path, const std::string& what) {
-  throw Error(ErrorCode::kInvalidInput, path.string() + ": NanoScope header: " + what);
-}
-
 std::string field(const Section& s, const std::string& key, const std::filesystem::path& path) {
   const auto it = s.find(key);
   if (it == s.end()) bad(path, "missing \\" + key);
@@ -71,10 +79,20 @@ std::string field(const Section& s, const std::string& key, const std::filesyste
 
 double number(const std::string& text, const std::string& key, const std::filesystem::path& path) {
   try {
-    return std::stod(text);
-  } catch (const std::exception&) {
-    bad(path, "\\" + key + " is not a number: '" + text + "'");
+    const double v = std::stod(text);
+    if (std::isfinite(v)) return v;
+  } catch (const std::exception&) {  // invalid_argument, out_of_range: said below
   }
+  bad(path, "\\" + key + " is not a finite number: '" + quote_found(text) + "'");
+}
+
+// A count or byte offset: a whole number in [lo, hi], checked before it sizes a read.
+std::size_t whole_number(const Section& s, const std::string& key, double lo, double hi, const std::filesystem::path& path) {
+  const double v = number(field(s, key, path), key, path);
+  if (v < lo || v > hi || v != std::floor(v))
+    bad(path, "\\" + key + " is " + quote_found(field(s, key, path)) + ", expected a whole number in [" +
+                  std::to_string(static_cast<long long>(lo)) + ", " + std::to_string(static_cast<long long>(hi)) + "]");
+  return static_cast<std::size_t>(v);
 }
 
 }  // namespace
@@ -93,7 +111,7 @@ Scan read_nanoscope_height(const std::filesystem::path& path) {
   const std::string text(bytes.begin(), bytes.end());
   const auto end = text.find("\\*File list end");
   if (end == std::string::npos) throw Error(ErrorCode::kDataLoss, path.string() + ": NanoScope header has no \\*File list end");
-  const Header header = parse_header(text.substr(0, end + 16));
+  const Header header = parse_header(text.substr(0, end + 16), path);
 
   // The Z sensitivity (length per volt) of the scanner, from the global "@Sens. Zscan: V 15.068 nm/V".
   std::optional<double> sens_m_per_V;
@@ -103,8 +121,8 @@ Scan read_nanoscope_height(const std::filesystem::path& path) {
     std::smatch m;
     if (it != s.end() && std::regex_search(it->second, m, sens_re)) {
       const auto unit = length_unit_m(m[2].str());
-      if (!unit) bad(path, "unknown unit in \\@Sens. Zscan: " + it->second);
-      sens_m_per_V = std::stod(m[1].str()) * *unit;
+      if (!unit) bad(path, "unknown unit in \\@Sens. Zscan: " + quote_found(it->second));
+      sens_m_per_V = number(m[1].str(), "@Sens. Zscan", path) * *unit;
       break;
     }
   }
@@ -122,15 +140,15 @@ Scan read_nanoscope_height(const std::filesystem::path& path) {
     }
     std::smatch m;
     if (!std::regex_search(image_data, m, image_re) || m[1].str() != "Height") continue;
-    const auto offset = static_cast<std::size_t>(number(field(s, "Data offset", path), "Data offset", path));
-    const int bpp = static_cast<int>(number(field(s, "Bytes/pixel", path), "Bytes/pixel", path));
-    const int cols = static_cast<int>(number(field(s, "Samps/line", path), "Samps/line", path));
-    const int rows = static_cast<int>(number(field(s, "Number of lines", path), "Number of lines", path));
-    if ((bpp != 2 && bpp != 4) || cols <= 0 || rows <= 0)
+    const std::size_t offset = whole_number(s, "Data offset", 0, static_cast<double>(bytes.size()), path);
+    const int bpp = static_cast<int>(whole_number(s, "Bytes/pixel", 1, 8, path));
+    const int cols = static_cast<int>(whole_number(s, "Samps/line", 1, kMaxImageSide, path));
+    const int rows = static_cast<int>(whole_number(s, "Number of lines", 1, kMaxImageSide, path));
+    if (bpp != 2 && bpp != 4)
       bad(path, "unsupported image layout " + std::to_string(cols) + "x" + std::to_string(rows) + " with " + std::to_string(bpp) + " bytes/pixel");
     std::smatch zm;
-    if (!std::regex_search(z_scale, zm, zscale_re)) bad(path, "cannot read the Height Z scale '" + z_scale + "'");
-    const double full_scale_V = std::stod(zm[1].str());
+    if (!std::regex_search(z_scale, zm, zscale_re)) bad(path, "cannot read the Height Z scale '" + quote_found(z_scale) + "'");
+    const double full_scale_V = number(zm[1].str(), "Z scale", path);
     const double m_per_lsb = full_scale_V / std::pow(2.0, 8.0 * bpp) * *sens_m_per_V;
 
     const std::size_t need = offset + static_cast<std::size_t>(bpp) * static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows);
@@ -165,9 +183,10 @@ Scan read_nanoscope_height(const std::filesystem::path& path) {
     for (std::string p; size >> p;) parts.push_back(p);
     if (parts.size() < 2) bad(path, "cannot read \\Scan size");
     const auto unit = length_unit_m(parts.back());
-    if (!unit) bad(path, "unknown unit in \\Scan size: " + parts.back());
+    if (!unit) bad(path, "unknown unit in \\Scan size: " + quote_found(parts.back()));
     const double sx = number(parts[0], "Scan size", path) * *unit;
     const double sy = parts.size() >= 3 ? number(parts[1], "Scan size", path) * *unit : sx * rows / cols;
+    if (!(sx > 0.0) || !(sy > 0.0)) bad(path, "\\Scan size must be positive, got " + quote_found(field(s, "Scan size", path)));
     scan.image.geometry.pixel_width_m = sx / cols;
     scan.image.geometry.pixel_height_m = sy / rows;
     return scan;

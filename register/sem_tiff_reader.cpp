@@ -1,9 +1,10 @@
 #include "register/sem_tiff_reader.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <vector>
 
@@ -37,22 +38,44 @@ std::optional<std::string> ini_value(const std::string& text, const std::string&
   return std::nullopt;
 }
 
+std::string_view skip_spaces(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  return s;
+}
+
+// The finite number at the start of `s` (after spaces); `rest` is what follows it.
+// Vendors' metadata is text the file decides: no std::stod (it throws) or
+// std::regex (its matcher recurses per character).
+std::optional<double> leading_number(std::string_view s, std::string_view* rest = nullptr) {
+  s = skip_spaces(s);
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  double v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || !std::isfinite(v)) return std::nullopt;
+  if (rest != nullptr) *rest = s.substr(static_cast<std::size_t>(end - s.data()));
+  return v;
+}
+
 std::optional<double> to_double(const std::optional<std::string>& s) {
   if (!s) return std::nullopt;
-  try {
-    return std::stod(*s);
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
+  return leading_number(*s);
+}
+
+// A pixel count of the metadata: 0 when it is not a whole number in [1, 2^20].
+int pixel_count(std::optional<double> v) {
+  return v && *v >= 1.0 && *v <= double(1 << 20) && *v == std::floor(*v) ? static_cast<int>(*v) : 0;
 }
 
 // "5.965 um" / "2.677 mm" / "5.965 \xB5m": a length with a unit prefix, in metres.
 std::optional<double> zeiss_length_m(const std::string& text) {
-  static const std::regex re(R"(=\s*([-+0-9.eE]+)\s*(\S*))");
-  std::smatch m;
-  if (!std::regex_search(text, m, re)) return std::nullopt;
-  const double v = std::stod(m[1].str());
-  const std::string unit = m[2].str();
+  const auto eq = text.find('=');
+  if (eq == std::string::npos) return std::nullopt;
+  std::string_view rest;
+  const auto value = leading_number(std::string_view(text).substr(eq + 1), &rest);
+  if (!value) return std::nullopt;
+  const double v = *value;
+  rest = skip_spaces(rest);
+  const std::string unit(rest.substr(0, rest.find_first_of(" \t")));
   if (unit.empty()) return std::nullopt;
   const auto first = static_cast<unsigned char>(unit[0]);
   if (unit == "m") return v;
@@ -76,7 +99,7 @@ SemMetadata fei(const std::string& text) {
   m.vendor = SemVendor::kFei;
   m.pixel_width_m = to_double(ini_value(text, "Scan", "PixelWidth")).value_or(0.0);
   m.pixel_height_m = to_double(ini_value(text, "Scan", "PixelHeight")).value_or(m.pixel_width_m);
-  m.image_rows = static_cast<int>(to_double(ini_value(text, "Image", "ResolutionY")).value_or(0.0));
+  m.image_rows = pixel_count(to_double(ini_value(text, "Image", "ResolutionY")));
   return m;
 }
 
@@ -93,10 +116,15 @@ SemMetadata zeiss(const std::string& text, int columns) {
     if (const auto p = to_double(lines[3])) m.pixel_width_m = *p * 1024.0 / columns;
   }
   m.pixel_height_m = m.pixel_width_m;  // SmartSEM pixels are square
+  // "Store resolution = 1024 * 768": the stored columns and rows.
   if (const auto store = zeiss_entry(lines, "DP_IMAGE_STORE")) {
-    static const std::regex re(R"((\d+)\s*\*\s*(\d+))");
-    std::smatch sm;
-    if (std::regex_search(*store, sm, re) && std::stoi(sm[1].str()) == columns) m.image_rows = std::stoi(sm[2].str());
+    const auto star = store->find('*');
+    if (star != std::string::npos) {
+      const auto eq = store->rfind('=', star);
+      const std::size_t from = eq == std::string::npos ? 0 : eq + 1;
+      const int stored_columns = pixel_count(leading_number(std::string_view(*store).substr(from, star - from)));
+      if (stored_columns == columns) m.image_rows = pixel_count(leading_number(std::string_view(*store).substr(star + 1)));
+    }
   }
   return m;
 }

@@ -64,11 +64,12 @@ Material read_material(const json::Json& value, const std::string& where) {
   r.optional("pd", m.pd);
   r.optional("t1_ms", t1_ms);
   r.optional("t2_ms", t2_ms);
+  const bool t2star_given = r.has("t2star_ms");
   r.optional("t2star_ms", t2star_ms);
   r.optional("chi_ppm", chi_ppm);
   r.optional("mu0_ms_mT", mu0_ms_mT);
   r.finish();
-  if (t2star_ms < 0.0) t2star_ms = (base.empty() ? t2_ms : std::min(m.t2star_s * 1e3, t2_ms));
+  if (!t2star_given) t2star_ms = (base.empty() ? t2_ms : std::min(m.t2star_s * 1e3, t2_ms));
   auto positive = [&](double v, const char* key) {
     if (!(v > 0.0) || !std::isfinite(v))
       throw Error(ErrorCode::kInvalidInput, where + "." + key + ": must be a positive number, got " + std::to_string(v));

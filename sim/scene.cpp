@@ -93,8 +93,8 @@ Scene read_scene(const json::Json& j, const std::string& where) {
   r.optional("field_grid_mm", s.field_grid_mm);
   if (!(s.field_grid_mm >= 0.1 && s.field_grid_mm <= 10.0))
     throw Error(ErrorCode::kInvalidInput, where + ".field_grid_mm: must lie in [0.1, 10] mm");
-  const json::Json& bodies = r.child("bodies");
-  if (!bodies.is_array() || bodies.empty())
+  const json::Json& bodies = r.array("bodies", kMaxBodies);
+  if (bodies.empty())
     throw Error(ErrorCode::kInvalidInput, where + ".bodies: expected a non-empty array of phantom bodies");
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     const std::string w = where + ".bodies[" + std::to_string(i) + "]";
@@ -107,8 +107,7 @@ Scene read_scene(const json::Json& j, const std::string& where) {
     s.bodies.push_back(b);
   }
   if (r.has("objects")) {
-    const json::Json& objects = r.child("objects");
-    if (!objects.is_array()) throw Error(ErrorCode::kInvalidInput, where + ".objects: expected an array");
+    const json::Json& objects = r.array("objects", kMaxObjects);
     for (std::size_t i = 0; i < objects.size(); ++i) {
       const std::string w = where + ".objects[" + std::to_string(i) + "]";
       MagneticObject o = read_magnetic_object(objects[i], w);

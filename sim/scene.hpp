@@ -35,6 +35,11 @@ struct MagneticObject {
   double moment_A_m2(double b0_T) const { return magnetisation_A_per_m(b0_T) * magnetic_shape().volume_m3(); }
 };
 
+// What a scene may hold: every spin looks up its body, and the field stage
+// sums every object. Far above any phantom of the thesis (1-6 bodies).
+inline constexpr std::size_t kMaxBodies = 256;
+inline constexpr std::size_t kMaxObjects = 64;
+
 struct Scene {
   double b0_T = 3.0;
   std::vector<Body> bodies;

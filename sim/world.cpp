@@ -26,12 +26,6 @@ std::string mm(const Eigen::Vector3d& p_m) {
 
 bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
 
-const json::Json& array_child(json::ObjectReader& r, const std::string& key, const std::string& where) {
-  const json::Json& a = r.child(key);
-  if (!a.is_array()) invalid(where + "." + key + ": expected an array");
-  return a;
-}
-
 }  // namespace
 
 double CapsuleBody::volume_m3() const { return 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m; }
@@ -148,7 +142,7 @@ World read_world(const json::Json& j, const std::string& where) {
     cr.finish();
   }
   if (r.has("obstacles")) {
-    const json::Json& a = array_child(r, "obstacles", where);
+    const json::Json& a = r.array("obstacles", kMaxObstacles);
     for (std::size_t k = 0; k < a.size(); ++k) {
       const std::string at = where + ".obstacles[" + std::to_string(k) + "]";
       json::ObjectReader orr(a[k], at);
@@ -167,7 +161,7 @@ World read_world(const json::Json& j, const std::string& where) {
   }
   if (r.has("flow")) w.flow = read_flow(r.child("flow"), where + ".flow");
   if (r.has("resting_speed_mm_s")) w.resting_speed_m_s = units::mm_to_m(r.required<double>("resting_speed_mm_s"));
-  const json::Json& capsules = array_child(r, "capsules", where);
+  const json::Json& capsules = r.array("capsules", kMaxCapsules);
   bool any_velocity = false;
   std::vector<Eigen::Vector3d> velocities;
   for (std::size_t i = 0; i < capsules.size(); ++i) {

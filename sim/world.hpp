@@ -36,6 +36,11 @@ struct Fluid {
   double viscosity_Pa_s = 1.0e-3;   // dynamic viscosity of water at 20 C
 };
 
+// What a scenario's world may hold: the loop images and steps every capsule
+// each cycle, and checks every obstacle at every step.
+inline constexpr std::size_t kMaxCapsules = 16;
+inline constexpr std::size_t kMaxObstacles = 256;
+
 // A solid axis-aligned box (a wall inside the container).
 struct Obstacle {
   Eigen::Vector3d min_m = Eigen::Vector3d::Zero();

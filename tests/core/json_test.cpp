@@ -62,5 +62,72 @@ TEST(ParseText, BadJsonNamesTheSource) {
   EXPECT_THROW(parse_file("/nonexistent/mrnav.json"), Error);
 }
 
+// The fuzzer's crash: a value nested 10^5 deep overflowed the stack of
+// nlohmann's recursive dump() in the type-mismatch message. It is now refused
+// before parsing, naming the field, in one line.
+TEST(ParseText, DeepNestingIsRefusedNamingTheField) {
+  const std::size_t depth = 100000;
+  const std::string text = R"({"objects": [{"center_mm": )" + std::string(depth, '[') + std::string(depth, ']') + "}]}";
+  try {
+    parse_text(text, "scene.json");
+    FAIL() << "nesting " << depth << " deep accepted";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+    EXPECT_EQ(msg.rfind("scene.json: objects[0].center_mm: nesting deeper than 64 at line 1, column", 0), 0u) << msg;
+    EXPECT_LT(msg.size(), 200u);
+  }
+  // The limit itself is allowed: 64 levels in all.
+  const std::string at_limit = std::string(kMaxNesting, '[') + std::string(kMaxNesting, ']');
+  EXPECT_NO_THROW(parse_text(at_limit, "limit.json"));
+  EXPECT_THROW(parse_text("[" + at_limit + "]", "limit.json"), Error);
+}
+
+TEST(ParseText, LongStringsAndBadBytesGiveOneShortLine) {
+  const std::string huge = "{\"name\": \"" + std::string(kMaxStringBytes + 1, 'a') + "\"}";
+  try {
+    parse_text(huge, "pipeline.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pipeline.json: name: a string longer than"), std::string::npos) << e.what();
+  }
+  try {
+    parse_text("{\"a\": [1, 2,\n \"x\xff\"]}", "config.json");
+    FAIL();
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind("config.json: not valid JSON at line 2, column", 0), 0u) << msg;
+    EXPECT_EQ(msg.find("json.exception"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\xff'), std::string::npos) << "raw byte echoed: " << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+}
+
+TEST(ObjectReader, TypeMismatchSaysWhatWasExpectedAndFound) {
+  const auto message = [](const std::string& text) {
+    try {
+      read_sphere(parse_text(text, "test"));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message(R"({"material": "iron", "radius_mm": false})"),
+            "scene.json: objects[0].radius_mm: expected a number, got false");
+  EXPECT_EQ(message(R"({"material": [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]})"),
+            "scene.json: objects[0].material: expected a string, got an array of 17 ([1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,...)");
+  struct Centre {
+    std::array<double, 3> mm{};
+  } c;
+  const Json centre = parse_text(R"({"mm": [1, "x", 3]})", "t");
+  ObjectReader r(centre, "scene.json: objects[1]");
+  try {
+    r.optional("mm", c.mm);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "scene.json: objects[1].mm: expected an array of 3 numbers, got an array of 3 ([1,\"x\",3])");
+  }
+}
+
 }  // namespace
 }  // namespace mrnav::json
