@@ -14,6 +14,7 @@
 #include "control/igtl_connection.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/utf8.hpp"
 
 // DCMTK after the project's headers: its osconfig.h must come first among its own.
 #include <dcmtk/config/osconfig.h>
@@ -42,7 +43,7 @@ bool is_uid(const std::string& s) {
 std::string text(DcmItem& item, const DcmTagKey& tag) {
   OFString v;
   if (item.findAndGetOFStringArray(tag, v).bad()) return {};
-  std::string s = v.c_str();
+  std::string s = valid_utf8(v.c_str());  // names go into series.json; the stored file keeps its own bytes
   while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();  // UIDs padded with NUL, text with spaces
   while (!s.empty() && s.front() == ' ') s.erase(s.begin());
   return s;

@@ -22,6 +22,7 @@
 
 #include "core/error.hpp"
 #include "core/units.hpp"
+#include "core/utf8.hpp"
 
 namespace mrnav::mri {
 namespace fs = std::filesystem;
@@ -150,7 +151,7 @@ LoadStatus load(const fs::path& file, DcmFileFormat& ff, Uint32 max_read_length,
 std::string text(DcmItem* item, const DcmTagKey& tag) {
   OFString value;
   if (item == nullptr || item->findAndGetOFStringArray(tag, value).bad()) return {};
-  std::string s(value.c_str());
+  std::string s = valid_utf8(value.c_str());
   const auto first = s.find_first_not_of(' ');
   const auto last = s.find_last_not_of(' ');
   return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
@@ -160,7 +161,7 @@ std::string text(DcmItem* item, const DcmTagKey& tag) {
 std::string nested_text(DcmItem* item, const DcmTagKey& tag) {
   OFString value;
   if (item == nullptr || item->findAndGetOFStringArray(tag, value, OFTrue).bad()) return {};
-  std::string s(value.c_str());
+  std::string s = valid_utf8(value.c_str());
   const auto first = s.find_first_not_of(' ');
   const auto last = s.find_last_not_of(' ');
   return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
@@ -308,6 +309,10 @@ DicomFileResult read_dicom_header(const fs::path& file) {
       break;
   }
   DcmDataset* ds = ff.getDataset();
+  // Names and descriptions in the file's Specific Character Set (ISO 8859-x,
+  // GB18030, ...) as UTF-8. Where that fails (an undeclared or unknown set),
+  // text() still keeps every string valid UTF-8.
+  if (ds->tagExists(DCM_SpecificCharacterSet)) (void)ds->convertToUTF8();
   const bool has_pixel_data = ds->tagExists(DCM_PixelData);
   if (!has_pixel_data && !ds->tagExists(DCM_Rows)) {
     // A DICOMDIR, structured report or presentation state: DICOM, but no image.

@@ -43,7 +43,7 @@ int run_info(const InfoOptions& o) {
   if (o.json) {
     nlohmann::json out = nlohmann::json::array();
     for (const auto& s : scan.series) out.push_back(series_json(s));
-    std::cout << out.dump(2) << "\n";
+    std::cout << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";  // a path may not be UTF-8
     std::cerr << scan.series.size() << " series in " << scan.files_seen << " files; " << scan.non_dicom_files
               << " non-DICOM files ignored; " << scan.skipped.size() << " unreadable DICOM files skipped\n";
   } else {

@@ -73,7 +73,7 @@ void hand_on(const control::ReceivedSeries& s, bool localize, const mri::Capsule
     volumes.push_back(j);
   }
   out["volumes"] = volumes;
-  write_whole(s.folder / "series.json", out.dump(2) + "\n");
+  write_whole(s.folder / "series.json", out.dump(2, ' ', false, json::Json::error_handler_t::replace) + "\n");  // a path may not be UTF-8
   std::printf("series %s: %zu instance(s), %s; %zu volume(s)%s -> %s\n", s.series_uid.c_str(), s.instances.size(), s.completed_by.c_str(),
               scan.series.size(), localize ? (", " + std::to_string(localized) + " localised").c_str() : "", s.folder.string().c_str());
   std::fflush(stdout);

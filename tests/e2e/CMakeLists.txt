@@ -15,3 +15,6 @@ mrnav_test(e2e_classify_cli_test LABEL e2e SOURCES classify_cli_test.cpp LINKS m
 # mrnav dicom-receive (issue 7): storescu (Debian dcmtk) and DCMTK's DcmSCU as peers.
 mrnav_test(e2e_dicom_receive_cli_test LABEL e2e SOURCES dicom_receive_cli_test.cpp LINKS mrnav::mri mrnav::classify mrnav::dcmtk DCMTK::dcmnet)
 add_dependencies(e2e_dicom_receive_cli_test mrnav)
+# Hostile inputs (issue 25): each parser's refusal is one short line, exit 2, naming the file.
+mrnav_test(e2e_hostile_input_test LABEL e2e SOURCES hostile_input_test.cpp LINKS mrnav::mri mrnav::dcmtk)
+add_dependencies(e2e_hostile_input_test mrnav)

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <dcmtk/config/osconfig.h>
+#include <dcmtk/dcmdata/dctk.h>
+
 #include <fstream>
 #include <random>
 
@@ -285,6 +288,37 @@ TEST(DicomSeries, MetadataSurvivesTheRoundTrip) {
   EXPECT_NEAR(m.pixel_bandwidth_Hz_per_pixel, 390, 1e-9);
   EXPECT_NEAR(m.field_strength_T, 1.5, 1e-12);
   EXPECT_FALSE(m.frame_of_reference_uid.empty());
+}
+
+// Rewrites every file of `dir` with this Specific Character Set (none when
+// empty) and this SeriesDescription, given as the file's raw bytes.
+void set_description_bytes(const fs::path& dir, const std::string& charset, const std::string& bytes) {
+  for (const auto& e : fs::directory_iterator(dir)) {
+    DcmFileFormat ff;
+    ASSERT_TRUE(ff.loadFile(e.path().c_str()).good()) << e.path();
+    DcmDataset* ds = ff.getDataset();
+    if (charset.empty()) {
+      ds->findAndDeleteElement(DCM_SpecificCharacterSet);
+    } else {
+      ASSERT_TRUE(ds->putAndInsertString(DCM_SpecificCharacterSet, charset.c_str()).good());
+    }
+    ASSERT_TRUE(ds->putAndInsertString(DCM_SeriesDescription, bytes.c_str()).good());
+    ASSERT_TRUE(ff.saveFile(e.path().c_str()).good()) << e.path();
+  }
+}
+
+// The fuzzer's finding: a Latin-1 byte in a string failed the whole listing
+// (nlohmann refuses invalid UTF-8). Strings are decoded by (0008,0005), and a
+// file that does not declare its set still gives valid UTF-8 (read as Latin-1).
+TEST(DicomSeries, StringsAreDecodedByTheirCharacterSet) {
+  const auto dir = testing::scratch_dir() / "latin1";
+  write_dicom_series(make_phantom_volume(centred_geometry({8, 8, 2}, {1e-3, 1e-3, 2e-3})), dir);
+  set_description_bytes(dir, "ISO_IR 100", "M\xFCller K\xF6rper");
+  EXPECT_EQ(scan_dicom(dir).series.at(0).meta.series_description, "M\u00fcller K\u00f6rper");
+  set_description_bytes(dir, "ISO_IR 144", "\xBC\xE0\xE2");  // Cyrillic (ISO 8859-5): "Мрт"
+  EXPECT_EQ(scan_dicom(dir).series.at(0).meta.series_description, "\u041c\u0440\u0442");
+  set_description_bytes(dir, "", "x\xFFy");
+  EXPECT_EQ(scan_dicom(dir).series.at(0).meta.series_description, "x\u00ffy");
 }
 
 }  // namespace
