@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <map>
 #include <optional>
+#include <set>
+#include <string>
 #include <system_error>
 #include <utility>
 
@@ -184,8 +186,9 @@ namespace {
 class StoreScp : public DcmSCP {
  public:
   explicit StoreScp(DicomReceiver::Impl& r) : r_(r) {
-    const OFList<OFString> syntaxes = transfer_syntaxes();
-    for (int i = 0; i < numberOfDcmAllStorageSOPClassUIDs; ++i) addPresentationContext(dcmAllStorageSOPClassUIDs[i], syntaxes);
+    // Verification here; the storage classes in notifyAssociationRequest, as the SCU proposes
+    // them: DCMTK keeps at most 128 entries in one presentation-context list, and there are
+    // more storage SOP classes than that (the 129th on were silently not accepted).
     setEnableVerification();
     setPort(static_cast<Uint16>(r.listener.port()));
     setAETitle(r.options.ae_title.c_str());
@@ -223,7 +226,31 @@ class StoreScp : public DcmSCP {
     r_.hand_on_ready();  // after the response: the SCU is not kept waiting by the handler
     return c;
   }
-  OFBool checkCalledAETitleAccepted(const OFString& called) override { return called == r_.options.ae_title.c_str(); }
+  void notifyAssociationRequest(const T_ASC_Parameters& params, DcmSCPActionType& desired) override {
+    calling_ae_ = params.DULparams.callingAPTitle;
+    auto* p = const_cast<T_ASC_Parameters*>(&params);  // DCMTK's getters take a non-const pointer and only read
+    const OFList<OFString> syntaxes = transfer_syntaxes();
+    std::set<std::string> added;
+    for (int i = 0; i < ASC_countPresentationContexts(p); ++i) {
+      T_ASC_PresentationContext pc;
+      if (ASC_getPresentationContext(p, i, &pc).bad()) continue;
+      const std::string sop = pc.abstractSyntax;
+      if (!dcmIsaStorageSOPClassUID(sop.c_str(), ESSC_All) || !added.insert(sop).second) continue;
+      if (addPresentationContext(sop.c_str(), syntaxes).bad())
+        std::fprintf(stderr, "dicom-receive: cannot offer storage class %s to AE \"%s\"\n", sop.c_str(), params.DULparams.callingAPTitle);
+    }
+    DcmSCP::notifyAssociationRequest(params, desired);
+  }
+  void refuseAssociation(const DcmRefuseReasonType reason) override {
+    ++r_.stats.associations_refused;
+    std::fprintf(stderr, "dicom-receive: refused an association from AE \"%s\" calling \"%s\": %s\n", calling_ae_.c_str(),
+                 called_ae_.c_str(), refusal_reason(reason));
+    DcmSCP::refuseAssociation(reason);
+  }
+  OFBool checkCalledAETitleAccepted(const OFString& called) override {
+    called_ae_ = called.c_str();
+    return called == r_.options.ae_title.c_str();
+  }
   OFBool stopAfterCurrentAssociation() override { return OFTrue; }
 
  private:
@@ -238,7 +265,20 @@ class StoreScp : public DcmSCP {
       l.push_back(uid);
     return l;
   }
+  static const char* refusal_reason(DcmRefuseReasonType reason) {
+    switch (reason) {
+      case DCMSCP_CALLED_AE_TITLE_NOT_RECOGNIZED: return "called AE title not recognised (see --aet)";
+      case DCMSCP_CALLING_AE_TITLE_NOT_RECOGNIZED: return "calling AE title not recognised";
+      case DCMSCP_NO_PRESENTATION_CONTEXTS: return "no acceptable presentation context (SOP class or transfer syntax)";
+      case DCMSCP_BAD_APPLICATION_CONTEXT_NAME: return "not the DICOM application context";
+      case DCMSCP_CALLING_HOST_NOT_ALLOWED: return "calling host not allowed";
+      case DCMSCP_NO_IMPLEMENTATION_CLASS_UID: return "no implementation class UID";
+      case DCMSCP_TOO_MANY_ASSOCIATIONS: return "too many associations";
+      default: return "internal error";
+    }
+  }
   DicomReceiver::Impl& r_;
+  std::string calling_ae_, called_ae_;
 };
 
 }  // namespace

@@ -58,6 +58,7 @@ struct ReceivedSeries {
 
 struct DicomReceiverStats {
   std::size_t associations = 0, stored = 0, rejected = 0, series_handed_on = 0;
+  std::size_t associations_refused = 0;  // at negotiation: unknown AE title, no acceptable context, ...
 };
 
 class DicomReceiver {

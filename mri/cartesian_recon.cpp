@@ -99,7 +99,10 @@ Encoding infer_encoding(const Sequence& seq, const KSpaceTrajectory& trajectory)
   int phase = 0;
   spread.maxCoeff(&phase);
   const int third = 3 - read - phase;
-  const bool partitions = spread[third] > 1e-9 * std::max(1.0, spread[phase]);
+  // A spread under 1 cycle/m resolves nothing inside a scanner (a FOV over 1 m): it is the
+  // rounding of a file's gradient shapes (pypulseq's write_tse.seq: 1e-3 /m), not partitions.
+  constexpr double kMinEncodedSpread_per_m = 1.0;
+  const bool partitions = spread[third] > kMinEncodedSpread_per_m;
   const int lo = std::min(read, phase), hi = std::max(read, phase);
   Encoding e;
   e.plane = (lo == 0 && hi == 1) ? Plane::kAxial : (lo == 0 && hi == 2) ? Plane::kCoronal : Plane::kSagittal;

@@ -25,6 +25,18 @@ std::string fmt(double v) {
 std::string ms(double s) { return fmt(s * 1e3) + " ms"; }
 std::string mT(double Hz_per_m) { return fmt(Hz_per_m / kGammaBarProton_Hz_per_T * 1e3) + " mT/m"; }
 
+// "from 7.5164 mT/m to 7.5165 mT/m": two values to the digits where they differ.
+std::string mT_pair(double from_Hz_per_m, double to_Hz_per_m) {
+  const double a = from_Hz_per_m / kGammaBarProton_Hz_per_T * 1e3, b = to_Hz_per_m / kGammaBarProton_Hz_per_T * 1e3;
+  char x[40], y[40];
+  for (int digits = 4; digits <= 12; ++digits) {
+    std::snprintf(x, sizeof x, "%.*g", digits, a);
+    std::snprintf(y, sizeof y, "%.*g", digits, b);
+    if (std::string(x) != y) break;
+  }
+  return std::string("from ") + x + " mT/m to " + y + " mT/m";
+}
+
 [[noreturn]] void bad(const std::string& parameter, const std::string& what) {
   throw Error(ErrorCode::kInvalidInput, parameter + ": " + what);
 }
@@ -343,22 +355,29 @@ void check_gradient_limits(const Sequence& sequence, const GradientLimits& limit
   const Limits lim = limits_of(limits);
   static const char kAxis[] = {'x', 'y', 'z'};
   double carried[3] = {0.0, 0.0, 0.0};  // value a gradient ended on at the previous block's end
+  // A step across a block boundary is allowed up to what the maximum slew
+  // reaches in one gradient raster: pypulseq's own rule when it joins blocks,
+  // which also covers the rounding of a file's shapes (9 digits, integrated;
+  // pypulseq's write_tse.seq joins 0.217 Hz/m apart).
+  const double step_Hz_per_m = lim.slew_Hz_per_m_per_s * kGradRaster_s;
   for (std::size_t b = 0; b < sequence.blocks.size(); ++b) {
     const Block& block = sequence.blocks[b];
     for (int a = 0; a < 3; ++a) {
       const std::string where = "block " + std::to_string(b + 1) + ", gradient " + kAxis[a] + ": ";
       const std::optional<Gradient>& g = block.gradient(a);
       if (!g) {
-        if (std::abs(carried[a]) > lim.slew_Hz_per_m_per_s * kGradRaster_s * 1e-6)
-          throw Error(ErrorCode::kInvalidInput, where + "drops from " + mT(carried[a]) + " to 0 at the block start (infinite slew)");
+        if (std::abs(carried[a]) > step_Hz_per_m)
+          throw Error(ErrorCode::kInvalidInput, where + "drops " + mT_pair(carried[a], 0.0) +
+                                                    " at the block start (more than the maximum slew's step in one raster)");
         carried[a] = 0.0;
         continue;
       }
       const std::vector<Gradient::Point> pts = g->breakpoints();
       double start = pts.empty() ? 0.0 : pts.front().value_Hz_per_m;
       if (!pts.empty() && pts.front().t_s > 0.0) start = 0.0;
-      if (std::abs(start - carried[a]) > lim.slew_Hz_per_m_per_s * kGradRaster_s * 1e-6 + 1e-9 * std::abs(carried[a]))
-        throw Error(ErrorCode::kInvalidInput, where + "jumps from " + mT(carried[a]) + " to " + mT(start) + " at the block start");
+      if (std::abs(start - carried[a]) > step_Hz_per_m)
+        throw Error(ErrorCode::kInvalidInput, where + "jumps " + mT_pair(carried[a], start) +
+                                                  " at the block start (more than the maximum slew's step in one raster)");
       for (std::size_t i = 0; i < pts.size(); ++i) {
         if (std::abs(pts[i].value_Hz_per_m) > lim.g_Hz_per_m * (1 + 1e-9))
           throw Error(ErrorCode::kInvalidInput, where + "amplitude " + mT(std::abs(pts[i].value_Hz_per_m)) +

@@ -183,7 +183,7 @@ TEST(DicomReceiveCli, StoresEveryInstanceOfTheRealFilesIdenticallyGroupedBySerie
   }
   rx.stop();
   const std::string log = rx.log();
-  EXPECT_NE(log.find("3 association(s), 24 instance(s) stored, 0 refused"), std::string::npos) << log << rx.err();
+  EXPECT_NE(log.find("3 association(s) (0 refused), 24 instance(s) stored, 0 refused"), std::string::npos) << log << rx.err();
 
   std::vector<fs::path> all = first;
   all.insert(all.end(), echo_files.begin(), echo_files.end());
@@ -349,7 +349,41 @@ TEST(DicomReceiveCli, RefusesDatasetsWithoutSopOrSeriesUidsNamingTheReason) {
     EXPECT_NE((r.out + r.err).find("Called AE Title Not Recognized"), std::string::npos) << r.out << r.err;
     rx2.stop();
     EXPECT_TRUE(files_in(rx2.out()).empty());
+    EXPECT_NE(rx2.err().find("refused an association from AE \"STORESCU\" calling \"MRNAV\": called AE title not recognised"),
+              std::string::npos)
+        << rx2.err();
   }
+}
+
+// docs/dicom.md promises C-ECHO, and any storage SOP class: DCMTK keeps at most 128 entries in
+// one presentation-context list, and the receiver once added 186 storage classes and then
+// Verification, so echoscu and the 129th class on (Ultrasound, XA, VL Photographic) were refused.
+TEST(DicomReceiveCli, AnswersEchoAndStoresEveryStorageClass) {
+  if (!have_storescu()) GTEST_SKIP() << "storescu/echoscu (Debian package dcmtk) are not installed";
+  MRNAV_REQUIRE_SHARED(small, "dicom/pydicom/MR_small.dcm");
+  const fs::path dir = testing::scratch_dir();
+  Receiver rx(dir, "");
+  ASSERT_GT(rx.port(), 0) << rx.err();
+  const auto echo = run_command("echoscu -aec MRNAV 127.0.0.1 " + std::to_string(rx.port()));
+  EXPECT_EQ(echo.exit_code, 0) << echo.out << echo.err << rx.err();
+  // The MR instance re-labelled as each class, with a new SOP instance UID each.
+  std::vector<fs::path> files;
+  for (const char* sop_class : {UID_UltrasoundImageStorage, UID_XRayAngiographicImageStorage, UID_VLPhotographicImageStorage,
+                                UID_EnhancedMRImageStorage, UID_SecondaryCaptureImageStorage}) {
+    DcmFileFormat ff;
+    ASSERT_TRUE(ff.loadFile(small.c_str()).good());
+    char uid[100];
+    ASSERT_TRUE(ff.getDataset()->putAndInsertString(DCM_SOPClassUID, sop_class).good());
+    ASSERT_TRUE(ff.getDataset()->putAndInsertString(DCM_SOPInstanceUID, dcmGenerateUniqueIdentifier(uid)).good());
+    ASSERT_TRUE(ff.getMetaInfo()->putAndInsertString(DCM_MediaStorageSOPClassUID, sop_class).good());
+    ASSERT_TRUE(ff.getMetaInfo()->putAndInsertString(DCM_MediaStorageSOPInstanceUID, uid).good());
+    files.push_back(dir / (std::string(sop_class) + ".dcm"));
+    ASSERT_TRUE(ff.saveFile(files.back().c_str()).good());
+  }
+  const auto r = storescu(rx.port(), files, "-R");  // -R: propose only the classes of these files
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err << rx.err();
+  rx.stop();
+  EXPECT_NE(rx.log().find("2 association(s) (0 refused), 5 instance(s) stored, 0 refused"), std::string::npos) << rx.log() << rx.err();
 }
 
 TEST(DicomReceiveCli, BadOptionsExit2NamingThem) {

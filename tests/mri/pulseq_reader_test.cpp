@@ -14,7 +14,10 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "mri/cartesian_recon.hpp"
+#include "mri/kspace_trajectory.hpp"
 #include "mri/md5.hpp"
+#include "mri/sequence_builders.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav::mri {
@@ -105,6 +108,36 @@ TEST(PulseqReader, EverySharedPulseqFileParses) {
     }
   }
   EXPECT_GE(files, 20u);
+}
+
+// pypulseq's own TSE was refused: its shapes, printed to 9 digits, join blocks
+// 0.217 Hz/m (5 nT/m) apart, under the one-raster slew step pypulseq itself
+// allows; its kz, zero up to that rounding (1e-3 /m), was read as 2 partitions
+// of a 985 m slab.
+TEST(PulseqReader, PypulseqTseJoinsWithinItsPrecisionAndIs2d) {
+  MRNAV_REQUIRE_SHARED(path, "pulseq/pypulseq_v150_write_tse.seq");
+  const Sequence seq = read_pulseq(path);
+  EXPECT_NO_THROW(check_gradient_limits(seq, GradientLimits{}));
+  const Encoding e = infer_encoding(seq, kspace_trajectory(seq));
+  EXPECT_FALSE(e.is_3d());
+  EXPECT_EQ(e.matrix[0], 64u);
+  EXPECT_EQ(e.matrix[1], 64u);
+  EXPECT_NEAR(e.fov_m[0], 0.256, 0.002);  // FOV 0.256 0.256 0.005 in its [DEFINITIONS]
+  EXPECT_NEAR(e.fov_m[2], 0.005, 1e-9);
+  // A real jump is still refused, to the digits that differ.
+  Sequence broken = seq;
+  for (Block& b : broken.blocks) {
+    if (b.gradient(2) && b.gradient(2)->breakpoints().front().value_Hz_per_m != 0.0) {
+      b.gz.reset();
+      break;
+    }
+  }
+  try {
+    check_gradient_limits(broken, GradientLimits{});
+    ADD_FAILURE() << "a gradient dropping to 0 was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("mT/m at the block start"), std::string::npos) << error.what();
+  }
 }
 
 TEST(PulseqReader, ShapeLengthsAndTimingOfKnownFiles) {
