@@ -4,7 +4,7 @@ mrnav_embed_text(FILE ${CMAKE_CURRENT_SOURCE_DIR}/default_capsule_model.json OUT
                  NAMESPACE mrnav::mri FUNCTION default_capsule_model_text)
 
 mrnav_module(mri
-  SOURCES dicom_frame.cpp dicom_series.cpp dicom_writer.cpp phantom_volume.cpp sequence.cpp encoding.cpp
+  SOURCES acquisition_record.cpp dicom_frame.cpp dicom_series.cpp dicom_writer.cpp phantom_volume.cpp sequence.cpp encoding.cpp
     md5.cpp pulseq_reader.cpp pulseq_writer.cpp sequence_builders.cpp kspace_trajectory.cpp
     raw_data.cpp cartesian_recon.cpp scanner.cpp
     capsule_localizer.cpp localize_readout.cpp localizer_calibration.cpp ${CMAKE_CURRENT_BINARY_DIR}/default_capsule_model.cpp

@@ -248,6 +248,9 @@ DicomMetadata read_metadata(DcmDataset* ds, const FrameAttributes& fa) {
   m.phase_encoding_direction = nested_text(ds, DCM_InPlanePhaseEncodingDirection);
   m.scanning_sequence = nested_text(ds, DCM_ScanningSequence);
   m.echo_pulse_sequence = nested_text(ds, DCM_EchoPulseSequence);
+  m.sequence_variant = text(ds, DCM_SequenceVariant);
+  m.scan_options = text(ds, DCM_ScanOptions);
+  m.echo_train_length = integer(ds, DCM_EchoTrainLength, 0);
   m.acquisition_type = nested_text(ds, DCM_MRAcquisitionType);
   return m;
 }

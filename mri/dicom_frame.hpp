@@ -42,6 +42,9 @@ struct DicomMetadata {
   std::string scanning_sequence;         // ScanningSequence (0018,0020), e.g. "GR", "SE", "GR\\IR"
   std::string echo_pulse_sequence;       // EchoPulseSequence (0018,9008): SPIN | GRADIENT | BOTH
   std::string acquisition_type;          // MRAcquisitionType (0018,0023): 2D | 3D; empty when absent
+  std::string sequence_variant;          // SequenceVariant (0018,0021): SP (spoiled), SS (steady state), SK, NONE
+  std::string scan_options;              // ScanOptions (0018,0022), e.g. "PFP"; often empty
+  int echo_train_length = 0;             // EchoTrainLength (0018,0091); 0 when absent
 };
 
 struct DicomFrame {

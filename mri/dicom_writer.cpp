@@ -140,7 +140,8 @@ void write_slice_files(const VolumeGeometry& g, const std::uint16_t* stored, con
       set(DCM_ContentTime, time_after(c.time, time_point->time_s));
       set(DCM_TemporalPositionIdentifier, std::to_string(time_point->position));
       set(DCM_NumberOfTemporalPositions, std::to_string(time_point->count));
-      set(DCM_TriggerTime, format_decimal_string(units::s_to_ms(time_point->time_s)));
+      // Not TriggerTime: it is conditional on cardiac or other triggering (dciodvfy), which a
+      // dynamic series of mrnav does not have; the frame's time is its AcquisitionTime.
     } else {
       set(DCM_AcquisitionTime, t.empty() ? c.time : (t.size() > 8 && t.find('.') != 6 ? t.substr(8) : t));
     }
@@ -155,8 +156,8 @@ void write_slice_files(const VolumeGeometry& g, const std::uint16_t* stored, con
     if (!meta.echo_pulse_sequence.empty()) set(DCM_EchoPulseSequence, meta.echo_pulse_sequence);
     // ROW | COL: where the readout runs (COL: phase encoded down the columns, readout along the rows).
     if (!meta.phase_encoding_direction.empty()) set(DCM_InPlanePhaseEncodingDirection, meta.phase_encoding_direction);
-    set(DCM_SequenceVariant, "NONE");
-    set(DCM_ScanOptions, "");
+    set(DCM_SequenceVariant, meta.sequence_variant.empty() ? "NONE" : meta.sequence_variant);
+    set(DCM_ScanOptions, meta.scan_options);
     // 2D | 3D when the caller knows it (model-based localisation reads it); else unknown: the volume
     // may come from any acquisition.
     set(DCM_MRAcquisitionType, meta.acquisition_type);
@@ -169,8 +170,13 @@ void write_slice_files(const VolumeGeometry& g, const std::uint16_t* stored, con
     set_known(DCM_FlipAngle, units::rad_to_deg(meta.flip_angle_rad));
     set_known(DCM_PixelBandwidth, meta.pixel_bandwidth_Hz_per_pixel);
     set_known(DCM_MagneticFieldStrength, meta.field_strength_T);
-    set(DCM_EchoTrainLength, "1");
+    set(DCM_EchoTrainLength, std::to_string(std::max(1, meta.echo_train_length)));
     set(DCM_PositionReferenceIndicator, "");
+    // General Series, type 2C: PatientPosition for MR without a patient orientation code sequence
+    // (mrnav's frame is the scanner's LPS, the patient head first supine); Laterality, empty:
+    // no paired body part is imaged.
+    set(DCM_PatientPosition, "HFS");
+    set(DCM_Laterality, "");
 
     const Eigen::Vector3d ipp_mm = (g.origin_m + step * static_cast<double>(k)) * 1e3;
     set(DCM_ImagePositionPatient, ds_list({ipp_mm[0], ipp_mm[1], ipp_mm[2]}));

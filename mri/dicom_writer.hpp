@@ -40,8 +40,8 @@ WrittenSeries write_dicom_series(const Volume<std::uint16_t>& volume, const std:
                                  const DicomWriteOptions& options = {});
 
 // A dynamic series: frames of equal geometry (2D or 3D) at the given times, one series with
-// TemporalPositionIdentifier, NumberOfTemporalPositions, TriggerTime (ms from the first frame) and
-// AcquisitionTime per frame, one 16-bit rescale for all frames. Staged like write_dicom_series.
+// TemporalPositionIdentifier, NumberOfTemporalPositions and AcquisitionTime (and ContentTime) per
+// frame, one 16-bit rescale for all frames. Staged like write_dicom_series.
 WrittenSeries write_dicom_time_series(const std::vector<Volume<float>>& frames, const std::vector<double>& times_s,
                                       const std::filesystem::path& folder, const DicomWriteOptions& options = {});
 

@@ -415,6 +415,8 @@ BuiltSequence build_gre(const SequenceParams& p) {
   const SharedTiming spoil = share_timing({read_spoil, max_ky(e), slice_spoil + max_kz(e)}, lim);
 
   BuiltSequence b;
+  b.flip_rad = flip;
+  b.sequence_variant = "SP";
   const double te_min = (ex.block_s - ex.center_in_block_s) + pre.duration_s + ro.echo_in_block_s;
   b.te_s = p.te_s > 0.0 ? round_to(p.te_s, kGradRaster_s) : te_min;
   if (b.te_s < te_min - 1e-12) bad("te_s", ms(p.te_s) + " is below the minimum " + ms(te_min) + " for these parameters");
@@ -472,6 +474,8 @@ BuiltSequence build_spin_echo(const SequenceParams& p) {
   const SharedTiming spoil = share_timing({ro.area, 4.0 / e.slice_thickness_m}, lim);
 
   BuiltSequence b;
+  b.flip_rad = flip;
+  b.sequence_variant = "NONE";
   const double first_half = (ex.block_s - ex.center_in_block_s) + pre.duration_s + crusher.duration_s + rf180.center_in_block_s;
   const double second_half = (rf180.block_s - rf180.center_in_block_s) + crusher.duration_s + ro.echo_in_block_s;
   const double te_min = ceil_to(2 * std::max(first_half, second_half), 2 * kGradRaster_s);
@@ -540,12 +544,15 @@ BuiltSequence build_ssfse(const SequenceParams& p) {
   const double half_min_b = (rf180.block_s - rf180.center_in_block_s) + around.duration_s + ro.echo_in_block_s;
   const double esp_min = ceil_to(2 * std::max(half_min_a, half_min_b), 2 * kGradRaster_s);
   BuiltSequence b;
+  b.flip_rad = flip;
+  b.sequence_variant = "SK";
   const double echoes_to_centre = static_cast<double>(centre_echo + 1);
   const double esp = p.te_s > 0.0 ? round_to(p.te_s / echoes_to_centre, 2 * kGradRaster_s) : esp_min;
   if (esp < esp_min - 1e-12)
     bad("te_s", ms(p.te_s) + " gives an echo spacing of " + ms(p.te_s / echoes_to_centre) + ", below the minimum " + ms(esp_min) +
                     " (effective TE is echo " + std::to_string(centre_echo + 1) + " of the train)");
   b.echo_spacing_s = esp;
+  b.echo_train_length = ny;
   b.te_s = esp * echoes_to_centre;
   const double d0 = esp / 2 - half_min_a, da = esp / 2 - half_min_b;
   const SharedTiming spoil = share_timing({ro.area, crush}, lim);
@@ -595,6 +602,8 @@ BuiltSequence build_bssfp(const SequenceParams& p) {
   const double tr_min = ceil_to(std::max(ex.block_s + 2 * pre.duration_s + ro.block_s, 2 * (ex.block_s + prep_lobe.duration_s)),
                                 2 * kGradRaster_s);
   BuiltSequence b;
+  b.flip_rad = flip;
+  b.sequence_variant = "SS";
   b.tr_s = p.tr_s > 0.0 ? round_to(p.tr_s, 2 * kGradRaster_s) : tr_min;
   if (b.tr_s < tr_min - 1e-12) bad("tr_s", ms(p.tr_s) + " is below the minimum " + ms(tr_min) + " for these parameters");
   b.te_s = b.tr_s / 2;

@@ -65,6 +65,9 @@ struct BuiltSequence {
   double te_s = 0.0, tr_s = 0.0;        // as built
   double bandwidth_Hz_per_px = 0.0;     // as built (the ADC dwell is on a 0.2 us grid)
   double echo_spacing_s = 0.0;          // SSFSE
+  double flip_rad = 0.0;                // the excitation as played (a default when params gave 0)
+  std::size_t echo_train_length = 1;    // echoes per excitation: SSFSE's phase lines, else 1
+  std::string sequence_variant;         // DICOM SequenceVariant: "SP" spoiled GRE, "SS" bSSFP, "SK" SSFSE, "NONE" SE
 };
 
 BuiltSequence build_gre(const SequenceParams& params);          // 2D or 3D spoiled GRE/FLASH

@@ -15,6 +15,7 @@
 #include "core/opencv_adapt.hpp"
 #include "core/staged_output.hpp"
 #include "core/units.hpp"
+#include "mri/acquisition_record.hpp"
 #include "mri/cartesian_recon.hpp"
 #include "mri/dicom_writer.hpp"
 #include "mri/kspace_trajectory.hpp"
@@ -86,6 +87,9 @@ struct PreparedSequence {
   mri::Encoding encoding;
   std::string name;
   double te_s = -1, tr_s = -1, flip_rad = -1, bandwidth = -1;
+  // The acquisition's DICOM attributes (mri::record_acquisition); for a .seq file only what the
+  // encoding tells (ScanningSequence RM, MRAcquisitionType).
+  mri::DicomMetadata acquisition;
 };
 
 PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene) {
@@ -96,6 +100,9 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
     p.sequence = mri::read_pulseq(o.sequence);
     mri::check_gradient_limits(p.sequence, limits);
     p.encoding = mri::infer_encoding(p.sequence, mri::kspace_trajectory(p.sequence));
+    p.acquisition.scanning_sequence = "RM";
+    p.acquisition.sequence_name = p.name;
+    p.acquisition.acquisition_type = p.encoding.is_3d() ? "3D" : "2D";
     return p;
   }
   p.name = o.sequence;
@@ -137,8 +144,9 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   p.encoding = built.encoding;
   p.te_s = built.te_s;
   p.tr_s = built.tr_s;
-  p.flip_rad = sp.flip_rad;
+  p.flip_rad = built.flip_rad;  // as played: the builder's default when --flip-deg was not given
   p.bandwidth = built.bandwidth_Hz_per_px;
+  mri::record_acquisition(o.sequence, built, built.tr_s, p.acquisition);
   return p;
 }
 
@@ -179,6 +187,10 @@ nlohmann::json scan_report(const ScanOptions& o, const sim::Scene& scene, const 
                    {"te_ms", ms(p.te_s)},
                    {"tr_ms", ms(p.tr_s)},
                    {"flip_deg", p.flip_rad >= 0 ? nlohmann::json(p.flip_rad * 180.0 / kPi) : nlohmann::json(nullptr)},
+                   {"echo_train_length", p.acquisition.echo_train_length > 0 ? nlohmann::json(p.acquisition.echo_train_length) : nlohmann::json(nullptr)},
+                   {"scanning_sequence", p.acquisition.scanning_sequence},
+                   {"sequence_variant", p.acquisition.sequence_variant.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.acquisition.sequence_variant)},
+                   {"acquisition_type", p.acquisition.acquisition_type},
                    {"bandwidth_hz_per_px", p.bandwidth >= 0 ? nlohmann::json(p.bandwidth) : nlohmann::json(nullptr)},
                    {"plane", mri::plane_name(e.plane)},
                    {"matrix", {e.matrix[0], e.matrix[1], e.matrix[2]}},
@@ -290,29 +302,10 @@ int run_scan_command(const ScanOptions& o) {
   const Volume<float> magnitude = r.image.magnitude();
   StagedPath staged(o.out, StagedPath::Kind::kDirectory);
   mri::DicomWriteOptions w;
+  w.meta = p.acquisition;
   w.meta.series_description = "mrnav scan " + p.name;
-  w.meta.sequence_name = p.name;
   w.meta.manufacturer = "mrnav";
-  if (p.te_s >= 0) w.meta.echo_time_s = p.te_s;
-  if (p.tr_s >= 0) w.meta.repetition_time_s = p.tr_s;
-  if (p.flip_rad >= 0) w.meta.flip_angle_rad = p.flip_rad;
-  if (p.bandwidth >= 0) w.meta.pixel_bandwidth_Hz_per_pixel = p.bandwidth;
   w.meta.field_strength_T = scene.b0_T;
-  // The reconstruction puts the readout on the volume's first axis, along the rows (mri/cartesian_recon),
-  // the gradient towards increasing column index: phase encoded down the columns. With the sequence
-  // class, `mrnav localize` takes the readout bias off without flags. SSFSE is a spin echo and bSSFP a
-  // gradient echo; their SequenceName (ssfse, bssfp) selects their own stored bias, which the built-in
-  // model does not have (docs/classify.md: not stable over held-out seeds), so localize says so. .seq
-  // files stay RM.
-  w.meta.phase_encoding_direction = "COL";
-  w.meta.acquisition_type = p.encoding.is_3d() ? "3D" : "2D";
-  if (p.name == "gre" || p.name == "bssfp") {
-    w.meta.scanning_sequence = "GR";
-    w.meta.echo_pulse_sequence = "GRADIENT";
-  } else if (p.name == "se" || p.name == "ssfse") {
-    w.meta.scanning_sequence = "SE";
-    w.meta.echo_pulse_sequence = "SPIN";
-  }
   mri::write_dicom_series(magnitude, staged.staging() / "dicom", w);
   write_central_png(magnitude, staged.staging() / "central_slice.png");
   if (!o.write_seq.empty()) mri::write_pulseq(p.sequence, staged.staging() / o.write_seq.filename());

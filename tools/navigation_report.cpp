@@ -12,7 +12,9 @@
 
 #include "control/waypoint_follower.hpp"
 #include "core/error.hpp"
+#include "mri/acquisition_record.hpp"
 #include "mri/dicom_writer.hpp"
+#include "sim/frame_imager.hpp"
 #include "tools/plot.hpp"
 
 namespace mrnav::tools {
@@ -406,12 +408,12 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
     std::vector<double> times;
     for (const FrameRecord& f : r.frames) images.push_back(f.image), times.push_back(f.k_center_s);
     mri::DicomWriteOptions w;
+    // The frames' sequence as the loop played it: TR with the propulsion lobe.
+    const sim::PlayedSequence played = sim::play_sequence(s.navigator.imaging);
+    mri::record_acquisition(s.navigator.imaging.sequence, played.built, played.repetition_s, w.meta);
     w.meta.series_description = "mrnav simulate " + s.name;
-    w.meta.sequence_name = s.navigator.imaging.sequence;
     w.meta.manufacturer = "mrnav";
     w.meta.field_strength_T = s.scanner.b0_T;
-    w.meta.echo_time_s = s.navigator.imaging.params.te_s > 0 ? s.navigator.imaging.params.te_s : w.meta.echo_time_s;
-    w.meta.flip_angle_rad = s.navigator.imaging.params.flip_rad;
     mri::write_dicom_time_series(images, times, folder / "dicom", w);
     run["outputs"]["dicom"] = "dicom/";
   }

@@ -18,3 +18,6 @@ add_dependencies(e2e_dicom_receive_cli_test mrnav)
 # Hostile inputs (issue 25): each parser's refusal is one short line, exit 2, naming the file.
 mrnav_test(e2e_hostile_input_test LABEL e2e SOURCES hostile_input_test.cpp LINKS mrnav::mri mrnav::dcmtk)
 add_dependencies(e2e_hostile_input_test mrnav)
+# Every series mrnav writes, checked by peers nobody here wrote: dciodvfy (Debian dicom3tools) and dcm2niix (issue 22).
+mrnav_test(e2e_dicom_validity_test LABEL e2e SOURCES dicom_validity_test.cpp)
+add_dependencies(e2e_dicom_validity_test mrnav)
