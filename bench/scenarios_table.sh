@@ -21,7 +21,9 @@ for name in parcours channel-flow bifurcation rise-3d two-capsules; do
         "$scenario" "$work/$name-svm.json"
       scenario=$work/$name-svm.json
     fi
-    "$mrnav" simulate "$scenario" -q --out "$work/$name-$method" > /dev/null
+    rc=0
+    "$mrnav" simulate "$scenario" -q --out "$work/$name-$method" > /dev/null || rc=$?
+    ((rc == 0 || rc == 3)) || exit "$rc"  # 3: the run did not complete its route (its outputs are written)
     python3 - "$work/$name-$method/run.json" "$name" "$method" <<'EOF'
 import json, sys
 d = json.load(open(sys.argv[1]))

@@ -3,6 +3,7 @@ target_sources(mrnav PRIVATE cmd_localize.cpp cmd_train.cpp training_report.cpp)
 target_include_directories(mrnav PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mrnav PRIVATE mrnav::sim mrnav::mri mrnav::classify mrnav::core CLI11::CLI11)
 mrnav_warnings(mrnav)
+set_source_files_properties(main.cpp PROPERTIES COMPILE_DEFINITIONS "MRNAV_VERSION=\"${PROJECT_VERSION}\"")  # mrnav --version
 # mrnav register (register/ module)
 target_sources(mrnav PRIVATE cmd_register.cpp registration_report.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::register)

@@ -54,9 +54,9 @@ void run_capsule_scan(const fs::path& out) {
 }
 
 int run_demo(const DemoOptions& o) {
-  std::cout << "mrnav demo: the navigation simulation does not exist yet, so this runs the jobs that do: a simulated "
-               "scan of a magnetic capsule, and an oblique MR DICOM series written, read back with its geometry "
-               "checked, and exported to NRRD\n";
+  std::cout << "mrnav demo: a simulated scan of a magnetic capsule, and an oblique MR DICOM series written, read back "
+               "with its geometry checked, and exported to NRRD (the main job, the closed-loop navigation, is "
+               "`mrnav simulate`: ./run demo)\n";
   run_capsule_scan(o.out);
   // An oblique, anisotropic grid: 20 deg about x, 0.9 x 0.9 x 2.5 mm.
   const VolumeGeometry grid = mri::centred_geometry({128, 128, 32}, Eigen::Vector3d(0.9e-3, 0.9e-3, 2.5e-3),

@@ -172,13 +172,14 @@ int run_navigate(const NavigateOptions& o) {
 
   const json::Json& out = metrics.at("outcome");
   const json::Json& m = metrics.at("metrics");
-  std::printf("%s via %s: %s, %d/%d waypoints, lap %.1f s, path error RMS %.1f mm, localisation error mean %.1f mm, "
+  std::printf("%s via %s: %s, %d/%d waypoints, %s, path error RMS %.1f mm, localisation error mean %.1f mm, "
               "%zu watchdog events, %zu link events, frame round trip median %.1f ms; wrote %s/{run.json,network.json,...}\n",
               s.name.c_str(), o.scanner.c_str(), out.at("completed").get<bool>() ? "completed" : "NOT completed",
-              out.at("waypoints_reached").get<int>(), out.at("waypoints").get<int>(), out.at("lap_time_s").get<double>(),
+              out.at("waypoints_reached").get<int>(), out.at("waypoints").get<int>(), lap_summary(s, out).c_str(),
               m["path_error_mm"]["rms"].is_number() ? m["path_error_mm"]["rms"].get<double>() : -1.0,
               m["localization_error_mm"]["mean"].is_number() ? m["localization_error_mm"]["mean"].get<double>() : -1.0,
               watchdog.size(), links.size(), network["frame_round_trip"].value("median_ms", 0.0), o.out.string().c_str());
+  if (!out.at("completed").get<bool>()) return kExitNotCompleted;
   return 0;
 }
 
@@ -188,6 +189,8 @@ void add_navigate_command(CLI::App& app) {
   auto o = std::make_shared<NavigateOptions>();
   CLI::App* cmd = app.add_subcommand("navigate", "the closed loop of `simulate` against a network scanner (OpenIGTLink), same outputs "
                                                  "plus network.json");
+  cmd->footer("Exit status: 0 the route was completed; 3 the run stopped before (max_time_s, a lost scanner), its outputs written; "
+              "2 bad input; 1 failure.");
   cmd->add_option("--scanner", o->scanner, "igtl://HOST:PORT (a scanner bridge or `mrnav scanner-emulator`)")->required();
   cmd->add_option("--scenario", o->scenario, "scenario JSON (default: the thesis parcours)");
   cmd->add_option("--out", o->out, "output folder")->default_val("mrnav-navigate");

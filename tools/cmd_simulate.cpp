@@ -58,13 +58,14 @@ int run_simulate(const SimulateOptions& o) {
 
   const json::Json& out = metrics.at("outcome");
   const json::Json& m = metrics.at("metrics");
-  std::printf("%s: %s, %d/%d waypoints, lap %.1f s (thesis: 37 s), path error RMS %.1f mm, localisation error mean %.1f mm, "
+  std::printf("%s: %s, %d/%d waypoints, %s, path error RMS %.1f mm, localisation error mean %.1f mm, "
               "detection rate %.0f %%, %d collisions, realtime factor %.1f; wrote %s/{run.json,trajectory.csv,trajectory.png,"
               "timeline.png,frames/,dicom/,report.html}\n",
               s.name.c_str(), out.at("completed").get<bool>() ? "completed" : "NOT completed", out.at("waypoints_reached").get<int>(),
-              out.at("waypoints").get<int>(), out.at("lap_time_s").get<double>(), m["path_error_mm"]["rms"].get<double>(),
+              out.at("waypoints").get<int>(), lap_summary(s, out).c_str(), m["path_error_mm"]["rms"].get<double>(),
               m["localization_error_mm"]["mean"].get<double>(), 100.0 * m["detection_rate"].get<double>(),
               out.at("collisions").get<int>(), metrics.at("realtime_factor").get<double>(), o.out.string().c_str());
+  if (!out.at("completed").get<bool>()) return kExitNotCompleted;
   return 0;
 }
 
@@ -74,6 +75,8 @@ void add_simulate_command(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
   CLI::App* cmd = app.add_subcommand("simulate", "the main job: simulate a closed-loop capsule navigation (dynamics, MRI frames, "
                                                  "localisation, tracking, PI control, interleaved propulsion); no scenario: the thesis parcours");
+  cmd->footer("Exit status: 0 the route was completed; 3 the run stopped before (max_time_s), its outputs written; "
+              "2 bad input; 1 failure.");
   cmd->add_option("scenario", o->scenario, "scenario JSON (see --print-default-scenario and examples/scenarios/)");
   cmd->add_option("--out", o->out, "output folder: run.json, trajectory.csv, trajectory.png, timeline.png, frames/, dicom/, report.html")
       ->default_val("mrnav-simulate");

@@ -12,6 +12,9 @@
 int main(int argc, char** argv) {
   CLI::App app{"mrnav: MRI closed-loop navigation and simulation for magnetic capsules and particles", "mrnav"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("mrnav ") + MRNAV_VERSION);
+  // -v after the subcommand too ("mrnav scan -v ..."): its unknown options fall through to here.
+  app.fallthrough();
   int verbosity = 0;
   app.add_flag("-v,--verbose", verbosity, "more log output on stderr (-v info, -vv debug)");
   app.parse_complete_callback([&] {

@@ -278,7 +278,7 @@ std::string report_html(const Scenario& s, const json::Json& metrics, const std:
   row("completed", o.at("completed").get<bool>() ? "yes" : "no");
   row("waypoints reached", std::to_string(o.at("waypoints_reached").get<int>()) + " of " + std::to_string(o.at("waypoints").get<int>()));
   char buf[160];
-  std::snprintf(buf, sizeof buf, "%.1f s (thesis 6.3.4: 37 s)", o.at("lap_time_s").get<double>());
+  std::snprintf(buf, sizeof buf, "%s", lap_summary(s, o).c_str());
   row("lap time", buf);
   row("collisions", std::to_string(o.at("collisions").get<int>()));
   std::snprintf(buf, sizeof buf, "RMS %.1f mm, max %.1f mm", m["path_error_mm"]["rms"].get<double>(), m["path_error_mm"]["max"].get<double>());
@@ -381,6 +381,17 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
             {"imaging", r.wall.imaging_s},
             {"dynamics", r.wall.dynamics_s}}},
           {"localizer", r.localizer}};
+}
+
+std::string lap_summary(const Scenario& s, const json::Json& outcome) {
+  char text[96];
+  if (outcome.at("completed").get<bool>()) {
+    // Thesis 6.3.4: the parcours' lap took 37 s; other scenarios have no figure to compare with.
+    std::snprintf(text, sizeof text, "lap %.1f s%s", outcome.at("lap_time_s").get<double>(), s.name == "parcours" ? " (thesis: 37 s)" : "");
+  } else {
+    std::snprintf(text, sizeof text, "no lap (stopped at %.1f s)", outcome.at("simulated_s").get<double>());
+  }
+  return text;
 }
 
 void write_navigation_outputs(const Scenario& s, const NavigationResult& r, const json::Json& metrics, const fs::path& folder) {

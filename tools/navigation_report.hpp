@@ -5,6 +5,7 @@
 // and track overlaid, dicom/ (the frames as a dynamic series) and report.html.
 
 #include <filesystem>
+#include <string>
 
 #include "core/json.hpp"
 #include "tools/navigation_run.hpp"
@@ -14,6 +15,14 @@ namespace mrnav::tools {
 
 // Outcome and metrics (the "outcome" and "metrics" objects of run.json).
 json::Json navigation_metrics(const Scenario& scenario, const NavigationResult& result);
+
+// "lap 31.4 s (thesis: 37 s)" for a completed run (the thesis' figure for the parcours only),
+// "no lap (stopped at 5.0 s)" otherwise: from run.json's "outcome".
+std::string lap_summary(const Scenario& scenario, const json::Json& outcome);
+
+// Exit status of simulate/navigate for a run that ended: 0 when it completed the route, 3 when
+// it stopped first (max_time_s, a lost scanner); its outputs are written either way.
+inline constexpr int kExitNotCompleted = 3;
 
 // Writes every output into `folder` (which must exist: the caller stages it).
 void write_navigation_outputs(const Scenario& scenario, const NavigationResult& result, const json::Json& metrics,

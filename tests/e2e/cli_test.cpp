@@ -26,6 +26,17 @@ TEST(Cli, HelpExitsZeroAndShowsUnits) {
   EXPECT_NE(r.out.find("spacing (mm)"), std::string::npos) << r.out;
 }
 
+TEST(Cli, VersionAndVerboseAnywhere) {
+  const auto v = run_command(mrnav_cmd("--version"));
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_EQ(v.out.rfind("mrnav 0.", 0), 0u) << v.out;
+  // -v before or after the subcommand (issue 22: "one way through every command").
+  EXPECT_EQ(run_command(mrnav_cmd("-v dicom info --help")).exit_code, 0);
+  const auto after = run_command(mrnav_cmd("dicom info /nonexistent/folder -v"));
+  EXPECT_EQ(after.exit_code, 2);
+  EXPECT_EQ(after.err.find("not expected"), std::string::npos) << after.err;
+}
+
 TEST(Cli, BadArgumentsExitTwoNamingThem) {
   auto r = run_command(mrnav_cmd("dicom info /nonexistent/folder"));
   EXPECT_EQ(r.exit_code, 2);

@@ -86,7 +86,7 @@ TEST(DicomValidity, SimulateDynamicSeries) {
   if (!have("dciodvfy") || !have("dcm2niix")) GTEST_SKIP() << "dciodvfy (dicom3tools) or dcm2niix not installed (./run setup)";
   const fs::path dir = testing::scratch_dir();
   const auto r = run_command(mrnav_cmd("simulate --max-time-s 3 -q --out " + quoted(dir / "run")));
-  ASSERT_NE(r.exit_code, 2) << r.err;
+  ASSERT_EQ(r.exit_code, 3) << "stopped before the lap ends: " << r.err;
   expect_no_dciodvfy_error(dir / "run" / "dicom");
   // dcm2niix reads a dynamic series as an fMRI time series: it expects RepetitionTime to be the
   // time between frames (it is the sequence's TR, 9 ms, as the standard defines it) and a

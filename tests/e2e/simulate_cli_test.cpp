@@ -120,7 +120,8 @@ std::vector<double> true_y_mm(const json& scenario) {
   const auto dir = testing::scratch_dir();
   std::ofstream(dir / "s.json") << scenario.dump(1);
   const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
-  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.exit_code, 3) << "the run stops before its waypoint (exit 3, outputs written): " << r.err;
+  EXPECT_NE(r.out.find("NOT completed, 0/1 waypoints, no lap (stopped at 1"), std::string::npos) << r.out;
   std::ifstream csv(dir / "out" / "trajectory.csv");
   std::string line;
   std::getline(csv, line);  // header
