@@ -122,7 +122,7 @@ void Connection::send(const std::vector<std::uint8_t>& bytes, double timeout_s) 
 }
 
 bool Connection::read_exact(std::uint8_t* data, std::size_t n, double timeout_s, bool first_byte_may_time_out) {
-  const auto deadline = deadline_after(timeout_s);
+  auto deadline = deadline_after(timeout_s);
   std::size_t got = 0;
   while (got < n) {
     pollfd p{fd_, POLLIN, 0};
@@ -141,6 +141,9 @@ bool Connection::read_exact(std::uint8_t* data, std::size_t n, double timeout_s,
       throw Error(ErrorCode::kUnavailable, mid ? "igtl: the peer closed the connection in the middle of a message"
                                                : "igtl: the peer closed the connection");
     }
+    // Once a message has begun, the rest follows promptly: a short wait for the first byte (a
+    // server polling its stop flag) does not cut a message arriving across it.
+    if (got == 0) deadline = std::max(deadline, deadline_after(5.0));
     got += static_cast<std::size_t>(r);
   }
   return true;

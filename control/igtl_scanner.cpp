@@ -31,6 +31,16 @@ void IgtlScanner::event(const std::string& kind, const std::string& detail) {
   log::info("igtl scanner: ", kind, ": ", detail);
 }
 
+std::string IgtlScanner::gone() const {
+  if (!down_since_) return {};
+  const double down_s = std::chrono::duration<double>(Clock::now() - *down_since_).count();
+  if (down_s <= options_.reconnect_budget_s) return {};
+  char text[160];
+  std::snprintf(text, sizeof text, "no scanner at %s:%d for %.1f s (reconnect budget %.1f s)", options_.host.c_str(), options_.port,
+                down_s, options_.reconnect_budget_s);
+  return text;
+}
+
 bool IgtlScanner::ensure_connected() {
   if (link_.is_open()) return true;
   for (int attempt = 0; attempt < options_.connect_attempts_per_call; ++attempt) {
@@ -45,9 +55,11 @@ bool IgtlScanner::ensure_connected() {
       event("connected", options_.host + ":" + std::to_string(options_.port) + (ever_connected_ ? " (reconnected)" : ""));
       ever_connected_ = true;
       backoff_s_ = options_.backoff_initial_s;
+      down_since_.reset();
       return true;
     } catch (const Error& e) {
       link_.close();
+      if (!down_since_) down_since_ = Clock::now();
       event("connect_failed", e.what());
       sleep_s(backoff_s_);
       backoff_s_ = std::min(2.0 * backoff_s_, options_.backoff_max_s);
@@ -185,6 +197,7 @@ void IgtlScanner::send_duty_cycle(double duty_cycle) {
 }
 
 json::Json IgtlScanner::stop() {
+  if (!link_.is_open() && !gone().empty()) return json::Json::object();  // no more waiting for a lost scanner
   if (!ensure_connected()) return json::Json::object();
   try {
     const json::Json ack = command("STOP", json::Json::object(), nullptr);

@@ -9,6 +9,7 @@
 // zero propulsion on the scanner after the reconnect, so both clocks agree.
 
 #include <Eigen/Core>
+#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@ struct IgtlScannerOptions {
   double backoff_initial_s = 0.05;   // doubled after every failed connect, up to backoff_max_s
   double backoff_max_s = 1.0;
   int connect_attempts_per_call = 3; // then acquire() gives up for this cycle
+  double reconnect_budget_s = 10.0;  // wall seconds without a link after which the scanner is gone()
   Limits limits;
   std::size_t max_unsolicited = 1000;  // messages dropped while waiting for one reply before giving up
 };
@@ -46,6 +48,8 @@ class IgtlScanner : public mri::Scanner {
   mri::AcquiredFrame acquire(const mri::ImagingRequest& request) override;
   void apply(const mri::GradientWaveform& waveform) override;
   double time_s() const override { return clock_s_; }
+  // Not empty once no link could be made for reconnect_budget_s (wall clock).
+  std::string gone() const override;
 
   // The estimates as POINT "Capsule" and the recent path as TRAJ "Track" (fire and forget; dropped when down).
   void publish(const std::vector<Eigen::Vector3d>& estimates_m, const std::vector<Eigen::Vector3d>& previous_m);
@@ -81,6 +85,7 @@ class IgtlScanner : public mri::Scanner {
   std::vector<LinkEvent> events_;
   std::vector<double> round_trip_s_;
   bool ever_connected_ = false;
+  std::optional<std::chrono::steady_clock::time_point> down_since_;  // the first failed connect of an outage
   std::optional<Pose> plane_;
   std::size_t planes_sent_ = 0;
 };

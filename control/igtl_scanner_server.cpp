@@ -36,7 +36,7 @@ void ScannerServer::serve(const std::function<bool()>& keep_going) {
     log::info("scanner server: client connected");
     bool stop = false;
     try {
-      stop = session(*link);
+      stop = session(*link, keep_going);
     } catch (const Disconnect&) {
       link->close();
       listener_.reset();  // nobody can connect during the outage
@@ -49,11 +49,16 @@ void ScannerServer::serve(const std::function<bool()>& keep_going) {
   }
 }
 
-bool ScannerServer::session(Connection& link) {
+bool ScannerServer::session(Connection& link, const std::function<bool()>& keep_going) {
+  constexpr double kPoll_s = 0.2;  // how often keep_going is asked while the client is quiet
+  double idle_s = 0.0;
   for (;;) {
+    if (keep_going && !keep_going()) return false;
     std::optional<Message> m;
     try {
-      m = link.receive(options_.idle_timeout_s, options_.limits);
+      m = link.receive(std::min(kPoll_s, options_.idle_timeout_s - idle_s), options_.limits);
+      if (!m && (idle_s += kPoll_s) < options_.idle_timeout_s) continue;
+      if (m) idle_s = 0.0;
     } catch (const Error& e) {
       ++dropped_[e.code() == ErrorCode::kUnavailable ? "link" : "bad message"];
       if (!link.is_open()) {

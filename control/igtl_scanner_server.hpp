@@ -52,7 +52,8 @@ class ScannerServer {
                 Summary summary = {});
   ~ScannerServer();
   int port() const { return port_; }
-  // Serves clients until a STOP (options.once) or until `keep_going` returns false (checked every 0.2 s).
+  // Serves clients until a STOP (options.once) or until `keep_going` returns false (checked every
+  // 0.2 s, in a client's session too).
   void serve(const std::function<bool()>& keep_going = {});
   // Messages by "TYPE device" (POINT Capsule, TRAJ Track, TRANSFORM PLANE_0, ...), and dropped ones by
   // reason (a refused plane: "TRANSFORM PLANE_n: oblique", ...).
@@ -60,7 +61,7 @@ class ScannerServer {
   const std::map<std::string, std::size_t>& dropped() const { return dropped_; }
 
  private:
-  bool session(Connection& link);  // true: STOP received
+  bool session(Connection& link, const std::function<bool()>& keep_going);  // true: STOP received
   json::Json handle(const std::string& name, const json::Json& body, Connection& link, bool& stop);
   void set_plane(const Message& m, std::size_t n);
 

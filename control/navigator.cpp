@@ -69,6 +69,11 @@ RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const 
   const std::size_t max_cycles = static_cast<std::size_t>(c.max_time_s / timing.cycle_s) * 4 + 16;
 
   for (std::size_t cycle = 0; cycle < max_cycles && scanner.time_s() - run_start_s < c.max_time_s; ++cycle) {
+    if (const std::string why = scanner.gone(); !why.empty()) {  // the last cycle already played zero propulsion
+      run.events.push_back({scanner.time_s(), "scanner_lost", why});
+      run.ended_by = "scanner lost";
+      break;
+    }
     CycleRecord rec;
     rec.cycle = cycle;
     rec.start_s = scanner.time_s();
@@ -183,6 +188,7 @@ RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const 
     run.cycles.push_back(std::move(rec));
     if (follower.done()) {
       run.completed = true;
+      run.ended_by = "completed";
       break;
     }
   }

@@ -45,6 +45,9 @@ struct RunRecord {
   bool completed = false;
   std::size_t waypoints_reached = 0;
   double lap_time_s = 0.0;  // from the run start to the last acceptance (to the last one so far if not completed)
+  // "completed" | "max_time_s" (the time ran out) | "scanner lost" (Scanner::gone(), why in the
+  // last event, kind "scanner_lost"; `navigate` says "interrupted" when a signal ended it)
+  std::string ended_by = "max_time_s";
 };
 
 class Navigator {

@@ -16,6 +16,7 @@ namespace mrnav::control {
 struct Event {
   double time_s = 0.0;  // scanner clock
   std::string kind;     // "lost_target" | "late_frame" | "missing_frame" | "localizer_failure" | "command_outside_limits"
+                        // | "scanner_lost" (the navigator: Scanner::gone(), the run ends)
   std::string detail;
 };
 

@@ -62,6 +62,9 @@ class Scanner {
   // Plays a gradient waveform starting now (propulsion without imaging).
   virtual void apply(const GradientWaveform& waveform) = 0;
   virtual double time_s() const = 0;
+  // Why the scanner can no longer be used (a network scanner gone past its reconnect budget, an
+  // interrupted run); empty while it can. The navigation loop ends when it is not empty.
+  virtual std::string gone() const { return {}; }
 };
 
 }  // namespace mrnav::mri

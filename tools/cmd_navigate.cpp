@@ -26,6 +26,7 @@
 #include "tools/navigation_report.hpp"
 #include "tools/navigation_run.hpp"
 #include "tools/scenario.hpp"
+#include "tools/stop_signal.hpp"
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
@@ -40,6 +41,7 @@ struct NavigateOptions {
   bool quiet = false;
   bool follow_plane = false;
   double follow_recentre_mm = -1.0;  // < 0: a quarter of the field of view
+  double reconnect_budget_s = 10.0;
 };
 
 // The frames' plane centres as they arrived (the voxel n/2 of every axis: the centre a PLANE_n
@@ -57,6 +59,11 @@ class FrameGeometryLog : public mri::Scanner {
   }
   void apply(const mri::GradientWaveform& w) override { inner_.apply(w); }
   double time_s() const override { return inner_.time_s(); }
+  std::string gone() const override {
+    // SIGTERM/SIGINT while the loop runs: it ends after the cycle, and the outputs are written.
+    if (stop_signal() != 0) return std::string("interrupted by ") + stop_signal_name();
+    return inner_.gone();
+  }
   json::Json centers_mm = json::Json::array();
 
  private:
@@ -90,6 +97,7 @@ int run_navigate(const NavigateOptions& o) {
   io.port = port;
   io.connect_timeout_s = o.connect_timeout_s;
   io.reply_timeout_s = o.reply_timeout_s;
+  io.reconnect_budget_s = o.reconnect_budget_s;
   control::igtl::IgtlScanner scanner(io, s.navigator.imaging);
   scanner.send_duty_cycle(s.navigator.duty_cycle);
   if (!o.quiet) std::fprintf(stderr, "navigate %s: connected to %s:%d\n", s.name.c_str(), host.c_str(), port);
@@ -126,9 +134,15 @@ int run_navigate(const NavigateOptions& o) {
     next_line_s = c.end_s + 10.0;
     std::fprintf(stderr, "%snavigate %s: t %.1f s, waypoint %zu%s", tty ? "\r" : "", s.name.c_str(), c.end_s, c.waypoint_index, tty ? "   " : "\n");
   };
+  catch_stop_signals();
   NavigationResult result = run_navigation_on(s, logged, localizer, [&] { return scanner.ground_truth(); },
                                                s.outputs.frames || s.outputs.dicom, progress);
+  restore_stop_signals();
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
+  if (stop_signal() != 0) result.run.ended_by = "interrupted";
+  if (result.run.ended_by != "completed" && result.run.ended_by != "max_time_s") {
+    std::fprintf(stderr, "mrnav: navigate: the run ended: %s; writing the outputs up to then\n", result.run.events.back().detail.c_str());
+  }
   const json::Json summary = scanner.stop();
   result.wall.setup_s = setup_s;
   result.wall.calibration_s = localizer.calibration_wall_s();
@@ -156,6 +170,7 @@ int run_navigate(const NavigateOptions& o) {
   std::vector<double> acquire_s, localize_s;
   for (const control::CycleRecord& c : result.run.cycles) acquire_s.push_back(c.wall.acquire_s), localize_s.push_back(c.wall.localize_s);
   const json::Json network = {{"scanner", o.scanner},
+                              {"outcome", result.run.ended_by},
                               {"frame_round_trip", stats_of(scanner.frame_round_trip_s())},
                               {"stage_wall", {{"acquire", stats_of(acquire_s)}, {"localize", stats_of(localize_s)}}},
                               {"link_events", links},
@@ -189,7 +204,7 @@ void add_navigate_command(CLI::App& app) {
   auto o = std::make_shared<NavigateOptions>();
   CLI::App* cmd = app.add_subcommand("navigate", "the closed loop of `simulate` against a network scanner (OpenIGTLink), same outputs "
                                                  "plus network.json");
-  cmd->footer("Exit status: 0 the route was completed; 3 the run stopped before (max_time_s, a lost scanner), its outputs written; "
+  cmd->footer("Exit status: 0 the route was completed; 3 the run stopped before (max_time_s, a lost scanner, SIGTERM), its outputs written; "
               "2 bad input; 1 failure.");
   cmd->add_option("--scanner", o->scanner, "igtl://HOST:PORT (a scanner bridge or `mrnav scanner-emulator`)")->required();
   cmd->add_option("--scenario", o->scenario, "scenario JSON (default: the thesis parcours)");
@@ -197,6 +212,10 @@ void add_navigate_command(CLI::App& app) {
   cmd->add_option("--max-time-s", o->max_time_s, "stop after this much scanner time (overrides navigator.max_time_s)");
   cmd->add_option("--connect-timeout-s", o->connect_timeout_s, "per connection attempt")->default_val(1.0);
   cmd->add_option("--reply-timeout-s", o->reply_timeout_s, "a frame or acknowledgement must arrive within this")->default_val(5.0);
+  cmd->add_option("--reconnect-budget-s", o->reconnect_budget_s,
+                  "a scanner that cannot be reached for this long (wall seconds) is lost: the run ends, its outputs are written, exit 3")
+      ->default_val(10.0)
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("-q,--quiet", o->quiet, "no progress on stderr");
   CLI::Option* follow = cmd->add_flag("--follow-plane", o->follow_plane, "slice following: send PLANE_0 (the prescribed plane re-centred on the capsule "
                                                    "estimate along the encoded axes) before every ACQUIRE");

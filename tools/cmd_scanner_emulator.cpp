@@ -16,6 +16,7 @@
 #include "tools/commands.hpp"
 #include "tools/navigation_run.hpp"
 #include "tools/scenario.hpp"
+#include "tools/stop_signal.hpp"
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
@@ -71,7 +72,10 @@ int run_emulator(const EmulatorOptions& o) {
     std::ofstream(tmp) << server.port() << "\n";
     fs::rename(tmp, o.port_file);
   }
-  server.serve();
+  catch_stop_signals();  // SIGTERM/SIGINT: the server stops within 0.2 s and the summary is printed
+  server.serve([] { return stop_signal() == 0; });
+  restore_stop_signals();
+  if (stop_signal() != 0) std::printf("scanner-emulator: stopped by %s\n", stop_signal_name());
   std::printf("scanner-emulator: session ended at t %.2f s\n", scanner->time_s());
   for (const auto& [what, n] : server.received())
     if (what.rfind("TRANSFORM PLANE_", 0) == 0) std::printf("  received %zu: %s\n", n, what.c_str());

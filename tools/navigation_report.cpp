@@ -343,6 +343,7 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
   for (const control::Event& e : r.run.events) events.push_back({{"time_s", e.time_s}, {"kind", e.kind}, {"detail", e.detail}});
   const std::size_t waypoints = s.navigator.waypoints_m.size() + (s.navigator.loop_back_to_start ? 1 : 0);
   json::Json outcome = {{"completed", r.run.completed},
+                        {"ended_by", r.run.ended_by},
                         {"waypoints_reached", r.run.waypoints_reached},
                         {"waypoints", waypoints},
                         {"lap_time_s", r.run.lap_time_s},
@@ -389,7 +390,9 @@ std::string lap_summary(const Scenario& s, const json::Json& outcome) {
     // Thesis 6.3.4: the parcours' lap took 37 s; other scenarios have no figure to compare with.
     std::snprintf(text, sizeof text, "lap %.1f s%s", outcome.at("lap_time_s").get<double>(), s.name == "parcours" ? " (thesis: 37 s)" : "");
   } else {
-    std::snprintf(text, sizeof text, "no lap (stopped at %.1f s)", outcome.at("simulated_s").get<double>());
+    const std::string by = outcome.value("ended_by", std::string());
+    std::snprintf(text, sizeof text, "no lap (stopped at %.1f s%s)", outcome.at("simulated_s").get<double>(),
+                  by == "scanner lost" ? ": scanner lost" : "");
   }
   return text;
 }

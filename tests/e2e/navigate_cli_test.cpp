@@ -50,6 +50,7 @@ class Emulator {
     if (pid_ > 0) ::kill(pid_, SIGTERM);  // no-op when it ended after STOP
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::string log() const {
     std::ifstream in(dir_ / "emulator.log");
     std::stringstream s;
@@ -214,6 +215,45 @@ TEST(NavigateCli, FollowPlaneMovesTheFramesWithTheCapsule) {
   }
   EXPECT_EQ(row, frames) << "a row per frame (every cycle had one)";
   EXPECT_LT(worst_mm, 85.0);
+}
+
+// The emulator killed (-9) mid-run: navigate kept reconnecting for 567 s and then exited 0. Now a
+// scanner unreachable past --reconnect-budget-s ends the run: one line saying so, the outputs up
+// to then with the outcome "scanner lost", exit 3.
+TEST(NavigateCli, ALostScannerEndsTheRunWithItsOutputs) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "the calibration and frames through the ASan binary take minutes; the Release suite runs this test";
+#endif
+  const fs::path dir = testing::scratch_dir();
+  // The link drops at scanner time 10 s and nobody can connect for 10 min; once it has, the
+  // emulator is killed (-9) as well: gone for good, at a moment the test knows.
+  Emulator emulator(dir, "-v --fault-disconnect-at-s 10 --fault-disconnect-s 600");
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const auto start = std::chrono::steady_clock::now();
+  // In the background, its exit status into nav.rc.
+  const auto nav = run_command("(" + mrnav_cmd("navigate --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) + " --out " +
+                                               quoted(dir / "out") + " -q --reconnect-budget-s 2") +
+                               " > " + quoted(dir / "nav.out") + " 2> " + quoted(dir / "nav.err") + "; echo $? > " + quoted(dir / "nav.rc") +
+                               ") > /dev/null 2>&1 &");
+  ASSERT_EQ(nav.exit_code, 0);
+  for (int i = 0; i < 600 && emulator.log().find("injected disconnect") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_EQ(::kill(emulator.pid(), SIGKILL), 0) << emulator.log();
+  for (int i = 0; i < 600 && !fs::exists(dir / "nav.rc"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(fs::exists(dir / "nav.rc")) << "navigate still runs after 60 s";
+  int rc = -1;
+  std::ifstream(dir / "nav.rc") >> rc;
+  std::ifstream err_file(dir / "nav.err");
+  const std::string err((std::istreambuf_iterator<char>(err_file)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(rc, 3) << err;
+  EXPECT_LT(wall_s, 40.0) << "the run ends soon after the budget, not at max_time_s";
+  ASSERT_TRUE(fs::exists(dir / "out" / "run.json")) << err;
+  const json run = read_json(dir / "out" / "run.json");
+  EXPECT_EQ(run.at("outcome").at("ended_by"), "scanner lost") << run.at("outcome").dump(1);
+  EXPECT_FALSE(run.at("outcome").at("completed").get<bool>());
+  EXPECT_EQ(read_json(dir / "out" / "network.json").at("outcome"), "scanner lost");
+  EXPECT_NE(err.find("the run ended: no scanner at 127.0.0.1:"), std::string::npos) << err;
 }
 
 TEST(NavigateCli, RefusesBadAddressesAndAbsentScanners) {
