@@ -22,3 +22,20 @@ target_link_libraries(igtl_decode_fuzzer PRIVATE Eigen3::Eigen nlohmann_json::nl
 add_executable(make_igtl_corpus make_igtl_corpus.cpp ${MRNAV_IGTL_FUZZ_SOURCES})
 target_include_directories(make_igtl_corpus PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(make_igtl_corpus PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+# The file parsers (issue 25): scene JSON, Pulseq, Gwyddion, NanoScope; their sources compiled
+# into each target, as above. OpenCV (the scans' pixel buffers) is linked, not instrumented.
+set(MRNAV_CORE_FUZZ_SOURCES ${PROJECT_SOURCE_DIR}/core/error.cpp ${PROJECT_SOURCE_DIR}/core/json.cpp ${PROJECT_SOURCE_DIR}/core/log.cpp)
+set(MRNAV_FILE_FUZZ_SOURCES_scene_json ${PROJECT_SOURCE_DIR}/sim/scene.cpp ${PROJECT_SOURCE_DIR}/sim/material.cpp
+    ${PROJECT_SOURCE_DIR}/sim/shape.cpp)
+set(MRNAV_FILE_FUZZ_SOURCES_pulseq ${PROJECT_SOURCE_DIR}/mri/pulseq_reader.cpp ${PROJECT_SOURCE_DIR}/mri/md5.cpp
+    ${PROJECT_SOURCE_DIR}/mri/sequence.cpp)
+set(MRNAV_FILE_FUZZ_SOURCES_gwy ${PROJECT_SOURCE_DIR}/register/gwy_reader.cpp)
+set(MRNAV_FILE_FUZZ_SOURCES_nanoscope ${PROJECT_SOURCE_DIR}/register/nanoscope_reader.cpp)
+foreach(parser scene_json pulseq gwy nanoscope)
+  add_executable(${parser}_fuzzer ${parser}_fuzzer.cpp ${MRNAV_CORE_FUZZ_SOURCES} ${MRNAV_FILE_FUZZ_SOURCES_${parser}})
+  target_include_directories(${parser}_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(${parser}_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  target_link_options(${parser}_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${parser}_fuzzer PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json mrnav::opencv)
+endforeach()

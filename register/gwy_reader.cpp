@@ -155,9 +155,13 @@ std::vector<Scan> read_gwy(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::kNotFound, path.string() + ": cannot open");
   const std::vector<char> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  return parse_gwy(bytes, path.string());
+}
+
+std::vector<Scan> parse_gwy(const std::vector<char>& bytes, const std::string& where) {
   if (bytes.size() < 4 || std::memcmp(bytes.data(), "GWYP", 4) != 0)
-    throw Error(ErrorCode::kInvalidInput, path.string() + ": not a Gwyddion .gwy file (no GWYP magic)");
-  GwyParser parser(bytes, path.string());
+    throw Error(ErrorCode::kInvalidInput, where + ": not a Gwyddion .gwy file (no GWYP magic)");
+  GwyParser parser(bytes, where);
   std::size_t at = 4;
   const auto root = parser.object(at);
 
@@ -171,7 +175,7 @@ std::vector<Scan> read_gwy(const std::filesystem::path& path) {
     const auto data = field.items.find("data");
     if (xres <= 0 || yres <= 0 || data == field.items.end() ||
         data->second.doubles.size() != static_cast<std::size_t>(xres) * static_cast<std::size_t>(yres))
-      throw Error(ErrorCode::kDataLoss, path.string() + ": channel " + key + " has " +
+      throw Error(ErrorCode::kDataLoss, where + ": channel " + key + " has " +
                                             std::to_string(data == field.items.end() ? 0 : data->second.doubles.size()) +
                                             " values for " + std::to_string(xres) + "x" + std::to_string(yres));
     Scan scan;
@@ -189,10 +193,10 @@ std::vector<Scan> read_gwy(const std::filesystem::path& path) {
     }
     int id = 0;
     if (std::from_chars(digits.data(), digits.data() + digits.size(), id).ec != std::errc())
-      throw Error(ErrorCode::kInvalidInput, path.string() + ": channel number " + quote_found(digits) + " is out of range");
+      throw Error(ErrorCode::kInvalidInput, where + ": channel number " + quote_found(digits) + " is out of range");
     channels.emplace(id, std::move(scan));
   }
-  if (channels.empty()) throw Error(ErrorCode::kInvalidInput, path.string() + ": GWY file holds no data channel (/N/data)");
+  if (channels.empty()) throw Error(ErrorCode::kInvalidInput, where + ": GWY file holds no data channel (/N/data)");
   std::vector<Scan> out;
   for (auto& [id, scan] : channels) out.push_back(std::move(scan));
   return out;

@@ -107,7 +107,13 @@ Scan read_nanoscope_height(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::kNotFound, path.string() + ": cannot open");
   const std::vector<char> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (!looks_like_nanoscope(path)) throw Error(ErrorCode::kInvalidInput, path.string() + ": not a NanoScope file (no \\*File list)");
+  return parse_nanoscope_height(bytes, path.string());
+}
+
+Scan parse_nanoscope_height(const std::vector<char>& bytes, const std::string& where) {
+  const std::filesystem::path path(where);  // as the messages name it
+  if (bytes.size() < 11 || std::strncmp(bytes.data(), "\\*File list", 11) != 0)
+    throw Error(ErrorCode::kInvalidInput, where + ": not a NanoScope file (no \\*File list)");
   const std::string text(bytes.begin(), bytes.end());
   const auto end = text.find("\\*File list end");
   if (end == std::string::npos) throw Error(ErrorCode::kDataLoss, path.string() + ": NanoScope header has no \\*File list end");

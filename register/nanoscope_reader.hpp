@@ -4,6 +4,8 @@
 // "\*Ciao image list" sections, scaled to metres.
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "register/scan.hpp"
 
@@ -15,6 +17,8 @@ namespace mrnav::reg {
 // top line first (as Gwyddion shows them; not verified against Gwyddion here).
 // Throws mrnav::Error naming the path and the missing or bad header field.
 Scan read_nanoscope_height(const std::filesystem::path& path);
+// The same from the file's bytes; `where` names it in errors (the fuzz target's entry).
+Scan parse_nanoscope_height(const std::vector<char>& bytes, const std::string& where);
 bool looks_like_nanoscope(const std::filesystem::path& path);
 
 }  // namespace mrnav::reg
