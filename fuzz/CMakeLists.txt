@@ -23,17 +23,19 @@ add_executable(make_igtl_corpus make_igtl_corpus.cpp ${MRNAV_IGTL_FUZZ_SOURCES})
 target_include_directories(make_igtl_corpus PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(make_igtl_corpus PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-# The file parsers (issue 25): scene JSON, Pulseq, Gwyddion, NanoScope; their sources compiled
-# into each target, as above. OpenCV (the scans' pixel buffers) is linked, not instrumented.
-set(MRNAV_CORE_FUZZ_SOURCES ${PROJECT_SOURCE_DIR}/core/error.cpp ${PROJECT_SOURCE_DIR}/core/json.cpp ${PROJECT_SOURCE_DIR}/core/log.cpp)
-set(MRNAV_FILE_FUZZ_SOURCES_scene_json ${PROJECT_SOURCE_DIR}/sim/scene.cpp ${PROJECT_SOURCE_DIR}/sim/material.cpp
-    ${PROJECT_SOURCE_DIR}/sim/shape.cpp)
-set(MRNAV_FILE_FUZZ_SOURCES_pulseq ${PROJECT_SOURCE_DIR}/mri/pulseq_reader.cpp ${PROJECT_SOURCE_DIR}/mri/md5.cpp
-    ${PROJECT_SOURCE_DIR}/mri/sequence.cpp)
-set(MRNAV_FILE_FUZZ_SOURCES_gwy ${PROJECT_SOURCE_DIR}/register/gwy_reader.cpp)
-set(MRNAV_FILE_FUZZ_SOURCES_nanoscope ${PROJECT_SOURCE_DIR}/register/nanoscope_reader.cpp)
+# The file parsers (issue 25): scene JSON, Pulseq, Gwyddion, NanoScope. One input header serves all
+# four, so each target compiles all their sources (instrumented, as above); OpenCV (the scans'
+# pixel buffers) is linked, not instrumented.
+set(MRNAV_FILE_FUZZ_SOURCES ${PROJECT_SOURCE_DIR}/core/error.cpp ${PROJECT_SOURCE_DIR}/core/json.cpp ${PROJECT_SOURCE_DIR}/core/log.cpp
+    ${PROJECT_SOURCE_DIR}/sim/scene.cpp ${PROJECT_SOURCE_DIR}/sim/material.cpp ${PROJECT_SOURCE_DIR}/sim/shape.cpp
+    ${PROJECT_SOURCE_DIR}/mri/pulseq_reader.cpp ${PROJECT_SOURCE_DIR}/mri/md5.cpp ${PROJECT_SOURCE_DIR}/mri/sequence.cpp
+    ${PROJECT_SOURCE_DIR}/register/gwy_reader.cpp ${PROJECT_SOURCE_DIR}/register/nanoscope_reader.cpp)
+add_library(mrnav_file_fuzz_parsers OBJECT ${MRNAV_FILE_FUZZ_SOURCES})
+target_include_directories(mrnav_file_fuzz_parsers PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_options(mrnav_file_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+target_link_libraries(mrnav_file_fuzz_parsers PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json mrnav::opencv)
 foreach(parser scene_json pulseq gwy nanoscope)
-  add_executable(${parser}_fuzzer ${parser}_fuzzer.cpp ${MRNAV_CORE_FUZZ_SOURCES} ${MRNAV_FILE_FUZZ_SOURCES_${parser}})
+  add_executable(${parser}_fuzzer ${parser}_fuzzer.cpp $<TARGET_OBJECTS:mrnav_file_fuzz_parsers>)
   target_include_directories(${parser}_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${parser}_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
   target_link_options(${parser}_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)

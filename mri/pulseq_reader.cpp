@@ -362,7 +362,7 @@ void Parser::build() {
   static const char* kKnown[] = {"[VERSION]", "[DEFINITIONS]", "[BLOCKS]", "[RF]", "[GRADIENTS]", "[TRAP]",
                                  "[ADC]", "[DELAYS]", "[EXTENSIONS]", "[SHAPES]", "[SIGNATURE]"};
   for (const auto& [name, s] : by_name)
-    if (std::find_if(std::begin(kKnown), std::end(kKnown), [&](const char* k) { return name == k; }) == std::end(kKnown))
+    if (std::find(std::begin(kKnown), std::end(kKnown), name) == std::end(kKnown))
       warn("line " + std::to_string(s->line) + ": unknown section " + name + " skipped");
 
   if (const Section* s = section("[DEFINITIONS]")) read_definitions(*s);

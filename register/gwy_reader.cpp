@@ -50,7 +50,7 @@ class GwyParser {
       const char type = b_[at++];
       obj->items[name] = value(type, at, depth);
     }
-    if (at != end) fail("component overruns its object " + obj->type);
+    if (at != end) fail("component overruns its object " + quote_found(obj->type));
     return obj;
   }
 
@@ -100,7 +100,7 @@ class GwyParser {
         const std::size_t n = u32(at);
         need(at + 8 * n);
         v.doubles.resize(n);
-        std::memcpy(v.doubles.data(), b_.data() + at, 8 * n);
+        if (n > 0) std::memcpy(v.doubles.data(), b_.data() + at, 8 * n);  // data() of an empty vector may be null
         at += 8 * n;
         break;
       }
@@ -175,7 +175,7 @@ std::vector<Scan> parse_gwy(const std::vector<char>& bytes, const std::string& w
     const auto data = field.items.find("data");
     if (xres <= 0 || yres <= 0 || data == field.items.end() ||
         data->second.doubles.size() != static_cast<std::size_t>(xres) * static_cast<std::size_t>(yres))
-      throw Error(ErrorCode::kDataLoss, where + ": channel " + key + " has " +
+      throw Error(ErrorCode::kDataLoss, where + ": channel " + quote_found(key) + " has " +
                                             std::to_string(data == field.items.end() ? 0 : data->second.doubles.size()) +
                                             " values for " + std::to_string(xres) + "x" + std::to_string(yres));
     Scan scan;

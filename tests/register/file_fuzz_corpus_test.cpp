@@ -2,7 +2,9 @@
 // replayed through the same parsing as the fuzzers (fuzz/file_parser_input.hpp), so CI -- which
 // does not build the libFuzzer targets -- runs every input they kept, under ASan too. Seeds
 // (seed_*: mrnav's own outputs, or hand-made files of the format) must be accepted; the
-// findings (regression_*) must be refused with mrnav::Error; nothing else may escape.
+// findings (regression_*) must be refused with mrnav::Error; a crash the fuzzer found (crash_*,
+// e.g. a .gwy double array of length 0 passed a null pointer to memcpy: UBSan) may be either,
+// and the ASan+UBSan suite catches it coming back; nothing else may escape.
 
 #include <gtest/gtest.h>
 
