@@ -1,8 +1,10 @@
 #include "core/staged_output.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <string>
 #include <system_error>
 
@@ -17,6 +19,26 @@ fs::path staging_name(const fs::path& final_path) {
   return final_path.parent_path() / ("." + final_path.filename().string() + ".partial-" +
                                      std::to_string(::getpid()) + "-" + std::to_string(counter++));
 }
+// Removes ".NAME.partial-PID-N" siblings of `final_path` whose process is gone (a run killed
+// with -9 cannot clean up after itself; the next run does). Those of live processes stay.
+void remove_stale_staging(const fs::path& final_path) {
+  const std::string prefix = "." + final_path.filename().string() + ".partial-";
+  std::error_code ec;
+  const fs::path parent = final_path.parent_path().empty() ? fs::path(".") : final_path.parent_path();
+  for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string rest = name.substr(prefix.size());
+    const auto dash = rest.find('-');
+    if (dash == 0 || dash == std::string::npos || dash > 9 || rest.find_first_not_of("0123456789-") != std::string::npos) continue;
+    const long pid = std::stol(rest.substr(0, dash));  // at most 9 digits: no overflow
+    if (pid <= 0) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
+    std::error_code remove_ec;
+    fs::remove_all(it->path(), remove_ec);  // best effort
+  }
+}
+
 }  // namespace
 
 StagedPath::StagedPath(fs::path final_path, Kind kind) : final_(std::move(final_path)) {
@@ -24,6 +46,7 @@ StagedPath::StagedPath(fs::path final_path, Kind kind) : final_(std::move(final_
   std::error_code ec;
   if (!final_.parent_path().empty()) fs::create_directories(final_.parent_path(), ec);
   if (ec) throw Error(ErrorCode::kInvalidInput, final_.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
+  remove_stale_staging(final_);
   staging_ = staging_name(final_);
   if (kind == Kind::kDirectory) {
     // A false return without error means a stale folder of that name: never reuse it.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 
 #include "tests/testing/test_paths.hpp"
@@ -32,6 +34,25 @@ TEST(StagedPath, CommitReplacesAnOldOutput) {
   }
   EXPECT_TRUE(fs::exists(dir / "series" / "new.dcm"));
   EXPECT_FALSE(fs::exists(dir / "series" / "old.dcm"));
+}
+
+// kill -9 of `simulate` left .NAME.partial-PID folders behind (17 in 40 kills): the next run
+// removes those whose process is gone, and no other.
+TEST(StagedPath, StaleStagingOfDeadProcessesIsRemoved) {
+  const auto dir = testing::scratch_dir();
+  // A pid above Linux's largest (pid_max is at most 2^22) belongs to no process.
+  const fs::path dead = dir / ".run.partial-999999999-0";
+  const fs::path alive = dir / (".run.partial-" + std::to_string(::getpid()) + "-99");
+  const fs::path other = dir / ".other.partial-999999999-0";
+  for (const fs::path& p : {dead, alive, other}) fs::create_directories(p / "frames");
+  {
+    StagedPath staged(dir / "run", StagedPath::Kind::kDirectory);
+    staged.commit();
+  }
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(alive)) << "a live process' staging is its own";
+  EXPECT_TRUE(fs::exists(other)) << "only the staging of this output";
+  EXPECT_TRUE(fs::exists(dir / "run"));
 }
 
 TEST(StagedPath, FileCommitCreatesParents) {
