@@ -322,8 +322,9 @@ int run_scan_command(const ScanOptions& o) {
     report["engine"]["name"] = "exact";
   }
   if (!o.raw_out.empty()) {
-    mri::write_raw_csv(r.raw, staged.staging() / o.raw_out.filename());
-    report["outputs"]["raw"] = o.raw_out.filename().string();
+    // The path as given (its own staging), before the folder's commit: an error leaves neither.
+    mri::write_raw_csv(r.raw, o.raw_out);
+    report["outputs"]["raw"] = o.raw_out.string();
   }
   {
     std::ofstream out(staged.staging() / "scan.json");
@@ -334,7 +335,8 @@ int run_scan_command(const ScanOptions& o) {
   const auto& mtx = p.encoding.matrix;
   std::cout << "scanned " << p.name << " " << mtx[0] << "x" << mtx[1] << (mtx[2] > 1 ? "x" + std::to_string(mtx[2]) : "")
             << " with " << r.spins << " spins in "
- << (fast ? total_wall_s(r) : r.engine.wall_s) << " s (" << (fast ? "fast model" : "exact engine") << "); wrote " << o.out.string() << "/{dicom/,scan.json,central_slice.png}\n";
+ << (fast ? total_wall_s(r) : r.engine.wall_s) << " s (" << (fast ? "fast model" : "exact engine") << "); wrote " << o.out.string() << "/{dicom/,scan.json,central_slice.png}"
+            << (o.raw_out.empty() ? "" : " and " + o.raw_out.string()) << "\n";
   return 0;
 }
 
@@ -377,7 +379,14 @@ void add_scan_command(CLI::App& app) {
       ->default_val("auto");
   cmd->add_option("--threads", o->threads, "engine threads (0 = all cores)")->default_val(0);
   cmd->add_option("--out", o->out, "output folder: dicom/, scan.json, central_slice.png");
-  cmd->add_option("--raw-out", o->raw_out, "also write the raw signal CSV (with --spins: the only output)");
+  cmd->add_option("--raw-out", o->raw_out, "also write the raw signal CSV at this path (with --spins: the only output)")
+      ->check(CLI::Validator(
+          [](const std::string& path) -> std::string {
+            return fs::path(path).extension() == ".csv"
+                       ? std::string()
+                       : "only CSV raw data is written (a .csv path); ISMRMRD (.h5) is not written yet, got " + path;
+          },
+          "FILE.csv", "csv"));
   cmd->add_option("--write-seq", o->write_seq, "also write the sequence as Pulseq into the output folder");
   cmd->add_flag("--print-default-config", o->print_default_config, "print a complete scene and exit");
   cmd->callback([o] {

@@ -158,5 +158,23 @@ TEST(ScanEngine, FastWhereItDoesNotApplyIsExitTwoNamingTheReason) {
   EXPECT_EQ(bad.exit_code, 2);
 }
 
+// --raw-out PATH writes that path (it wrote OUT/raw.csv, whatever the folder given), and says so;
+// a format mrnav does not write is refused before anything runs (x.h5 got CSV text).
+TEST(ScanRawOut, APathMeansThatPathAndOnlyCsv) {
+  const fs::path dir = testing::scratch_dir();
+  const auto r = run_command(engine_cmd("scan --example ferrofluid --matrix 16x16 --engine exact --raw-out '" + (dir / "results" / "raw.csv").string() +
+                                        "' --out '" + (dir / "out").string() + "'"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "results" / "raw.csv"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "raw.csv"));
+  EXPECT_NE(r.out.find("and " + (dir / "results" / "raw.csv").string()), std::string::npos) << r.out;
+  EXPECT_EQ(read_report(dir / "out")["outputs"]["raw"], (dir / "results" / "raw.csv").string());
+  const auto h5 = run_command(engine_cmd("scan --example ferrofluid --matrix 16x16 --raw-out '" + (dir / "x.h5").string() + "' --out '" +
+                                         (dir / "out2").string() + "'"));
+  EXPECT_EQ(h5.exit_code, 2);
+  EXPECT_NE(h5.err.find("only CSV raw data"), std::string::npos) << h5.err;
+  EXPECT_FALSE(fs::exists(dir / "x.h5") || fs::exists(dir / "out2"));
+}
+
 }  // namespace
 }  // namespace mrnav
