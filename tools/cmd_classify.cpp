@@ -102,6 +102,13 @@ int run_classify(const ClassifyOptions& o) {
   // Read every input before writing anything: a bad one is an error, and nothing is half-written.
   std::vector<ClassifyInput> inputs;
   for (const fs::path& p : o.inputs) inputs.push_back(read_classify_input(p, o.pixel_size_m));
+  // cnt-sem's model measures tubes in metres: an image without a pixel size (1 mm assumed) made
+  // every object debris without a word.
+  for (const ClassifyInput& in : inputs)
+    if (pipeline.name() == "cnt-sem" && !in.volume && !(in.pixel_size_m > 0))
+      throw Error(ErrorCode::kInvalidInput, in.path.string() +
+                                                ": cnt-sem measures tube lengths and widths in metres and this image has no pixel "
+                                                "size in its metadata: pass --pixel-size-m (the SEM's, e.g. 5e-8)");
   std::vector<json::Json> all;
   std::vector<std::pair<std::string, cv::Mat>> overlays;
   std::set<std::string> names;

@@ -287,6 +287,8 @@ TEST(ClassifyCli, BadInputExitsTwoNamingItAndWritesNothing) {
       {"classify " + png + out, "--preset"},
       {"classify --preset capsule-mri --pipeline " + quoted(dir / "lines.json") + " " + png + out, "--preset"},
       {"classify --preset no-such " + png + out, "no-such"},
+      // A PNG has no pixel size: cnt-sem classed every object debris without a word.
+      {"classify --preset cnt-sem " + png + out, "--pixel-size-m"},
       {"classify --pipeline " + quoted(dir / "lines.json") + " " + png + " " + quoted(dir / "broken.png") + out, "broken.png"},
       {"classify --pipeline " + quoted(dir / "lines.json") + " " + quoted(dir / "absent.png") + out, "absent.png"},
       // The capsule model was trained for another pipeline.
