@@ -17,7 +17,7 @@ target_link_libraries(mrnav PRIVATE mrnav::control PkgConfig::PLPLOT)
 # mrnav scanner-emulator and mrnav navigate (issue 7): the loop over OpenIGTLink.
 target_sources(mrnav PRIVATE cmd_scanner_emulator.cpp cmd_navigate.cpp stop_signal.cpp)
 # mrnav classify (issue 10): presets and pipelines on images and volumes.
-target_sources(mrnav PRIVATE cmd_classify.cpp classify_input.cpp classify_report.cpp classify_stream.cpp builtin_models.cpp)
+target_sources(mrnav PRIVATE cmd_classify.cpp classify_input.cpp classify_report.cpp classify_stream.cpp builtin_models.cpp record_table.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::opencv_video)  # classify_stream writes the annotated video
 # mrnav dicom-receive (issue 7): the DICOM storage receiver.
 target_sources(mrnav PRIVATE cmd_dicom_receive.cpp)

@@ -1,7 +1,7 @@
 // mrnav classify: objects in SEM, optical-microscope and MR images by a
 // pipeline preset (cnt-sem, oocyte-om, capsule-mri) or a pipeline JSON, with
 // its SVM model: a table (or --json, an array of object records) on stdout,
-// and with --out an overlay PNG per input and objects.json.
+// and with --out an overlay PNG per input, objects.json and objects.csv (the same table).
 
 #include <cstdio>
 #include <fstream>
@@ -17,6 +17,7 @@
 #include "tools/classify_report.hpp"
 #include "tools/classify_stream.hpp"
 #include "tools/commands.hpp"
+#include "tools/record_table.hpp"
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
@@ -69,6 +70,7 @@ int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, con
     if (o.frame_pngs) fs::create_directories(annotation.frames_dir = staged.staging() / "frames");
     all = classify_stream(pipeline, *model, in, annotation);
     std::ofstream(staged.staging() / "objects.json") << json::Json(all).dump(1) << "\n";
+    std::ofstream(staged.staging() / "objects.csv") << records_csv(all);
     staged.commit();
   }
   if (o.json) {
@@ -140,6 +142,7 @@ int run_classify(const ClassifyOptions& o) {
       if (!cv::imwrite((staged.staging() / name).string(), image))
         throw Error(ErrorCode::kDataLoss, (o.out / name).string() + ": could not write the overlay");
     std::ofstream(staged.staging() / "objects.json") << json::Json(all).dump(1) << "\n";
+    std::ofstream(staged.staging() / "objects.csv") << records_csv(all);
     staged.commit();
   }
   if (o.json) std::cout << json::Json(all).dump(2) << "\n";
@@ -164,7 +167,7 @@ void add_classify_command(CLI::App& app) {
   cmd->add_option("--model", o->model, "SVM model from `mrnav train` (default: the preset's built-in model, where it has one)");
   cmd->add_flag("--json", o->json, "print a JSON array of objects {input, class, score, centroid_px, bbox_px, features by name, "
                                    "endpoints_px and length_m for elongated objects}");
-  cmd->add_option("--out", o->out, "write NAME.overlay.png per input (streams: annotated.avi) and objects.json into this folder");
+  cmd->add_option("--out", o->out, "write NAME.overlay.png per input (streams: annotated.avi), objects.json and objects.csv into this folder");
   cmd->add_flag("--frame-pngs", o->frame_pngs, "oocyte-om with --out: also write each annotated frame as frames/NNNN.png");
   cmd->add_option("--calibration", o->calibration, "oocyte-om: the image of the empty scene (default: calibration.png in the frame folder)");
   cmd->add_option("--pixel-size-m", o->pixel_size_m, "pixel size of 2D images in metres (overrides the file's)")->check(CLI::PositiveNumber);

@@ -109,6 +109,16 @@ TEST(ClassifyCli, TrainsOnALabelledFolderThenClassifiesHeldOutImages) {
   }
   EXPECT_TRUE(fs::exists(dir / "out" / "test.overlay.png"));
   EXPECT_TRUE(fs::exists(dir / "out" / "objects.json"));
+  {  // objects.csv: the same objects, a header, one row each, the class column quoted.
+    std::ifstream csv(dir / "out" / "objects.csv");
+    std::string header, line;
+    ASSERT_TRUE(std::getline(csv, header));
+    EXPECT_NE(header.find("centroid_px_0,centroid_px_1,class"), std::string::npos) << header;
+    std::size_t rows = 0, lines = 0;
+    while (std::getline(csv, line)) rows += !line.empty(), lines += line.find("\"line\"") != std::string::npos;
+    EXPECT_EQ(rows, j.size());
+    EXPECT_GT(lines, 0u);
+  }
   // The table names the classes.
   const auto table = run_command(mrnav_cmd("classify --pipeline " + quoted(dir / "lines.json") + " " + quoted(png) + " --model " +
                                            quoted(dir / "model.json")));
