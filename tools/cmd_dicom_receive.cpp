@@ -81,7 +81,7 @@ void hand_on(const control::ReceivedSeries& s, bool localize, const mri::Capsule
 
 int run_receive(ReceiveOptions o) {
   control::DicomReceiverOptions& r = o.receiver;
-  if (r.out_dir.empty()) r.out_dir = ".";
+  if (r.out_dir.empty()) r.out_dir = "mrnav-dicom-receive";  // every command's default: mrnav-<command>
   if (r.bind_host != "127.0.0.1" && r.bind_host != "localhost" && r.bind_host != "::1")
     std::fprintf(stderr, "dicom-receive: warning: binding %s: anyone who can reach it can store files into %s\n", r.bind_host.c_str(),
                  r.out_dir.string().c_str());
@@ -115,7 +115,7 @@ void add_dicom_receive_command(CLI::App& app) {
                                                       "each complete series described in series.json (and localised with --localize)");
   cmd->add_option("--port", o->receiver.port, "TCP port (0: any free port, printed and written to --port-file)")->default_val(11112);
   cmd->add_option("--aet", o->receiver.ae_title, "the AE title SCUs must call")->default_val("MRNAV");
-  cmd->add_option("--out", o->receiver.out_dir, "folder to store into (made if its parent exists; default: the current folder)");
+  cmd->add_option("--out", o->receiver.out_dir, "folder to store into (made if its parent exists; default: mrnav-dicom-receive)");
   cmd->add_option("--bind", o->receiver.bind_host, "address to listen on (default 127.0.0.1; anything else is reachable by others: warned)");
   cmd->add_option("--port-file", o->port_file, "write the port listened on into this file once listening");
   cmd->add_option("--max-associations", o->receiver.max_associations, "exit after this many associations (default 0: until SIGINT/SIGTERM)")

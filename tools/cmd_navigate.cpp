@@ -207,7 +207,7 @@ void add_navigate_command(CLI::App& app) {
   cmd->footer("Exit status: 0 the route was completed; 3 the run stopped before (max_time_s, a lost scanner, SIGTERM), its outputs written; "
               "2 bad input; 1 failure.");
   cmd->add_option("--scanner", o->scanner, "igtl://HOST:PORT (a scanner bridge or `mrnav scanner-emulator`)")->required();
-  cmd->add_option("--scenario", o->scenario, "scenario JSON (default: the thesis parcours)");
+  cmd->add_option("scenario,--scenario", o->scenario, "scenario JSON (default: the thesis parcours)");
   cmd->add_option("--out", o->out, "output folder")->default_val("mrnav-navigate");
   cmd->add_option("--max-time-s", o->max_time_s, "stop after this much scanner time (overrides navigator.max_time_s)");
   cmd->add_option("--connect-timeout-s", o->connect_timeout_s, "per connection attempt")->default_val(1.0);

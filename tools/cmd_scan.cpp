@@ -279,7 +279,6 @@ int run_scan_command(const ScanOptions& o) {
   if (!o.spins_csv.empty()) return run_spins_scan(o);
   if (o.scene_file.empty() == o.example.empty())
     throw Error(ErrorCode::kInvalidInput, "scan: give a SCENE.json or --example NAME (one of them)");
-  if (o.out.empty()) throw Error(ErrorCode::kInvalidInput, "scan: --out DIR is required");
   const sim::Scene scene = o.example.empty() ? sim::read_scene_file(o.scene_file)
                                              : sim::read_scene(sim::example_scene(o.example), "--example " + o.example);
   const PreparedSequence p = prepare_sequence(o, &scene);
@@ -378,7 +377,7 @@ void add_scan_command(CLI::App& app) {
                  "auto (the fast artifact model for gre, se, ssfse and bssfp, the exact Bloch engine otherwise) | exact | fast")
       ->default_val("auto");
   cmd->add_option("--threads", o->threads, "engine threads (0 = all cores)")->default_val(0);
-  cmd->add_option("--out", o->out, "output folder: dicom/, scan.json, central_slice.png");
+  cmd->add_option("--out", o->out, "output folder: dicom/, scan.json, central_slice.png")->default_val("mrnav-scan");
   cmd->add_option("--raw-out", o->raw_out, "also write the raw signal CSV at this path (with --spins: the only output)")
       ->check(CLI::Validator(
           [](const std::string& path) -> std::string {

@@ -89,7 +89,7 @@ void add_scanner_emulator_command(CLI::App& app) {
   auto o = std::make_shared<EmulatorOptions>();
   CLI::App* cmd = app.add_subcommand("scanner-emulator", "a simulated scanner over OpenIGTLink (the scenario's world imaged with the fast "
                                                          "model, received propulsion applied, ground truth on device GroundTruth)");
-  cmd->add_option("--scenario", o->scenario, "scenario JSON (default: the thesis parcours)");
+  cmd->add_option("scenario,--scenario", o->scenario, "scenario JSON (default: the thesis parcours)");
   cmd->add_option("--port", o->port, "TCP port (0: any free port, printed and written to --port-file)")->default_val(18944);
   cmd->add_option("--bind", o->bind, "address to listen on (default 127.0.0.1; anything else is reachable by others: warned)");
   cmd->add_option("--port-file", o->port_file, "write the port listened on into this file once listening");

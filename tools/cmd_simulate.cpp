@@ -77,7 +77,7 @@ void add_simulate_command(CLI::App& app) {
                                                  "localisation, tracking, PI control, interleaved propulsion); no scenario: the thesis parcours");
   cmd->footer("Exit status: 0 the route was completed; 3 the run stopped before (max_time_s), its outputs written; "
               "2 bad input; 1 failure.");
-  cmd->add_option("scenario", o->scenario, "scenario JSON (see --print-default-scenario and examples/scenarios/)");
+  cmd->add_option("scenario,--scenario", o->scenario, "scenario JSON (see --print-default-scenario and examples/scenarios/)");
   cmd->add_option("--out", o->out, "output folder: run.json, trajectory.csv, trajectory.png, timeline.png, frames/, dicom/, report.html")
       ->default_val("mrnav-simulate");
   cmd->add_option("--max-time-s", o->max_time_s, "stop after this much scanner time (overrides navigator.max_time_s)");
