@@ -69,7 +69,12 @@ int run_train_sem_synthetic(const TrainOptions& o, const classify::Pipeline& pip
   model.set_training_report(report);
   model.save(o.out);
   if (!o.report.empty()) write_training_report(report, o.report);
-  std::cout << "trained on " << renders.size() << " generated SEM frames: " << report.dump() << "\nwrote " << o.out.string() << "\n";
+  // Human text like the other presets (the whole report is in the model file and --report).
+  const json::Json& search = report["grid_search"];
+  std::cout << "trained on " << renders.size() << " generated SEM frames: " << report.value("cnt_samples", 0) << " cnt and "
+            << report.value("debris_samples", 0) << " debris samples; best C " << search["best_C"] << ", gamma " << search["best_gamma"]
+            << ": cross-validated accuracy " << search["cross_validation"]["accuracy"] << ", confusion [true][predicted] "
+            << search["cross_validation"]["confusion"] << "\nwrote " << o.out.string() << "\n";
   return 0;
 }
 
