@@ -402,7 +402,7 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
   run["scenario"] = scenario_to_json(s);
   run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"}};
   write_text(folder / "trajectory.csv", trajectory_csv(s, r));
-  write_plot_png({{top_view(s, r)}, 900, 900}, folder / "trajectory.png");
+  write_plot_png({{top_view(s, r)}, 1100, 850}, folder / "trajectory.png");  // the legend column right of the square view
   write_plot_png(timeline(s, r), folder / "timeline.png");
   std::vector<std::string> frame_files;
   if (s.outputs.frames) {

@@ -25,10 +25,51 @@ void set_palette() {
   plscol0(8, 215, 215, 215);
 }
 
+// The legend in its own column right of the axes, drawn here rather than by pllegend (PLplot
+// 5.15's put the symbols of an entry one row below their text, and the box covered the data).
+void draw_legend(const std::vector<const PlotSeries*>& entries, double left) {
+  plvpor(left, 0.99, 0.1, 0.9);
+  plwind(0.0, 1.0, 0.0, 1.0);
+  plschr(0.0, 0.8);
+  const double row = 0.07;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const PlotSeries& s = *entries[i];
+    const double y = 0.97 - row * static_cast<double>(i);
+    plcol0(static_cast<PLINT>(s.colour));
+    if (s.markers) {
+      PLFLT x[2] = {0.06, 0.16}, yy[2] = {y, y};
+      plssym(0.0, s.width);
+      plpoin(2, x, yy, 17);
+    } else {
+      PLFLT x[2] = {0.02, 0.2}, yy[2] = {y, y};
+      plwidth(s.width);
+      pllsty(s.dashed ? 2 : 1);
+      plline(2, x, yy);
+      pllsty(1);
+      plwidth(1.0);
+    }
+    plcol0(1);
+    plptex(0.25, y, 1.0, 0.0, 0.0, s.label.c_str());
+  }
+  plschr(0.0, 1.0);
+}
+
 void draw_panel(const PlotPanel& p) {
+  std::vector<const PlotSeries*> legend;
+  for (const PlotSeries& s : p.series)
+    if (!s.label.empty() && !s.x.empty()) legend.push_back(&s);
+  // The axes leave the right quarter to the legend when there is one.
+  const double right = legend.empty() ? 0.93 : 0.7;
+  pladv(0);
   plcol0(1);
   plwidth(1.0);
-  plenv(p.x_min, p.x_max, p.y_min, p.y_max, p.equal_aspect ? 1 : 0, 2);  // 2: axes with a grid
+  if (p.equal_aspect) {
+    plvpas(0.12, right, 0.12, 0.9, (p.y_max - p.y_min) / (p.x_max - p.x_min));
+  } else {
+    plvpor(0.12, right, 0.12, 0.9);
+  }
+  plwind(p.x_min, p.x_max, p.y_min, p.y_max);
+  plbox("bcnstg", 0.0, 0, "bcnstvg", 0.0, 0);  // as plenv's axis style 2: box, ticks, labels, a grid
   pllab(p.x_label.c_str(), p.y_label.c_str(), p.title.c_str());
   for (const PlotRect& r : p.rects) {
     PLFLT x[5] = {r.x0, r.x1, r.x1, r.x0, r.x0}, y[5] = {r.y0, r.y0, r.y1, r.y1, r.y0};
@@ -36,9 +77,6 @@ void draw_panel(const PlotPanel& p) {
     if (r.filled) plfill(4, x, y);
     else plline(5, x, y);
   }
-  std::vector<PLINT> opts, colours, line_styles, symbol_colours, symbol_numbers;
-  std::vector<PLFLT> widths, symbol_scales;
-  std::vector<std::string> texts;
   for (const PlotSeries& s : p.series) {
     if (s.x.empty()) continue;
     std::vector<PLFLT> x(s.x.begin(), s.x.end()), y(s.y.begin(), s.y.end());
@@ -48,31 +86,13 @@ void draw_panel(const PlotPanel& p) {
     if (s.markers) {
       plssym(0.0, s.width);  // markers: width is the symbol scale
       plpoin(static_cast<PLINT>(x.size()), x.data(), y.data(), 17);  // a filled dot
+    } else {
+      plline(static_cast<PLINT>(x.size()), x.data(), y.data());
     }
-    else plline(static_cast<PLINT>(x.size()), x.data(), y.data());
     pllsty(1);
-    if (s.label.empty()) continue;
-    opts.push_back(s.markers ? PL_LEGEND_SYMBOL : PL_LEGEND_LINE);
-    colours.push_back(static_cast<PLINT>(s.colour));
-    line_styles.push_back(s.dashed ? 2 : 1);
-    widths.push_back(s.width);
-    symbol_colours.push_back(static_cast<PLINT>(s.colour));
-    symbol_scales.push_back(2.0 * s.width);
-    symbol_numbers.push_back(3);
-    texts.push_back(s.label);
   }
-  if (texts.empty()) return;
-  std::vector<const char*> text_ptrs, symbols(texts.size(), "#(210)");
-  for (const std::string& t : texts) text_ptrs.push_back(t.c_str());
-  std::vector<PLINT> text_colours(texts.size(), 1), zeros(texts.size(), 0);
-  std::vector<PLFLT> zeros_f(texts.size(), 0.0);
-  PLFLT legend_w = 0, legend_h = 0;
   plwidth(1.0);
-  pllegend(&legend_w, &legend_h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_TOP | PL_POSITION_RIGHT |
-           PL_POSITION_INSIDE, 0.01, 0.01, 0.08, 0, 1, 1, 0, 0, static_cast<PLINT>(texts.size()), opts.data(), 0.8, 0.8,
-           1.8, 0.0, text_colours.data(), text_ptrs.data(), zeros.data(), zeros.data(), zeros_f.data(), zeros_f.data(),
-           colours.data(), line_styles.data(), widths.data(), symbol_colours.data(), symbol_scales.data(),
-           symbol_numbers.data(), symbols.data());
+  if (!legend.empty()) draw_legend(legend, right + 0.03);
 }
 
 }  // namespace
