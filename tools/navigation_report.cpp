@@ -299,8 +299,22 @@ std::string report_html(const Scenario& s, const json::Json& metrics, const std:
        "waypoints (orange); all frames are in frames/, the DICOM series in dicom/.</p>\n<div class=\"frames\">\n";
   const std::size_t step = std::max<std::size_t>(1, frame_files.size() / 12);
   for (std::size_t i = 0; i < frame_files.size(); i += step) h << "<img src=\"frames/" << frame_files[i] << "\" alt=\"frame\">\n";
-  h << "</div>\n<h2>Events</h2>\n<pre>" << html_escape(metrics.at("outcome").at("events").dump(1)) << "</pre>\n";
-  h << "<p>Everything as data: <a href=\"run.json\">run.json</a>, <a href=\"trajectory.csv\">trajectory.csv</a>.</p>\n";
+  h << "</div>\n<h2>Events</h2>\n";
+  const json::Json& events = metrics.at("outcome").at("events");
+  if (events.empty()) {
+    h << "<p>none: no watchdog or safety event in the run.</p>\n";
+  } else {
+    h << "<table>\n<tr><th>time (s)</th><th>kind</th><th>detail</th></tr>\n";
+    for (const json::Json& e : events) {
+      char t[32];
+      std::snprintf(t, sizeof t, "%.2f", e.at("time_s").get<double>());
+      h << "<tr><td>" << t << "</td><td>" << html_escape(e.at("kind").get<std::string>()) << "</td><td>"
+        << html_escape(e.at("detail").get<std::string>()) << "</td></tr>\n";
+    }
+    h << "</table>\n";
+  }
+  h << "<p>Everything as data: <a href=\"run.json\">run.json</a>, <a href=\"trajectory.csv\">trajectory.csv</a>"
+    << (s.outputs.dicom ? ", the frames as a DICOM series: <a href=\"dicom/\">dicom/</a>" : "") << ".</p>\n";
   h << "</body></html>\n";
   return h.str();
 }
