@@ -278,8 +278,7 @@ std::string report_html(const Scenario& s, const json::Json& metrics, const std:
   row("completed", o.at("completed").get<bool>() ? "yes" : "no");
   row("waypoints reached", std::to_string(o.at("waypoints_reached").get<int>()) + " of " + std::to_string(o.at("waypoints").get<int>()));
   char buf[160];
-  std::snprintf(buf, sizeof buf, "%s", lap_summary(s, o).c_str());
-  row("lap time", buf);
+  row("lap", lap_summary(s, o));
   row("collisions", std::to_string(o.at("collisions").get<int>()));
   std::snprintf(buf, sizeof buf, "RMS %.1f mm, max %.1f mm", m["path_error_mm"]["rms"].get<double>(), m["path_error_mm"]["max"].get<double>());
   row("distance from the planned path", buf);
