@@ -208,6 +208,21 @@ Plot timeline(const Scenario& s, const NavigationResult& r) {
   e.y_max = std::min(worst * 1.1, 100.0);
   e.series.push_back(err);
   e.series.push_back(est);
+  // When each waypoint was reached and when the watchdog acted, as vertical lines on every panel.
+  std::vector<double> reached_s, event_s;
+  for (std::size_t i = 1; i < r.run.cycles.size(); ++i)
+    if (r.run.cycles[i].waypoint_index > r.run.cycles[i - 1].waypoint_index) reached_s.push_back(r.run.cycles[i].end_s);
+  if (r.run.completed && !r.run.cycles.empty() && (reached_s.empty() || reached_s.back() < r.run.cycles.back().end_s))
+    reached_s.push_back(r.run.cycles.back().end_s);  // the last acceptance ends the run
+  for (const control::Event& ev : r.run.events) event_s.push_back(ev.time_s);
+  for (PlotPanel* panel : {&g, &d, &e}) {
+    const auto mark = [&](const std::vector<double>& times, const std::string& label, PlotColour colour, bool dashed) {
+      for (std::size_t i = 0; i < times.size(); ++i)
+        panel->series.push_back({i == 0 ? label : "", {times[i], times[i]}, {panel->y_min, panel->y_max}, colour, false, dashed, 1.0});
+    };
+    mark(reached_s, "waypoint reached", PlotColour::kPurple, false);
+    mark(event_s, "watchdog event", PlotColour::kOrange, true);
+  }
   return {{g, d, e}, 900, 1000};
 }
 
