@@ -151,7 +151,7 @@ void add_register_command(CLI::App& app) {
                   "Exit 1: no registration found; 2: bad input");
   cmd->add_option("BASE", o->base, "base scan (.gwy, NanoScope, SEM TIFF, TIFF, CSV, PNG ...)")->required();
   cmd->add_option("TARGET", o->target, "target scan, mapped onto the base")->required();
-  cmd->add_option("--out", o->out, "output folder (transform.json, fused_colour.png, checkerboard.png)")->required();
+  cmd->add_option("--out", o->out, "output folder (transform.json, fused_colour.png: base red, target green; checkerboard.png)")->required();
   cmd->add_flag("--json", o->json, "also print transform.json on stdout");
   cmd->add_option("--prior-scale", o->prior_scale, "expected scale s = base pixels per target pixel (window on feature scale ratios)");
   cmd->add_option("--prior-scale-tol", o->prior_scale_tol, "relative half width of the scale window")->default_val(0.25);

@@ -31,6 +31,8 @@ nlohmann::json transform_json(const reg::RegistrationResult& r, const reg::Scan&
     params["metres"] = nullptr;
   }
   j["parameters"] = params;
+  // What the colours of fused_colour.png are (reg::colour_fusion).
+  j["fused_colour"] = {{"red", "base"}, {"green", "target, warped onto the base"}, {"yellow", "both bright"}};
   j["inliers"] = r.distinct_inliers;
   j["e_consistency_px"] = r.e_consistency_px;
   const auto& t = r.timings;
