@@ -55,7 +55,7 @@ TEST(RegisterCli, RegistersASyntheticPairAndWritesItsOutputs) {
   const auto j = nlohmann::json::parse(r.out);
   std::vector<std::string> keys;
   for (const auto& [k, v] : j.items()) keys.push_back(k);
-  EXPECT_EQ(keys, (std::vector<std::string>{"e_consistency_px", "inliers", "matrix", "model", "parameters", "timings"}));
+  EXPECT_EQ(keys, (std::vector<std::string>{"e_consistency_px", "fused_colour", "inliers", "matrix", "model", "parameters", "timings"}));
   EXPECT_EQ(j["model"], "sra");
   Eigen::Matrix3d T;
   for (int a = 0; a < 3; ++a)
