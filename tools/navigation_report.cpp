@@ -280,10 +280,11 @@ std::string html_escape(const std::string& s) {
   return out;
 }
 
-std::string report_html(const Scenario& s, const json::Json& metrics, const std::vector<std::string>& frame_files) {
+// `run`: run.json's content (metrics, outcome, and the outputs written).
+std::string report_html(const Scenario& s, const json::Json& run, const std::vector<std::string>& frame_files) {
   std::ostringstream h;
-  const json::Json& o = metrics.at("outcome");
-  const json::Json& m = metrics.at("metrics");
+  const json::Json& o = run.at("outcome");
+  const json::Json& m = run.at("metrics");
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>mrnav simulate: " << html_escape(s.name)
     << "</title>\n<style>body{font-family:sans-serif;max-width:1000px;margin:auto}td,th{padding:2px 10px;text-align:left}"
        "img{max-width:100%}.frames img{width:240px;margin:2px}</style></head><body>\n";
@@ -305,7 +306,7 @@ std::string report_html(const Scenario& s, const json::Json& metrics, const std:
   row("detection rate", buf);
   std::snprintf(buf, sizeof buf, "max %.2f (budget %.2f)", m["duty_cycle"]["max"].get<double>(), s.navigator.limits.max_duty_cycle);
   row("duty cycle", buf);
-  std::snprintf(buf, sizeof buf, "%.1f", metrics.at("realtime_factor").get<double>());
+  std::snprintf(buf, sizeof buf, "%.1f", run.at("realtime_factor").get<double>());
   row("realtime factor (simulated / wall time)", buf);
   h << "</table>\n<h2>Trajectory</h2>\n<img src=\"trajectory.png\" alt=\"top view\">\n";
   h << "<h2>Timeline</h2>\n<img src=\"timeline.png\" alt=\"commands and duty cycle\">\n";
@@ -314,7 +315,7 @@ std::string report_html(const Scenario& s, const json::Json& metrics, const std:
   const std::size_t step = std::max<std::size_t>(1, frame_files.size() / 12);
   for (std::size_t i = 0; i < frame_files.size(); i += step) h << "<img src=\"frames/" << frame_files[i] << "\" alt=\"frame\">\n";
   h << "</div>\n<h2>Events</h2>\n";
-  const json::Json& events = metrics.at("outcome").at("events");
+  const json::Json& events = run.at("outcome").at("events");
   if (events.empty()) {
     h << "<p>none: no watchdog or safety event in the run.</p>\n";
   } else {
@@ -328,7 +329,7 @@ std::string report_html(const Scenario& s, const json::Json& metrics, const std:
     h << "</table>\n";
   }
   h << "<p>Everything as data: <a href=\"run.json\">run.json</a>, <a href=\"trajectory.csv\">trajectory.csv</a>"
-    << (s.outputs.dicom ? ", the frames as a DICOM series: <a href=\"dicom/\">dicom/</a>" : "") << ".</p>\n";
+    << (run.at("outputs").contains("dicom") ? ", the frames as a DICOM series: <a href=\"dicom/\">dicom/</a>" : "") << ".</p>\n";
   h << "</body></html>\n";
   return h.str();
 }
@@ -451,8 +452,9 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
     for (const FrameRecord& f : r.frames) images.push_back(f.image), times.push_back(f.k_center_s);
     mri::DicomWriteOptions w;
     // The frames' sequence as the loop played it: TR with the propulsion lobe.
-    const sim::PlayedSequence played = sim::play_sequence(s.navigator.imaging);
-    mri::record_acquisition(s.navigator.imaging.sequence, played.built, played.repetition_s, w.meta);
+    const mri::ImagingRequest request = loop_request(s);
+    const sim::PlayedSequence played = sim::play_sequence(request);
+    mri::record_acquisition(request.sequence, played.built, played.repetition_s, w.meta);
     w.meta.series_description = "mrnav simulate " + s.name;
     w.meta.manufacturer = "mrnav";
     w.meta.field_strength_T = s.scanner.b0_T;
@@ -461,7 +463,7 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
   }
   run["outputs"]["report"] = "report.html";
   write_text(folder / "run.json", run.dump(2) + "\n");
-  write_text(folder / "report.html", report_html(s, metrics, frame_files));
+  write_text(folder / "report.html", report_html(s, run, frame_files));
 }
 
 }  // namespace mrnav::tools

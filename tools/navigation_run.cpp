@@ -19,6 +19,16 @@
 #include "sim/world_scene.hpp"
 
 namespace mrnav::tools {
+
+// The request as the loop plays it with no propulsion (the lobe's time, zero amplitude): the contrast
+// of the loop's frames, and the one model build the loop and the calibration share.
+mri::ImagingRequest loop_request(const Scenario& s) {
+  const control::NavigatorConfig& n = s.navigator;
+  const control::Scheduler scheduler(n.imaging, control::parse_scheduling(n.scheduling), n.duty_cycle, n.limits);
+  control::GradientLimiter limiter(n.limits);
+  return scheduler.request(scheduler.shape(limiter, Eigen::Vector3d::Zero(), 0.0));
+}
+
 namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -94,15 +104,6 @@ Preprocessing make_preprocessing(const Scenario& s, sim::SimulatedScanner& scann
   std::nth_element(inside.begin(), inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2), inside.end());
   p.level = inside[inside.size() / 2];
   return p;
-}
-
-// The request as the loop plays it with no propulsion (the lobe's time, zero amplitude): the contrast
-// of the loop's frames, and the one model build the loop and the calibration share.
-mri::ImagingRequest loop_request(const Scenario& s) {
-  const control::NavigatorConfig& n = s.navigator;
-  const control::Scheduler scheduler(n.imaging, control::parse_scheduling(n.scheduling), n.duty_cycle, n.limits);
-  control::GradientLimiter limiter(n.limits);
-  return scheduler.request(scheduler.shape(limiter, Eigen::Vector3d::Zero(), 0.0));
 }
 
 mri::CapsuleLocalizer make_localizer(const Scenario& s, sim::SimulatedScanner& scanner, const Preprocessing& preprocess,

@@ -41,6 +41,10 @@ struct NavigationResult {
   double realtime_factor() const { return simulated_s / (wall.setup_s + wall.calibration_s + wall.loop_s); }
 };
 
+// The request as the loop plays it with no propulsion: the imaging with the propulsion lobe's time
+// in every TR (what its frames' DICOM records).
+mri::ImagingRequest loop_request(const Scenario& scenario);
+
 // The simulated scanner of the scenario's world, prepared for the loop's sequence.
 std::unique_ptr<sim::SimulatedScanner> make_simulated_scanner(const Scenario& scenario);
 
