@@ -97,13 +97,18 @@ std::string parse_problem(const char* what) {
   return quote_found(text, 160);
 }
 
+// Refused before it is read whole (parse_file) or parsed (parse_text).
+void check_size(std::size_t bytes, std::string_view where) {
+  if (bytes > kMaxTextBytes) {
+    throw Error(ErrorCode::kInvalidInput, std::string(where) + ": " + std::to_string(bytes) + " bytes, more than the " +
+                                              std::to_string(kMaxTextBytes) + " a JSON input may have");
+  }
+}
+
 }  // namespace
 
 Json parse_text(std::string_view text, std::string_view where) {
-  if (text.size() > kMaxTextBytes) {
-    throw Error(ErrorCode::kInvalidInput, std::string(where) + ": " + std::to_string(text.size()) +
-                                              " bytes, more than the " + std::to_string(kMaxTextBytes) + " a JSON input may have");
-  }
+  check_size(text.size(), where);
   check_limits(text, where);
   try {
     return Json::parse(text);
@@ -119,11 +124,7 @@ Json parse_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::kNotFound, path.string() + ": cannot open");
   std::error_code ec;
-  const auto bytes = std::filesystem::file_size(path, ec);
-  if (!ec && bytes > kMaxTextBytes) {
-    throw Error(ErrorCode::kInvalidInput, path.string() + ": " + std::to_string(bytes) + " bytes, more than the " +
-                                              std::to_string(kMaxTextBytes) + " a JSON input may have");
-  }
+  if (const auto bytes = std::filesystem::file_size(path, ec); !ec) check_size(bytes, path.string());
   std::ostringstream text;
   text << in.rdbuf();
   return parse_text(text.str(), path.string());
@@ -145,7 +146,7 @@ const Json& ObjectReader::child(std::string_view key) {
 
 const Json& ObjectReader::array(std::string_view key, std::size_t max_entries) {
   const Json& a = child(key);
-  const std::string at = where_ + "." + std::string(key);
+  const std::string at = child_where(key);
   if (!a.is_array()) throw Error(ErrorCode::kInvalidInput, at + ": expected an array, got " + describe_found(a));
   if (a.size() > max_entries) {
     throw Error(ErrorCode::kInvalidInput, at + ": " + std::to_string(a.size()) + " entries, more than the limit of " +

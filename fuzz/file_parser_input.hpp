@@ -37,13 +37,12 @@ inline const char* corpus_name(FileParser p) {
 // True when the parser accepted the input, false when it refused it with mrnav::Error.
 inline bool parse_file_input(FileParser parser, std::span<const std::uint8_t> data) {
   const std::string_view text(reinterpret_cast<const char*>(data.data()), data.size());
-  const std::vector<char> bytes(text.begin(), text.end());
   try {
     switch (parser) {
       case FileParser::kSceneJson: sim::read_scene(json::parse_text(text, "fuzz.json"), "fuzz.json"); break;
       case FileParser::kPulseq: mri::read_pulseq_text(text, "fuzz.seq"); break;
-      case FileParser::kGwy: reg::parse_gwy(bytes, "fuzz.gwy"); break;
-      case FileParser::kNanoscope: reg::parse_nanoscope_height(bytes, "fuzz.spm"); break;
+      case FileParser::kGwy: reg::parse_gwy({text.begin(), text.end()}, "fuzz.gwy"); break;
+      case FileParser::kNanoscope: reg::parse_nanoscope_height({text.begin(), text.end()}, "fuzz.spm"); break;
     }
     return true;
   } catch (const Error& e) {

@@ -148,24 +148,21 @@ LoadStatus load(const fs::path& file, DcmFileFormat& ff, Uint32 max_read_length,
   return LoadStatus::kOk;
 }
 
-std::string text(DcmItem* item, const DcmTagKey& tag) {
+// A string value as valid UTF-8 without its padding spaces; `search_into_sub` also looks
+// inside sequences (functional groups).
+std::string string_value(DcmItem* item, const DcmTagKey& tag, bool search_into_sub) {
   OFString value;
-  if (item == nullptr || item->findAndGetOFStringArray(tag, value).bad()) return {};
-  std::string s = valid_utf8(value.c_str());
+  if (item == nullptr || item->findAndGetOFStringArray(tag, value, search_into_sub ? OFTrue : OFFalse).bad()) return {};
+  const std::string s = valid_utf8(value.c_str());
   const auto first = s.find_first_not_of(' ');
   const auto last = s.find_last_not_of(' ');
   return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
 }
 
+std::string text(DcmItem* item, const DcmTagKey& tag) { return string_value(item, tag, false); }
+
 // The first occurrence of `tag` anywhere in the dataset, functional groups included.
-std::string nested_text(DcmItem* item, const DcmTagKey& tag) {
-  OFString value;
-  if (item == nullptr || item->findAndGetOFStringArray(tag, value, OFTrue).bad()) return {};
-  std::string s = valid_utf8(value.c_str());
-  const auto first = s.find_first_not_of(' ');
-  const auto last = s.find_last_not_of(' ');
-  return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
-}
+std::string nested_text(DcmItem* item, const DcmTagKey& tag) { return string_value(item, tag, true); }
 
 std::optional<double> number(DcmItem* item, const DcmTagKey& tag, unsigned long pos = 0) {
   Float64 v = 0;

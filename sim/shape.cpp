@@ -13,19 +13,21 @@ namespace {
 
 // Scenes live in a scanner's bore (< 1 m across): a coordinate or length
 // beyond this is a mistake, and would size the field grid and the spins.
-constexpr double kMaxExtent_mm = 2000.0;
+constexpr int kMaxExtent_mm = 2000;
 
 Eigen::Vector3d vec3_mm(const std::vector<double>& v, const std::string& where) {
   if (v.size() != 3) throw Error(ErrorCode::kInvalidInput, where + ": expected 3 numbers [x, y, z] in mm");
   for (double x : v)
     if (!std::isfinite(x) || std::abs(x) > kMaxExtent_mm)
-      throw Error(ErrorCode::kInvalidInput, where + ": expected coordinates within +-2000 mm, got " + std::to_string(x));
+      throw Error(ErrorCode::kInvalidInput,
+                  where + ": expected coordinates within +-" + std::to_string(kMaxExtent_mm) + " mm, got " + std::to_string(x));
   return Eigen::Vector3d(v[0], v[1], v[2]) * 1e-3;
 }
 
 double positive_mm(double v, const std::string& where) {
   if (!(v > 0.0) || !std::isfinite(v) || v > kMaxExtent_mm)
-    throw Error(ErrorCode::kInvalidInput, where + ": expected a length in (0, 2000] mm, got " + std::to_string(v));
+    throw Error(ErrorCode::kInvalidInput,
+                where + ": expected a length in (0, " + std::to_string(kMaxExtent_mm) + "] mm, got " + std::to_string(v));
   return v * 1e-3;
 }
 

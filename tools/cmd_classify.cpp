@@ -21,7 +21,14 @@
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
+
 namespace {
+
+// objects.json and objects.csv: the same records, as JSON and as one table.
+void write_object_records(const std::vector<json::Json>& records, const fs::path& folder) {
+  std::ofstream(folder / "objects.json") << json::Json(records).dump(1) << "\n";
+  std::ofstream(folder / "objects.csv") << records_csv(records);
+}
 
 struct ClassifyOptions {
   std::string preset;
@@ -69,8 +76,7 @@ int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, con
     StreamAnnotation annotation{staged.staging() / "annotated.avi", {}};
     if (o.frame_pngs) fs::create_directories(annotation.frames_dir = staged.staging() / "frames");
     all = classify_stream(pipeline, *model, in, annotation);
-    std::ofstream(staged.staging() / "objects.json") << json::Json(all).dump(1) << "\n";
-    std::ofstream(staged.staging() / "objects.csv") << records_csv(all);
+    write_object_records(all, staged.staging());
     staged.commit();
   }
   if (o.json) {
@@ -141,8 +147,7 @@ int run_classify(const ClassifyOptions& o) {
     for (const auto& [name, image] : overlays)
       if (!cv::imwrite((staged.staging() / name).string(), image))
         throw Error(ErrorCode::kDataLoss, (o.out / name).string() + ": could not write the overlay");
-    std::ofstream(staged.staging() / "objects.json") << json::Json(all).dump(1) << "\n";
-    std::ofstream(staged.staging() / "objects.csv") << records_csv(all);
+    write_object_records(all, staged.staging());
     staged.commit();
   }
   if (o.json) std::cout << json::Json(all).dump(2) << "\n";

@@ -86,9 +86,9 @@ struct PreparedSequence {
   mri::Sequence sequence;
   mri::Encoding encoding;
   std::string name;
-  double te_s = -1, tr_s = -1, flip_rad = -1, bandwidth = -1;
-  // The acquisition's DICOM attributes (mri::record_acquisition); for a .seq file only what the
-  // encoding tells (ScanningSequence RM, MRAcquisitionType).
+  // The acquisition as built, in its DICOM attributes (mri::record_acquisition: TE, TR, flip,
+  // bandwidth, ...); for a .seq file only what the encoding tells (ScanningSequence RM,
+  // MRAcquisitionType), the times unknown (NaN).
   mri::DicomMetadata acquisition;
 };
 
@@ -142,10 +142,7 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   const mri::BuiltSequence built = mri::build_sequence(o.sequence, sp);
   p.sequence = built.sequence;
   p.encoding = built.encoding;
-  p.te_s = built.te_s;
-  p.tr_s = built.tr_s;
-  p.flip_rad = built.flip_rad;  // as played: the builder's default when --flip-deg was not given
-  p.bandwidth = built.bandwidth_Hz_per_px;
+  // As played: the flip is the builder's default when --flip-deg was not given.
   mri::record_acquisition(o.sequence, built, built.tr_s, p.acquisition);
   return p;
 }
@@ -182,16 +179,17 @@ nlohmann::json scan_report(const ScanOptions& o, const sim::Scene& scene, const 
   const mri::Encoding& e = p.encoding;
   nlohmann::json j;
   j["scene"] = sim::scene_to_json(scene);
-  auto ms = [](double s) { return s >= 0 ? nlohmann::json(s * 1e3) : nlohmann::json(nullptr); };
+  auto ms = [](double s) { return s >= 0 ? nlohmann::json(s * 1e3) : nlohmann::json(nullptr); };  // NaN: unknown
+  const mri::DicomMetadata& a = p.acquisition;
   j["sequence"] = {{"name", p.name},
-                   {"te_ms", ms(p.te_s)},
-                   {"tr_ms", ms(p.tr_s)},
-                   {"flip_deg", p.flip_rad >= 0 ? nlohmann::json(p.flip_rad * 180.0 / kPi) : nlohmann::json(nullptr)},
-                   {"echo_train_length", p.acquisition.echo_train_length > 0 ? nlohmann::json(p.acquisition.echo_train_length) : nlohmann::json(nullptr)},
-                   {"scanning_sequence", p.acquisition.scanning_sequence},
-                   {"sequence_variant", p.acquisition.sequence_variant.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.acquisition.sequence_variant)},
-                   {"acquisition_type", p.acquisition.acquisition_type},
-                   {"bandwidth_hz_per_px", p.bandwidth >= 0 ? nlohmann::json(p.bandwidth) : nlohmann::json(nullptr)},
+                   {"te_ms", ms(a.echo_time_s)},
+                   {"tr_ms", ms(a.repetition_time_s)},
+                   {"flip_deg", a.flip_angle_rad >= 0 ? nlohmann::json(a.flip_angle_rad * 180.0 / kPi) : nlohmann::json(nullptr)},
+                   {"echo_train_length", a.echo_train_length > 0 ? nlohmann::json(a.echo_train_length) : nlohmann::json(nullptr)},
+                   {"scanning_sequence", a.scanning_sequence},
+                   {"sequence_variant", a.sequence_variant.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.sequence_variant)},
+                   {"acquisition_type", a.acquisition_type},
+                   {"bandwidth_hz_per_px", a.pixel_bandwidth_Hz_per_pixel >= 0 ? nlohmann::json(a.pixel_bandwidth_Hz_per_pixel) : nlohmann::json(nullptr)},
                    {"plane", mri::plane_name(e.plane)},
                    {"matrix", {e.matrix[0], e.matrix[1], e.matrix[2]}},
                    {"fov_mm", {e.fov_m[0] * 1e3, e.fov_m[1] * 1e3, e.fov_m[2] * 1e3}},
@@ -251,9 +249,9 @@ sim::ScanResult run_fast_scan(const ScanOptions& o, const sim::Scene& scene, con
   mri::BuiltSequence built;
   built.sequence = p.sequence;
   built.encoding = p.encoding;
-  built.te_s = p.te_s;
-  built.tr_s = p.tr_s;
-  built.bandwidth_Hz_per_px = p.bandwidth;
+  built.te_s = p.acquisition.echo_time_s;
+  built.tr_s = p.acquisition.repetition_time_s;
+  built.bandwidth_Hz_per_px = p.acquisition.pixel_bandwidth_Hz_per_pixel;
   const sim::FastSequence fs = sim::fast_sequence(o.sequence, built);
   sim::ScanResult r;
   r.stage_wall_s.emplace_back("compile", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -96,7 +96,7 @@ TEST(HostileInput, ScenarioJson) {
   write_file(dir / "deep.json", scenario.substr(0, open) + deep_array(200000) + ", " + scenario.substr(open + 1));
   expect_refusal("simulate " + quoted(dir / "deep.json") + " --out " + quoted(dir / "o1") + " -q", dir / "deep.json",
                  "navigator.waypoints_mm: nesting deeper than 64");
-  write_file(dir / "string.json", scenario.substr(0, open) + "\"" + std::string(5000, ']') + "\"" + scenario.substr(open - 0));
+  write_file(dir / "string.json", scenario.substr(0, open) + "\"" + std::string(5000, ']') + "\"" + scenario.substr(open));
   const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "string.json") + " --out " + quoted(dir / "o2") + " -q"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_LT(r.err.size(), 300u) << "the refusal echoes the input";
