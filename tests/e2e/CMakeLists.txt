@@ -21,3 +21,7 @@ add_dependencies(e2e_hostile_input_test mrnav)
 # Every series mrnav writes, checked by peers nobody here wrote: dciodvfy (Debian dicom3tools) and dcm2niix (issue 22).
 mrnav_test(e2e_dicom_validity_test LABEL e2e SOURCES dicom_validity_test.cpp)
 add_dependencies(e2e_dicom_validity_test mrnav)
+# Golden outputs (issue 26): every refactor is checked to change no result against tests/golden/.
+mrnav_test(e2e_golden_outputs_test LABEL e2e SOURCES golden_outputs_test.cpp LINKS mrnav::mri)
+target_compile_definitions(e2e_golden_outputs_test PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(e2e_golden_outputs_test mrnav)
