@@ -9,6 +9,7 @@
 #include "classify/axial_width.hpp"
 #include "classify/contour.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace mrnav::classify {
 namespace {
@@ -332,8 +333,7 @@ void check_feature_names(const std::vector<std::string>& names, std::string_view
   if (names.empty()) throw Error(ErrorCode::kInvalidInput, std::string(where) + ": the feature list is empty");
   for (const auto& n : names) {
     if (std::find(feature_names().begin(), feature_names().end(), n) == feature_names().end()) {
-      std::string known;
-      for (const auto& k : feature_names()) known += (known.empty() ? "" : ", ") + k;
+      const std::string known = join(feature_names(), ", ");
       throw Error(ErrorCode::kInvalidInput, std::string(where) + ": unknown feature \"" + n + "\" (known: " + known + ")");
     }
   }

@@ -13,46 +13,10 @@
 // features or svm node are errors naming the node. A Pipeline is an
 // immutable value: the control loop can swap one for another between cycles.
 //
-// Ops (port types in brackets):
-//   input                                   -> [image]
-//   gaussian   image[image]                 -> [image]   sigma_mm (1.0), or sigma_voxels (per axis, in-plane in 2D)
-//   median     image[image]                 -> [image]   radius_voxels (1)
-//   threshold  image[image]                 -> [mask]    method fixed|otsu|kapur (otsu), value (fixed), bins (256),
-//                                                        foreground above|below (above), min_contrast_sigmas (0:
-//                                                        off; otsu/kapur: the threshold at least this many robust
-//                                                        sigmas beyond the median, threshold.hpp robust_level)
-//   em_segment image[image]                 -> [mask]    classes (3), bins (1024), init uniform|quantiles (uniform),
-//                                                        max_iterations (500), mask outliers|below|above (outliers),
-//                                                        reference heaviest|heaviest_signal (heaviest),
-//                                                        separation_sigmas (4.0)
-//   fill_holes mask[mask]                   -> [mask]    connectivity of the objects 4|8|6|18|26 (26)
-//   connected_components mask[mask]         -> [objects] connectivity 4|8|6|18|26 (26), min_voxels (1),
-//                                                        min_volume_mm3 (0; area in mm^2 for 2D)
-//   features   objects[objects] image[image] -> [features] features [names] (see object_features.hpp)
-//   svm        features[features]           -> [detections] (the model is given to run()), classes
-//                                                        {name: label} ({}: the labels are the names)
-//   rgb_input                               -> [rgb]     R, G, B planes in [0, 1] (run() with a ColorImage)
-//   hsv        rgb[rgb]                     -> [hsv]     OpenCV's HSV (color_space.hpp): H [deg], S, V
-//   hsv_channel hsv[hsv]                    -> [image]   channel h|s|v (v)
-//   ground_plane image[image] mask[mask]?   -> [image]   order 1|2 (2), fit outside_mask|inside_mask
-//                                                        (outside_mask: the mask marks objects, the fit
-//                                                        uses the rest); no mask: all voxels
-//   running_background image[image]         -> [image]   alpha (0.05), level (0): frame - running average
-//                                                        + level; the average lives in the PipelineState
-//   canny      image[image]                 -> [mask]    low, high (required; Sobel units, edges.hpp),
-//                                                        l2_gradient (true)
-//   calibrated_threshold image[image]       -> [mask]    value (required): fixed threshold on
-//                                                        d = (B - F) / mean_roi(B) against the calibration
-//                                                        image B of PipelineState (calibrated_background.hpp),
-//                                                        roi tube|rect|all (tube: the tube's lumen found in B,
-//                                                        margin_px (8) inside its walls), roi_px [x0,y0,x1,y1]
-//                                                        (rect); the ROI's pixel count feeds size_half_roi
-//   features also takes an optional hsv[hsv] input (needed by the hue_/saturation_/value_ features) and
-//   params magnification (1.0, M of projected_size_mm), bending_smoothing (0.8, contour.hpp),
-//   glcm_levels (8), glcm_offsets ([[1,0],[0,1],[1,1],[-1,1]]; [dx,dy] or [dx,dy,dz]),
-//   scales ({name: factor}: a feature's value in the rows (and to the SVM) is multiplied by its factor,
-//   the thesis' weighting of roundness x18 in the oocyte check; 1 for features not named).
-//   Exactly one input or rgb_input node; a port marked ? is optional.
+// The ops, their typed ports and their parameters (type, unit, default,
+// range, choices) are one table: node_kinds() in classify/pipeline_node.hpp,
+// printed by `mrnav classify --print-node-kinds`. Exactly one input or
+// rgb_input node; at most one features and one svm node.
 //
 // em_segment fits the mixture, takes a reference class (the heaviest, or
 // with heaviest_signal the heaviest above the lowest class, for MRI where air
@@ -78,14 +42,12 @@
 #include "classify/connected_components.hpp"
 #include "classify/gaussian_mixture.hpp"
 #include "classify/object_features.hpp"
+#include "classify/pipeline_node.hpp"
 #include "classify/svm_classifier.hpp"
 #include "core/json.hpp"
 #include "core/volume.hpp"
 
 namespace mrnav::classify {
-
-enum class PortType { kImage, kMask, kObjects, kFeatures, kDetections, kRgb, kHsv };
-std::string to_string(PortType type);
 
 struct SegmentationSummary {
   std::string method;                 // "em" | "fixed" | "otsu" | "kapur"

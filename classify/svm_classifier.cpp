@@ -13,6 +13,7 @@
 
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
+#include "core/text.hpp"
 
 namespace mrnav::classify {
 namespace fs = std::filesystem;
@@ -205,11 +206,7 @@ Replication replicate(const TrainingSet& set, int resolution) {
   return out;
 }
 
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return "[" + s + "]";
-}
+std::string bracketed(const std::vector<std::string>& v) { return "[" + join(v, ", ") + "]"; }
 
 }  // namespace
 
@@ -319,7 +316,7 @@ SvmPrediction SvmClassifier::predict(std::span<const double> sample) const {
   const State& s = *state_;
   if (sample.size() != s.feature_names.size()) {
     throw Error(ErrorCode::kInvalidInput, "SVM predict: " + std::to_string(sample.size()) + " values for the model's " +
-                                              std::to_string(s.feature_names.size()) + " features " + join(s.feature_names));
+                                              std::to_string(s.feature_names.size()) + " features " + bracketed(s.feature_names));
   }
   const std::vector<svm_node> nodes = to_nodes(s.scaling.apply(sample));
   const int nr_class = svm_get_nr_class(s.model.get());
@@ -373,7 +370,7 @@ void SvmClassifier::set_training_report(json::Json report) {
 void SvmClassifier::require_features(const std::vector<std::string>& expected, std::string_view where) const {
   if (expected != state_->feature_names) {
     throw Error(ErrorCode::kInvalidInput, std::string(where) + ": the model was trained on features " +
-                                              join(state_->feature_names) + " but the pipeline computes " + join(expected));
+                                              bracketed(state_->feature_names) + " but the pipeline computes " + bracketed(expected));
   }
 }
 

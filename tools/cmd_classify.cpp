@@ -12,6 +12,7 @@
 #include "classify/pipeline.hpp"
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
+#include "core/text.hpp"
 #include "tools/builtin_models.hpp"
 #include "tools/classify_input.hpp"
 #include "tools/classify_report.hpp"
@@ -40,6 +41,7 @@ struct ClassifyOptions {
   double pixel_size_m = 0.0;
   fs::path calibration;
   bool frame_pngs = false;
+  bool print_node_kinds = false;
 };
 
 void print_table(const std::vector<json::Json>& objects, std::ostream& out) {
@@ -94,6 +96,11 @@ int run_stream(const ClassifyOptions& o, const classify::Pipeline& pipeline, con
 }
 
 int run_classify(const ClassifyOptions& o) {
+  if (o.print_node_kinds) {
+    std::cout << classify::node_kinds_json().dump(2) << "\n";
+    return 0;
+  }
+  if (o.inputs.empty()) throw Error(ErrorCode::kInvalidInput, "classify: give at least one INPUT (an image, volume or stream)");
   if (o.preset.empty() == o.pipeline.empty())
     throw Error(ErrorCode::kInvalidInput, "classify: give exactly one of --preset NAME or --pipeline P.json");
   if (!o.preset.empty()) {
@@ -163,12 +170,10 @@ void add_classify_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("classify", "classify the objects of SEM, optical-microscope or MR images with a pipeline "
                                                  "preset or JSON and its SVM model (docs/classify.md)");
   const auto presets = classify::preset_names();
-  std::string list;
-  for (const auto& p : presets) list += (list.empty() ? "" : " | ") + p;
+  const std::string list = join(presets, " | ");
   cmd->add_option("--preset", o->preset, "pipeline preset: " + list);
   cmd->add_option("--pipeline", o->pipeline, "pipeline JSON file (instead of --preset)");
-  cmd->add_option("INPUT", o->inputs, "images (PNG, JPEG, TIFF; SEM TIFFs give their pixel size), MR volumes (NRRD, DICOM folder), or for oocyte-om one stream (a video file or a folder of frames)")
-      ->required();
+  cmd->add_option("INPUT", o->inputs, "images (PNG, JPEG, TIFF; SEM TIFFs give their pixel size), MR volumes (NRRD, DICOM folder), or for oocyte-om one stream (a video file or a folder of frames)");
   cmd->add_option("--model", o->model, "SVM model from `mrnav train` (default: the preset's built-in model, where it has one)");
   cmd->add_flag("--json", o->json, "print a JSON array of objects {input, class, score, centroid_px, bbox_px, features by name, "
                                    "endpoints_px and length_m for elongated objects}");
@@ -176,6 +181,8 @@ void add_classify_command(CLI::App& app) {
   cmd->add_flag("--frame-pngs", o->frame_pngs, "oocyte-om with --out: also write each annotated frame as frames/NNNN.png");
   cmd->add_option("--calibration", o->calibration, "oocyte-om: the image of the empty scene (default: calibration.png in the frame folder)");
   cmd->add_option("--pixel-size-m", o->pixel_size_m, "pixel size of 2D images in metres (overrides the file's)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--print-node-kinds", o->print_node_kinds,
+                "print every pipeline op of --pipeline JSON files (ports, parameters with type, unit, default, range, choices) as JSON and exit");
   cmd->callback([o] {
     if (const int rc = run_classify(*o); rc != 0) throw CLI::RuntimeError(rc);
   });

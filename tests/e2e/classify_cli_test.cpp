@@ -15,6 +15,7 @@
 #include <set>
 
 #include "classify/labelled_image.hpp"
+#include "classify/pipeline.hpp"
 #include "classify/synthetic_capsule_scene.hpp"
 #include "mri/dicom_writer.hpp"
 #include "tests/testing/sanitizers.hpp"
@@ -317,6 +318,26 @@ TEST(ClassifyCli, BadInputExitsTwoNamingItAndWritesNothing) {
     EXPECT_FALSE(fs::exists(dir / "out")) << c.args;
     EXPECT_FALSE(fs::exists(dir / "m.json")) << c.args;
   }
+}
+
+// The op table a user writing a pipeline JSON (or the composer) reads: every op, its ports and its
+// parameters; a pipeline using a parameter outside the printed range is refused naming it.
+TEST(ClassifyCli, PrintsTheNodeKindsAndRefusesAParameterOutsideTheirRange) {
+  const auto r = run_command(mrnav_cmd("classify --print-node-kinds"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json schema = nlohmann::json::parse(r.out);
+  std::vector<std::string> names;
+  for (const auto& op : schema["ops"]) names.push_back(op["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"input", "gaussian", "median", "threshold", "em_segment", "fill_holes",
+                                             "connected_components", "features", "svm", "rgb_input", "hsv", "hsv_channel",
+                                             "ground_plane", "running_background", "canny", "calibrated_threshold"}));
+  const fs::path dir = testing::scratch_dir();
+  nlohmann::json graph = classify::preset_pipeline_json("capsule-mri");
+  graph["nodes"][1]["params"]["separation_sigmas"] = -1.0;
+  std::ofstream(dir / "bad.json") << graph.dump();
+  const auto bad = run_command(mrnav_cmd("classify --pipeline " + quoted(dir / "bad.json") + " " + quoted(dir / "none.nrrd")));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("node \"segment\".params.separation_sigmas: must be >= 0"), std::string::npos) << bad.err;
 }
 
 }  // namespace
