@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/constants.hpp"
+#include "core/wall_clock.hpp"
 #include "mri/sequence_builders.hpp"
 #include "sim/artifact_fit.hpp"
 #include "sim/fast_model.hpp"
@@ -28,10 +29,6 @@
 
 namespace mrnav::sim {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 Scene sphere_in_water(double b0_T, double radius_mm) {
   const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,

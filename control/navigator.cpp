@@ -7,13 +7,13 @@
 
 #include "control/scheduler.hpp"
 #include "control/waypoint_follower.hpp"
+#include "core/wall_clock.hpp"
 
 namespace mrnav::control {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // The capsule detection nearest each expected start (each used once); none when the target is not seen.
 std::optional<std::vector<Eigen::Vector3d>> starting_positions(const std::vector<Eigen::Vector3d>& expected_m,

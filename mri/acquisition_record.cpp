@@ -1,13 +1,14 @@
 #include "mri/acquisition_record.hpp"
 
+#include "mri/sequence_kind.hpp"
+
 namespace mrnav::mri {
 
 void record_acquisition(const std::string& sequence_name, const BuiltSequence& built, double repetition_s, DicomMetadata& meta) {
-  const bool gradient_echo = sequence_name == "gre" || sequence_name == "bssfp";
-  const bool spin_echo = sequence_name == "se" || sequence_name == "ssfse";
+  const SequenceKindInfo* kind = find_sequence_kind(sequence_name);
   // Research mode (RM) for anything else: `mrnav localize` reads the class from these tags.
-  meta.scanning_sequence = gradient_echo ? "GR" : spin_echo ? "SE" : "RM";
-  meta.echo_pulse_sequence = gradient_echo ? "GRADIENT" : spin_echo ? "SPIN" : "";
+  meta.scanning_sequence = !kind ? "RM" : kind->spin_echo ? "SE" : "GR";
+  meta.echo_pulse_sequence = !kind ? "" : kind->spin_echo ? "SPIN" : "GRADIENT";
   meta.sequence_variant = built.sequence_variant;
   meta.sequence_name = sequence_name;
   meta.acquisition_type = built.encoding.is_3d() ? "3D" : "2D";

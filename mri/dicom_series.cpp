@@ -1,17 +1,14 @@
 #include "mri/dicom_series.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <map>
-#include <mutex>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "core/units.hpp"
 
@@ -27,35 +24,6 @@ constexpr double kPositionTolerance_m = 2e-5;
 constexpr double kRelativeGapTolerance = 0.01;
 // Direction cosines that differ by less are the same orientation (~0.06 deg).
 constexpr double kOrientationTolerance = 1e-3;
-
-unsigned thread_count(const DicomReadOptions& options, std::size_t work) {
-  unsigned n = options.threads != 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-  return static_cast<unsigned>(std::min<std::size_t>(n, std::max<std::size_t>(work, 1)));
-}
-
-// Runs body(i) for i in [0, n) on `threads` threads; rethrows the first exception.
-template <typename Body>
-void parallel_for(std::size_t n, unsigned threads, Body body) {
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto worker = [&] {
-    for (std::size_t i = next++; i < n; i = next++) {
-      try {
-        body(i);
-      } catch (...) {
-        std::lock_guard lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        next = n;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-}
 
 std::vector<fs::path> collect_files(std::span<const fs::path> inputs) {
   std::vector<fs::path> files;
@@ -429,7 +397,7 @@ DicomScan scan_dicom(std::span<const fs::path> inputs, const DicomReadOptions& o
   std::vector<DicomFileResult> results(files.size());
   {
     Progress progress("reading DICOM headers", files.size());
-    parallel_for(files.size(), thread_count(options, files.size()), [&](std::size_t i) {
+    parallel_for(files.size(), worker_threads(options.threads, files.size()), [&](std::size_t i) {
       results[i] = read_dicom_header(files[i]);
       progress.advance();
     });
@@ -498,7 +466,7 @@ Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& opt
   for (const auto& entry : by_file) jobs.push_back(&entry);
   {
     Progress progress("reading DICOM pixels", jobs.size());
-    parallel_for(jobs.size(), thread_count(options, jobs.size()), [&](std::size_t i) {
+    parallel_for(jobs.size(), worker_threads(options.threads, jobs.size()), [&](std::size_t i) {
       read_dicom_pixels(jobs[i]->first, jobs[i]->second);
       progress.advance();
     });

@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "mri/dicom_series.hpp"
+#include "mri/sequence_kind.hpp"
 
 namespace mrnav::mri {
 namespace fs = std::filesystem;
@@ -55,7 +56,7 @@ std::string specific_type_from_name(const std::string& sequence_name) {
 }
 
 // The class ("gre" | "se") a specific type belongs to.
-std::string class_of(const std::string& specific) { return specific == "ssfse" ? "se" : "gre"; }
+std::string class_of(const std::string& specific) { return sequence_kind(specific).spin_echo ? "se" : "gre"; }
 
 const char* axis_name(int axis) { return axis == 0 ? "x" : axis == 1 ? "y" : "z"; }
 
@@ -110,9 +111,7 @@ void validate(const ReadoutOverrides& o) {
   if (o.bandwidth_Hz_per_px && !(std::isfinite(*o.bandwidth_Hz_per_px) && *o.bandwidth_Hz_per_px > 0.0))
     throw Error(ErrorCode::kInvalidInput,
                 "--bandwidth-hz-per-px " + std::to_string(*o.bandwidth_Hz_per_px) + ": expected a positive number of Hz per pixel");
-  if (o.sequence_type && *o.sequence_type != "gre" && *o.sequence_type != "se" && *o.sequence_type != "ssfse" &&
-      *o.sequence_type != "bssfp")
-    throw Error(ErrorCode::kInvalidInput, "--sequence \"" + *o.sequence_type + "\": expected gre, se, ssfse or bssfp");
+  if (o.sequence_type) sequence_kind(*o.sequence_type, "--sequence");
 }
 
 ReadoutInfo readout_unknown(const std::string& why) {

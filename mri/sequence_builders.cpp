@@ -8,6 +8,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "mri/sequence_kind.hpp"
 
 namespace mrnav::mri {
 namespace {
@@ -643,11 +644,7 @@ BuiltSequence build_bssfp(const SequenceParams& p) {
 }
 
 BuiltSequence build_sequence(const std::string& name, const SequenceParams& params) {
-  if (name == "gre") return build_gre(params);
-  if (name == "se") return build_spin_echo(params);
-  if (name == "ssfse") return build_ssfse(params);
-  if (name == "bssfp") return build_bssfp(params);
-  throw Error(ErrorCode::kInvalidInput, "sequence \"" + name + "\": expected gre, se, ssfse or bssfp (or a .seq file)");
+  return sequence_kind(name, "sequence", " (or a .seq file)").build(params);
 }
 
 }  // namespace mrnav::mri

@@ -75,7 +75,8 @@ BuiltSequence build_spin_echo(const SequenceParams& params);    // 2D, one echo 
 BuiltSequence build_ssfse(const SequenceParams& params);        // 2D single-shot FSE, one line per echo
 BuiltSequence build_bssfp(const SequenceParams& params);        // 2D or 3D balanced SSFP, alpha/2 prep
 
-// "gre" | "se" | "ssfse" | "bssfp" (the CLI names); throws kInvalidInput naming the choices.
+// By the name of a row of sequence_kinds() (mri/sequence_kind.hpp: "gre" | "se" | "ssfse" | "bssfp");
+// throws kInvalidInput naming the choices.
 BuiltSequence build_sequence(const std::string& name, const SequenceParams& params);
 
 }  // namespace mrnav::mri

@@ -5,6 +5,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "register/patch_sampler.hpp"
 #include "register/region_descriptors.hpp"
 #include "register/surf.hpp"
@@ -145,8 +146,7 @@ std::unique_ptr<DescriptorExtractor> make_descriptor(std::string_view name) {
   if (name == "ncc") return std::make_unique<NccDescriptor>();
   if (name == "surf64" || name == "surf") return make_surf_descriptor(false);
   if (name == "surf128") return make_surf_descriptor(true);
-  std::string known;
-  for (const auto& n : descriptor_names()) known += (known.empty() ? "" : ", ") + n;
+  const std::string known = join(descriptor_names(), ", ");
   throw Error(ErrorCode::kInvalidInput, "unknown descriptor '" + std::string(name) + "' (known: " + known + ", each also as NAME+inverted)");
 }
 

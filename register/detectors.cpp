@@ -7,6 +7,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "register/region_detectors.hpp"
 #include "register/surf.hpp"
 
@@ -205,8 +206,7 @@ std::unique_ptr<Detector> make_detector(std::string_view name, const DetectorOpt
   if (name == "haraff") return std::make_unique<CovdetDetector>("haraff", VL_COVDET_METHOD_HARRIS_LAPLACE, true, options);
 #endif
   if (covdet) throw Error(ErrorCode::kUnavailable, "detector '" + std::string(name) + "' needs VLFeat (libvlfeat-dev), absent from this build");
-  std::string known;
-  for (const auto& n : detector_names()) known += (known.empty() ? "" : ", ") + n;
+  const std::string known = join(detector_names(), ", ");
   throw Error(ErrorCode::kInvalidInput, "unknown detector '" + std::string(name) + "' (known: " + known + ")");
 }
 

@@ -6,6 +6,8 @@
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/text.hpp"
+#include "core/wall_clock.hpp"
 #include "register/descriptors.hpp"
 #include "register/levelling.hpp"
 #include "register/patch_sampler.hpp"
@@ -14,13 +16,6 @@ namespace mrnav::reg {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : "+") + x;
-  return s;
-}
 
 struct Described {
   Features features;
@@ -100,7 +95,7 @@ RegistrationResult register_images(const cv::Mat& base_values, const cv::Mat& ta
       for (const auto& name : profile) detectors.push_back(make_detector(name, o.detection));
     } catch (const Error& e) {
       if (e.code() != ErrorCode::kUnavailable || o.detector_profiles.size() == 1) throw;
-      log::info("register: skipping profile ", join(profile), ": ", e.what());
+      log::info("register: skipping profile ", join(profile, "+"), ": ", e.what());
       continue;
     }
     ++r.profiles_tried;
@@ -118,20 +113,20 @@ RegistrationResult register_images(const cv::Mat& base_values, const cv::Mat& ta
     }
     RobustFitResult fit = fit_robust(pt, pb, o.fit);
     r.timings.fit_s += seconds_since(t0);
-    log::info("register: profile ", join(profile), ": ", b.features.size(), " / ", t.features.size(), " features, ", matches.size(),
+    log::info("register: profile ", join(profile, "+"), ": ", b.features.size(), " / ", t.features.size(), " features, ", matches.size(),
               " matches, ", windowed.size(), " in the prior window, ", fit.found ? std::to_string(fit.distinct_inliers) + " consistent" : fit.failure);
     r.base_features = static_cast<int>(b.features.size());
     r.target_features = static_cast<int>(t.features.size());
     r.matches = static_cast<int>(matches.size());
     r.matches_after_prior = static_cast<int>(windowed.size());
     if (fit.found) {
-      r.profile = join(profile);
+      r.profile = join(profile, "+");
       best_fit = std::move(fit);
       best_t = std::move(pt);
       best_b = std::move(pb);
       break;
     }
-    r.failure = "profile " + join(profile) + ": " + fit.failure;
+    r.failure = "profile " + join(profile, "+") + ": " + fit.failure;
   }
   if (!best_fit.found) {
     if (r.profiles_tried == 0) r.failure = "no detector profile is available in this build";

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "register/gwy_reader.hpp"
 #include "register/nanoscope_reader.hpp"
 #include "register/sem_tiff_reader.hpp"
@@ -29,8 +30,7 @@ Scan pick_channel(std::vector<Scan> channels, const std::string& wanted, const s
       const std::size_t i = std::stoul(wanted);
       if (i < channels.size()) return std::move(channels[i]);
     }
-    std::string titles;
-    for (const auto& c : channels) titles += (titles.empty() ? "" : ", ") + c.channel;
+    const std::string titles = join(channels, ", ", [](const auto& c) { return c.channel; });
     throw Error(ErrorCode::kInvalidInput, path.string() + ": no channel '" + wanted + "' (has: " + titles + ")");
   }
   for (auto& c : channels) {

@@ -1,15 +1,14 @@
 #include "register/study.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <random>
-#include <thread>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
+#include "core/parallel.hpp"
+#include "core/text.hpp"
 #include "register/descriptors.hpp"
 #include "register/detectors.hpp"
 #include "register/patch_sampler.hpp"
@@ -21,25 +20,11 @@
 namespace mrnav::reg {
 namespace {
 
-// Runs fn(i) for i in [0, n) on `threads` workers; each i writes only its own slot.
+// fn(i) for each pair i on o.threads workers (0: the hardware's); fn(i) writes only pair i's slots.
 template <typename Fn>
-void parallel_for(int n, int threads, Fn fn) {
-  const int workers = std::max(1, std::min(n, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency())));
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w)
-    pool.emplace_back([&] {
-      for (int i = next++; i < n; i = next++) try {
-          fn(i);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (!error) error = std::current_exception();
-        }
-    });
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+void for_each_pair(int n_pairs, const StudyOptions& o, Fn fn) {
+  const auto n = static_cast<std::size_t>(n_pairs);
+  parallel_for(n, worker_threads(static_cast<unsigned>(std::max(0, o.threads)), n), [&](std::size_t i) { fn(static_cast<int>(i)); });
 }
 
 struct PairData {
@@ -93,12 +78,6 @@ double mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : "+") + x;
-  return s;
-}
-
 }  // namespace
 
 StudyResult run_study(const std::vector<StudyPair>& pairs, const StudyOptions& o) {
@@ -122,7 +101,7 @@ StudyResult run_study(const std::vector<StudyPair>& pairs, const StudyOptions& o
   // 1. Features and repeatability, per pair in parallel.
   std::vector<PairData> data(pairs.size());
   std::vector<std::vector<double>> rep(pairs.size(), std::vector<double>(n_det)), density(pairs.size(), std::vector<double>(n_det));
-  parallel_for(n_pairs, o.threads, [&](int i) {
+  for_each_pair(n_pairs, o, [&](int i) {
     const StudyPair& sp = pairs[static_cast<std::size_t>(i)];
     PairData& d = data[static_cast<std::size_t>(i)];
     d.base = prepare_image(sp.base_f32, sp.name + ": base");
@@ -166,7 +145,7 @@ StudyResult run_study(const std::vector<StudyPair>& pairs, const StudyOptions& o
   for (int a = 0; a < top; ++a)
     for (int b = a + 1; b < top; ++b) combos.push_back({ranked[static_cast<std::size_t>(a)], ranked[static_cast<std::size_t>(b)]});
   std::vector<std::vector<double>> inter(combos.size(), std::vector<double>(pairs.size()));
-  parallel_for(n_pairs, o.threads, [&](int i) {
+  for_each_pair(n_pairs, o, [&](int i) {
     const PairData& d = data[static_cast<std::size_t>(i)];
     for (std::size_t c = 0; c < combos.size(); ++c) {
       const auto a = static_cast<std::size_t>(combos[c][0]), b = static_cast<std::size_t>(combos[c][1]);
@@ -208,7 +187,7 @@ StudyResult run_study(const std::vector<StudyPair>& pairs, const StudyOptions& o
   candidates.push_back({ranked[0]});
   candidate_names.push_back({r.ranking[0]});
   std::vector<std::vector<MatchingScore>> scores(candidates.size(), std::vector<MatchingScore>(pairs.size()));
-  parallel_for(n_pairs, o.threads, [&](int i) {
+  for_each_pair(n_pairs, o, [&](int i) {
     const PairData& d = data[static_cast<std::size_t>(i)];
     for (std::size_t c = 0; c < candidates.size(); ++c) {
       const Matched m = match_union(d, candidates[c], *selection_descriptor, 0.8);
@@ -240,7 +219,7 @@ StudyResult run_study(const std::vector<StudyPair>& pairs, const StudyOptions& o
       r.chosen = candidate_names[c];
     }
   }
-  log::info("register-study: chose ", join(r.chosen), " (mean matching score ", best, ")");
+  log::info("register-study: chose ", join(r.chosen, "+"), " (mean matching score ", best, ")");
   if (!o.evaluate) return r;
 
   // 5. The evaluation of the chosen union.
@@ -261,7 +240,7 @@ StudyResult run_study(const std::vector<StudyPair>& pairs, const StudyOptions& o
   std::vector<std::vector<RecallPrecisionPoint>> plain(pairs.size()), windowed(pairs.size());
   r.erms.feature.assign(pairs.size(), 0);
   r.erms.mi = r.erms.nmi = r.erms.cc = r.erms.feature;
-  parallel_for(n_pairs, o.threads, [&](int i) {
+  for_each_pair(n_pairs, o, [&](int i) {
     const PairData& d = data[static_cast<std::size_t>(i)];
     const Eigen::Matrix3d& T = pairs[static_cast<std::size_t>(i)].T_base_target;
     for (std::size_t e = 0; e < extractors.size(); ++e) {

@@ -5,10 +5,11 @@
 #include <cmath>
 #include <functional>
 #include <limits>
-#include <thread>
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/parallel.hpp"
+#include "mri/sequence_kind.hpp"
 #include "sim/balanced_ssfp.hpp"
 #include "sim/rotation.hpp"
 
@@ -59,15 +60,9 @@ Scene objects_only(const Scene& s) {
   return e;
 }
 
-void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& work) {
-  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
-  if (threads == 1 || n < 4096) return work(0, n);
-  std::vector<std::thread> pool;
-  const std::size_t chunk = (n + threads - 1) / threads;
-  for (unsigned t = 1; t < threads; ++t)
-    pool.emplace_back(work, std::min(n, t * chunk), std::min(n, (t + 1) * chunk));
-  work(0, std::min(n, chunk));
-  for (auto& th : pool) th.join();
+// Contiguous ranges on up to 8 threads; fewer than 4096 items are not worth a thread.
+void in_ranges(std::size_t n, const std::function<void(std::size_t, std::size_t)>& work) {
+  parallel_ranges(n, n < 4096 ? 1u : std::min(8u, worker_threads(0, n)), work);
 }
 
 // Per lattice point, the in-plane chessboard distance (lattice steps, capped at 255) to the nearest point
@@ -122,8 +117,8 @@ double dipole_dbz_T(double mu0_moment, const Eigen::Vector3d& d) {
 }  // namespace
 
 // An object's field in its own frame (it moves rigidly): the dipole of its moment, exact and cheap,
-// plus the rest (the near field of its shape), tabulated once on two nested grids and interpolated
-// trilinearly. That rest is smooth and small away from the object, so the interpolation costs little
+// plus the rest (the near field of its shape), tabulated once on one grid (levels_ holds that one level)
+// and interpolated trilinearly. That rest is smooth and small away from the object, so the interpolation costs little
 // accuracy where the spins keep their signal; beyond 10 half-extents FieldModel itself uses the dipole.
 class ObjectFieldTable {
  public:
@@ -145,7 +140,7 @@ class ObjectFieldTable {
     for (Level& l : levels_) {
       l.n = static_cast<long>(std::ceil(2.0 * l.half_m / l.step_m)) + 1;
       l.values.resize(static_cast<std::size_t>(l.n * l.n * l.n));
-      parallel_for(static_cast<std::size_t>(l.n), [&](std::size_t k0, std::size_t k1) {
+      in_ranges(static_cast<std::size_t>(l.n), [&](std::size_t k0, std::size_t k1) {
         for (std::size_t k = k0; k < k1; ++k)
           for (long j = 0; j < l.n; ++j)
             for (long i = 0; i < l.n; ++i) {
@@ -199,12 +194,26 @@ class ObjectFieldTable {
   Level levels_[1];
 };
 
+namespace {
+
+FastSequence::Kind fast_kind(mri::SequenceKind kind) {
+  switch (kind) {
+    case mri::SequenceKind::kGradientEcho: return FastSequence::Kind::kGradientEcho;
+    case mri::SequenceKind::kSpinEcho: return FastSequence::Kind::kSpinEcho;
+    case mri::SequenceKind::kSingleShotFastSpinEcho: return FastSequence::Kind::kFastSpinEcho;
+    case mri::SequenceKind::kBalancedSsfp: return FastSequence::Kind::kBalancedSsfp;
+  }
+  throw Error(ErrorCode::kInternal, "fast model: a sequence kind without its model");
+}
+
+}  // namespace
+
 double FastSequence::read_gradient_Hz_per_m() const {
   return bandwidth_Hz_per_px * static_cast<double>(encoding.matrix[0]) / encoding.fov_m[0];
 }
 
 std::string fast_model_unsupported_reason(const std::string& name) {
-  if (name == "gre" || name == "se" || name == "ssfse" || name == "bssfp") return "";
+  if (mri::find_sequence_kind(name)) return "";  // every builder's kind has its FastSequence::Kind
   if (name.size() > 4 && name.substr(name.size() - 4) == ".seq")
     return "the fast model does not read Pulseq files (their contrast, k-space order and timing are arbitrary; it "
            "models the builders' Cartesian gre, se, ssfse and bssfp)";
@@ -216,8 +225,7 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
     throw Error(ErrorCode::kInvalidInput, "fast model: " + why + "; use the exact engine");
   using Kind = FastSequence::Kind;
   FastSequence f;
-  f.kind = name == "gre" ? Kind::kGradientEcho : name == "se" ? Kind::kSpinEcho : name == "ssfse" ? Kind::kFastSpinEcho
-                                                                                                    : Kind::kBalancedSsfp;
+  f.kind = fast_kind(mri::sequence_kind(name).kind);
   f.encoding = built.encoding;
   f.te_s = built.te_s;
   f.tr_s = built.tr_s;
@@ -544,11 +552,9 @@ std::vector<std::complex<double>> FastScanner::take_kspace(Deposits& from) const
 }
 
 void FastScanner::deposit_parallel(std::size_t n, const std::function<void(Deposits&, std::size_t, std::size_t)>& work) {
-  if (n < 20000 || std::thread::hardware_concurrency() < 2) return work(deposits_, 0, n);
+  if (n < 20000 || worker_threads(0, n) < 2) return work(deposits_, 0, n);
   if (!deposits2_) deposits2_ = std::make_unique<Deposits>(make_deposits());
-  std::thread second(work, std::ref(*deposits2_), n / 2, n);
-  work(deposits_, 0, n / 2);
-  second.join();
+  run_workers(2, [&](unsigned t) { t == 0 ? work(deposits_, 0, n / 2) : work(*deposits2_, n / 2, n); });
   deposits_.absorb(*deposits2_);
 }
 
@@ -820,7 +826,7 @@ void FastScanner::deposit_object_change(const std::vector<std::size_t>& candidat
   const double cut_Hz = region_cutoff_Hz();
   // The objects' field at the candidates in parallel (the costly part), then the deposits in order.
   std::vector<float> df(candidates.size());
-  parallel_for(candidates.size(), [&](std::size_t a, std::size_t b) {
+  in_ranges(candidates.size(), [&](std::size_t a, std::size_t b) {
     for (std::size_t c = a; c < b; ++c) {
       const std::size_t s = candidates[c];
       const Eigen::Vector3d p =

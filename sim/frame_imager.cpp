@@ -6,16 +6,13 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/wall_clock.hpp"
 #include "sim/image_noise.hpp"
 
 namespace mrnav::sim {
 namespace {
 
 constexpr double kRaster_s = 10e-6;  // the builders' block raster
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Everything of a request that changes the sequence as played (the lobe only by its duration).
 std::string request_key(const mri::ImagingRequest& r) {

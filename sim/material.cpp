@@ -4,6 +4,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -43,8 +44,7 @@ const std::vector<Material>& material_library() {
 const Material& find_material(const std::string& name, const std::string& where) {
   for (const Material& m : material_library())
     if (m.name == name) return m;
-  std::string known;
-  for (const Material& m : material_library()) known += (known.empty() ? "" : ", ") + m.name;
+  const std::string known = join(material_library(), ", ", [](const auto& m) { return m.name; });
   throw Error(ErrorCode::kInvalidInput, where + ": unknown material \"" + name + "\" (known: " + known + ")");
 }
 

@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 
 #include "core/constants.hpp"
 #include "core/log.hpp"
+#include "core/parallel.hpp"
 
 namespace mrnav::sim {
 
@@ -30,17 +30,11 @@ RfTable::RfTable(const ShapedPulse& pulse, double df_min, double df_max) : durat
   }
   df0_ = df_min;
   table_.resize(n);
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      for (std::size_t i = t; i < n; i += threads) {
-        const double df = df0_ + h_ * static_cast<double>(i);
-        const double half = kPi * df * duration_s_;
-        table_[i] = compose(z_rotation(half), compose(exact(pulse, df), z_rotation(half)));
-      }
-    });
-  for (auto& th : pool) th.join();
+  parallel_for(n, worker_threads(0, n), [&](std::size_t i) {
+    const double df = df0_ + h_ * static_cast<double>(i);
+    const double half = kPi * df * duration_s_;
+    table_[i] = compose(z_rotation(half), compose(exact(pulse, df), z_rotation(half)));
+  });
 }
 
 Rotation RfTable::tilde(double df) const {

@@ -4,6 +4,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace mrnav::sim {
 
@@ -201,8 +202,7 @@ json::Json example_scene(const std::string& name) {
             {"objects", Json::array({{{"shape", "sphere"}, {"radius_mm", 1.0}, {"center_mm", {10, -5, 0}},
                                       {"material", "chrome_steel"}, {"name", "steel_sphere"}}})}};
   }
-  std::string known;
-  for (const std::string& n : example_scene_names()) known += (known.empty() ? "" : ", ") + n;
+  const std::string known = join(example_scene_names(), ", ");
   throw Error(ErrorCode::kInvalidInput, "--example " + name + ": unknown example (known: " + known + ")");
 }
 

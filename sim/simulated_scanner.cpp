@@ -2,14 +2,11 @@
 
 #include <chrono>
 
+#include "core/wall_clock.hpp"
 #include "sim/world_scene.hpp"
 
 namespace mrnav::sim {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 }  // namespace
 

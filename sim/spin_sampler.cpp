@@ -3,10 +3,10 @@
 #include <cmath>
 #include <numeric>
 #include <random>
-#include <thread>
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "mri/kspace_trajectory.hpp"
 
 namespace mrnav::sim {
@@ -54,42 +54,36 @@ SampledSpins sample_spins(const Scene& scene, const FieldModel& field, const mri
                                               " cells is more than 2e8; lower the matrix or the spins per voxel");
 
   // Slices of the slab in parallel, each with its own seeded generator (reproducible for any thread count).
-  const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   std::vector<SpinSet> parts(n[2]);
   const std::size_t nv = static_cast<std::size_t>(sp.per_voxel_inplane), ns = static_cast<std::size_t>(sp.per_slice);
   const std::size_t group = nv * nv * ns;
   std::size_t scramble = 7;  // coprime to the group size: a permutation of the quantiles
   while (std::gcd(scramble, group) != 1) scramble += 2;
-  auto work = [&](unsigned t) {
-    for (std::size_t k = t; k < n[2]; k += threads) {
-      std::mt19937_64 rng(sp.seed * 1000003u + k);
-      std::uniform_real_distribution<double> u(-0.5, 0.5);
-      SpinSet& out = parts[k];
-      for (std::size_t j = 0; j < n[1]; ++j)
-        for (std::size_t i = 0; i < n[0]; ++i) {
-          const double c[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
-          Eigen::Vector3d p = enc.center_m;
-          for (int a = 0; a < 3; ++a)
-            p += (-0.5 * extent[a] + (c[a] + 0.5 + sp.jitter * u(rng)) * cell[a]) * axis[a];
-          const Material& m = scene.material_at(p);
-          if (!m.has_signal() || scene.inside_object(p)) continue;
-          out.push_back(p.x(), p.y(), p.z(), m.pd, m.t1_s, m.t2_s, m.t2star_s, field.dbz_T(p));
-          // T2': a Lorentzian spread of off-resonance by stratified quantiles, the whole set in every
-          // voxel (keyed by the spin's place in its voxel, scrambled), so that every voxel decays
-          // alike and no voxel-to-voxel noise appears.
-          const double r2prime = 1.0 / m.t2star_s - 1.0 / m.t2_s;
-          if (r2prime > 0.0) {
-            const std::size_t q = i % nv + nv * ((j % nv) + nv * (k % ns));
-            const double quantile = (static_cast<double>((q * scramble) % group) + 0.5) / static_cast<double>(group);
-            out.off_resonance_Hz.back() += r2prime / (2.0 * kPi) * std::tan(kPi * (quantile - 0.5));
-          }
+  auto sample_slice = [&](std::size_t k) {
+    std::mt19937_64 rng(sp.seed * 1000003u + k);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    SpinSet& out = parts[k];
+    for (std::size_t j = 0; j < n[1]; ++j)
+      for (std::size_t i = 0; i < n[0]; ++i) {
+        const double c[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
+        Eigen::Vector3d p = enc.center_m;
+        for (int a = 0; a < 3; ++a)
+          p += (-0.5 * extent[a] + (c[a] + 0.5 + sp.jitter * u(rng)) * cell[a]) * axis[a];
+        const Material& m = scene.material_at(p);
+        if (!m.has_signal() || scene.inside_object(p)) continue;
+        out.push_back(p.x(), p.y(), p.z(), m.pd, m.t1_s, m.t2_s, m.t2star_s, field.dbz_T(p));
+        // T2': a Lorentzian spread of off-resonance by stratified quantiles, the whole set in every
+        // voxel (keyed by the spin's place in its voxel, scrambled), so that every voxel decays
+        // alike and no voxel-to-voxel noise appears.
+        const double r2prime = 1.0 / m.t2star_s - 1.0 / m.t2_s;
+        if (r2prime > 0.0) {
+          const std::size_t q = i % nv + nv * ((j % nv) + nv * (k % ns));
+          const double quantile = (static_cast<double>((q * scramble) % group) + 0.5) / static_cast<double>(group);
+          out.off_resonance_Hz.back() += r2prime / (2.0 * kPi) * std::tan(kPi * (quantile - 0.5));
         }
-    }
+      }
   };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (auto& th : pool) th.join();
+  parallel_for(n[2], worker_threads(0, n[2]), sample_slice);
 
   SampledSpins result;
   std::size_t count = 0;

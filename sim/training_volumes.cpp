@@ -8,6 +8,8 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
+#include "mri/sequence_kind.hpp"
 #include "sim/fast_model.hpp"
 #include "sim/image_noise.hpp"
 
@@ -56,16 +58,23 @@ std::string acquisition_kind_name(TrainingAcquisition::Kind kind) {
 }
 
 std::string sequence_type(TrainingAcquisition::Kind kind) {
+  const auto name = [](mri::SequenceKind k) { return mri::sequence_kind(k).name; };
   switch (kind) {
-    case TrainingAcquisition::Kind::kSe2dMultislice: return "se";
-    case TrainingAcquisition::Kind::kSsfse2dMultislice: return "ssfse";
-    case TrainingAcquisition::Kind::kBssfp3d: return "bssfp";
-    default: return "gre";
+    case TrainingAcquisition::Kind::kGre3d:
+    case TrainingAcquisition::Kind::kGre2dMultislice: return name(mri::SequenceKind::kGradientEcho);
+    case TrainingAcquisition::Kind::kSe2dMultislice: return name(mri::SequenceKind::kSpinEcho);
+    case TrainingAcquisition::Kind::kSsfse2dMultislice: return name(mri::SequenceKind::kSingleShotFastSpinEcho);
+    case TrainingAcquisition::Kind::kBssfp3d: return name(mri::SequenceKind::kBalancedSsfp);
   }
+  throw Error(ErrorCode::kInternal, "training volumes: an acquisition without its sequence type");
 }
 
 const std::vector<std::string>& sequence_types() {
-  static const std::vector<std::string> types{"gre", "se", "ssfse", "bssfp"};
+  static const std::vector<std::string> types = [] {
+    std::vector<std::string> t;
+    for (const mri::SequenceKindInfo& k : mri::sequence_kinds()) t.push_back(k.name);
+    return t;
+  }();
   return types;
 }
 
@@ -493,8 +502,7 @@ json::Json readout_bias_from_errors(const json::Json& errors) {
                      {"mm", e["read_bias_mm"]},
                      {"hits", e["detected"]}};
     if (e.contains("read_bias_hz")) {
-      std::string bws;
-      for (const json::Json& b : e["read_bandwidths_Hz_per_px"]) bws += (bws.empty() ? "" : "/") + std::to_string(b.get<long>());
+      const std::string bws = join(e["read_bandwidths_Hz_per_px"], "/", [](const json::Json& b) { return std::to_string(b.get<long>()); });
       entry["hz"] = e["read_bias_hz"];
       entry["hz_mean"] = e["read_bias_hz_mean"];
       entry["hz_note"] = "median over the hits of the offset along the readout in pixels times the pixel bandwidth (" + bws +

@@ -24,6 +24,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "core/staged_output.hpp"
+#include "core/text.hpp"
 #include "register/pipeline.hpp"
 #include "register/scan_reader.hpp"
 #include "register/study.hpp"
@@ -276,8 +277,7 @@ int run_study_command(const StudyCliOptions& o) {
   }
   if (o.install) stage_text(profile_directory() / (in.profile + ".json"), pj.dump(2) + "\n");
   for (auto& s : staged) s->commit();
-  std::string chosen;
-  for (const auto& d : r.chosen) chosen += (chosen.empty() ? "" : "+") + d;
+  const std::string chosen = join(r.chosen, "+");
   std::cerr << "register-study: " << r.pair_names.size() << " pairs; chose " << chosen << " with the " << in.options.descriptor
             << " descriptor; wrote " << o.out.string() << (o.install ? " and " + (profile_directory() / (in.profile + ".json")).string() : "")
             << "\n";

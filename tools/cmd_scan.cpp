@@ -14,6 +14,7 @@
 #include "core/error.hpp"
 #include "core/opencv_adapt.hpp"
 #include "core/staged_output.hpp"
+#include "core/text.hpp"
 #include "core/units.hpp"
 #include "mri/acquisition_record.hpp"
 #include "mri/cartesian_recon.hpp"
@@ -22,6 +23,7 @@
 #include "mri/pulseq_reader.hpp"
 #include "mri/pulseq_writer.hpp"
 #include "mri/sequence_builders.hpp"
+#include "mri/sequence_kind.hpp"
 #include "sim/bloch_engine.hpp"
 #include "sim/fast_model.hpp"
 #include "sim/scan.hpp"
@@ -126,11 +128,11 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   }
   sp.encoding.fov_m = fov;
   if (sp.encoding.is_3d()) sp.encoding.slice_thickness_m = fov[2] / static_cast<double>(sp.encoding.matrix[2]);
-  // Defaults a user of the thesis' experiments expects: GRE TE 10 / TR 100 ms 30 deg, SE TE 20 / TR 500 ms.
-  const bool gre = o.sequence == "gre", se = o.sequence == "se";
-  sp.te_s = o.te_ms >= 0 ? o.te_ms * 1e-3 : gre ? 0.010 : se ? 0.020 : 0.0;
-  sp.tr_s = o.tr_ms >= 0 ? o.tr_ms * 1e-3 : gre ? 0.100 : se ? 0.500 : 0.0;
-  sp.flip_rad = o.flip_deg >= 0 ? units::deg_to_rad(o.flip_deg) : gre ? units::deg_to_rad(30.0) : 0.0;
+  // The kind's defaults where a flag is not given (mri/sequence_kind.hpp: those of the thesis' experiments).
+  const mri::SequenceKindInfo& kind = mri::sequence_kind(o.sequence, "sequence", " (or a .seq file)");
+  sp.te_s = o.te_ms >= 0 ? o.te_ms * 1e-3 : kind.default_te_s;
+  sp.tr_s = o.tr_ms >= 0 ? o.tr_ms * 1e-3 : kind.default_tr_s;
+  sp.flip_rad = o.flip_deg >= 0 ? units::deg_to_rad(o.flip_deg) : kind.default_flip_deg > 0 ? units::deg_to_rad(kind.default_flip_deg) : 0.0;
   if (o.bandwidth <= 0) throw Error(ErrorCode::kInvalidInput, "--bandwidth-hz-per-px: must be positive");
   sp.bandwidth_Hz_per_px = o.bandwidth;
   if (o.rf != "sinc" && o.rf != "hard") throw Error(ErrorCode::kInvalidInput, "--rf " + o.rf + ": expected sinc or hard");
@@ -139,7 +141,7 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   if (o.phase_order != "linear" && o.phase_order != "centric")
     throw Error(ErrorCode::kInvalidInput, "--phase-order " + o.phase_order + ": expected linear or centric");
   sp.phase_order = o.phase_order == "linear" ? mri::PhaseOrder::kLinear : mri::PhaseOrder::kCentric;
-  const mri::BuiltSequence built = mri::build_sequence(o.sequence, sp);
+  const mri::BuiltSequence built = kind.build(sp);
   p.sequence = built.sequence;
   p.encoding = built.encoding;
   // As played: the flip is the builder's default when --flip-deg was not given.
@@ -227,9 +229,10 @@ bool use_fast_engine(const ScanOptions& o, const sim::CompileOptions& co) {
     throw Error(ErrorCode::kInvalidInput, "--engine " + o.engine + ": expected auto, exact or fast");
   if (o.engine == "exact") return false;
   std::string why = sim::fast_model_unsupported_reason(o.sequence);
-  if (why.empty() && o.sequence == "bssfp" && co.ideal_spoiling)
-    why = "the fast model's bssfp is the balanced (unspoiled) steady state (--spoiling " + o.spoiling + " spoils it)";
-  if (why.empty() && o.sequence != "bssfp" && !co.ideal_spoiling)
+  const mri::SequenceKindInfo* kind = mri::find_sequence_kind(o.sequence);  // a kind whenever why is empty
+  if (why.empty() && !kind->ideally_spoiled && co.ideal_spoiling)
+    why = "the fast model's " + kind->name + " is the balanced (unspoiled) steady state (--spoiling " + o.spoiling + " spoils it)";
+  if (why.empty() && kind->ideally_spoiled && !co.ideal_spoiling)
     why = "the fast model is the ideally spoiled steady state (--spoiling " + o.spoiling + " asks for real spoiling)";
   if (why.empty() && !o.raw_out.empty()) why = "the fast model makes no raw signal (--raw-out)";
   if (o.engine == "fast" && !why.empty())
@@ -283,13 +286,13 @@ int run_scan_command(const ScanOptions& o) {
   sim::CompileOptions co;
   if (o.spoiling != "auto" && o.spoiling != "ideal" && o.spoiling != "none")
     throw Error(ErrorCode::kInvalidInput, "--spoiling " + o.spoiling + ": expected auto, ideal or none");
-  co.ideal_spoiling = o.spoiling == "ideal" || (o.spoiling == "auto" && (o.sequence == "gre" || o.sequence == "se" ||
-                                                                         o.sequence == "ssfse"));
+  const mri::SequenceKindInfo* kind = mri::find_sequence_kind(o.sequence);  // nullptr for a .seq file
+  co.ideal_spoiling = o.spoiling == "ideal" || (o.spoiling == "auto" && kind && kind->ideally_spoiled);
   sim::SpinSampling sampling;
   sampling.per_voxel_inplane = o.spins_per_voxel;
   // Crushers around refocusing pulses need a finer lattice through the slice than the default.
   sampling.per_slice = std::max(o.spins_per_slice, sim::crusher_resolving_per_slice(p.sequence, p.encoding));
-  sampling.jitter = o.jitter >= 0.0 ? o.jitter : (co.ideal_spoiling && o.sequence == "gre") ? 0.0 : 0.5;
+  sampling.jitter = o.jitter >= 0.0 ? o.jitter : (co.ideal_spoiling && kind && kind->lattice_spins) ? 0.0 : 0.5;
   sampling.seed = o.seed;
   sim::EngineOptions eo;
   eo.threads = o.threads;
@@ -345,7 +348,9 @@ void add_scan_command(CLI::App& app) {
   cmd->add_option("scene", o->scene_file, "scene JSON (see --print-default-config)");
   cmd->add_option("--example", o->example, "a shipped scene: agarose-spheres, ferrofluid, steel-in-tissue");
   cmd->add_option("--spins", o->spins_csv, "simulate this spin set (x_m,y_m,z_m,m0,t1_s,t2_s,t2star_s,db_T) instead");
-  cmd->add_option("--sequence", o->sequence, "gre | se | ssfse | bssfp | FILE.seq")->default_val("gre");
+  cmd->add_option("--sequence", o->sequence,
+                  join(mri::sequence_kinds(), " | ", [](const mri::SequenceKindInfo& k) { return k.name; }) + " | FILE.seq")
+      ->default_val("gre");
   cmd->add_option("--te-ms", o->te_ms, "echo time (default: GRE 10, SE 20 ms; SSFSE: the shortest effective TE; bSSFP TR/2)");
   cmd->add_option("--tr-ms", o->tr_ms, "repetition time (default: GRE 100, SE 500 ms, others minimal)");
   cmd->add_option("--flip-deg", o->flip_deg, "flip angle (default: GRE 30, bSSFP 40, SE/SSFSE 90 deg)");

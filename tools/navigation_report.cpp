@@ -12,6 +12,7 @@
 
 #include "control/waypoint_follower.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "mri/acquisition_record.hpp"
 #include "mri/dicom_writer.hpp"
 #include "sim/frame_imager.hpp"
@@ -111,8 +112,7 @@ std::string trajectory_csv(const Scenario& s, const NavigationResult& r) {
       est = buf;
       status = std::string(control::to_string(c.tracks[target].status));
     }
-    std::string events;
-    for (const control::Event& e : c.events) events += (events.empty() ? "" : ";") + e.kind;
+    const std::string events = join(c.events, ";", [](const auto& e) { return e.kind; });
     const Eigen::Vector3d g = c.command_T_per_m * kMm;
     std::snprintf(buf, sizeof buf, "%zu,%.4f,%s,%s,%d,%s,%.4f,%.4f,%.4f,%.4f,%zu,%s,%s,%s,%s\n", c.cycle, f ? f->k_center_s : c.end_s,
                   truth.c_str(), est.c_str(), detected ? 1 : 0, det.c_str(), g.x(), g.y(), g.z(), c.duty_cycle, c.waypoint_index,

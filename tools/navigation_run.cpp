@@ -12,6 +12,7 @@
 #include "control/scheduler.hpp"
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/wall_clock.hpp"
 #include "mri/localizer_calibration.hpp"
 #include "sim/artifact_fit.hpp"
 #include "sim/calibration_frames.hpp"
@@ -30,10 +31,6 @@ mri::ImagingRequest loop_request(const Scenario& s) {
 }
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Random rest positions of every capsule in the fluid, clear of the container walls and obstacles by
 // its radius plus `clearance_m` (the artifact of a capsule against a wall is cut by the ROI); floating

@@ -18,6 +18,7 @@
 #include "core/constants.hpp"
 #include "core/error.hpp"
 #include "mri/sequence_builders.hpp"
+#include "mri/sequence_kind.hpp"
 #include "sim/band_limited_grid.hpp"
 #include "sim/fast_model.hpp"
 #include "sim/image_noise.hpp"
@@ -94,6 +95,16 @@ mri::SequenceParams small_params(const std::string& name, mri::Plane plane) {
   p.rf_duration_s = 1e-4;
   p.refocus_duration_s = 1e-4;
   return p;
+}
+
+// Every row of the sequence table has its model: a new builder without one fails here.
+TEST(FastModel, EveryBuilderKindHasItsModel) {
+  for (const mri::SequenceKindInfo& k : mri::sequence_kinds()) {
+    EXPECT_EQ(fast_model_unsupported_reason(k.name), "") << k.name;
+    const FastSequence f = fast_sequence(k.name, mri::build_sequence(k.name, small_params(k.name, mri::Plane::kAxial)));
+    EXPECT_EQ(f.kind == FastSequence::Kind::kBalancedSsfp, !k.ideally_spoiled) << k.name;
+  }
+  EXPECT_NE(fast_model_unsupported_reason("a.seq"), "");
 }
 
 // The GRE of small_params, or a 32 x 32 x 8 partition-encoded one for dims == 3.
