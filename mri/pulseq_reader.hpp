@@ -17,6 +17,7 @@
 #include <string_view>
 #include <vector>
 
+#include "mri/pulseq_shape.hpp"  // decompress_shape, compress_shape
 #include "mri/sequence.hpp"
 
 namespace mrnav::mri {
@@ -31,11 +32,5 @@ struct PulseqReadReport {
 Sequence read_pulseq(const std::filesystem::path& file, PulseqReadReport* report = nullptr);
 // `where` names the text in messages (a file name).
 Sequence read_pulseq_text(std::string_view text, const std::string& where, PulseqReadReport* report = nullptr);
-
-// Pulseq shape (de)compression: run-length coding of the first differences, where a value that
-// repeats is followed by the count of further repeats. decompress throws std::invalid_argument
-// with a reason when the packed data does not give `num_samples` samples.
-std::vector<double> decompress_shape(const std::vector<double>& packed, std::size_t num_samples);
-std::vector<double> compress_shape(const std::vector<double>& samples);
 
 }  // namespace mrnav::mri

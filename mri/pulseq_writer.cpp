@@ -11,7 +11,7 @@
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
 #include "mri/md5.hpp"
-#include "mri/pulseq_reader.hpp"
+#include "mri/pulseq_shape.hpp"
 
 namespace mrnav::mri {
 namespace {
