@@ -100,17 +100,6 @@ std::vector<ObjectFeatures> compute_object_features(const ComponentSet& componen
 std::vector<ObjectFeatures> compute_object_features(const ComponentSet& components, const Volume<float>& image,
                                                     const FeatureOptions& options);
 
-// Named scalar features for classifiers, with units in the names:
-// voxel_count, volume_mm3, log10_volume_mm3, area_mm2, surface_area_mm2,
-// perimeter_mm, roundness, pc_e, mean_intensity, mean_intensity_rel
-// (mean / reference_intensity), std_intensity, skewness, kurtosis,
-// entropy_bits, size_half_roi (voxel_count / (roi_voxels / 2)), width_excess.
-const std::vector<std::string>& feature_names();
-// Throws mrnav::Error(kInvalidInput) for an unknown name, a relative
-// intensity without a reference, or a texture / colour feature that was not computed.
-double feature_value(const ObjectFeatures& features, std::string_view name);
-void check_feature_names(const std::vector<std::string>& names, std::string_view where);
-bool is_texture_feature(std::string_view name);  // glcm_*
-bool is_color_feature(std::string_view name);    // hue_*, saturation_*, value_*
+// The named scalar features of these measures, for classifiers: classify/feature_kind.hpp.
 
 }  // namespace mrnav::classify

@@ -41,7 +41,7 @@
 #include "classify/color_image.hpp"
 #include "classify/connected_components.hpp"
 #include "classify/gaussian_mixture.hpp"
-#include "classify/object_features.hpp"
+#include "classify/feature_kind.hpp"
 #include "classify/pipeline_node.hpp"
 #include "classify/svm_classifier.hpp"
 #include "core/json.hpp"

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "classify/feature_kind.hpp"
 #include "classify/internal/pipeline_graph.hpp"
 #include "core/error.hpp"
 
@@ -54,14 +55,9 @@ std::optional<Value> run_features(const FeatureParams& fp, NodeRun& run) {
   if (img.dims() != o.components.geometry.dims) throw Error(ErrorCode::kInvalidInput, run.where + ": objects and image grids differ");
   FeaturesValue fv;
   fv.result.segmentation = o.summary;
-  const auto wants = [&](auto pred) { return std::any_of(fp.features.begin(), fp.features.end(), pred); };
-  FeatureOptions options;
-  options.entropy = wants([](const std::string& f) { return f == "entropy_bits"; });
-  options.bending_energy = wants([](const std::string& f) { return f == "bending_energy_per_mm2"; });
+  FeatureOptions options = feature_options_for(fp.features, fp.glcm);
   options.bending_smoothing = fp.bending_smoothing;
   options.magnification = fp.magnification;
-  options.width_excess = wants([](const std::string& f) { return f == "width_excess"; });
-  if (wants([](const std::string& f) { return is_texture_feature(f); })) options.glcm = fp.glcm;
   if (run.connected("hsv")) {
     options.hsv = std::get<ColorValue>(run.input("hsv")).planes.get();
     if (options.hsv->planes[0].dims() != o.components.geometry.dims) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "classify/feature_kind.hpp"
 #include "classify/internal/pipeline_graph.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
@@ -172,7 +173,9 @@ json::Json node_kinds_json() {
   for (PortType t : {PortType::kImage, PortType::kMask, PortType::kObjects, PortType::kFeatures, PortType::kDetections, PortType::kRgb,
                      PortType::kHsv})
     ports.push_back(to_string(t));
-  return {{"ops", ops}, {"port_types", ports}};
+  json::Json features = json::Json::array();  // what a features node's "features" may name
+  for (const FeatureKind& f : feature_kinds()) features.push_back({{"name", f.name}, {"unit", f.unit}, {"doc", f.doc}});
+  return {{"ops", ops}, {"port_types", ports}, {"features", features}};
 }
 
 }  // namespace mrnav::classify

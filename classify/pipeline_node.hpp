@@ -62,7 +62,8 @@ const NodeKind* find_node_kind(std::string_view name);
 // The names, comma-separated (for "unknown op" messages).
 std::string node_kind_names();
 // {"ops": [{name, doc, inputs: [{name, type, optional}], output, params: [{name, type, unit, default,
-// required, min, max, min_open, max_open, choices, doc}]}], "port_types": [...]}.
+// required, min, max, min_open, max_open, choices, doc}]}], "port_types": [...], "features": [{name, unit,
+// doc}] (what a features node may name, feature_kind.hpp)}.
 json::Json node_kinds_json();
 
 }  // namespace mrnav::classify

@@ -23,3 +23,4 @@ mrnav_test(classify_video_source_test LABEL unit SOURCES video_source_test.cpp L
 mrnav_test(classify_border_detach_test LABEL unit SOURCES border_detach_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_darker_classes_mask_test LABEL unit SOURCES darker_classes_mask_test.cpp LINKS mrnav::classify)
 mrnav_test(classify_pipeline_node_test LABEL unit SOURCES pipeline_node_test.cpp LINKS mrnav::classify)
+mrnav_test(classify_feature_kind_test LABEL unit SOURCES feature_kind_test.cpp LINKS mrnav::classify)

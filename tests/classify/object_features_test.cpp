@@ -2,6 +2,7 @@
 // intensity moments of known distributions.
 
 #include "classify/object_features.hpp"
+#include "classify/feature_kind.hpp"
 
 #include <gtest/gtest.h>
 

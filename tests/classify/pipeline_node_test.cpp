@@ -7,6 +7,7 @@
 #include <set>
 
 #include "classify/internal/pipeline_graph.hpp"
+#include "classify/feature_kind.hpp"
 #include "classify/pipeline_node.hpp"
 #include "core/error.hpp"
 
@@ -132,6 +133,9 @@ TEST(PipelineNodeKinds, TheSchemaListsEveryKindWithPortsAndParameters) {
   EXPECT_EQ(gaussian["params"][0]["default"], 1.0);
   EXPECT_EQ(gaussian["params"][0]["min"], 0.0);
   EXPECT_EQ(schema["port_types"].size(), 7u);
+  EXPECT_EQ(schema["features"].size(), feature_names().size());
+  EXPECT_EQ(schema["features"][1]["name"], "volume_mm3");
+  EXPECT_EQ(schema["features"][1]["unit"], "mm3");
 }
 
 }  // namespace

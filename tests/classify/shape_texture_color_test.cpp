@@ -9,7 +9,7 @@
 #include <numbers>
 
 #include "classify/contour.hpp"
-#include "classify/object_features.hpp"
+#include "classify/feature_kind.hpp"
 #include "classify/texture.hpp"
 #include "core/error.hpp"
 
