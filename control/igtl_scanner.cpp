@@ -71,7 +71,7 @@ bool IgtlScanner::ensure_connected() {
 json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::AcquiredFrame* frame) {
   const std::uint32_t id = next_id_++;
   body["id"] = id;
-  link_.send(encode_message("STRING", name, encode_string(body.dump()), wall_clock_s()), options_.reply_timeout_s);
+  link_.send(encode_message(MessageType::kString, name, encode_string(body.dump()), wall_clock_s()), options_.reply_timeout_s);
   const auto deadline = Clock::now() + std::chrono::duration<double>(options_.reply_timeout_s);
   bool have_image = false;
   std::vector<Eigen::Vector3d> truth;
@@ -91,10 +91,11 @@ json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::A
       throw Error(ErrorCode::kUnavailable, "igtl scanner: no reply to " + name + " within " + std::to_string(options_.reply_timeout_s) + " s");
     }
     try {
-      const std::string& type = m->header.type;
+      const std::optional<MessageType> type = message_type(*m);
       const std::string& dev = m->header.device;
-      if ((type == "STRING" || type == "COMMAND") && dev == device::kAck) {
-        const json::Json ack = json::parse_text(type == "STRING" ? decode_string(*m) : decode_command(*m).text, "igtl ACK");
+      const bool text = type == MessageType::kString || type == MessageType::kCommand;
+      if (text && dev == device::kAck) {
+        const json::Json ack = json::parse_text(decode_text(*m).text, "igtl ACK");
         if (!ack.is_object() || !ack.contains("id") || ack["id"] != id) continue;  // a stale reply
         if (ack.contains("time_s") && ack["time_s"].is_number()) clock_s_ = ack["time_s"].get<double>();
         if (!ack.value("ok", false))
@@ -103,12 +104,12 @@ json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::A
         if (frame) truth_m_ = truth;
         return ack;
       }
-      if (frame && type == "STRING" && dev == device::kFrameTiming) {
+      if (frame && type == MessageType::kString && dev == device::kFrameTiming) {
         frame_timing_from_json(json::parse_text(decode_string(*m), "igtl FrameTiming"), *frame, "igtl FrameTiming");
-      } else if (frame && type == "IMAGE" && dev == device::kFrame) {
+      } else if (frame && type == MessageType::kImage && dev == device::kFrame) {
         frame->image = decode_image(*m);
         have_image = true;
-      } else if (frame && type == "POINT" && dev == device::kGroundTruth) {
+      } else if (frame && type == MessageType::kPoint && dev == device::kGroundTruth) {
         for (const PointElement& p : decode_points(*m)) truth.push_back(p.position_m);
       } else if (++dropped > options_.max_unsolicited) {
         link_.close();
@@ -131,7 +132,7 @@ mri::AcquiredFrame IgtlScanner::acquire(const mri::ImagingRequest& request) {
   const auto t0 = Clock::now();
   try {
     if (plane_) {  // ahead of the ACQUIRE on the same stream: the scanner has it in place for this frame
-      link_.send(encode_message("TRANSFORM", plane_device(0), encode_transform(*plane_), wall_clock_s()), options_.reply_timeout_s);
+      link_.send(encode_message(MessageType::kTransform, plane_device(0), encode_transform(*plane_), wall_clock_s()), options_.reply_timeout_s);
       ++planes_sent_;
     }
     command("ACQUIRE", body, &frame);
@@ -180,8 +181,8 @@ void IgtlScanner::publish(const std::vector<Eigen::Vector3d>& estimates_m, const
     }
   }
   try {
-    link_.send(encode_message("POINT", device::kCapsule, encode_points(points), wall_clock_s()), options_.reply_timeout_s);
-    if (!track.empty()) link_.send(encode_message("TRAJ", device::kTrack, encode_trajectory(track), wall_clock_s()), options_.reply_timeout_s);
+    link_.send(encode_message(MessageType::kPoint, device::kCapsule, encode_points(points), wall_clock_s()), options_.reply_timeout_s);
+    if (!track.empty()) link_.send(encode_message(MessageType::kTrajectory, device::kTrack, encode_trajectory(track), wall_clock_s()), options_.reply_timeout_s);
   } catch (const Error& e) {
     event("disconnected", e.what());
   }

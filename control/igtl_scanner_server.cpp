@@ -75,29 +75,37 @@ bool ScannerServer::session(Connection& link, const std::function<bool()>& keep_
     std::string name;
     json::Json body;
     try {
-      if (type == "STRING" || type == "COMMAND") {
-        std::string text;
-        if (type == "STRING") {
-          name = m->header.device;
-          text = decode_string(*m);
-        } else {
-          const Command c = decode_command(*m);
-          name = c.name;
-          text = c.text;
-        }
-        body = json::parse_text(text, "igtl " + name);
-      } else if (const std::optional<std::size_t> plane = plane_index(m->header.device); type == "TRANSFORM" && plane) {
-        set_plane(*m, *plane);
-        continue;
-      } else if (type == "POINT" || type == "TRAJ" || type == "TRANSFORM") {
-        if (type == "POINT") decode_points(*m);  // checked, then only counted: the scanner console would show them
-        else if (type == "TRAJ") decode_trajectory(*m);
-        else decode_transform(*m);
-        ++received_[type + " " + m->header.device];
-        continue;
-      } else {
+      const std::optional<MessageType> kind = message_type(*m);
+      if (!kind) {
         ++dropped_["unknown type " + type];
         continue;
+      }
+      switch (*kind) {
+        case MessageType::kString:
+        case MessageType::kCommand: {  // a command: parsed here, run below
+          if (*kind == MessageType::kString) name = m->header.device;  // a STRING we cannot read is still refused by name
+          TextMessage t = decode_text(*m);
+          name = std::move(t.name);
+          body = json::parse_text(t.text, "igtl " + name);
+          break;
+        }
+        case MessageType::kTransform:
+          if (const std::optional<std::size_t> plane = plane_index(m->header.device)) {
+            set_plane(*m, *plane);
+            continue;
+          }
+          decode_transform(*m);  // checked, then only counted: the scanner console would show them
+          ++received_[type + " " + m->header.device];
+          continue;
+        case MessageType::kPoint:
+        case MessageType::kTrajectory:
+          if (*kind == MessageType::kPoint) decode_points(*m);
+          else decode_trajectory(*m);
+          ++received_[type + " " + m->header.device];
+          continue;
+        case MessageType::kImage:  // the scanner sends images, it does not take them
+          ++dropped_["unknown type " + type];
+          continue;
       }
     } catch (const Error& e) {
       ++dropped_["bad message"];
@@ -126,8 +134,8 @@ bool ScannerServer::session(Connection& link, const std::function<bool()>& keep_
     try {
       // A STRING holds 65535 bytes; a longer ACK (STOP's summary) goes as a COMMAND named ACK.
       const std::string text = ack.dump();
-      link.send(text.size() <= 65535 ? encode_message("STRING", device::kAck, encode_string(text), wall_clock_s())
-                                     : encode_message("COMMAND", device::kAck, encode_command({0, device::kAck, text, kUtf8}), wall_clock_s()),
+      link.send(text.size() <= 65535 ? encode_message(MessageType::kString, device::kAck, encode_string(text), wall_clock_s())
+                                     : encode_message(MessageType::kCommand, device::kAck, encode_command({0, device::kAck, text, kUtf8}), wall_clock_s()),
                 5.0);
     } catch (const Error&) {
       return stop;
@@ -198,8 +206,8 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
       frame.arrival_s += f.stall_s;
     }
     const double t = wall_clock_s();
-    link.send(encode_message("STRING", device::kFrameTiming, encode_string(frame_timing_to_json(frame).dump()), t), 5.0);
-    link.send(encode_message("IMAGE", device::kFrame, encode_image(frame.image), t), 5.0);
+    link.send(encode_message(MessageType::kString, device::kFrameTiming, encode_string(frame_timing_to_json(frame).dump()), t), 5.0);
+    link.send(encode_message(MessageType::kImage, device::kFrame, encode_image(frame.image), t), 5.0);
     if (truth_) {
       std::vector<PointElement> points;
       for (const Eigen::Vector3d& p : truth_()) {
@@ -210,7 +218,7 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
         e.position_m = p;
         points.push_back(e);
       }
-      link.send(encode_message("POINT", device::kGroundTruth, encode_points(points), t), 5.0);
+      link.send(encode_message(MessageType::kPoint, device::kGroundTruth, encode_points(points), t), 5.0);
     }
     json::Json ack = {{"frame", frame.index}};
     if (plane) ack["plane"] = *plane;

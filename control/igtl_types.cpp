@@ -8,12 +8,42 @@
 #include "core/error.hpp"
 
 namespace mrnav::control::igtl {
+
+const std::vector<MessageType>& message_types() {
+  static const std::vector<MessageType> types{MessageType::kImage,      MessageType::kTransform, MessageType::kPoint,
+                                              MessageType::kTrajectory, MessageType::kString,    MessageType::kCommand};
+  return types;
+}
+
+std::string_view wire_name(MessageType type) {
+  switch (type) {
+    case MessageType::kImage: return "IMAGE";
+    case MessageType::kTransform: return "TRANSFORM";
+    case MessageType::kPoint: return "POINT";
+    case MessageType::kTrajectory: return "TRAJ";
+    case MessageType::kString: return "STRING";
+    case MessageType::kCommand: return "COMMAND";
+  }
+  return "?";
+}
+
+std::optional<MessageType> message_type(const Message& m) {
+  for (MessageType t : message_types())
+    if (m.header.type == wire_name(t)) return t;
+  return std::nullopt;
+}
+
+std::vector<std::uint8_t> encode_message(MessageType type, const std::string& device, std::span<const std::uint8_t> body,
+                                         double timestamp_s) {
+  return encode_message(std::string(wire_name(type)), device, body, timestamp_s);
+}
 namespace {
 
 constexpr double kMm = 1e3;  // wire mm <-> metres inside
 
-void expect_type(const Message& m, const char* type) {
-  if (m.header.type != type) throw Error(ErrorCode::kInvalidInput, "igtl: a " + m.header.type + " message decoded as " + type);
+void expect_type(const Message& m, MessageType type) {
+  if (m.header.type != wire_name(type))
+    throw Error(ErrorCode::kInvalidInput, "igtl: a " + m.header.type + " message decoded as " + std::string(wire_name(type)));
 }
 
 std::string where(const Message& m) { return "igtl " + m.header.type + " \"" + m.header.device + "\""; }
@@ -114,7 +144,7 @@ std::vector<std::uint8_t> encode_image(const Volume<float>& image) {
 }
 
 Volume<float> decode_image(const Message& m) {
-  expect_type(m, "IMAGE");
+  expect_type(m, MessageType::kImage);
   ByteReader r(m.body, where(m));
   const std::uint16_t version = r.u16();
   if (version != 1 && version != 2) throw Error(ErrorCode::kInvalidInput, where(m) + ": image header version " + std::to_string(version));
@@ -168,7 +198,7 @@ std::vector<std::uint8_t> encode_transform(const Pose& p) {
 }
 
 Pose decode_transform(const Message& m) {
-  expect_type(m, "TRANSFORM");
+  expect_type(m, MessageType::kTransform);
   exact_size(m, 48);
   ByteReader r(m.body, where(m));
   Eigen::Matrix3d ras;
@@ -195,7 +225,7 @@ std::vector<std::uint8_t> encode_points(const std::vector<PointElement>& points)
 }
 
 std::vector<PointElement> decode_points(const Message& m) {
-  expect_type(m, "POINT");
+  expect_type(m, MessageType::kPoint);
   if (m.body.size() % 136 != 0) exact_size(m, (m.body.size() / 136 + 1) * 136);
   ByteReader r(m.body, where(m));
   std::vector<PointElement> out;
@@ -229,7 +259,7 @@ std::vector<std::uint8_t> encode_trajectory(const std::vector<TrajectoryElement>
 }
 
 std::vector<TrajectoryElement> decode_trajectory(const Message& m) {
-  expect_type(m, "TRAJ");
+  expect_type(m, MessageType::kTrajectory);
   if (m.body.size() % 150 != 0) exact_size(m, (m.body.size() / 150 + 1) * 150);
   ByteReader r(m.body, where(m));
   std::vector<TrajectoryElement> out;
@@ -260,7 +290,7 @@ std::vector<std::uint8_t> encode_string(const std::string& text, std::uint16_t e
 }
 
 std::string decode_string(const Message& m) {
-  expect_type(m, "STRING");
+  expect_type(m, MessageType::kString);
   ByteReader r(m.body, where(m));
   r.u16();  // encoding: kept as bytes
   const std::uint16_t n = r.u16();
@@ -279,8 +309,18 @@ std::vector<std::uint8_t> encode_command(const Command& c) {
   return std::move(w.bytes());
 }
 
+TextMessage decode_text(const Message& m) {
+  const std::optional<MessageType> type = message_type(m);
+  if (type == MessageType::kString) return {m.header.device, decode_string(m)};
+  if (type == MessageType::kCommand) {
+    Command c = decode_command(m);
+    return {std::move(c.name), std::move(c.text)};
+  }
+  throw Error(ErrorCode::kInvalidInput, "igtl: a " + m.header.type + " message read as text (STRING or COMMAND)");
+}
+
 Command decode_command(const Message& m) {
-  expect_type(m, "COMMAND");
+  expect_type(m, MessageType::kCommand);
   ByteReader r(m.body, where(m));
   Command c;
   c.id = r.u32();

@@ -18,14 +18,28 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "control/igtl_message.hpp"
 #include "core/volume.hpp"
 
 namespace mrnav::control::igtl {
+
+// The message types mrnav speaks, one table: the enum inside, the name on the wire at the
+// boundary. Server, client and fuzz target each switch over MessageType, so a new type is a
+// compile error at each of them (-Wswitch) until it is handled.
+enum class MessageType { kImage, kTransform, kPoint, kTrajectory, kString, kCommand };
+const std::vector<MessageType>& message_types();
+std::string_view wire_name(MessageType type);
+// nullopt: a type mrnav does not read (the caller drops it, naming m.header.type).
+std::optional<MessageType> message_type(const Message& m);
+// encode_message with the wire name of `type`.
+std::vector<std::uint8_t> encode_message(MessageType type, const std::string& device, std::span<const std::uint8_t> body,
+                                         double timestamp_s);
 
 // RAS <-> LPS (an involution): x and y negated.
 Eigen::Vector3d flip_ras_lps(const Eigen::Vector3d& v);
@@ -74,5 +88,12 @@ struct Command {
 };
 std::vector<std::uint8_t> encode_command(const Command& c);
 Command decode_command(const Message& m);
+
+// STRING and COMMAND both carry text: its name is the device of a STRING, the command name of a
+// COMMAND. Throws kInvalidInput for a message of another type.
+struct TextMessage {
+  std::string name, text;
+};
+TextMessage decode_text(const Message& m);
 
 }  // namespace mrnav::control::igtl

@@ -44,41 +44,42 @@ inline void check(bool ok, const char* what) {
 // The decoder of the message's type; true when it gave a value.
 inline bool decode_as_type(const control::igtl::Message& m) {
   namespace igtl = control::igtl;
-  const std::string& type = m.header.type;
+  const std::optional<igtl::MessageType> type = igtl::message_type(m);
+  if (!type) return false;  // unknown types are dropped by the receivers
   try {
-    if (type == "IMAGE") {
-      const Volume<float> v = igtl::decode_image(m);
-      // Re-encoding what was decoded gives a body of the same layout (float32: 4 bytes a voxel).
-      check(igtl::encode_image(v).size() == 72 + 4 * v.voxels().size(), "IMAGE re-encodes to its layout");
-    } else if (type == "TRANSFORM") {
-      igtl::decode_transform(m);
-    } else if (type == "POINT") {
-      const auto p = igtl::decode_points(m);
-      check(p.size() * 136 == m.body.size(), "POINT elements fill the body");
-    } else if (type == "TRAJ") {
-      const auto t = igtl::decode_trajectory(m);
-      check(t.size() * 150 == m.body.size(), "TRAJ elements fill the body");
-    } else if (type == "STRING" || type == "COMMAND") {
-      std::string name = m.header.device, text;
-      if (type == "STRING") {
-        text = igtl::decode_string(m);
-      } else {
-        const igtl::Command c = igtl::decode_command(m);
-        name = c.name;
-        text = c.text;
+    switch (*type) {
+      case igtl::MessageType::kImage: {
+        const Volume<float> v = igtl::decode_image(m);
+        // Re-encoding what was decoded gives a body of the same layout (float32: 4 bytes a voxel).
+        check(igtl::encode_image(v).size() == 72 + 4 * v.voxels().size(), "IMAGE re-encodes to its layout");
+        break;
       }
-      json::Json body = json::parse_text(text, "igtl " + name);  // as the scanner server reads commands
-      if (body.is_object()) body.erase("id");
-      if (name == "PROPULSION") {
-        igtl::waveform_from_json(body, "igtl PROPULSION");
-      } else if (name == "ACQUIRE" && body.is_object() && body.contains("propulsion_per_tr") && !body["propulsion_per_tr"].is_null()) {
-        igtl::waveform_from_json(body["propulsion_per_tr"], "igtl ACQUIRE.propulsion_per_tr");
-      } else if (name == igtl::device::kFrameTiming) {
-        mri::AcquiredFrame f;
-        igtl::frame_timing_from_json(body, f, "igtl FrameTiming");
+      case igtl::MessageType::kTransform: igtl::decode_transform(m); break;
+      case igtl::MessageType::kPoint: {
+        const auto p = igtl::decode_points(m);
+        check(p.size() * 136 == m.body.size(), "POINT elements fill the body");
+        break;
       }
-    } else {
-      return false;  // unknown types are dropped by the receivers
+      case igtl::MessageType::kTrajectory: {
+        const auto t = igtl::decode_trajectory(m);
+        check(t.size() * 150 == m.body.size(), "TRAJ elements fill the body");
+        break;
+      }
+      case igtl::MessageType::kString:
+      case igtl::MessageType::kCommand: {
+        const igtl::TextMessage t = igtl::decode_text(m);
+        json::Json body = json::parse_text(t.text, "igtl " + t.name);  // as the scanner server reads commands
+        if (body.is_object()) body.erase("id");
+        if (t.name == "PROPULSION") {
+          igtl::waveform_from_json(body, "igtl PROPULSION");
+        } else if (t.name == "ACQUIRE" && body.is_object() && body.contains("propulsion_per_tr") && !body["propulsion_per_tr"].is_null()) {
+          igtl::waveform_from_json(body["propulsion_per_tr"], "igtl ACQUIRE.propulsion_per_tr");
+        } else if (t.name == igtl::device::kFrameTiming) {
+          mri::AcquiredFrame f;
+          igtl::frame_timing_from_json(body, f, "igtl FrameTiming");
+        }
+        break;
+      }
     }
     return true;
   } catch (const Error& e) {
