@@ -29,56 +29,44 @@ struct Pipeline::Graph {
   std::vector<std::pair<std::string, int>> classes;  // of the svm node
 };
 
-Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_view) {
-  const std::string where(where_view);
-  json::ObjectReader r(graph, where);
-  auto g = std::make_shared<Graph>();
-  g->name = r.required<std::string>("pipeline");
-  if (const int v = r.required<int>("version"); v != kPipelineVersion) {
-    throw Error(ErrorCode::kInvalidInput, where + ": pipeline version " + std::to_string(v) + ", this mrnav reads " +
-                                              std::to_string(kPipelineVersion));
-  }
-  const json::Json& nodes_json = r.child("nodes");
-  r.finish();
-  if (!nodes_json.is_array() || nodes_json.empty()) throw Error(ErrorCode::kInvalidInput, where + ".nodes: expected a non-empty array");
+namespace {
 
-  std::vector<Node> nodes;
-  std::map<std::string, std::size_t> by_name;
-  for (std::size_t i = 0; i < nodes_json.size(); ++i) {
-    const std::string nw = where + ".nodes[" + std::to_string(i) + "]";
-    json::ObjectReader nr(nodes_json[i], nw);
-    Node n;
-    n.name = nr.required<std::string>("name");
-    const std::string op_name = nr.required<std::string>("op");
-    const std::string node_where = where + ": node \"" + n.name + "\"";
-    n.op = detail::find_node_op(op_name);
-    if (!n.op) throw Error(ErrorCode::kInvalidInput, node_where + ": unknown op \"" + op_name + "\" (known: " + node_kind_names() + ")");
-    const NodeKind& kind = n.op->kind;
-    std::map<std::string, std::string> given;
-    nr.optional("inputs", given);
-    n.params_json = json::Json::object();
-    nr.optional("params", n.params_json);
-    nr.finish();
-    std::vector<std::string> ports;
-    for (const PortSpec& port : kind.inputs) {
-      auto it = given.find(port.name);
-      if (it == given.end()) {
-        if (port.optional) continue;
-        throw Error(ErrorCode::kInvalidInput, node_where + ": missing input \"" + port.name + "\" (" + to_string(port.type) + ")");
-      }
-      n.inputs.emplace_back(port.name, it->second);
-      ports.push_back(port.name);
-      given.erase(it);
+// One entry of "nodes": its op by name, its inputs in the op's port order, its checked parameters.
+Node read_node(const json::Json& entry, const std::string& where, std::size_t index) {
+  json::ObjectReader nr(entry, where + ".nodes[" + std::to_string(index) + "]");
+  Node n;
+  n.name = nr.required<std::string>("name");
+  const std::string op_name = nr.required<std::string>("op");
+  const std::string node_where = where + ": node \"" + n.name + "\"";
+  n.op = detail::find_node_op(op_name);
+  if (!n.op) throw Error(ErrorCode::kInvalidInput, node_where + ": unknown op \"" + op_name + "\" (known: " + node_kind_names() + ")");
+  const NodeKind& kind = n.op->kind;
+  std::map<std::string, std::string> given;
+  nr.optional("inputs", given);
+  n.params_json = json::Json::object();
+  nr.optional("params", n.params_json);
+  nr.finish();
+  std::vector<std::string> ports;
+  for (const PortSpec& port : kind.inputs) {
+    auto it = given.find(port.name);
+    if (it == given.end()) {
+      if (port.optional) continue;
+      throw Error(ErrorCode::kInvalidInput, node_where + ": missing input \"" + port.name + "\" (" + to_string(port.type) + ")");
     }
-    if (!given.empty()) {
-      throw Error(ErrorCode::kInvalidInput, node_where + ": op " + kind.name + " has no input \"" + given.begin()->first + "\"");
-    }
-    detail::ParamReader params(n.params_json, kind, node_where);
-    n.params = n.op->parse(params, ports);
-    if (!by_name.emplace(n.name, nodes.size()).second) throw Error(ErrorCode::kInvalidInput, node_where + ": duplicate node name");
-    nodes.push_back(std::move(n));
+    n.inputs.emplace_back(port.name, it->second);
+    ports.push_back(port.name);
+    given.erase(it);
   }
-  // Edges: every input names a known node of the right output type.
+  if (!given.empty()) {
+    throw Error(ErrorCode::kInvalidInput, node_where + ": op " + kind.name + " has no input \"" + given.begin()->first + "\"");
+  }
+  detail::ParamReader params(n.params_json, kind, node_where);
+  n.params = n.op->parse(params, ports);
+  return n;
+}
+
+// Every input names a known node of the right output type; one source, at most one features and svm node.
+void check_edges(const std::vector<Node>& nodes, const std::map<std::string, std::size_t>& by_name, const std::string& where) {
   std::size_t inputs = 0, features = 0, svms = 0;
   for (const Node& n : nodes) {
     const NodeKind& spec = n.op->kind;
@@ -103,10 +91,14 @@ Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_vie
   }
   if (features > 1 || svms > 1) throw Error(ErrorCode::kInvalidInput, where + ": at most one features node and one svm node");
   if (svms == 1 && features == 0) throw Error(ErrorCode::kInvalidInput, where + ": a svm node needs a features node");
-  // Kahn's algorithm: a node whose inputs are all placed comes next; what is left is a cycle.
+}
+
+// Kahn's algorithm: a node whose inputs are all placed comes next; what is left is a cycle.
+std::vector<Node> topological_order(const std::vector<Node>& nodes, const std::string& where) {
+  std::vector<Node> ordered;
   std::vector<bool> placed(nodes.size(), false);
   std::set<std::string> done;
-  while (g->nodes.size() < nodes.size()) {
+  while (ordered.size() < nodes.size()) {
     bool progress = false;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       if (placed[i]) continue;
@@ -114,17 +106,43 @@ Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_vie
       if (!ready) continue;
       placed[i] = true;
       done.insert(nodes[i].name);
-      g->nodes.push_back(nodes[i]);
+      ordered.push_back(nodes[i]);
       progress = true;
     }
     if (!progress) {
-      std::string cycle;
-      for (std::size_t i = 0; i < nodes.size(); ++i) {
-        if (!placed[i]) cycle += (cycle.empty() ? "" : ", ") + nodes[i].name;
-      }
-      throw Error(ErrorCode::kInvalidInput, where + ": the graph has a cycle through nodes " + cycle);
+      std::vector<std::string> cycle;
+      for (std::size_t i = 0; i < nodes.size(); ++i)
+        if (!placed[i]) cycle.push_back(nodes[i].name);
+      throw Error(ErrorCode::kInvalidInput, where + ": the graph has a cycle through nodes " + join(cycle, ", "));
     }
   }
+  return ordered;
+}
+
+}  // namespace
+
+Pipeline Pipeline::from_json(const json::Json& graph, std::string_view where_view) {
+  const std::string where(where_view);
+  json::ObjectReader r(graph, where);
+  auto g = std::make_shared<Graph>();
+  g->name = r.required<std::string>("pipeline");
+  if (const int v = r.required<int>("version"); v != kPipelineVersion) {
+    throw Error(ErrorCode::kInvalidInput, where + ": pipeline version " + std::to_string(v) + ", this mrnav reads " +
+                                              std::to_string(kPipelineVersion));
+  }
+  const json::Json& nodes_json = r.child("nodes");
+  r.finish();
+  if (!nodes_json.is_array() || nodes_json.empty()) throw Error(ErrorCode::kInvalidInput, where + ".nodes: expected a non-empty array");
+  std::vector<Node> nodes;
+  std::map<std::string, std::size_t> by_name;
+  for (std::size_t i = 0; i < nodes_json.size(); ++i) {
+    Node n = read_node(nodes_json[i], where, i);
+    if (!by_name.emplace(n.name, nodes.size()).second)
+      throw Error(ErrorCode::kInvalidInput, where + ": node \"" + n.name + "\": duplicate node name");
+    nodes.push_back(std::move(n));
+  }
+  check_edges(nodes, by_name, where);
+  g->nodes = topological_order(nodes, where);
   for (const Node& n : g->nodes) {
     const NodeRole role = n.op->kind.role;
     if (role == NodeRole::kFeatures) g->feature_names = std::get<detail::FeatureParams>(n.params).features;
