@@ -73,7 +73,9 @@ void check_edges(const std::vector<Node>& nodes, const std::map<std::string, std
     inputs += spec.role == NodeRole::kGreyInput || spec.role == NodeRole::kColorInput;
     features += spec.role == NodeRole::kFeatures;
     svms += spec.role == NodeRole::kClassifier;
-    for (const auto& [port, source] : n.inputs) {
+    for (const auto& edge : n.inputs) {  // not a structured binding: clang 14 cannot capture one
+      const std::string& port = edge.first;
+      const std::string& source = edge.second;
       auto it = by_name.find(source);
       if (it == by_name.end()) {
         throw Error(ErrorCode::kInvalidInput, where + ": node \"" + n.name + "\" input \"" + port + "\" names unknown node \"" + source + "\"");
