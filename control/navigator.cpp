@@ -12,8 +12,6 @@
 namespace mrnav::control {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 
 // The capsule detection nearest each expected start (each used once); none when the target is not seen.
 std::optional<std::vector<Eigen::Vector3d>> starting_positions(const std::vector<Eigen::Vector3d>& expected_m,
@@ -41,59 +39,101 @@ std::optional<std::vector<Eigen::Vector3d>> starting_positions(const std::vector
   return start;
 }
 
-}  // namespace
-
-Navigator::Navigator(NavigatorConfig config) : config_(std::move(config)) { validate_navigator_config(config_, "navigator"); }
-
-RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const Observer& observer) const {
-  const NavigatorConfig& c = config_;
-  const Scheduler scheduler(c.imaging, parse_scheduling(c.scheduling), c.duty_cycle, c.limits);
-  const CycleTiming& timing = scheduler.timing();
-  const bool interleaved = scheduler.scheduling() == Scheduling::kInterleaved;
-  GradientLimiter limiter(c.limits);
-  MultiTracker tracker(c.tracker);
+std::vector<Eigen::Vector3d> route(const NavigatorConfig& c) {
   std::vector<Eigen::Vector3d> waypoints = c.waypoints_m;
   if (c.loop_back_to_start) waypoints.push_back(c.expected_start_m[c.target]);
-  WaypointFollower follower(waypoints, c.acceptance_radius_m, c.controlled_axes);
-  PiController pi(c.gains, c.controlled_axes, c.limits.max_amplitude_T_per_m, c.feedforward_T_per_m);
-  const Watchdog watchdog(c.watchdog, c.limits);
+  return waypoints;
+}
 
-  RunRecord run;
-  const double run_start_s = scanner.time_s();
-  bool tracking = false;      // tracks initialised
-  bool zero_next = true;      // the first frame is acquired without propulsion
-  Eigen::Vector3d command = Eigen::Vector3d::Zero();
-  double last_control_s = run_start_s;
-  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-  // Guards a scanner whose clock does not advance (every acquire failing without time passing).
-  const std::size_t max_cycles = static_cast<std::size_t>(c.max_time_s / timing.cycle_s) * 4 + 16;
+// One run: the loop's parts and what it carries from cycle to cycle, one method per stage.
+class Loop {
+ public:
+  Loop(const NavigatorConfig& c, mri::Scanner& scanner, const Navigator::Localize& localize, const Navigator::Observer& observer)
+      : c_(c),
+        scanner_(scanner),
+        localize_(localize),
+        observer_(observer),
+        scheduler_(c.imaging, parse_scheduling(c.scheduling), c.duty_cycle, c.limits),
+        timing_(scheduler_.timing()),
+        interleaved_(scheduler_.scheduling() == Scheduling::kInterleaved),
+        limiter_(c.limits),
+        tracker_(c.tracker),
+        follower_(route(c), c.acceptance_radius_m, c.controlled_axes),
+        pi_(c.gains, c.controlled_axes, c.limits.max_amplitude_T_per_m, c.feedforward_T_per_m),
+        watchdog_(c.watchdog, c.limits),
+        run_start_s_(scanner.time_s()),
+        last_control_s_(run_start_s_) {}
 
-  for (std::size_t cycle = 0; cycle < max_cycles && scanner.time_s() - run_start_s < c.max_time_s; ++cycle) {
-    if (const std::string why = scanner.gone(); !why.empty()) {  // the last cycle already played zero propulsion
-      run.events.push_back({scanner.time_s(), "scanner_lost", why});
-      run.ended_by = "scanner lost";
-      break;
+  RunRecord run() {
+    // Guards a scanner whose clock does not advance (every acquire failing without time passing).
+    const std::size_t max_cycles = static_cast<std::size_t>(c_.max_time_s / timing_.cycle_s) * 4 + 16;
+    for (std::size_t cycle = 0; cycle < max_cycles && scanner_.time_s() - run_start_s_ < c_.max_time_s; ++cycle) {
+      if (const std::string why = scanner_.gone(); !why.empty()) {  // the last cycle already played zero propulsion
+        run_.events.push_back({scanner_.time_s(), "scanner_lost", why});
+        run_.ended_by = "scanner lost";
+        break;
+      }
+      if (one_cycle(cycle)) {
+        run_.completed = true;
+        run_.ended_by = "completed";
+        break;
+      }
     }
+    run_.waypoints_reached = follower_.reached();
+    return std::move(run_);
+  }
+
+ private:
+  // True when the route is done.
+  bool one_cycle(std::size_t cycle) {
     CycleRecord rec;
     rec.cycle = cycle;
-    rec.start_s = scanner.time_s();
-    std::vector<Event> guard_events;
-    auto checked = [&](const LimitedGradient& g) {
-      // Impossible by construction; checked anyway so a broken limiter cannot push the capsule.
-      const mri::GradientWaveform w = g.waveform();
-      if (const auto why = limit_violation(w, c.limits)) {
-        guard_events.push_back({scanner.time_s(), "command_outside_limits", *why});
-        return false;
-      }
-      return true;
-    };
+    rec.start_s = scanner_.time_s();
+    guard_events_.clear();
+    auto t0 = WallClock::now();
+    std::string missing;
+    const std::optional<mri::AcquiredFrame> frame = acquire(rec, missing);
+    rec.wall.acquire_s = seconds_since(t0);
+    t0 = WallClock::now();
+    const std::optional<std::string> localizer_error = localise(frame, rec);
+    rec.wall.localize_s = seconds_since(t0);
+    t0 = WallClock::now();
+    const double t_track = frame ? frame->k_center_s : scanner_.time_s();
+    const bool target_lost = track(frame.has_value() && !localizer_error, t_track, rec);
+    rec.wall.track_s = seconds_since(t0);
+    t0 = WallClock::now();
+    WatchdogVerdict verdict = control(frame, missing, localizer_error, target_lost, t_track, rec);
+    rec.wall.control_s = seconds_since(t0);
 
-    // Acquire.
-    auto t0 = Clock::now();
-    mri::ImagingRequest request = c.imaging;
-    if (interleaved) {
-      const LimitedGradient g = scheduler.shape(limiter, zero_next ? zero : command, rec.start_s);
-      request = scheduler.request(g);
+    if (!guard_events_.empty()) zero_next_ = true;
+    rec.events = std::move(guard_events_);
+    guard_events_ = {};
+    rec.events.insert(rec.events.end(), verdict.events.begin(), verdict.events.end());
+    rec.end_s = scanner_.time_s();
+    rec.duty_cycle = limiter_.duty_used(rec.end_s);
+    run_.events.insert(run_.events.end(), rec.events.begin(), rec.events.end());
+    if (observer_ && frame) observer_(rec, *frame);
+    run_.cycles.push_back(std::move(rec));
+    return follower_.done();
+  }
+
+  // Impossible by construction; checked anyway so a broken limiter cannot push the capsule.
+  bool checked(const LimitedGradient& g) {
+    const mri::GradientWaveform w = g.waveform();
+    if (const auto why = limit_violation(w, c_.limits)) {
+      guard_events_.push_back({scanner_.time_s(), "command_outside_limits", *why});
+      return false;
+    }
+    return true;
+  }
+
+  // The frame, with the command as its lobe when interleaved; nullopt and why when none came.
+  std::optional<mri::AcquiredFrame> acquire(CycleRecord& rec, std::string& missing) {
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    mri::ImagingRequest request = c_.imaging;
+    if (interleaved_) {
+      const LimitedGradient g = scheduler_.shape(limiter_, zero_next_ ? zero : command_, rec.start_s);
+      request = scheduler_.request(g);
       rec.command_T_per_m = g.amplitude_T_per_m();
       if (!checked(g)) {
         request.propulsion_per_tr = mri::GradientWaveform::trapezoid(zero, g.ramp_s(), g.flat_s());
@@ -101,99 +141,111 @@ RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const 
       }
     }
     std::optional<mri::AcquiredFrame> frame;
-    std::string missing;
     try {
-      frame = scanner.acquire(request);
+      frame = scanner_.acquire(request);
     } catch (const std::exception& e) {
       missing = std::string("acquire failed: ") + e.what();
     }
-    if (!frame && scanner.time_s() <= rec.start_s) scanner.apply(mri::GradientWaveform::zero(timing.frame_s));
-    rec.wall.acquire_s = seconds_since(t0);
+    if (!frame && scanner_.time_s() <= rec.start_s) scanner_.apply(mri::GradientWaveform::zero(timing_.frame_s));
+    return frame;
+  }
 
-    // Localise.
-    t0 = Clock::now();
-    std::optional<std::string> localizer_error;
-    if (frame) {
-      rec.k_center_s = frame->k_center_s;
-      rec.arrival_s = frame->arrival_s;
-      try {
-        for (const mri::CapsuleDetection& d : localize(frame->image))
-          if (d.object_class == "capsule") {
-            rec.detections_m.push_back(d.centroid_patient_m);
-            rec.capsules.push_back(d);
-          }
-      } catch (const std::exception& e) {
-        localizer_error = std::string("localiser threw: ") + e.what();
-      }
+  // The capsule detections of the frame; the localiser's failure as a value.
+  std::optional<std::string> localise(const std::optional<mri::AcquiredFrame>& frame, CycleRecord& rec) {
+    if (!frame) return std::nullopt;
+    rec.k_center_s = frame->k_center_s;
+    rec.arrival_s = frame->arrival_s;
+    try {
+      for (const mri::CapsuleDetection& d : localize_(frame->image))
+        if (d.object_class == "capsule") {
+          rec.detections_m.push_back(d.centroid_patient_m);
+          rec.capsules.push_back(d);
+        }
+    } catch (const std::exception& e) {
+      return std::string("localiser threw: ") + e.what();
     }
-    rec.wall.localize_s = seconds_since(t0);
+    return std::nullopt;
+  }
 
-    // Track.
-    t0 = Clock::now();
-    const double t_track = frame ? frame->k_center_s : scanner.time_s();
-    if (!tracking) {
-      if (frame && !localizer_error) {
-        if (auto start = starting_positions(c.expected_start_m, rec.detections_m, c.target, c.tracker.reacquire_radius_m)) {
-          tracker.initialise(*start, t_track);
-          tracking = true;
+  // Starts the tracks at the first frame that shows the target, then updates them; true when the target is lost.
+  bool track(bool detections_valid, double t_track, CycleRecord& rec) {
+    if (!tracking_) {
+      if (detections_valid) {
+        if (auto start = starting_positions(c_.expected_start_m, rec.detections_m, c_.target, c_.tracker.reacquire_radius_m)) {
+          tracker_.initialise(*start, t_track);
+          tracking_ = true;
         }
       }
     } else {
-      tracker.update(t_track, rec.detections_m);
+      tracker_.update(t_track, rec.detections_m);
     }
-    rec.tracks = tracker.tracks();
-    const bool target_lost = !tracking || tracker.tracks()[c.target].status == TrackStatus::kLost;
-    rec.wall.track_s = seconds_since(t0);
+    rec.tracks = tracker_.tracks();
+    return !tracking_ || tracker_.tracks()[c_.target].status == TrackStatus::kLost;
+  }
 
-    // Waypoint, control, watchdog.
-    t0 = Clock::now();
-    if (!target_lost && tracker.tracks()[c.target].status == TrackStatus::kTracking) {
-      while (!follower.done() && follower.advance(tracker.tracks()[c.target].position_m())) run.lap_time_s = t_track - run_start_s;
+  // Waypoint acceptance, PI on the predicted estimate, the watchdog, and (block-wise) the propulsion block.
+  WatchdogVerdict control(const std::optional<mri::AcquiredFrame>& frame, const std::string& missing,
+                          const std::optional<std::string>& localizer_error, bool target_lost, double t_track, CycleRecord& rec) {
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    if (!target_lost && tracker_.tracks()[c_.target].status == TrackStatus::kTracking) {
+      while (!follower_.done() && follower_.advance(tracker_.tracks()[c_.target].position_m())) run_.lap_time_s = t_track - run_start_s_;
     }
-    rec.waypoint_index = follower.index();
-    const double now_s = scanner.time_s();
-    const double actuation_mid_s = now_s + (interleaved ? timing.frame_s : timing.propulsion_block_s) / 2.0;
-    if (tracking && !follower.done()) {
-      const Eigen::Vector3d estimate = tracker.predict(actuation_mid_s)[c.target].position_m();
-      command = pi.update(follower.current() - estimate, now_s - last_control_s);
+    rec.waypoint_index = follower_.index();
+    const double now_s = scanner_.time_s();
+    const double actuation_mid_s = now_s + (interleaved_ ? timing_.frame_s : timing_.propulsion_block_s) / 2.0;
+    if (tracking_ && !follower_.done()) {
+      const Eigen::Vector3d estimate = tracker_.predict(actuation_mid_s)[c_.target].position_m();
+      command_ = pi_.update(follower_.current() - estimate, now_s - last_control_s_);
     }
-    last_control_s = now_s;
+    last_control_s_ = now_s;
     CycleObservation observation;
     observation.time_s = now_s;
     observation.target_lost = target_lost;
     observation.frame_timing = frame;
     observation.missing_detail = missing;
     observation.localizer_error = localizer_error;
-    WatchdogVerdict verdict = watchdog.check(observation);
-    zero_next = verdict.zero_propulsion;
-    if (zero_next) {  // the integrator does not carry a stale error through a fault
-      pi.reset();
-      command = zero;
+    WatchdogVerdict verdict = watchdog_.check(observation);
+    zero_next_ = verdict.zero_propulsion;
+    if (zero_next_) {  // the integrator does not carry a stale error through a fault
+      pi_.reset();
+      command_ = zero;
     }
-    if (!interleaved && !follower.done()) {
-      const LimitedGradient g = scheduler.shape(limiter, zero_next ? zero : command, scanner.time_s());
+    if (!interleaved_ && !follower_.done()) {
+      const LimitedGradient g = scheduler_.shape(limiter_, zero_next_ ? zero : command_, scanner_.time_s());
       const bool ok = checked(g);
       rec.command_T_per_m = ok ? g.amplitude_T_per_m() : zero;
-      scanner.apply(ok ? *scheduler.block(g) : mri::GradientWaveform::zero(g.lobe_s()));
+      scanner_.apply(ok ? *scheduler_.block(g) : mri::GradientWaveform::zero(g.lobe_s()));
     }
-    rec.wall.control_s = seconds_since(t0);
-
-    if (!guard_events.empty()) zero_next = true;
-    rec.events = std::move(guard_events);
-    rec.events.insert(rec.events.end(), verdict.events.begin(), verdict.events.end());
-    rec.end_s = scanner.time_s();
-    rec.duty_cycle = limiter.duty_used(rec.end_s);
-    run.events.insert(run.events.end(), rec.events.begin(), rec.events.end());
-    if (observer && frame) observer(rec, *frame);
-    run.cycles.push_back(std::move(rec));
-    if (follower.done()) {
-      run.completed = true;
-      run.ended_by = "completed";
-      break;
-    }
+    return verdict;
   }
-  run.waypoints_reached = follower.reached();
-  return run;
+
+  const NavigatorConfig& c_;
+  mri::Scanner& scanner_;
+  const Navigator::Localize& localize_;
+  const Navigator::Observer& observer_;
+  const Scheduler scheduler_;
+  const CycleTiming& timing_;
+  const bool interleaved_;
+  GradientLimiter limiter_;
+  MultiTracker tracker_;
+  WaypointFollower follower_;
+  PiController pi_;
+  const Watchdog watchdog_;
+  RunRecord run_;
+  const double run_start_s_;
+  bool tracking_ = false;   // tracks initialised
+  bool zero_next_ = true;   // the first frame is acquired without propulsion
+  Eigen::Vector3d command_ = Eigen::Vector3d::Zero();
+  double last_control_s_;
+  std::vector<Event> guard_events_;  // this cycle's
+};
+
+}  // namespace
+
+Navigator::Navigator(NavigatorConfig config) : config_(std::move(config)) { validate_navigator_config(config_, "navigator"); }
+
+RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const Observer& observer) const {
+  return Loop(config_, scanner, localize, observer).run();
 }
 
 }  // namespace mrnav::control
