@@ -1,7 +1,7 @@
 #pragma once
 // Propulsion gradient limits (amplitude, slew, coil-heating duty cycle) and the
 // limiter every propulsion command passes. A LimitedGradient can only be made by
-// the limiter, so a lobe that violates the limits cannot exist (issue 6).
+// the limiter, so a lobe that violates the limits cannot exist.
 //
 // Duty cycle, as the coil heating budget sees it: over a sliding window of
 // `duty_window_s` ending at t,

@@ -1,5 +1,5 @@
 #pragma once
-// mri::Scanner over OpenIGTLink (issue 7): the navigation loop runs unchanged
+// mri::Scanner over OpenIGTLink: the navigation loop runs unchanged
 // against a scanner, scanner bridge or `mrnav scanner-emulator` speaking
 // control/igtl_protocol.hpp. acquire() sends ACQUIRE and waits for the frame;
 // apply() sends PROPULSION. The link is re-established with exponential back-off.

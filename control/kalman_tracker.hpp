@@ -1,5 +1,5 @@
 #pragma once
-// Tracking of capsules in the localiser's detections (issue 6): a constant-velocity
+// Tracking of capsules in the localiser's detections: a constant-velocity
 // Kalman filter per target in 3D, Mahalanobis gating, global-nearest-neighbour
 // association of several detections to several tracks, coasting through missed
 // detections and a lost state after `lost_after_misses` misses in a row.

@@ -1,5 +1,5 @@
 #pragma once
-// The closed-loop runner (issue 6; thesis 6.3.4, figure 6.12): every cycle
+// The closed-loop runner (thesis 6.3.4, figure 6.12): every cycle
 //   acquire (interleaved: the current limited command played as the lobe after
 //   every TR; block-wise: the frame, then the propulsion block) -> localise ->
 //   track at the frame's k-space centre time -> advance the waypoint -> PI on

@@ -1,5 +1,5 @@
 #pragma once
-// What the closed-loop runner needs (issue 6), as one plain struct with
+// What the closed-loop runner needs, as one plain struct with
 // defaults, and its JSON form. SI inside; the JSON keys carry mm, ms and mT/m
 // (STYLE.md), converted here and nowhere else:
 //   {"imaging": {"sequence": "gre", "plane": "coronal", "matrix": [64, 64], "fov_mm": [300, 300, 10],

@@ -1,5 +1,5 @@
 #pragma once
-// The safety watchdog of the closed loop (issue 6): any fault of a cycle -- the
+// The safety watchdog of the closed loop: any fault of a cycle -- the
 // target lost, a frame late or missing, the localiser failing, a command outside
 // the limits -- zeroes propulsion for the next cycle and is recorded as an Event.
 // Faults are values here, not exceptions (STYLE.md: the real-time loop does not throw).

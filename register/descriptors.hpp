@@ -1,6 +1,6 @@
 #pragma once
 // Local feature descriptors (thesis 5.1.4) behind one interface, made by
-// name, so that new ones (issue 9: GLOH, shape context, ...) plug in unchanged.
+// name, so that new ones (GLOH, shape context, ...) plug in unchanged.
 //   "sift" the SIFT descriptor (OpenCV), 128-D, on the feature's circle of scale sigma
 //   "surf64", "surf128" SURF's Haar-wavelet sums (register/surf.hpp)
 //   "ncc"  a normalised cross-correlation patch: 15 x 15 samples over +-5 sigma

@@ -1,6 +1,6 @@
 #pragma once
 // Local feature detectors (thesis 5.1.3) behind one interface, made by name,
-// so that new ones (issue 9: IBR, salient regions, ...) plug in unchanged.
+// so that new ones (IBR, salient regions, ...) plug in unchanged.
 //   "sift"            DoG extrema of OpenCV's SIFT, with SIFT orientations
 //   "surf"            SURF's Fast-Hessian with SURF orientations (register/surf.hpp)
 //   "mser"            OpenCV MSER regions with their second-moment ellipse

@@ -1,5 +1,5 @@
 #pragma once
-// The world's mechanics (issue 6; PHYSICS.md, "Capsule dynamics"): rigid
+// The world's mechanics (PHYSICS.md, "Capsule dynamics"): rigid
 // spheres pushed by the scanner's gradient (F = V_m Ms G, saturated along B0),
 // with Schiller-Naumann drag relative to the background flow, added mass,
 // buoyancy and gravity, impacts with restitution and friction and resting or

@@ -1,6 +1,6 @@
 #pragma once
-// Labelled simulator volumes for training and testing the capsule localiser
-// (issue 5): random phantoms (a water, agarose or muscle body in air, with fat,
+// Labelled simulator volumes for training and testing the capsule localiser:
+// random phantoms (a water, agarose or muscle body in air, with fat,
 // muscle, water, air-bubble and acrylic-rod structures inside as negatives)
 // holding 0-2 magnetic objects (chrome-steel spheres, ferrofluid spheres and
 // ferrofluid capsules of several sizes), imaged by the fast artifact model

@@ -1,5 +1,5 @@
 #pragma once
-// The world the capsules move in (issue 6, "sim: the world"): a fluid-filled
+// The world the capsules move in: a fluid-filled
 // box container with solid box obstacles, the fluid, an optional background
 // flow, gravity, and the capsules with their start states. Plain data in SI
 // (metres, kg, s); read from and written to JSON in mm at the boundary

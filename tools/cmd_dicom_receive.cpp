@@ -1,4 +1,4 @@
-// mrnav dicom-receive (issue 7): a DICOM storage SCP. Received instances land
+// mrnav dicom-receive: a DICOM storage SCP. Received instances land
 // atomically in OUT/<study>/<series>/<sop>.dcm; each complete series is handed on:
 // OUT/<study>/<series>/series.json (what arrived, how mrnav reads it) and, with
 // --localize, the capsule localisation of every readable volume in it.

@@ -1,4 +1,4 @@
-// mrnav navigate (issue 7): the loop of `mrnav simulate` driven through a
+// mrnav navigate: the loop of `mrnav simulate` driven through a
 // network scanner (igtl://HOST:PORT: a scanner bridge or `mrnav scanner-emulator`)
 // with the same outputs. The localiser is set up on a local model of the
 // scenario's world (the same calibration as simulate); the ground truth of the

@@ -1,4 +1,4 @@
-// mrnav scanner-emulator (issue 7): the simulated scanner of a scenario's world
+// mrnav scanner-emulator: the simulated scanner of a scenario's world
 // behind the OpenIGTLink scanner protocol (control/igtl_protocol.hpp): it images
 // with the fast model, plays the received propulsion, and publishes the ground
 // truth on its own device name ("GroundTruth") for testing, and images the scan

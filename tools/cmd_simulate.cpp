@@ -1,4 +1,4 @@
-// mrnav simulate: the main job (issue 6) - a capsule navigated through a
+// mrnav simulate: the main job - a capsule navigated through a
 // phantom by the scanner's gradients, imaged and localised every cycle, all
 // simulated; with no scenario the thesis parcours.
 

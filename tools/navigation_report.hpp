@@ -1,5 +1,5 @@
 #pragma once
-// The outputs of `mrnav simulate` (issue 6): run.json (scenario echo, outcome,
+// The outputs of `mrnav simulate`: run.json (scenario echo, outcome,
 // metrics, realtime factor), trajectory.csv, trajectory.png (top view),
 // timeline.png (commands and duty cycle), frames/NNNN.png with the detection
 // and track overlaid, dicom/ (the frames as a dynamic series) and report.html.
