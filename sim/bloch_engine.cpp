@@ -1,16 +1,15 @@
 #include "sim/bloch_engine.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <complex>
 #include <limits>
 #include <memory>
-#include <thread>
 #include <vector>
 
 #include "core/constants.hpp"
+#include "core/parallel.hpp"
 #include "sim/rf_table.hpp"
 #include "sim/rotation.hpp"
 
@@ -262,29 +261,24 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
   const auto start = std::chrono::steady_clock::now();
   const auto tables = build_tables(prog, spins);
   const std::size_t n_samples = prog.samples.size();
-  unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-  threads = static_cast<unsigned>(std::min<std::size_t>(threads, std::max<std::size_t>(1, spins.size() / 64)));
-  std::vector<std::vector<std::complex<double>>> partial(threads, std::vector<std::complex<double>>(n_samples));
-  std::atomic<std::size_t> next{0};
   constexpr std::size_t kChunk = 64;
-  auto worker = [&](unsigned t) {
+  const unsigned threads = worker_threads(options.threads, spins.size() / kChunk);
+  std::vector<std::vector<std::complex<double>>> partial(threads, std::vector<std::complex<double>>(n_samples));
+  // Chunk c goes to thread c mod threads, so each thread adds the same spins in the same order on
+  // every run: the signal is the same bits for a given thread count (chunks handed out as threads
+  // come free would reorder the additions from run to run).
+  run_workers(threads, [&](unsigned t) {
     std::complex<double>* acc = partial[t].data();
     std::vector<OpCache> cache(prog.ops.size());
     Lanes lanes;
-    for (;;) {
-      const std::size_t begin = next.fetch_add(kChunk);
-      if (begin >= spins.size()) break;
+    for (std::size_t begin = t * kChunk; begin < spins.size(); begin += threads * kChunk) {
       const std::size_t end = std::min(spins.size(), begin + kChunk);
       for (std::size_t j = begin; j < end; j += kLanes) {
         load_lanes(spins, j, std::min(end, j + kLanes), lanes);
         run_lanes(prog, tables, lanes, acc, cache.data());
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker, t);
-  worker(0);
-  for (auto& th : pool) th.join();
+  });
 
   mri::RawData raw;
   raw.readouts.resize(prog.readout_blocks.size());

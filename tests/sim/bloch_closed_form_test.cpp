@@ -151,5 +151,25 @@ TEST(BlochClosedForm, LinearFieldInVoxelGivesSincDephasing) {
   }
 }
 
+// The sum over spins is split over threads in a fixed way: the same inputs and thread count give
+// the same bits (a run-to-run reordering of the additions moved the 16th digit before).
+TEST(BlochEngine, SameBitsOnEveryRunForAThreadCount) {
+  SpinSet spins;
+  for (int j = 0; j < 4000; ++j) spins.push_back(1e-6 * j, 0, 0, 1.0, 1.0, 0.1, 0.05, 1e-7 * std::sin(0.37 * j));
+  mri::Sequence seq;
+  seq.blocks = {rf_block(hard_pulse(kPi / 2, 0.0, 1e-6)), adc_block(64, 1e-4)};
+  for (unsigned threads : {2u, 3u}) {
+    EngineOptions o;
+    o.threads = threads;
+    const auto first = simulate(seq, spins, o);
+    for (int run = 0; run < 5; ++run) {
+      const auto again = simulate(seq, spins, o);
+      ASSERT_EQ(again.readouts[0].samples.size(), first.readouts[0].samples.size());
+      for (std::size_t i = 0; i < first.readouts[0].samples.size(); ++i)
+        ASSERT_EQ(again.readouts[0].samples[i], first.readouts[0].samples[i]) << threads << " threads, run " << run << ", sample " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace mrnav::sim
