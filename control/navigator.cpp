@@ -107,7 +107,6 @@ class Loop {
 
     if (!guard_events_.empty()) zero_next_ = true;
     rec.events = std::move(guard_events_);
-    guard_events_ = {};
     rec.events.insert(rec.events.end(), verdict.events.begin(), verdict.events.end());
     rec.end_s = scanner_.time_s();
     rec.duty_cycle = limiter_.duty_used(rec.end_s);
