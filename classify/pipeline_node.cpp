@@ -99,17 +99,17 @@ void check_value(const json::Json& value, const ParamSpec& spec, const std::stri
 
 ParamReader::ParamReader(const json::Json& params, const NodeKind& kind, const std::string& node_where)
     : params_(params), kind_(kind), node_where_(node_where), where_(node_where + ".params"), reader_(params, where_) {
-  std::string unknown;
+  std::vector<std::string> unknown;
   for (auto it = params_.begin(); it != params_.end(); ++it) {
     const std::string& key = it.key();
     const auto spec = std::find_if(kind_.params.begin(), kind_.params.end(), [&](const ParamSpec& s) { return s.name == key; });
     if (spec == kind_.params.end()) {
-      unknown += (unknown.empty() ? "\"" : ", \"") + key + "\"";
+      unknown.push_back("\"" + key + "\"");
       continue;
     }
     check_value(it.value(), *spec, where_ + "." + key);
   }
-  if (!unknown.empty()) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + unknown);
+  if (!unknown.empty()) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + join(unknown, ", "));
   for (const ParamSpec& s : kind_.params) {
     if (s.required && !given(s.name)) throw Error(ErrorCode::kInvalidInput, where_ + ": missing key \"" + s.name + "\"");
   }
