@@ -11,7 +11,9 @@
 #include "core/parallel.hpp"
 #include "mri/sequence_kind.hpp"
 #include "sim/balanced_ssfp.hpp"
+#include "sim/rf_table.hpp"
 #include "sim/rotation.hpp"
+#include "sim/sequence_program.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -106,6 +108,18 @@ std::vector<std::uint8_t> in_plane_clearance(const std::vector<std::int16_t>& me
     }
   }
   return c;
+}
+
+// A slice-selective pulse's rotation over the off-resonance it sees, for a slice at the isocentre (spins
+// are placed relative to the slice centre, which the pulse's frequency offset moves). Over |df| < 50 / T,
+// about 12 times a time-bandwidth-4 pulse's band; beyond, the table's identity (no excitation): the
+// 200 x peak B1 reach the exact engine uses for 0.5 % nutation took 1-2 s for a sinc 180. Steps of
+// 1 / (10 T), a fortieth of that band: 0.05 s for a 2 ms pulse of 1 us raster, and the same NRMSE
+// against the exact engine as the engine's 1 / (40 T) to 1e-4 (tests/sim/fast_model_test.cpp).
+std::shared_ptr<const RfTable> slice_profile(const mri::RfPulse& rf) {
+  const ShapedPulse pulse = shaped_pulse(rf, false);
+  const double t = pulse.duration_s;
+  return std::make_shared<const RfTable>(pulse, -50.0 / t, 50.0 / t, 0.1 / t);
 }
 
 double dipole_dbz_T(double mu0_moment, const Eigen::Vector3d& d) {
@@ -253,6 +267,8 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
     f.slice_selective = !built.encoding.is_3d() && std::abs(g) > 0.0;
     f.slice_gradient_Hz_per_m = g;
     if (!f.slice_selective && is_constant(*b.rf)) f.hard_excitation = hard_pulse(*b.rf);
+    if (f.slice_selective && (f.kind == Kind::kGradientEcho || f.kind == Kind::kSpinEcho))
+      f.excitation_profile = slice_profile(*b.rf);
   }
   // The refocusing: the first refocusing pulse; the echo spacing from the first two (the sequence's
   // own timing, whoever built it).
@@ -264,6 +280,10 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
         f.refocus_flip_rad = flip_of(*b.rf);
         f.refocus_phase_rad = pulse_phase(*b.rf);
         if (f.hard_excitation && is_constant(*b.rf)) f.hard_refocusing = hard_pulse(*b.rf);
+        for (int a = 0; a < 3; ++a)
+          if (b.gradient(a)) f.refocus_slice_gradient_Hz_per_m += ax.slice[a] * b.gradient(a)->amplitude_Hz_per_m;
+        if (f.excitation_profile && f.kind == Kind::kSpinEcho && std::abs(f.refocus_slice_gradient_Hz_per_m) > 0.0)
+          f.refocusing_profile = slice_profile(*b.rf);
       }
       refocus_centres_s.push_back(t + pulse_centre_s(*b.rf));
     }
@@ -271,6 +291,13 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
   }
   if (refocus_centres_s.size() == 2) f.echo_spacing_s = refocus_centres_s[1] - refocus_centres_s[0];
   if (!(f.flip_rad > 0.0)) throw Error(ErrorCode::kInvalidInput, "fast model: the sequence has no excitation pulse");
+  if (f.kind == Kind::kSpinEcho && f.excitation_profile && !f.refocusing_profile)
+    f.excitation_profile = nullptr;  // a non-selective refocusing pulse: the ideal profile, as before
+  if (f.excitation_profile) {
+    const std::complex<double> centre = profiled_echo(f, 1.0, 1.0, 0.0, 0.0);
+    if (!(std::abs(centre) > 0.0)) throw Error(ErrorCode::kInvalidInput, "fast model: the slice centre is not excited");
+    f.profile_phase = kEchoPhase * std::conj(centre) / std::abs(centre);
+  }
   if (f.kind == Kind::kFastSpinEcho && (built.encoding.is_3d() || !(f.echo_spacing_s > 0.0) || !(f.refocus_flip_rad > 0.0)))
     throw Error(ErrorCode::kInvalidInput, "fast model: ssfse needs a 2D echo train with refocusing pulses");
   const std::size_t ny = built.encoding.matrix[1], nz = built.encoding.matrix[2];
@@ -371,6 +398,23 @@ std::complex<double> echo_magnetisation(const FastSequence& s, double t1_s, doub
   // Mz before the excitation in the steady state (spoiled before each excitation):
   const double mz = (1.0 - rest + c_r * rest * (1.0 - eh)) / (1.0 - c_r * c_e * e1);
   return b * std::conj(t_e * half) * mz * e2;
+}
+
+std::complex<double> profiled_echo(const FastSequence& s, double t1_s, double t2_s, double u_slice_m, double f_Hz) {
+  // The excitation's rotation at the spin's place in the profile: Mz after it c_e Mz, the transverse part t_e Mz.
+  const Rotation re = s.excitation_profile->tilde(s.slice_gradient_Hz_per_m * u_slice_m + f_Hz);
+  const double c_e = re[8];
+  const std::complex<double> t_e(re[2], re[5]);
+  const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
+  if (s.kind == FastSequence::Kind::kGradientEcho) return s.profile_phase * t_e * (1.0 - e1) / (1.0 - c_e * e1) * e2;
+  // Spin echo: the refocusing pulse's echo coefficient b at its own off-resonance (its slice gradient),
+  // as for the hard pulses in echo_magnetisation (crushers keep that pathway alone).
+  const Rotation rr = s.refocusing_profile->tilde(s.refocus_slice_gradient_Hz_per_m * u_slice_m + f_Hz);
+  const double c_r = rr[8];
+  const std::complex<double> b(0.5 * (rr[0] - rr[4]), 0.5 * (rr[3] + rr[1]));
+  const double eh = std::exp(-0.5 * s.te_s / t1_s), rest = std::exp(-(s.tr_s - 0.5 * s.te_s) / t1_s);
+  const double mz = (1.0 - rest + c_r * rest * (1.0 - eh)) / (1.0 - c_r * c_e * e1);
+  return s.profile_phase * b * std::conj(t_e) * mz * e2;
 }
 
 FastScanner::FastScanner(const Scene& scene, const FastSequence& seq, const SpinSampling& sampling,
@@ -558,8 +602,12 @@ void FastScanner::deposit_parallel(std::size_t n, const std::function<void(Depos
   deposits_.absorb(*deposits2_);
 }
 
-std::complex<double> FastScanner::echo_value(std::size_t i, double f_Hz) const {
+std::complex<double> FastScanner::echo_value(std::size_t i, double f_Hz, double u_slice) const {
   const double m0 = m0_[i];
+  if (seq_.excitation_profile) {
+    const std::complex<double> v = m0 * profiled_echo(seq_, t1_s_[i], t2_s_[i], u_slice, f_Hz);
+    return seq_.kind == FastSequence::Kind::kGradientEcho ? v * std::polar(1.0, -2.0 * kPi * f_Hz * seq_.te_s) : v;
+  }
   switch (seq_.kind) {
     case FastSequence::Kind::kGradientEcho:
       return (seq_.hard_excitation ? m0 * echo_magnetisation(seq_, t1_s_[i], t2_s_[i], f_Hz) : kEchoPhase * double(amplitude_[i])) *
@@ -575,14 +623,16 @@ std::complex<double> FastScanner::echo_value(std::size_t i, double f_Hz) const {
 void FastScanner::deposit(Deposits& into, std::size_t i, double f_Hz, double sign, const Eigen::Vector3d& placed_m) const {
   Eigen::Vector3d u(u_[0][i], u_[1][i], u_[2][i]);
   u += placed_m;
-  if (seq_.slice_selective) {
-    const double z_eff = u[2] + f_Hz / seq_.slice_gradient_Hz_per_m;
-    if (std::abs(z_eff) > 0.5 * seq_.encoding.slice_thickness_m) return;  // ideal rectangular profile
-  }
+  if (outside_ideal_slice(u[2], f_Hz)) return;
   u[0] += f_Hz / seq_.read_gradient_Hz_per_m();
   if (std::abs(f_Hz) > direct_above_Hz_)
     return deposit_direct(into, u, sign * m0_[i] / spins_per_voxel_, t1_s_[i], t2_s_[i], f_Hz);
-  into.grids[class_of_.empty() ? 0 : class_of_[i]].deposit(u, echo_value(i, f_Hz) * (sign / spins_per_voxel_));
+  into.grids[class_of_.empty() ? 0 : class_of_[i]].deposit(u, echo_value(i, f_Hz, u[2]) * (sign / spins_per_voxel_));
+}
+
+bool FastScanner::outside_ideal_slice(double u_slice, double f_Hz) const {
+  if (!seq_.slice_selective || seq_.excitation_profile) return false;  // the profile weights it (echo_value)
+  return std::abs(u_slice + f_Hz / seq_.slice_gradient_Hz_per_m) > 0.5 * seq_.encoding.slice_thickness_m;
 }
 
 void FastScanner::deposit_direct(Deposits& into, const Eigen::Vector3d& u, double m0, double t1_s, double t2_s,
@@ -913,10 +963,8 @@ std::vector<std::complex<double>> FastScanner::projection(int axis) {
     const Eigen::Vector3d p = enc.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
     if (scene_.inside_object(p)) continue;
     const double f = f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p);
-    if (seq_.slice_selective &&
-        std::abs(u_[2][s] + f / seq_.slice_gradient_Hz_per_m) > 0.5 * enc.slice_thickness_m)
-      continue;
-    std::complex<double> v = echo_value(s, f);
+    if (outside_ideal_slice(u_[2][s], f)) continue;
+    std::complex<double> v = echo_value(s, f, u_[2][s]);
     if (!class_of_.empty())  // SSFSE: the echo of the k-space centre line
       v = std::abs(f) > direct_above_Hz_ ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
                                          : v * class_line_echo_[class_of_[s]][seq_.encoding.matrix[1] / 2];

@@ -10,13 +10,13 @@
 // echo), f = gamma_bar dBz plus the sampler's Lorentzian T2' spread, so T2*
 // and the intravoxel dephasing near an object come from the spins themselves.
 // It is deposited at its misregistered place u_read + f / (gamma_bar G_read)
-// and, for slice-selective 2D, kept when u_slice + f / (gamma_bar G_slice) lies
-// inside an ideal rectangular slice profile, with the band-limited response of
-// the N acquired samples per axis (sim/band_limited_grid.hpp). Not modelled:
-// relaxation and motion during the readout, the real slice profile, RF
-// off-resonance effects of slice-selective pulses (hard pulses are exact
-// rotations), the transient before the steady state, EPI and non-Cartesian
-// sequences.
+// and, for slice-selective 2D,
+// with the weight of the played pulse's slice profile at u_slice + f / (gamma_bar G_slice) (2D GRE
+// and SE: the steady state with the flip and refocusing the spin sees there; SSFSE and bSSFP: an
+// ideal rectangular profile), with the band-limited response of the N acquired samples per axis
+// (sim/band_limited_grid.hpp). Not modelled: relaxation and motion during the readout, the
+// slice profile of SSFSE's and bSSFP's pulses, the transient before the steady state, EPI and
+// non-Cartesian sequences.
 //
 // FastScanner caches the image of the scene without its objects (computed
 // once) and per frame re-simulates only the spins where the objects' field
@@ -47,6 +47,8 @@
 
 namespace mrnav::sim {
 
+class RfTable;
+
 struct FastSequence {
   enum class Kind { kGradientEcho, kSpinEcho, kFastSpinEcho, kBalancedSsfp };
   Kind kind = Kind::kGradientEcho;
@@ -66,6 +68,14 @@ struct FastSequence {
     double duration_s = 0.0;
   };
   std::optional<HardPulse> hard_excitation, hard_refocusing;
+  // 2D GRE and SE: the slice-selective pulses as played (shaped, under their slice gradients), as
+  // their rotation over the off-resonance df = gamma_bar G_slice u_slice + f a spin sees, the precession
+  // of the pulse's duration taken off (the slice refocusing lobe and the echo undo it); so each spin
+  // gets the flip and refocusing of its place in the slice profile. Null: the ideal rectangular profile
+  // (SSFSE, bSSFP), or no slice selection. `profile_phase` turns the echo of the slice centre to +i.
+  std::shared_ptr<const RfTable> excitation_profile, refocusing_profile;
+  double refocus_slice_gradient_Hz_per_m = 0.0;
+  std::complex<double> profile_phase{1.0, 0.0};
   // Time of each k-space line's echo from the sequence start, by line + phase lines * partition
   // (from the ADC blocks' LIN/PAR labels): the k-space order, for objects moving during the scan.
   std::vector<double> line_time_s;
@@ -92,6 +102,11 @@ double steady_state_signal(const FastSequence& seq, double t1_s, double t2_s);
 // phase exp(-i 2 pi f TE) a gradient echo adds. bSSFP: the balanced steady state at f, its phase at
 // TE included, for any pulse. SSFSE: the k-space centre line's echo of echo_train(seq, f).
 std::complex<double> echo_magnetisation(const FastSequence& seq, double t1_s, double t2_s, double f_Hz);
+
+// 2D GRE and SE with FastSequence::excitation_profile: the echo of a spin `u_slice_m` from the slice
+// centre and `f_Hz` off resonance, with the flip (and refocusing) it sees there in the ideally spoiled
+// steady state, before a gradient echo's exp(-i 2 pi f TE); +i at the slice centre on resonance.
+std::complex<double> profiled_echo(const FastSequence& seq, double t1_s, double t2_s, double u_slice_m, double f_Hz);
 
 struct FastOptions {
   GridOptions grid;
@@ -172,7 +187,11 @@ class FastScanner {
   void deposit(Deposits& into, std::size_t spin, double f_Hz, double sign,
                const Eigen::Vector3d& placed_m = Eigen::Vector3d::Zero()) const;
   // The magnetisation spin i contributes at f (SSFSE: its class's echoes are applied per line later).
-  std::complex<double> echo_value(std::size_t spin, double f_Hz) const;
+  // Slice-selective without a profile table: whether a spin at u_slice, f off resonance, lies outside the
+  // ideal rectangular slice.
+  bool outside_ideal_slice(double u_slice, double f_Hz) const;
+  // `u_slice` is where it is deposited along the slice (its place in the profile).
+  std::complex<double> echo_value(std::size_t spin, double f_Hz, double u_slice) const;
   void deposit_direct(Deposits& into, const Eigen::Vector3d& u, double m0, double t1_s, double t2_s, double f_Hz) const;
   std::vector<std::complex<double>> take_kspace(Deposits& from) const;
   Deposits make_deposits() const;

@@ -15,12 +15,12 @@ Rotation RfTable::exact(const ShapedPulse& pulse, double df) {
   return r;
 }
 
-RfTable::RfTable(const ShapedPulse& pulse, double df_min, double df_max) : duration_s_(pulse.duration_s) {
+RfTable::RfTable(const ShapedPulse& pulse, double df_min, double df_max, double step_Hz) : duration_s_(pulse.duration_s) {
   const double reach = std::max(200.0 * pulse.peak_Hz, 50.0 / pulse.duration_s);
   df_min = std::max(df_min, -reach) - 1.0;
   df_max = std::min(df_max, reach) + 1.0;
   if (df_max < df_min) df_max = df_min;  // no spin within reach: a one-entry table
-  h_ = 1.0 / (40.0 * pulse.duration_s);
+  h_ = step_Hz > 0.0 ? step_Hz : 1.0 / (40.0 * pulse.duration_s);
   std::size_t n = static_cast<std::size_t>(std::ceil((df_max - df_min) / h_)) + 2;
   constexpr std::size_t kMaxEntries = 1u << 20;
   if (n > kMaxEntries) {

@@ -17,7 +17,8 @@ namespace mrnav::sim {
 
 class RfTable {
  public:
-  RfTable(const ShapedPulse& pulse, double df_min_Hz, double df_max_Hz);
+  // `step_Hz` 0: 1 / (40 T).
+  RfTable(const ShapedPulse& pulse, double df_min_Hz, double df_max_Hz, double step_Hz = 0.0);
 
   // Rt(df) by linear interpolation; identity outside the covered range.
   Rotation tilde(double df_Hz) const;

@@ -52,6 +52,25 @@ std::vector<double> rf_edges(const mri::RfPulse& rf) {
   return e;
 }
 
+}  // namespace
+
+ShapedPulse shaped_pulse(const mri::RfPulse& rf, bool with_frequency_offset) {
+  const std::vector<double> edges = rf_edges(rf);
+  const double t_center = rf.center_s >= 0.0 ? rf.center_s : 0.5 * rf.shape_duration_s;
+  const double offset_Hz = with_frequency_offset ? rf.freq_offset_Hz : 0.0;
+  ShapedPulse pulse;
+  for (std::size_t i = 0; i < rf.magnitude.size(); ++i) {
+    const double phase = rf.phase_rad[i] + 2.0 * kPi * offset_Hz * (rf.t_s[i] - t_center);
+    pulse.b1_Hz.push_back(std::polar(rf.amplitude_Hz * rf.magnitude[i], phase));
+    pulse.dt_s.push_back(edges[i + 1] - edges[i]);
+    pulse.peak_Hz = std::max(pulse.peak_Hz, std::abs(pulse.b1_Hz.back()));
+  }
+  pulse.duration_s = edges.back() - edges.front();
+  return pulse;
+}
+
+namespace {
+
 struct Emitter {
   std::vector<ProgramOp> ops;
   void precess(double dt, const Eigen::Vector3d& moment) {
@@ -196,17 +215,9 @@ SequenceProgram compile_program(const mri::Sequence& seq, const CompileOptions& 
       if (in_rf && rf_single) {
         if (std::abs(a - rf_a) < kTimeTol_s) {
           const mri::RfPulse& rf = *blk.rf;
-          ShapedPulse pulse;
-          const double t_center = rf.center_s >= 0.0 ? rf.center_s : 0.5 * rf.shape_duration_s;
+          ShapedPulse pulse = shaped_pulse(rf);
           bool hard = rf.freq_offset_Hz == 0.0;
-          for (std::size_t i = 0; i < rf.magnitude.size(); ++i) {
-            const double phase = rf.phase_rad[i] + 2.0 * kPi * rf.freq_offset_Hz * (rf.t_s[i] - t_center);
-            pulse.b1_Hz.push_back(std::polar(rf.amplitude_Hz * rf.magnitude[i], phase));
-            pulse.dt_s.push_back(edges[i + 1] - edges[i]);
-            pulse.peak_Hz = std::max(pulse.peak_Hz, std::abs(pulse.b1_Hz.back()));
-            hard = hard && pulse.b1_Hz.back() == pulse.b1_Hz.front();
-          }
-          pulse.duration_s = rf_b - rf_a;
+          for (const std::complex<double>& b1 : pulse.b1_Hz) hard = hard && b1 == pulse.b1_Hz.front();
           ProgramOp op;
           op.gradient = g;
           op.dt_s = pulse.duration_s;

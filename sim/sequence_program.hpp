@@ -41,6 +41,11 @@ struct ShapedPulse {
   double peak_Hz = 0.0;
 };
 
+// `rf` as the engine plays it: its raster samples as constant pieces over their cells, the frequency
+// offset as a phase ramp about the pulse's centre (when `with_frequency_offset`; without it, the pulse of
+// a slice at the isocentre), the phase offset left out (ProgramOp::phase_rad carries it).
+ShapedPulse shaped_pulse(const mri::RfPulse& rf, bool with_frequency_offset = true);
+
 struct SampleSlot {
   std::size_t readout = 0;
   double time_s = 0.0;

@@ -240,9 +240,11 @@ TEST(SimulatedVolumes, ArtifactJoinedToTheAirIsDetached) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "simulator training volumes take minutes under ASan; the Release suite runs this test";
 #endif
-  // Volume 25 (2D GRE): a ferrofluid sphere whose void reaches the air around the water body through
-  // the dark rim along the wall. 26-connected, it is part of one object of 35 000 voxels (background).
-  const SimulatedVolume v = training_volume(25);
+  // Volume 107: a ferrofluid sphere whose void reaches the air around the water body through the dark
+  // rim along the wall. 26-connected, it is part of one object of 29 000 voxels (background). (Volume 25
+  // showed this until the fast model imaged 2D slices with the played pulses' profile; of volumes 0-143,
+  // 87, 93 and 107 show it now.)
+  const SimulatedVolume v = training_volume(107);
   const Eigen::Vector3d c = v.labelled.capsule_centers_patient_m.at(0);
   const Eigen::Vector3d ijk = v.labelled.volume.geometry().patient_to_index(c).array().round();
   const auto size_at = [&](const classify::PipelineResult& r) {
@@ -250,7 +252,7 @@ TEST(SimulatedVolumes, ArtifactJoinedToTheAirIsDetached) {
     return k < 0 ? std::size_t(0) : r.components.components[std::size_t(k)].voxel_count;
   };
   EXPECT_GT(size_at(preset_with("0.95", "").run(v.labelled.volume)), 20000u);
-  // Detached: the artifact on its own (about 1000 voxels), and a capsule within 5 mm of the centre.
+  // Detached: the artifact on its own (580 voxels), and a capsule within 5 mm of the centre.
   const std::size_t detached = size_at(classify::pipeline_from_name_or_file("capsule-mri").run(v.labelled.volume));
   EXPECT_GT(detached, 100u);
   EXPECT_LT(detached, 5000u);

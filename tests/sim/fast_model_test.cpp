@@ -148,16 +148,27 @@ struct Compared {
 // Inside the box with a 3 mm margin (the box edge's own Gibbs ringing is the same in both).
 bool in_phantom(const Eigen::Vector3d& p) { return p.cwiseAbs().maxCoeff() < 0.027; }
 
+// The exact engine and the fast model on one scene, sequence and spin set.
+Compared compare_built(const Scene& scene, const std::string& name, const mri::SequenceParams& params,
+                       const SpinSampling& sampling);
+
 // tr_s > 0 replaces small_params' TR.
 Compared compare(const Scene& scene, const std::string& name, mri::Plane plane, double tr_s = 0.0) {
   mri::SequenceParams params = small_params(name, plane);
   if (tr_s > 0.0) params.tr_s = tr_s;
-  const mri::BuiltSequence built = mri::build_sequence(name, params);
   SpinSampling sampling = lattice_sampling();
+  const mri::BuiltSequence built = mri::build_sequence(name, params);
   sampling.per_slice = std::max(3, crusher_resolving_per_slice(built.sequence, built.encoding));
   // SE: 3 x 3 spins per voxel keep the exact engine's void count (threshold crossings in the ripple
   // described at expect_agreement) steady.
   sampling.per_voxel_inplane = name == "se" ? 3 : 2;
+  return compare_built(scene, name, params, sampling);
+}
+
+Compared compare_built(const Scene& scene, const std::string& name, const mri::SequenceParams& params,
+                       const SpinSampling& sampling) {
+  const mri::Plane plane = params.encoding.plane;
+  const mri::BuiltSequence built = mri::build_sequence(name, params);
   CompileOptions compile;
   compile.ideal_spoiling = name != "bssfp";  // balanced: nothing is spoiled
   const auto t0 = std::chrono::steady_clock::now();
@@ -255,6 +266,53 @@ INSTANTIATE_TEST_SUITE_P(FastModelVsExact, SeAtLongTr,
                                            LongTrCase{"SteelCubeAxial", kCube, mri::Plane::kAxial},
                                            LongTrCase{"SteelCubeCoronal", kCube, mri::Plane::kCoronal}),
                          [](const ::testing::TestParamInfo<LongTrCase>& tested) { return std::string(tested.param.name); });
+// The builders' default slice-selective pulses (2 ms sinc, time-bandwidth 4) over a 5 mm slice: GRE TE
+// 8 ms, TR 50 ms, 20 deg in water of T1 2 s with the 0.7 mm steel sphere (a 2 mm one voids the whole
+// slice in GRE). Above the Ernst angle (12.8 deg) the profile's flanks, excited less, give more signal
+// than the nominal flip: with an ideal rectangular profile the fast model was 29.6-29.7 % (GRE) and 56-57 %
+// (SE) off the exact engine; with the played pulses' profiles, measured 0.7-1.0 % (GRE) and 3.2-3.3 %
+// (SE, 32 spins per slice and 3 x 3 in plane). The SE figure falls with more spins (16 per slice and
+// 2 x 2: 4-5.7 %; 48 and 3 x 3: 2.9-3.2 %), the exact engine's sampling of the crushed pathways; GRE
+// needs no more than 16 and 2 x 2. Bound 5 %, the issue's target.
+// The spins cover two slice thicknesses (the profile's tails). SE at TR 3 s (the stimulated echoes of
+// SeAtLongTr decayed), its sinc 180 under its own slice gradient.
+mri::SequenceParams default_pulse_params(const std::string& name, mri::Plane plane) {
+  mri::SequenceParams p = small_params(name, plane);
+  p.rf_shape = mri::RfShape::kSinc;
+  p.rf_duration_s = 2e-3;
+  p.refocus_duration_s = 2e-3;
+  p.encoding.slice_thickness_m = p.encoding.fov_m[2] = 0.005;
+  if (name == "gre") {
+    p.te_s = 0.008;
+    p.tr_s = 0.050;
+    p.flip_rad = 20.0 * kPi / 180.0;
+    p.dummy_scans = 80;  // (cos 20 deg exp(-50/2000))^80 ~ 1e-3
+  } else {
+    p.tr_s = 3.0;
+  }
+  return p;
+}
+Compared compare_default_pulses(const std::string& name, mri::Plane plane) {
+  const mri::SequenceParams params = default_pulse_params(name, plane);
+  const mri::BuiltSequence built = mri::build_sequence(name, params);
+  SpinSampling sampling = lattice_sampling();
+  sampling.slab_factor = 2.0;
+  sampling.per_slice = std::max(name == "se" ? 32 : 16, crusher_resolving_per_slice(built.sequence, built.encoding));
+  sampling.per_voxel_inplane = name == "se" ? 3 : 2;
+  return compare_built(phantom_with(kSteelSphere, R"({"base": "water", "t1_ms": 2000})"), name, params, sampling);
+}
+TEST(FastModelVsExact, SincSliceProfileGreAxial) { expect_agreement(compare_default_pulses("gre", mri::Plane::kAxial), 0.05); }
+TEST(FastModelVsExact, SincSliceProfileGreCoronal) {
+  expect_agreement(compare_default_pulses("gre", mri::Plane::kCoronal), 0.05);
+}
+TEST(FastModelVsExact, SincSliceProfileSeAxial) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan with shaped pulses runs minutes under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare_default_pulses("se", mri::Plane::kAxial), 0.05);
+}
+TEST(FastModelVsExact, SincSliceProfileSeCoronal) {
+  MRNAV_SKIP_UNDER_ASAN("the exact SE scan with shaped pulses runs minutes under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare_default_pulses("se", mri::Plane::kCoronal), 0.05);
+}
 TEST(FastModelVsExact, SteelCubeGreAxial) { expect_agreement(compare(phantom_with(kCube), "gre", mri::Plane::kAxial), 0.05); }
 TEST(FastModelVsExact, SteelSphereBssfpAxial) {
   expect_agreement(compare(phantom_with(kSteelSphere, kBssfpWater), "bssfp", mri::Plane::kAxial), 0.05);
