@@ -73,3 +73,10 @@ add_executable(model_localize_bench model_localize_bench.cpp)
 target_include_directories(model_localize_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(model_localize_bench PRIVATE mrnav::sim)
 mrnav_warnings(model_localize_bench)
+
+# Off-resonance-selective projections of the parcours capsule: fit error and time per projection.
+add_executable(projection_localize_bench projection_localize_bench.cpp)
+target_include_directories(projection_localize_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(projection_localize_bench PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(projection_localize_bench PRIVATE mrnav::sim)
+mrnav_warnings(projection_localize_bench)

@@ -1,0 +1,115 @@
+#pragma once
+// 1D projections with an off-resonance-selective excitation, as MS-SET tracks
+// magnetic carriers between images (Felfoul, Martel et al.): a sinc pulse
+// without a slice gradient, centred `offset_Hz` above the water, excites only
+// the spins an object's field moves into its band (offset +- half the
+// time-bandwidth over the duration); a readout along a unit axis, without phase
+// encoding, places each spin at its position along the axis plus its
+// misregistration f / (gamma_bar G_read). Tissue away from the objects is off
+// band and silent, so one TR gives the objects' field lobes along the axis,
+// with no image of the phantom behind them.
+//
+// Spins lie on a cubic lattice that moves with each object, out to where its
+// dipole field falls below the band's lower edge (only lattice points whose
+// own object field lies within one band of the offset are kept, and their
+// field, in the object's frame, is computed once; at |f - offset| beyond one
+// band a windowed sinc excites less than 1e-3 of its flip). Each spin in signal-carrying tissue (the
+// scene's material where it lies now: walls and the water surface cut the
+// lobes) carries the ideally spoiled steady state at the flip the pulse gives
+// it (the pulse's rotation over df = f - offset, tabulated as sim/rf_table.hpp,
+// its precession taken off), its T2 decay and the phase exp(-i 2 pi f TE), f
+// its object field plus the scene's background field. The N acquired samples
+// are the sum of the spins' phasors (the exact band-limited response), and the
+// projection their inverse DFT (FFT). Not modelled: T2' within a spin's cell,
+// relaxation during the pulse and the readout, motion during the readout.
+
+#include <Eigen/Core>
+#include <complex>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "mri/sequence.hpp"
+#include "sim/scene.hpp"
+#include "sim/spin_set.hpp"
+
+namespace mrnav::sim {
+
+class FieldModel;
+class RfTable;
+
+struct ProjectionAcquisition {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   // readout direction, patient (unit)
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();  // where sample N/2 lies
+  // 1.25 mm samples at 1000 Hz/px: a lobe across B0 is a few mm wide, and a phantom's own field of
+  // ~100 Hz moves it by 0.1 sample (bench/projection_localize_bench: 64 x 5 mm at 260 Hz/px gives 2-4 mm).
+  std::size_t samples = 256;
+  double fov_m = 0.32;
+  double bandwidth_Hz_per_px = 1000.0;
+  double offset_Hz = 2500.0;     // the band's centre above the water (negative: below)
+  double pulse_s = 4e-3;         // sinc duration; the band is time_bandwidth / pulse_s wide
+  double time_bandwidth = 4.0;
+  double flip_rad = 0.5235987755982988;  // 30 deg at the band's centre
+  double te_s = 4.5e-3;          // from the pulse centre to the k-space centre (>= half the pulse and half the readout)
+  double tr_s = 10e-3;
+  double spin_spacing_m = 1e-3;  // the moving lattice's step
+
+  double band_Hz() const { return time_bandwidth / pulse_s; }
+  double sample_spacing_m() const { return fov_m / static_cast<double>(samples); }
+  // Where sample n lies along the axis, from center_m.
+  double sample_position_m(std::size_t n) const {
+    return (static_cast<double>(n) - static_cast<double>(samples / 2)) * sample_spacing_m();
+  }
+};
+
+// The excitation as a scanner plays it: a Hamming-windowed sinc of time_bandwidth zero crossings over
+// pulse_s (4 us raster), flip_rad at the band's centre, frequency offset offset_Hz, phase 0.
+mri::RfPulse selective_excitation(const ProjectionAcquisition& acquisition);
+
+// Throws mrnav::Error(kInvalidInput) naming the field of a value that makes no acquisition.
+void validate_projection_acquisition(const ProjectionAcquisition& acquisition);
+
+class SelectiveProjector {
+ public:
+  // The scene's background field (its bodies' susceptibility) is computed here, once.
+  SelectiveProjector(const Scene& scene, const ProjectionAcquisition& acquisition);
+  ~SelectiveProjector();
+
+  void set_object_center(std::size_t index, const Eigen::Vector3d& center_m);
+  // The complex projection (sample n at acquisition().sample_position_m(n)) with the objects where they are now.
+  std::vector<std::complex<double>> project() const;
+  // Its acquired samples (k = (n - N/2) / FOV), before the inverse transform.
+  std::vector<std::complex<double>> kspace() const;
+
+  // The spins the pulse may excite now (within one band of the offset, in tissue), their m0 a spin's
+  // share of a sample-sized cube of PD 1 and their off-resonance the objects' and background field: what
+  // kspace() sums, for other engines (the exact Bloch engine in the tests).
+  SpinSet spins() const;
+
+  const ProjectionAcquisition& acquisition() const { return acq_; }
+  std::size_t spin_count() const;  // of the lattices
+
+ private:
+  // One object's moving lattice: offsets from its magnetic centre and their object field [Hz].
+  struct Lattice {
+    std::vector<Eigen::Vector3f> offset_m;
+    std::vector<float> object_Hz;
+  };
+
+  void for_each_candidate(const std::function<void(const Eigen::Vector3d& p_m, const Material& tissue, double f_Hz)>& visit) const;
+  double spin_m0() const;
+
+  Scene scene_;
+  ProjectionAcquisition acq_;
+  std::unique_ptr<FieldModel> objects_field_, background_;
+  std::shared_ptr<const RfTable> pulse_;
+  std::vector<Lattice> lattices_;
+  double cell_m3_ = 0.0;
+};
+
+// The inverse DFT of acquired samples (sample n at k = (n - N/2) / FOV): the projection at the
+// sample positions, divided like an image (a point of signal s gives s at its sample).
+std::vector<std::complex<double>> projection_from_kspace(const std::vector<std::complex<double>>& kspace);
+
+}  // namespace mrnav::sim
