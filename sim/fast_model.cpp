@@ -110,6 +110,30 @@ std::vector<std::uint8_t> in_plane_clearance(const std::vector<std::int16_t>& me
   return c;
 }
 
+// The profile tables' pulses in at most this many pieces (each the mean B1 of the raster samples it
+// merges, so the flip on resonance is kept): the builders' 1 us raster gives 2000 for a 2 ms sinc, and
+// the table's cost is pieces x entries.
+constexpr std::size_t kProfilePieces = 200;
+
+ShapedPulse merged_pieces(const ShapedPulse& p, std::size_t pieces) {
+  const std::size_t n = p.b1_Hz.size(), per = (n + pieces - 1) / pieces;
+  if (per <= 1) return p;
+  ShapedPulse out;
+  out.duration_s = p.duration_s;
+  for (std::size_t i = 0; i < n; i += per) {
+    std::complex<double> area = 0.0;
+    double dt = 0.0;
+    for (std::size_t j = i; j < std::min(n, i + per); ++j) {
+      area += p.b1_Hz[j] * p.dt_s[j];
+      dt += p.dt_s[j];
+    }
+    out.b1_Hz.push_back(area / dt);
+    out.dt_s.push_back(dt);
+    out.peak_Hz = std::max(out.peak_Hz, std::abs(out.b1_Hz.back()));
+  }
+  return out;
+}
+
 // A slice-selective pulse's rotation over the off-resonance it sees, for a slice at the isocentre (spins
 // are placed relative to the slice centre, which the pulse's frequency offset moves). Over |df| < 50 / T,
 // about 12 times a time-bandwidth-4 pulse's band; beyond, the table's identity (no excitation): the
@@ -117,7 +141,7 @@ std::vector<std::uint8_t> in_plane_clearance(const std::vector<std::int16_t>& me
 // 1 / (10 T), a fortieth of that band: 0.05 s for a 2 ms pulse of 1 us raster, and the same NRMSE
 // against the exact engine as the engine's 1 / (40 T) to 1e-4 (tests/sim/fast_model_test.cpp).
 std::shared_ptr<const RfTable> slice_profile(const mri::RfPulse& rf) {
-  const ShapedPulse pulse = shaped_pulse(rf, false);
+  const ShapedPulse pulse = merged_pieces(shaped_pulse(rf, false), kProfilePieces);
   const double t = pulse.duration_s;
   return std::make_shared<const RfTable>(pulse, -50.0 / t, 50.0 / t, 0.1 / t);
 }
@@ -627,7 +651,11 @@ void FastScanner::deposit(Deposits& into, std::size_t i, double f_Hz, double sig
   u[0] += f_Hz / seq_.read_gradient_Hz_per_m();
   if (std::abs(f_Hz) > direct_above_Hz_)
     return deposit_direct(into, u, sign * m0_[i] / spins_per_voxel_, t1_s_[i], t2_s_[i], f_Hz);
-  into.grids[class_of_.empty() ? 0 : class_of_[i]].deposit(u, echo_value(i, f_Hz, u[2]) * (sign / spins_per_voxel_));
+  const std::complex<double> v = echo_value(i, f_Hz, u[2]);
+  // Beyond the profile's flanks a spin is barely excited: below 1e-4 of its M0 it is left out (a
+  // slab of two slice thicknesses holds about as many such spins as excited ones).
+  if (seq_.excitation_profile && std::norm(v) < 1e-8 * double(m0_[i]) * double(m0_[i])) return;
+  into.grids[class_of_.empty() ? 0 : class_of_[i]].deposit(u, v * (sign / spins_per_voxel_));
 }
 
 bool FastScanner::outside_ideal_slice(double u_slice, double f_Hz) const {
