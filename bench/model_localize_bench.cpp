@@ -8,17 +8,15 @@
 //
 // usage: model_localize_bench [POSITIONS=4]
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "bench/machine_line.hpp"
 #include "core/constants.hpp"
 #include "core/wall_clock.hpp"
 #include "mri/sequence_builders.hpp"
@@ -146,14 +144,7 @@ void time_frame_fit() {
 int main(int argc, char** argv) {
   using namespace mrnav::sim;
   const int n = argc > 1 ? std::max(1, std::atoi(argv[1])) : 4;
-  char host[256] = "?";
-  gethostname(host, sizeof host);
-  double load[3] = {0, 0, 0};
-  getloadavg(load, 3);
-  const std::time_t now = std::time(nullptr);
-  char date[32];
-  std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-  std::printf("model_localize_bench: %s, load %.1f, %s, %d positions per case\n", host, load[0], date, n);
+  std::printf("model_localize_bench: %s, %d positions per case\n", mrnav::bench::machine_line().c_str(), n);
   std::printf("%-5s %-3s %5s %10s %12s %12s %10s\n", "seq", "dim", "B0 T", "sphere mm", "err@SNR40", "err@SNR20", "model s");
   double worst40 = 0.0, worst20 = 0.0;
   for (const char* seq : {"gre", "se"})

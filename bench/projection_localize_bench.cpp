@@ -10,19 +10,17 @@
 //
 // usage: projection_localize_bench [POSITIONS=40]
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "bench/machine_line.hpp"
 #include "core/constants.hpp"
 #include "core/json.hpp"
 #include "core/wall_clock.hpp"
@@ -113,13 +111,6 @@ int run(int positions) {
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::max(1, std::atoi(argv[1])) : 40;
-  char host[256] = "?";
-  gethostname(host, sizeof host);
-  double load[3] = {0, 0, 0};
-  getloadavg(load, 3);
-  const std::time_t now = std::time(nullptr);
-  char date[32];
-  std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-  std::printf("projection_localize_bench: %s, load %.1f, %s, %d positions per case\n", host, load[0], date, n);
+  std::printf("projection_localize_bench: %s, %d positions per case\n", mrnav::bench::machine_line().c_str(), n);
   return mrnav::sim::run(n);
 }
