@@ -138,8 +138,9 @@ ShapedPulse merged_pieces(const ShapedPulse& p, std::size_t pieces) {
 // are placed relative to the slice centre, which the pulse's frequency offset moves). Over |df| < 50 / T,
 // about 12 times a time-bandwidth-4 pulse's band; beyond, the table's identity (no excitation): the
 // 200 x peak B1 reach the exact engine uses for 0.5 % nutation took 1-2 s for a sinc 180. Steps of
-// 1 / (10 T), a fortieth of that band: 0.05 s for a 2 ms pulse of 1 us raster, and the same NRMSE
-// against the exact engine as the engine's 1 / (40 T) to 1e-4 (tests/sim/fast_model_test.cpp).
+// 1 / (10 T), a fortieth of that band (1000 entries), and the pulse in kProfilePieces: the same NRMSE
+// against the exact engine as the engine's 1 / (40 T) on the full raster, to 1e-4
+// (tests/sim/fast_model_test.cpp).
 std::shared_ptr<const RfTable> slice_profile(const mri::RfPulse& rf) {
   const ShapedPulse pulse = merged_pieces(shaped_pulse(rf, false), kProfilePieces);
   const double t = pulse.duration_s;

@@ -9,14 +9,14 @@
 // the phase exp(-i 2 pi f TE) for gradient echoes (none for spin echoes at the
 // echo), f = gamma_bar dBz plus the sampler's Lorentzian T2' spread, so T2*
 // and the intravoxel dephasing near an object come from the spins themselves.
-// It is deposited at its misregistered place u_read + f / (gamma_bar G_read)
-// and, for slice-selective 2D,
-// with the weight of the played pulse's slice profile at u_slice + f / (gamma_bar G_slice) (2D GRE
-// and SE: the steady state with the flip and refocusing the spin sees there; SSFSE and bSSFP: an
-// ideal rectangular profile), with the band-limited response of the N acquired samples per axis
-// (sim/band_limited_grid.hpp). Not modelled: relaxation and motion during the readout, the
-// slice profile of SSFSE's and bSSFP's pulses, the transient before the steady state, EPI and
-// non-Cartesian sequences.
+// It is deposited at its misregistered place u_read + f / (gamma_bar G_read),
+// for slice-selective 2D with the weight of the played pulse's slice profile at
+// u_slice + f / (gamma_bar G_slice) (GRE and SE: the steady state with the flip
+// and refocusing the spin sees there; SSFSE and bSSFP: an ideal rectangular
+// profile), with the band-limited response of the N acquired samples per axis
+// (sim/band_limited_grid.hpp). Not modelled: relaxation and motion during the
+// readout, the slice profile of SSFSE's and bSSFP's pulses, the transient before
+// the steady state, EPI and non-Cartesian sequences.
 //
 // FastScanner caches the image of the scene without its objects (computed
 // once) and per frame re-simulates only the spins where the objects' field
