@@ -292,8 +292,7 @@ FastSequence fast_sequence(const std::string& name, const mri::BuiltSequence& bu
     f.slice_selective = !built.encoding.is_3d() && std::abs(g) > 0.0;
     f.slice_gradient_Hz_per_m = g;
     if (!f.slice_selective && is_constant(*b.rf)) f.hard_excitation = hard_pulse(*b.rf);
-    if (f.slice_selective && (f.kind == Kind::kGradientEcho || f.kind == Kind::kSpinEcho))
-      f.excitation_profile = slice_profile(*b.rf);
+    if (f.slice_selective && f.kind != Kind::kFastSpinEcho) f.excitation_profile = slice_profile(*b.rf);
   }
   // The refocusing: the first refocusing pulse; the echo spacing from the first two (the sequence's
   // own timing, whoever built it).
@@ -432,6 +431,16 @@ std::complex<double> profiled_echo(const FastSequence& s, double t1_s, double t2
   const std::complex<double> t_e(re[2], re[5]);
   const double e1 = std::exp(-s.tr_s / t1_s), e2 = std::exp(-s.te_s / t2_s);
   if (s.kind == FastSequence::Kind::kGradientEcho) return s.profile_phase * t_e * (1.0 - e1) / (1.0 - c_e * e1) * e2;
+  if (s.kind == FastSequence::Kind::kBalancedSsfp) {
+    // The balanced steady state with this rotation as the pulse: the slice gradient's moment is
+    // balanced over the TR, so only f precesses (over the whole TR, the pulse's duration included).
+    BalancedSsfp b;
+    b.pulse = re;
+    b.tr_s = s.tr_s;
+    b.te_s = s.te_s;
+    b.alternating = s.phase_cycled;
+    return s.profile_phase * balanced_ssfp_echo(b, t1_s, t2_s, f_Hz);
+  }
   // Spin echo: the refocusing pulse's echo coefficient b at its own off-resonance (its slice gradient),
   // as for the hard pulses in echo_magnetisation (crushers keep that pathway alone).
   const Rotation rr = s.refocusing_profile->tilde(s.refocus_slice_gradient_Hz_per_m * u_slice_m + f_Hz);

@@ -11,12 +11,12 @@
 // and the intravoxel dephasing near an object come from the spins themselves.
 // It is deposited at its misregistered place u_read + f / (gamma_bar G_read),
 // for slice-selective 2D with the weight of the played pulse's slice profile at
-// u_slice + f / (gamma_bar G_slice) (GRE and SE: the steady state with the flip
-// and refocusing the spin sees there; SSFSE and bSSFP: an ideal rectangular
+// u_slice + f / (gamma_bar G_slice) (GRE, SE and bSSFP: the steady state with
+// the flip and refocusing the spin sees there; SSFSE: an ideal rectangular
 // profile), with the band-limited response of the N acquired samples per axis
 // (sim/band_limited_grid.hpp). Not modelled: relaxation and motion during the
-// readout, the slice profile of SSFSE's and bSSFP's pulses, the transient before
-// the steady state, EPI and non-Cartesian sequences.
+// readout, the slice profile of SSFSE's pulses, the transient before the
+// steady state, EPI and non-Cartesian sequences.
 //
 // FastScanner caches the image of the scene without its objects (computed
 // once) and per frame re-simulates only the spins where the objects' field
@@ -68,11 +68,11 @@ struct FastSequence {
     double duration_s = 0.0;
   };
   std::optional<HardPulse> hard_excitation, hard_refocusing;
-  // 2D GRE and SE: the slice-selective pulses as played (shaped, under their slice gradients), as
+  // 2D GRE, SE and bSSFP: the slice-selective pulses as played (shaped, under their slice gradients), as
   // their rotation over the off-resonance df = gamma_bar G_slice u_slice + f a spin sees, the precession
   // of the pulse's duration taken off (the slice refocusing lobe and the echo undo it); so each spin
   // gets the flip and refocusing of its place in the slice profile. Null: the ideal rectangular profile
-  // (SSFSE, bSSFP), or no slice selection. `profile_phase` turns the echo of the slice centre to +i.
+  // (SSFSE), or no slice selection. `profile_phase` turns the echo of the slice centre to +i.
   std::shared_ptr<const RfTable> excitation_profile, refocusing_profile;
   double refocus_slice_gradient_Hz_per_m = 0.0;
   std::complex<double> profile_phase{1.0, 0.0};
@@ -103,9 +103,10 @@ double steady_state_signal(const FastSequence& seq, double t1_s, double t2_s);
 // TE included, for any pulse. SSFSE: the k-space centre line's echo of echo_train(seq, f).
 std::complex<double> echo_magnetisation(const FastSequence& seq, double t1_s, double t2_s, double f_Hz);
 
-// 2D GRE and SE with FastSequence::excitation_profile: the echo of a spin `u_slice_m` from the slice
-// centre and `f_Hz` off resonance, with the flip (and refocusing) it sees there in the ideally spoiled
-// steady state, before a gradient echo's exp(-i 2 pi f TE); +i at the slice centre on resonance.
+// 2D GRE, SE and bSSFP with FastSequence::excitation_profile: the echo of a spin `u_slice_m` from the
+// slice centre and `f_Hz` off resonance, with the flip (and refocusing) it sees there in the ideally
+// spoiled (bSSFP: balanced) steady state, before a spoiled gradient echo's exp(-i 2 pi f TE) (bSSFP:
+// its phase at TE included); +i at the slice centre on resonance.
 std::complex<double> profiled_echo(const FastSequence& seq, double t1_s, double t2_s, double u_slice_m, double f_Hz);
 
 struct FastOptions {

@@ -273,9 +273,10 @@ INSTANTIATE_TEST_SUITE_P(FastModelVsExact, SeAtLongTr,
 // (SE) off the exact engine; with the played pulses' profiles, measured 0.7-1.0 % (GRE) and 3.2-3.3 %
 // (SE, 32 spins per slice and 3 x 3 in plane). The SE figure falls with more spins (16 per slice and
 // 2 x 2: 4-5.7 %; 48 and 3 x 3: 2.9-3.2 %), the exact engine's sampling of the crushed pathways; GRE
-// needs no more than 16 and 2 x 2. Bound 5 %, the issue's target.
-// The spins cover two slice thicknesses (the profile's tails). SE at TR 3 s (the stimulated echoes of
-// SeAtLongTr decayed), its sinc 180 under its own slice gradient.
+// needs no more than 16 and 2 x 2. bSSFP (40 deg, the minimum TR, water of T1 400 ms and 400 dummy TRs
+// as above): 29.6 % with the rectangular profile (axial), 0.30 % and 0.52 % with the played one.
+// Bound 5 %, the issue's target. The spins cover two slice thicknesses (the profile's tails). SE at
+// TR 3 s (the stimulated echoes of SeAtLongTr decayed), its sinc 180 under its own slice gradient.
 mri::SequenceParams default_pulse_params(const std::string& name, mri::Plane plane) {
   mri::SequenceParams p = small_params(name, plane);
   p.rf_shape = mri::RfShape::kSinc;
@@ -287,6 +288,8 @@ mri::SequenceParams default_pulse_params(const std::string& name, mri::Plane pla
     p.tr_s = 0.050;
     p.flip_rad = 20.0 * kPi / 180.0;
     p.dummy_scans = 80;  // (cos 20 deg exp(-50/2000))^80 ~ 1e-3
+  } else if (name == "bssfp") {
+    p.dummy_scans = 400;  // as small_params
   } else {
     p.tr_s = 3.0;
   }
@@ -299,11 +302,20 @@ Compared compare_default_pulses(const std::string& name, mri::Plane plane) {
   sampling.slab_factor = 2.0;
   sampling.per_slice = std::max(name == "se" ? 32 : 16, crusher_resolving_per_slice(built.sequence, built.encoding));
   sampling.per_voxel_inplane = name == "se" ? 3 : 2;
-  return compare_built(phantom_with(kSteelSphere, R"({"base": "water", "t1_ms": 2000})"), name, params, sampling);
+  return compare_built(phantom_with(kSteelSphere, name == "bssfp" ? kBssfpWater : R"({"base": "water", "t1_ms": 2000})"), name,
+                       params, sampling);
 }
 TEST(FastModelVsExact, SincSliceProfileGreAxial) { expect_agreement(compare_default_pulses("gre", mri::Plane::kAxial), 0.05); }
 TEST(FastModelVsExact, SincSliceProfileGreCoronal) {
   expect_agreement(compare_default_pulses("gre", mri::Plane::kCoronal), 0.05);
+}
+TEST(FastModelVsExact, SincSliceProfileBssfpAxial) {
+  MRNAV_SKIP_UNDER_ASAN("400 exact bSSFP TRs with shaped pulses run minutes under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare_default_pulses("bssfp", mri::Plane::kAxial), 0.05);
+}
+TEST(FastModelVsExact, SincSliceProfileBssfpCoronal) {
+  MRNAV_SKIP_UNDER_ASAN("400 exact bSSFP TRs with shaped pulses run minutes under ASan; the GRE comparisons cover the code");
+  expect_agreement(compare_default_pulses("bssfp", mri::Plane::kCoronal), 0.05);
 }
 TEST(FastModelVsExact, SincSliceProfileSeAxial) {
   MRNAV_SKIP_UNDER_ASAN("the exact SE scan with shaped pulses runs minutes under ASan; the GRE comparisons cover the code");
