@@ -1,6 +1,6 @@
 mrnav_module(control
   SOURCES kalman_tracker.cpp pi_controller.cpp waypoint_follower.cpp gradient_limiter.cpp scheduler.cpp watchdog.cpp
-    navigator_config.cpp navigator.cpp
+    navigator_config.cpp navigator.cpp projection_tracking.cpp
   LINKS PUBLIC mrnav::mri mrnav::core)
 # OpenIGTLink (issue 7): the codec, the TCP link and the mri::Scanner adapter over it.
 target_sources(mrnav_control PRIVATE igtl_message.cpp igtl_types.cpp igtl_connection.cpp igtl_protocol.cpp igtl_scanner.cpp

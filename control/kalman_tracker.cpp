@@ -157,6 +157,29 @@ std::vector<int> MultiTracker::update(double t_s, const std::vector<Eigen::Vecto
   return assigned;
 }
 
+MultiTracker::AxisUpdate MultiTracker::update_along(std::size_t index, double t_s, const Eigen::Vector3d& axis,
+                                                    double position_m, double sigma_m, double gate_chi2) {
+  Track& t = tracks_.at(index);
+  AxisUpdate u;
+  if (t.status == TrackStatus::kLost) return u;
+  predict_in_place(t, t_s);
+  Eigen::Matrix<double, 1, 6> h = Eigen::Matrix<double, 1, 6>::Zero();
+  h.head<3>() = axis.transpose();
+  const double r = sigma_m * sigma_m;
+  const double s = (h * t.covariance * h.transpose())(0, 0) + r;
+  u.innovation_m = position_m - (h * t.state)(0, 0);
+  u.mahalanobis2 = u.innovation_m * u.innovation_m / s;
+  if (!(u.mahalanobis2 <= gate_chi2)) return u;
+  const Eigen::Matrix<double, 6, 1> gain = t.covariance * h.transpose() / s;
+  t.state += gain * u.innovation_m;
+  const Matrix6 i_kh = Matrix6::Identity() - gain * h;  // Joseph form, as correct()
+  t.covariance = i_kh * t.covariance * i_kh.transpose() + gain * r * gain.transpose();
+  t.status = TrackStatus::kTracking;
+  t.misses = 0;
+  u.used = true;
+  return u;
+}
+
 std::vector<Track> MultiTracker::predict(double t_s) const {
   std::vector<Track> out = tracks_;
   for (Track& t : out) predict_in_place(t, t_s);

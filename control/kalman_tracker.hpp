@@ -56,6 +56,18 @@ class MultiTracker {
   // precede the tracks' time (kInvalidInput).
   std::vector<int> update(double t_s, const std::vector<Eigen::Vector3d>& detections_m);
 
+  // One 1D measurement of track `index` (a projection): its position along the unit `axis` is
+  // `position_m` with standard deviation sigma_m. The track is predicted to t_s; the measurement
+  // corrects it (H = [axis^T 0]) when its innovation's Mahalanobis^2 is within gate_chi2, and then
+  // counts as a detection (tracking, no misses). A lost track is left as it is.
+  struct AxisUpdate {
+    bool used = false;
+    double innovation_m = 0.0;   // measured - predicted, along the axis
+    double mahalanobis2 = 0.0;   // innovation^2 / its variance
+  };
+  AxisUpdate update_along(std::size_t index, double t_s, const Eigen::Vector3d& axis, double position_m, double sigma_m,
+                          double gate_chi2);
+
   // The tracks predicted to t_s (lost ones as they were); the tracker is unchanged.
   std::vector<Track> predict(double t_s) const;
 

@@ -1,11 +1,13 @@
 #include "control/navigator.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <optional>
 #include <string>
 
 #include "control/scheduler.hpp"
+#include "core/error.hpp"
 #include "control/waypoint_follower.hpp"
 #include "core/wall_clock.hpp"
 
@@ -48,10 +50,12 @@ std::vector<Eigen::Vector3d> route(const NavigatorConfig& c) {
 // One run: the loop's parts and what it carries from cycle to cycle, one method per stage.
 class Loop {
  public:
-  Loop(const NavigatorConfig& c, mri::Scanner& scanner, const Navigator::Localize& localize, const Navigator::Observer& observer)
+  Loop(const NavigatorConfig& c, mri::Scanner& scanner, const Navigator::Localize& localize,
+       const Navigator::LocateProjection& locate_projection, const Navigator::Observer& observer)
       : c_(c),
         scanner_(scanner),
         localize_(localize),
+        locate_projection_(locate_projection),
         observer_(observer),
         scheduler_(c.imaging, parse_scheduling(c.scheduling), c.duty_cycle, c.limits),
         timing_(scheduler_.timing()),
@@ -62,7 +66,11 @@ class Loop {
         pi_(c.gains, c.controlled_axes, c.limits.max_amplitude_T_per_m, c.feedforward_T_per_m),
         watchdog_(c.watchdog, c.limits),
         run_start_s_(scanner.time_s()),
-        last_control_s_(run_start_s_) {}
+        last_control_s_(run_start_s_) {
+    if (c.tracking.enabled()) projection_timing_ = scheduler_.projection_timing(c.tracking.protocol);
+    for (std::size_t a = 0; a < 3; ++a)
+      if (c.controlled_axes[a]) controlled_.push_back(a);
+  }
 
   RunRecord run() {
     // Guards a scanner whose clock does not advance (every acquire failing without time passing).
@@ -104,6 +112,8 @@ class Loop {
     t0 = WallClock::now();
     WatchdogVerdict verdict = control(frame, missing, localizer_error, target_lost, t_track, rec);
     rec.wall.control_s = seconds_since(t0);
+    if (projection_timing_ && tracking_ && !follower_.done() && tracker_.tracks()[c_.target].status != TrackStatus::kLost)
+      project(rec);
 
     if (!guard_events_.empty()) zero_next_ = true;
     rec.events = std::move(guard_events_);
@@ -182,6 +192,80 @@ class Loop {
     return !tracking_ || tracker_.tracks()[c_.target].status == TrackStatus::kLost;
   }
 
+  // The PI on the target's estimate predicted to the middle of the next actuation.
+  void steer(double actuation_mid_s) {
+    const double now_s = scanner_.time_s();
+    const Eigen::Vector3d estimate = tracker_.predict(actuation_mid_s)[c_.target].position_m();
+    command_ = pi_.update(follower_.current() - estimate, now_s - last_control_s_);
+    last_control_s_ = now_s;
+  }
+
+  // The projections after the frame: each aimed at the target's prediction, its lobe the current command
+  // (none after a fault), its fix a 1D correction of the target's track, then the waypoint and the PI.
+  void project(CycleRecord& rec) {
+    const ProjectionTracking& pt = c_.tracking;
+    const ProjectionTiming& timing = *projection_timing_;
+    const std::vector<std::size_t>& axes = pt.axes.empty() ? controlled_ : pt.axes;
+    const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < pt.projections_per_frame && !follower_.done(); ++k) {
+      ProjectionRecord p;
+      p.index = projections_++;
+      p.axis = axes[p.index % axes.size()];
+      p.start_s = scanner_.time_s();
+      mri::ProjectionRequest request;
+      request.protocol = pt.protocol;
+      request.axis = Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p.axis));
+      p.center_m = request.center_m = tracker_.predict(p.start_s + pt.protocol.te_s)[c_.target].position_m();
+      const LimitedGradient g = scheduler_.shape_projection(limiter_, zero_next_ ? zero : command_, timing, p.start_s);
+      request.propulsion = checked(g) ? g.lobe() : mri::GradientWaveform::trapezoid(zero, g.ramp_s(), g.flat_s());
+      p.command_T_per_m = request.propulsion->peak_T_per_m();
+      std::optional<mri::AcquiredProjection> acquired;
+      try {
+        acquired = scanner_.acquire_projection(request);
+      } catch (const std::exception& e) {
+        p.failure = std::string("acquire failed: ") + e.what();
+      }
+      if (!acquired && scanner_.time_s() <= p.start_s) scanner_.apply(mri::GradientWaveform::zero(timing.played_s));
+      if (acquired) locate(*acquired, p);
+      if (!p.failure.empty()) {
+        guard_events_.push_back({scanner_.time_s(), "projection_failed", p.failure});
+        zero_next_ = true;
+      }
+      p.end_s = scanner_.time_s();
+      const Track& target = tracker_.tracks()[c_.target];
+      p.estimate_m = target.position_m();
+      if (p.used && target.status == TrackStatus::kTracking)
+        while (!follower_.done() && follower_.advance(target.position_m())) run_.lap_time_s = p.k_center_s - run_start_s_;
+      const double next_mid_s = k + 1 < pt.projections_per_frame ? p.end_s + timing.tr_s + timing.lobe_s / 2.0
+                                : interleaved_                   ? p.end_s + timing_.frame_s / 2.0
+                                                                 : p.end_s + timing_.frame_s + timing_.propulsion_block_s / 2.0;
+      if (!zero_next_ && !follower_.done()) steer(next_mid_s);
+      rec.projections.push_back(std::move(p));
+    }
+    rec.waypoint_index = follower_.index();
+  }
+
+  // The fit of one projection and the target's 1D correction.
+  void locate(const mri::AcquiredProjection& acquired, ProjectionRecord& p) {
+    const ProjectionTracking& pt = c_.tracking;
+    p.k_center_s = acquired.k_center_s;
+    const auto t0 = WallClock::now();
+    try {
+      p.measurement = locate_projection_(acquired);
+    } catch (const std::exception& e) {
+      p.failure = std::string("projection fit threw: ") + e.what();
+      return;
+    }
+    p.fit_wall_s = seconds_since(t0);
+    if (!p.measurement || !(p.measurement->explained >= pt.min_explained)) return;
+    const ProjectionMeasurement& m = *p.measurement;
+    p.sigma_m = std::hypot(m.uncertainty_m, pt.sigma_floor_m);
+    const MultiTracker::AxisUpdate u = tracker_.update_along(c_.target, acquired.k_center_s, acquired.axis, m.position_m,
+                                                             p.sigma_m, pt.gate_chi2);
+    p.used = u.used;
+    p.innovation_m = u.innovation_m;
+  }
+
   // Waypoint acceptance, PI on the predicted estimate, the watchdog, and (block-wise) the propulsion block.
   WatchdogVerdict control(const std::optional<mri::AcquiredFrame>& frame, const std::string& missing,
                           const std::optional<std::string>& localizer_error, bool target_lost, double t_track, CycleRecord& rec) {
@@ -191,11 +275,11 @@ class Loop {
     }
     rec.waypoint_index = follower_.index();
     const double now_s = scanner_.time_s();
-    const double actuation_mid_s = now_s + (interleaved_ ? timing_.frame_s : timing_.propulsion_block_s) / 2.0;
-    if (tracking_ && !follower_.done()) {
-      const Eigen::Vector3d estimate = tracker_.predict(actuation_mid_s)[c_.target].position_m();
-      command_ = pi_.update(follower_.current() - estimate, now_s - last_control_s_);
-    }
+    // The next actuation: the first projection's lobe, the next frame's lobes, or the block after this frame.
+    const double actuation_mid_s = !interleaved_        ? now_s + timing_.propulsion_block_s / 2.0
+                                   : projection_timing_ ? now_s + projection_timing_->tr_s + projection_timing_->lobe_s / 2.0
+                                                        : now_s + timing_.frame_s / 2.0;
+    if (tracking_ && !follower_.done()) steer(actuation_mid_s);
     last_control_s_ = now_s;
     CycleObservation observation;
     observation.time_s = now_s;
@@ -221,6 +305,7 @@ class Loop {
   const NavigatorConfig& c_;
   mri::Scanner& scanner_;
   const Navigator::Localize& localize_;
+  const Navigator::LocateProjection& locate_projection_;
   const Navigator::Observer& observer_;
   const Scheduler scheduler_;
   const CycleTiming& timing_;
@@ -237,6 +322,9 @@ class Loop {
   Eigen::Vector3d command_ = Eigen::Vector3d::Zero();
   double last_control_s_;
   std::vector<Event> guard_events_;  // this cycle's
+  std::optional<ProjectionTiming> projection_timing_;  // with projection tracking
+  std::vector<std::size_t> controlled_;                // the controlled axes, x y z order
+  std::size_t projections_ = 0;
 };
 
 }  // namespace
@@ -244,7 +332,17 @@ class Loop {
 Navigator::Navigator(NavigatorConfig config) : config_(std::move(config)) { validate_navigator_config(config_, "navigator"); }
 
 RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const Observer& observer) const {
-  return Loop(config_, scanner, localize, observer).run();
+  return run(scanner, localize, LocateProjection{}, observer);
+}
+
+RunRecord Navigator::run(mri::Scanner& scanner, const Localize& localize, const LocateProjection& locate_projection,
+                         const Observer& observer) const {
+  if (config_.tracking.enabled() && !scanner.plays_projections())
+    throw Error(ErrorCode::kInvalidInput, "tracking.projections_per_frame: " + std::to_string(config_.tracking.projections_per_frame) +
+                                              " projections per frame, but this scanner does not play projections (0: frames only)");
+  if (config_.tracking.enabled() && !locate_projection)
+    throw Error(ErrorCode::kInvalidInput, "tracking.projections_per_frame: no projection fitter is wired for this run");
+  return Loop(config_, scanner, localize, locate_projection, observer).run();
 }
 
 }  // namespace mrnav::control

@@ -14,6 +14,8 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <functional>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "control/navigator_config.hpp"
@@ -22,6 +24,30 @@
 #include "mri/scanner.hpp"
 
 namespace mrnav::control {
+
+// What a projection fitter finds (control/projection_tracking.hpp): the target's place along the
+// projection's axis.
+struct ProjectionMeasurement {
+  double position_m = 0.0;     // axis . p, patient
+  double uncertainty_m = 0.0;  // 1 sigma, the fit's own
+  double residual = 0.0;       // RMS residual / peak of the fitted model
+  double explained = 0.0;      // fraction of the projection's variance the model explains
+};
+
+struct ProjectionRecord {
+  std::size_t index = 0;  // in the run
+  std::size_t axis = 0;   // 0 x, 1 y, 2 z
+  double start_s = 0.0, k_center_s = 0.0, end_s = 0.0;
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();  // where it was aimed: the target predicted to its echo
+  std::optional<ProjectionMeasurement> measurement;    // none: it failed or the fitter found nothing
+  double sigma_m = 0.0;        // the measurement noise the tracker was given (fit and floor)
+  bool used = false;           // corrected the track (gated, explained enough)
+  double innovation_m = 0.0;   // measured - predicted along the axis
+  Eigen::Vector3d estimate_m = Eigen::Vector3d::Zero();  // the target's track after it
+  Eigen::Vector3d command_T_per_m = Eigen::Vector3d::Zero();  // its lobe
+  std::string failure;         // why there is no measurement
+  double fit_wall_s = 0.0;
+};
 
 struct CycleRecord {
   std::size_t cycle = 0;
@@ -34,6 +60,7 @@ struct CycleRecord {
   Eigen::Vector3d command_T_per_m = Eigen::Vector3d::Zero();  // lobe amplitude played in this cycle
   double duty_cycle = 0.0;                    // over the sliding window, at the end of the cycle
   std::vector<Event> events;
+  std::vector<ProjectionRecord> projections;  // played after the frame, in order
   struct {
     double acquire_s = 0.0, localize_s = 0.0, track_s = 0.0, control_s = 0.0;
   } wall;  // steady_clock seconds per stage
@@ -57,10 +84,17 @@ class Navigator {
   const NavigatorConfig& config() const { return config_; }
 
   using Localize = std::function<std::vector<mri::CapsuleDetection>(const Volume<float>&)>;
+  // The target's place along a projection (its axis and centre in the record); nullopt when not found.
+  using LocateProjection = std::function<std::optional<ProjectionMeasurement>(const mri::AcquiredProjection&)>;
   using Observer = std::function<void(const CycleRecord&, const mri::AcquiredFrame&)>;
   // Runs the loop against the scanner. Exceptions from acquire and localize are faults (watchdog
-  // events), not errors; the observer sees every cycle that has a frame.
+  // events), not errors; the observer sees every cycle that has a frame. With projection tracking
+  // configured, a scanner that does not play projections or no `locate_projection` is refused
+  // (kInvalidInput naming "tracking.projections_per_frame") before anything is played; a projection
+  // that fails is an event ("projection_failed") and the next frame plays no propulsion.
   RunRecord run(mri::Scanner& scanner, const Localize& localize, const Observer& observer = {}) const;
+  RunRecord run(mri::Scanner& scanner, const Localize& localize, const LocateProjection& locate_projection,
+                const Observer& observer = {}) const;
 
  private:
   NavigatorConfig config_;

@@ -1,6 +1,7 @@
 #include "control/navigator_config.hpp"
 
 #include <cmath>
+#include <optional>
 
 #include "control/scheduler.hpp"
 #include "control/value_checks.hpp"
@@ -168,11 +169,15 @@ void validate_navigator_config(const NavigatorConfig& c, const std::string& wher
   if (t.lost_after_misses == 0) bad_value(w + "tracker.lost_after_misses", "must be at least 1");
   require_positive(t.reacquire_radius_m, w + "tracker.reacquire_radius_mm");
   require_non_negative(c.watchdog.late_tolerance_s, w + "watchdog.late_tolerance_ms");
+  std::optional<Scheduler> scheduler;
   try {  // contradictions between the limits and the timing (a lobe shorter than its ramps), bad imaging
-    Scheduler(c.imaging, parse_scheduling(c.scheduling), c.duty_cycle, c.limits);
+    scheduler.emplace(c.imaging, parse_scheduling(c.scheduling), c.duty_cycle, c.limits);
   } catch (const Error& e) {
     throw Error(e.code(), w + std::string(e.what()));
   }
+  // Named as the scenario's top-level "tracking" object (tools/scenario.cpp checks it with its file's name first).
+  validate_projection_tracking(c.tracking, "tracking");
+  if (c.tracking.enabled()) scheduler->projection_timing(c.tracking.protocol);
 }
 
 NavigatorConfig read_navigator_config(const json::Json& object, const std::string& where) {

@@ -27,6 +27,7 @@
 #include "control/gradient_limiter.hpp"
 #include "control/kalman_tracker.hpp"
 #include "control/pi_controller.hpp"
+#include "control/projection_tracking.hpp"
 #include "control/watchdog.hpp"
 #include "core/json.hpp"
 #include "mri/scanner.hpp"
@@ -45,6 +46,7 @@ struct NavigatorConfig {
   double acceptance_radius_m = 0.01;
   bool loop_back_to_start = false;  // the target's expected start is appended as the last waypoint
   TrackerOptions tracker;
+  ProjectionTracking tracking;  // projections between frames; its JSON is the scenario's "tracking" object
   WatchdogOptions watchdog;
   std::vector<Eigen::Vector3d> expected_start_m;  // one per capsule
   std::size_t target = 0;                         // which capsule is steered

@@ -55,6 +55,23 @@ LimitedGradient Scheduler::shape(GradientLimiter& limiter, const Eigen::Vector3d
   return limiter.shape(command_T_per_m, flat_s, 1, timing_.lobe_s, t_s);
 }
 
+ProjectionTiming Scheduler::projection_timing(const mri::ProjectionProtocol& protocol) const {
+  ProjectionTiming t;
+  t.tr_s = protocol.tr_s;
+  t.lobe_s = t.tr_s * duty_cycle_ / (1.0 - duty_cycle_);
+  t.played_s = t.tr_s + t.lobe_s;
+  if (t.lobe_s < 2.0 * ramp_s_)
+    throw Error(ErrorCode::kInvalidInput, "tracking.tr_ms: the projection's propulsion lobe of " + std::to_string(t.lobe_s * 1e3) +
+                                              " ms (tr x duty_cycle / (1 - duty_cycle)) is shorter than its two ramps (" +
+                                              std::to_string(2e3 * ramp_s_) + " ms)");
+  return t;
+}
+
+LimitedGradient Scheduler::shape_projection(GradientLimiter& limiter, const Eigen::Vector3d& command_T_per_m,
+                                            const ProjectionTiming& timing, double t_s) const {
+  return limiter.shape(command_T_per_m, timing.lobe_s - 2.0 * ramp_s_, 1, timing.lobe_s, t_s + timing.tr_s);
+}
+
 mri::ImagingRequest Scheduler::request(const LimitedGradient& command) const {
   mri::ImagingRequest r = imaging_;
   if (scheduling_ == Scheduling::kInterleaved) r.propulsion_per_tr = command.lobe();

@@ -33,6 +33,13 @@ struct CycleTiming {
   double imaging_rate_Hz = 0.0;  // frames per second: 1 / cycle
 };
 
+// A projection between frames (control/projection_tracking.hpp): its TR, then its lobe at the same duty.
+struct ProjectionTiming {
+  double tr_s = 0.0;      // the projection's own TR
+  double lobe_s = 0.0;    // tr d / (1 - d)
+  double played_s = 0.0;  // tr + lobe
+};
+
 class Scheduler {
  public:
   // Builds the sequence (mri::build_sequence) to know TR and the repetitions. Throws
@@ -47,6 +54,12 @@ class Scheduler {
   // The command through the limiter for one cycle. Interleaved: t_s is the frame start and the
   // lobes follow each imaging TR; block-wise: t_s is the start of the block after the frame.
   LimitedGradient shape(GradientLimiter& limiter, const Eigen::Vector3d& command_T_per_m, double t_s) const;
+
+  // Throws kInvalidInput naming "tracking.tr_ms" when the lobe is shorter than its two ramps.
+  ProjectionTiming projection_timing(const mri::ProjectionProtocol& protocol) const;
+  // The command through the limiter for one projection starting at t_s (its lobe after its TR).
+  LimitedGradient shape_projection(GradientLimiter& limiter, const Eigen::Vector3d& command_T_per_m,
+                                   const ProjectionTiming& timing, double t_s) const;
 
   // Interleaved: the imaging request with the command's lobe after every TR; block-wise: the
   // request without propulsion.

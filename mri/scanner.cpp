@@ -3,7 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/error.hpp"
+
 namespace mrnav::mri {
+
+AcquiredProjection Scanner::acquire_projection(const ProjectionRequest&) {
+  throw Error(ErrorCode::kUnavailable, "this scanner does not play projections");
+}
 
 Eigen::Vector3d GradientWaveform::at(double t_s) const {
   if (time_s.empty() || t_s < time_s.front() || t_s > time_s.back()) return Eigen::Vector3d::Zero();

@@ -7,12 +7,14 @@
 // patient LPS frame at the isocentre, B0 along +z), G = dBz/dr in T/m.
 
 #include <Eigen/Core>
+#include <complex>
 #include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/volume.hpp"
+#include "mri/projection.hpp"
 #include "mri/sequence_builders.hpp"
 
 namespace mrnav::mri {
@@ -54,6 +56,26 @@ struct AcquiredFrame {
   double repetition_s = 0.0;   // TR as played (imaging block plus propulsion lobe)
 };
 
+// One projection to play now (mri/projection.hpp): along `axis` (unit, patient), sample N/2 at
+// `center_m`; with `propulsion`, the lobe played after the projection's TR, as the frames' are.
+struct ProjectionRequest {
+  ProjectionProtocol protocol;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
+  std::optional<GradientWaveform> propulsion;
+};
+
+struct AcquiredProjection {
+  std::vector<std::complex<float>> profile;  // sample n at center_m + protocol.sample_position_m(n) axis
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
+  std::size_t index = 0;     // 0, 1, ... in acquisition order
+  double start_s = 0.0;      // scanner clock at the excitation
+  double k_center_s = 0.0;   // the time the projection shows (the echo)
+  double end_s = 0.0;        // after the TR and its lobe
+  double arrival_s = 0.0;    // when it reached the caller
+};
+
 class Scanner {
  public:
   virtual ~Scanner() = default;
@@ -62,6 +84,12 @@ class Scanner {
   // Plays a gradient waveform starting now (propulsion without imaging).
   virtual void apply(const GradientWaveform& waveform) = 0;
   virtual double time_s() const = 0;
+  // Whether acquire_projection() is played (a scanner without it refuses a loop that tracks by
+  // projections before the loop starts).
+  virtual bool plays_projections() const { return false; }
+  // Plays one projection and its lobe starting now; the clock advances by TR and lobe. Throws
+  // mrnav::Error(kUnavailable) where plays_projections() is false.
+  virtual AcquiredProjection acquire_projection(const ProjectionRequest& request);
   // Why the scanner can no longer be used (a network scanner gone past its reconnect budget, an
   // interrupted run); empty while it can. The navigation loop ends when it is not empty.
   virtual std::string gone() const { return {}; }

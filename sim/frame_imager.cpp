@@ -79,7 +79,7 @@ const PlayedSequence& FrameImager::prepare(const mri::ImagingRequest& request) {
     std::vector<float> v = tissue.voxels();
     const auto q = v.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(v.size() - 1));
     std::nth_element(v.begin(), q, v.end());
-    noise_sigma_ = noise_sigma(*q, options_.snr);
+    noise_sigma_ = sim::noise_sigma(*q, options_.snr);
   }
   prepare_wall_s_ = seconds_since(t0);
   return played_;
@@ -97,6 +97,16 @@ Volume<float> FrameImager::image_at(const std::vector<Eigen::Vector3d>& centres)
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < centres.size(); ++i) model_->set_object_center(i, centres[i]);
   return finish(model_->image(), t0);
+}
+
+double FrameImager::noise_sigma() const {
+  if (!model_) throw Error(ErrorCode::kInvalidInput, "frame imager: noise_sigma() before prepare()");
+  return noise_sigma_;
+}
+
+const PlayedSequence& FrameImager::played() const {
+  if (!model_) throw Error(ErrorCode::kInvalidInput, "frame imager: played() before prepare()");
+  return played_;
 }
 
 Volume<std::uint8_t> FrameImager::material_roi(const std::string& material, int margin_voxels) const {

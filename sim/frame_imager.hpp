@@ -67,6 +67,11 @@ class FrameImager {
   // (and through partitions in 3D) lies in `material` at the voxel centres: the localiser's region of
   // interest, with the walls and what lies beyond them left out.
   Volume<std::uint8_t> material_roi(const std::string& material, int margin_voxels) const;
+  // The receiver noise of the last prepared frame (sigma per real and imaginary part of a voxel, in
+  // the image's units: a voxel of PD 1, fully relaxed, is 1; 0 without noise) and its sequence.
+  // Throws kInvalidInput before prepare().
+  double noise_sigma() const;
+  const PlayedSequence& played() const;
   // Wall time of the last prepare() that built a model (0 when reused) and of the last image().
   double last_prepare_wall_s() const { return prepare_wall_s_; }
   double last_image_wall_s() const { return image_wall_s_; }

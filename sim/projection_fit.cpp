@@ -80,7 +80,8 @@ std::vector<double> ProjectionTemplate::predicted(double offset_m) const {
   return out;
 }
 
-ProjectionFix ProjectionTemplate::fit(const std::vector<std::complex<double>>& measured, double background_Hz) const {
+ProjectionFix ProjectionTemplate::fit(const std::vector<std::complex<double>>& measured, double background_Hz,
+                                      double search_m) const {
   const std::size_t n = acq_.samples;
   if (measured.size() != n)
     throw Error(ErrorCode::kInvalidInput, "projection fit: " + std::to_string(measured.size()) + " samples, the acquisition has " +
@@ -96,10 +97,12 @@ ProjectionFix ProjectionTemplate::fit(const std::vector<std::complex<double>>& m
   // the phase ramp of a whole sample is a circular shift), then a golden-section search within one
   // sample of the best.
   const double h = acq_.sample_spacing_m();
+  const double shift_m = background_Hz / (acq_.bandwidth_Hz_per_px / h);  // the lobes' misregistration
   const std::vector<double> centred = predicted(0.0);
   std::vector<double> rolled(n);
   double best_s = 0.0, best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(acq_.sample_position_m(i) - shift_m) > search_m + h) continue;
     const std::size_t j = (i + n - n / 2) % n;  // sample i holds the object at sample_position_m(i)
     for (std::size_t q = 0; q < n; ++q) rolled[(q + j) % n] = centred[q];
     const double r = solve_amplitude(m, rolled).rss;
@@ -128,7 +131,7 @@ ProjectionFix ProjectionTemplate::fit(const std::vector<std::complex<double>>& m
     }
   }
   const double lobes_m = 0.5 * (lo + hi);  // where the prediction sits: the object plus the background's shift
-  fix.offset_m = lobes_m - background_Hz / (acq_.bandwidth_Hz_per_px / h);
+  fix.offset_m = lobes_m - shift_m;
   const std::vector<double> t = predicted(lobes_m);
   const LinearFit lin = solve_amplitude(m, t);
   fix.amplitude = lin.a;

@@ -15,6 +15,7 @@
 
 #include <complex>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "sim/material.hpp"
@@ -42,9 +43,11 @@ class ProjectionTemplate {
   std::vector<double> predicted(double offset_m) const;
   // `background_Hz`: the medium's own off-resonance at the object (a field map of the phantom, taken at
   // the tracked position), which moves the lobes by background / (gamma_bar G_read) along the axis; the
-  // fix is the object's place. Throws kInvalidInput when `measured` has another sample count than the
-  // acquisition.
-  ProjectionFix fit(const std::vector<std::complex<double>>& measured, double background_Hz = 0.0) const;
+  // fix is the object's place. `search_m`: the object is looked for within this distance of the
+  // acquisition's centre (its predicted place), the whole field of view by default. Throws
+  // kInvalidInput when `measured` has another sample count than the acquisition.
+  ProjectionFix fit(const std::vector<std::complex<double>>& measured, double background_Hz = 0.0,
+                    double search_m = std::numeric_limits<double>::infinity()) const;
 
   const ProjectionAcquisition& acquisition() const { return acq_; }
 

@@ -69,19 +69,8 @@ mri::RfPulse selective_excitation(const ProjectionAcquisition& a) {
 }
 
 void validate_projection_acquisition(const ProjectionAcquisition& a) {
+  mri::validate_projection_protocol(a);
   require(std::abs(a.axis.norm() - 1.0) < 1e-6, "axis", "must be a unit vector");
-  require(a.samples >= 4 && a.samples <= 4096, "samples", "must lie in [4, 4096]");
-  require(a.fov_m > 0.0 && a.fov_m <= 2.0, "fov_m", "must lie in (0, 2] m");
-  require(a.bandwidth_Hz_per_px > 0.0 && a.bandwidth_Hz_per_px <= 1e5, "bandwidth_Hz_per_px", "must lie in (0, 1e5]");
-  require(a.pulse_s >= 1e-4 && a.pulse_s <= 0.05, "pulse_s", "must lie in [1e-4, 0.05] s");
-  require(a.time_bandwidth >= 1.0 && a.time_bandwidth <= 20.0, "time_bandwidth", "must lie in [1, 20]");
-  require(std::abs(a.offset_Hz) > 0.5 * a.band_Hz() && std::abs(a.offset_Hz) <= 1e5, "offset_Hz",
-          "must exceed half the band (time_bandwidth / pulse_s) so the water stays unexcited, and be at most 1e5");
-  require(a.flip_rad > 0.0 && a.flip_rad <= kPi, "flip_rad", "must lie in (0, pi]");
-  const double shortest_te_s = 0.5 * a.pulse_s + 0.5 / a.bandwidth_Hz_per_px;  // half the pulse, half the readout
-  require(a.te_s >= shortest_te_s * (1.0 - 1e-9) && a.te_s <= 1.0, "te_s",
-          "must lie in [" + std::to_string(shortest_te_s * 1e3) + " ms (half the pulse and half the readout), 1 s]");
-  require(a.tr_s > a.te_s && a.tr_s <= 10.0, "tr_s", "must exceed te_s (and be at most 10 s)");
   require(a.spin_spacing_m >= 1e-4 && a.spin_spacing_m <= 0.01, "spin_spacing_m", "must lie in [1e-4, 0.01] m");
 }
 
@@ -140,6 +129,12 @@ void SelectiveProjector::set_object_center(std::size_t index, const Eigen::Vecto
   o.shape.center_m += d;
   if (o.core) o.core->center_m += d;
   objects_field_->set_object_center(index, o.magnetic_shape().center_m);
+}
+
+void SelectiveProjector::aim(const Eigen::Vector3d& axis, const Eigen::Vector3d& center_m) {
+  require(std::abs(axis.norm() - 1.0) < 1e-6, "axis", "must be a unit vector");
+  acq_.axis = axis;
+  acq_.center_m = center_m;
 }
 
 std::size_t SelectiveProjector::spin_count() const {

@@ -30,6 +30,7 @@
 #include <memory>
 #include <vector>
 
+#include "mri/projection.hpp"
 #include "mri/sequence.hpp"
 #include "sim/scene.hpp"
 #include "sim/spin_set.hpp"
@@ -39,28 +40,11 @@ namespace mrnav::sim {
 class FieldModel;
 class RfTable;
 
-struct ProjectionAcquisition {
+// The protocol (mri/projection.hpp) aimed along a unit axis, with the simulation's spin lattice.
+struct ProjectionAcquisition : mri::ProjectionProtocol {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   // readout direction, patient (unit)
   Eigen::Vector3d center_m = Eigen::Vector3d::Zero();  // where sample N/2 lies
-  // 1.25 mm samples at 1000 Hz/px: a lobe across B0 is a few mm wide, and a phantom's own field of
-  // ~100 Hz moves it by 0.1 sample (bench/projection_localize_bench: 64 x 5 mm at 260 Hz/px gives 2-4 mm).
-  std::size_t samples = 256;
-  double fov_m = 0.32;
-  double bandwidth_Hz_per_px = 1000.0;
-  double offset_Hz = 2500.0;     // the band's centre above the water (negative: below)
-  double pulse_s = 4e-3;         // sinc duration; the band is time_bandwidth / pulse_s wide
-  double time_bandwidth = 4.0;
-  double flip_rad = 0.5235987755982988;  // 30 deg at the band's centre
-  double te_s = 4.5e-3;          // from the pulse centre to the k-space centre (>= half the pulse and half the readout)
-  double tr_s = 10e-3;
   double spin_spacing_m = 1e-3;  // the moving lattice's step
-
-  double band_Hz() const { return time_bandwidth / pulse_s; }
-  double sample_spacing_m() const { return fov_m / static_cast<double>(samples); }
-  // Where sample n lies along the axis, from center_m.
-  double sample_position_m(std::size_t n) const {
-    return (static_cast<double>(n) - static_cast<double>(samples / 2)) * sample_spacing_m();
-  }
 };
 
 // The excitation as a scanner plays it: a Hamming-windowed sinc of time_bandwidth zero crossings over
@@ -77,6 +61,8 @@ class SelectiveProjector {
   ~SelectiveProjector();
 
   void set_object_center(std::size_t index, const Eigen::Vector3d& center_m);
+  // Points the readout along another unit axis and centre (the lattices do not depend on them).
+  void aim(const Eigen::Vector3d& axis, const Eigen::Vector3d& center_m);
   // The complex projection (sample n at acquisition().sample_position_m(n)) with the objects where they are now.
   std::vector<std::complex<double>> project() const;
   // Its acquired samples (k = (n - N/2) / FOV), before the inverse transform.

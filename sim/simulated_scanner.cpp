@@ -1,19 +1,19 @@
 #include "sim/simulated_scanner.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <random>
 
 #include "core/wall_clock.hpp"
 #include "sim/world_scene.hpp"
 
 namespace mrnav::sim {
-namespace {
-
-}  // namespace
-
 SimulatedScanner::SimulatedScanner(World world, const SimulatedScannerOptions& options)
     : dynamics_(world),
       imager_(world_scene(world, options.b0_T, options.field_grid_mm), options.imaging),
       options_(options) {}
+
+SimulatedScanner::~SimulatedScanner() = default;
 
 mri::GradientWaveform SimulatedScanner::frame_waveform(const PlayedSequence& played, const mri::GradientWaveform& lobe) {
   mri::GradientWaveform w;
@@ -89,6 +89,79 @@ void SimulatedScanner::apply(const mri::GradientWaveform& waveform) {
   record_history();
   clock_s_ += waveform.duration_s();
   dynamics_wall_s_ += seconds_since(t0);
+}
+
+}  // namespace mrnav::sim
+
+namespace mrnav::sim {
+
+double SimulatedScanner::projection_noise_sigma(const mri::ProjectionProtocol& protocol) const {
+  if (options_.imaging.snr <= 0.0) return 0.0;
+  const double sigma_frame = imager_.noise_sigma();
+  if (sigma_frame <= 0.0) return 0.0;
+  const mri::BuiltSequence& b = imager_.played().built;
+  const mri::Encoding& e = b.encoding;
+  const double depth_m = e.is_3d() ? e.fov_m[2] / static_cast<double>(e.matrix[2]) : e.slice_thickness_m;
+  const double voxel_m3 = e.fov_m[0] / static_cast<double>(e.matrix[0]) * e.fov_m[1] / static_cast<double>(e.matrix[1]) * depth_m;
+  const double lines = static_cast<double>(e.matrix[1] * e.matrix[2]);
+  const double frame_adc_s = lines / b.bandwidth_Hz_per_px;
+  const double h = protocol.sample_spacing_m();
+  return sigma_frame * voxel_m3 / (h * h * h) * std::sqrt(frame_adc_s / protocol.readout_s());
+}
+
+mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::ProjectionRequest& request) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double sigma = projection_noise_sigma(request.protocol);
+  ProjectionAcquisition acq;
+  static_cast<mri::ProjectionProtocol&>(acq) = request.protocol;
+  acq.axis = request.axis;
+  acq.center_m = request.center_m;
+  if (!projector_ || !(static_cast<const mri::ProjectionProtocol&>(projector_->acquisition()) == request.protocol))
+    projector_ = std::make_unique<SelectiveProjector>(imager_.scene(), acq);
+  projector_->aim(request.axis, request.center_m);
+  imaging_wall_s_ += seconds_since(t0);
+
+  // The TR, then the lobe; the capsules as they are at the echo.
+  const auto t1 = std::chrono::steady_clock::now();
+  const double tr_s = request.protocol.tr_s;
+  const double start_dynamics_s = dynamics_.time_s();
+  mri::GradientWaveform w = mri::GradientWaveform::zero(tr_s);
+  if (request.propulsion && request.propulsion->duration_s() > 0.0) {
+    const mri::GradientWaveform& lobe = *request.propulsion;
+    for (std::size_t i = 0; i < lobe.time_s.size(); ++i) {
+      const double t = tr_s + lobe.time_s[i];
+      if (t <= w.time_s.back()) {
+        w.gradient_T_per_m.back() = lobe.gradient_T_per_m[i];
+        continue;
+      }
+      w.time_s.push_back(t);
+      w.gradient_T_per_m.push_back(lobe.gradient_T_per_m[i]);
+    }
+  }
+  dynamics_.advance(w);
+  record_history();
+  truth_at_projection_ = dynamics_.positions_at(start_dynamics_s + request.protocol.te_s);
+  dynamics_wall_s_ += seconds_since(t1);
+
+  const auto t2 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < truth_at_projection_.size(); ++i) projector_->set_object_center(i, truth_at_projection_[i]);
+  std::vector<std::complex<double>> p = projector_->project();
+  mri::AcquiredProjection out;
+  out.index = projections_++;
+  out.axis = request.axis;
+  out.center_m = request.center_m;
+  out.start_s = clock_s_;
+  out.k_center_s = clock_s_ + request.protocol.te_s;
+  out.arrival_s = out.k_center_s + 0.5 * request.protocol.readout_s();
+  std::mt19937_64 rng(options_.imaging.seed * 7919u + out.index);
+  std::normal_distribution<double> gauss(0.0, sigma > 0.0 ? sigma : 1.0);
+  out.profile.reserve(p.size());
+  for (const std::complex<double>& v : p)
+    out.profile.emplace_back(sigma > 0.0 ? v + std::complex<double>(gauss(rng), gauss(rng)) : v);
+  imaging_wall_s_ += seconds_since(t2);
+  clock_s_ += w.duration_s();
+  out.end_s = clock_s_;
+  return out;
 }
 
 }  // namespace mrnav::sim

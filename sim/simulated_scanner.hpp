@@ -7,12 +7,14 @@
 // their net force is negligible next to a propulsion lobe (thesis 6.3.1).
 
 #include <cstddef>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "mri/scanner.hpp"
 #include "sim/capsule_dynamics.hpp"
 #include "sim/frame_imager.hpp"
+#include "sim/selective_projection.hpp"
 
 namespace mrnav::sim {
 
@@ -26,10 +28,22 @@ struct SimulatedScannerOptions {
 class SimulatedScanner : public mri::Scanner {
  public:
   SimulatedScanner(World world, const SimulatedScannerOptions& options);
+  ~SimulatedScanner() override;
 
   mri::AcquiredFrame acquire(const mri::ImagingRequest& request) override;
   void apply(const mri::GradientWaveform& waveform) override;
   double time_s() const override { return clock_s_; }
+  // The projection imaged by sim::SelectiveProjector with the capsules where they are at its echo,
+  // moving under its lobe, plus receiver noise of the frames' receiver (projection_noise_sigma()).
+  bool plays_projections() const override { return true; }
+  mri::AcquiredProjection acquire_projection(const mri::ProjectionRequest& request) override;
+  // The receiver noise of a projection sample under `protocol` (sigma per real and imaginary part, in
+  // the projection's units: a sample-sized cube of PD 1 is 1), from the last prepared frame's: noise
+  // grows as 1/sqrt of the acquisition time and the signal with the volume, so
+  //   sigma_p = sigma_frame (V_voxel / h^3) sqrt(T_frame / T_projection),
+  // T the time the ADC was open (the frame's lines x its readout; one readout). 0 when the frames
+  // have no noise (snr 0); throws kInvalidInput before any frame was prepared otherwise.
+  double projection_noise_sigma(const mri::ProjectionProtocol& protocol) const;
 
   // Ground truth and the machinery, for recording and tests.
   const CapsuleDynamics& dynamics() const { return dynamics_; }
@@ -40,6 +54,8 @@ class SimulatedScanner : public mri::Scanner {
   // Ground truth: the capsules at the last frame's k-space centre, and their path so far
   // (the dynamics' samples, at least every `history_step_s`).
   const std::vector<Eigen::Vector3d>& truth_at_last_k_center() const { return truth_at_k_center_; }
+  // Ground truth: the capsules at the last projection's echo.
+  const std::vector<Eigen::Vector3d>& truth_at_last_projection() const { return truth_at_projection_; }
   using Sample = std::pair<double, std::vector<Eigen::Vector3d>>;
   const std::vector<Sample>& history() const { return history_; }
   // Wall time spent imaging and in the dynamics so far.
@@ -49,14 +65,15 @@ class SimulatedScanner : public mri::Scanner {
  private:
   CapsuleDynamics dynamics_;
   FrameImager imager_;
+  std::unique_ptr<SelectiveProjector> projector_;  // of the last protocol played
   SimulatedScannerOptions options_;
   void record_history();
 
   double clock_s_ = 0.0;  // scanner clock; the dynamics' time runs with it
-  std::vector<Eigen::Vector3d> truth_at_k_center_;
+  std::vector<Eigen::Vector3d> truth_at_k_center_, truth_at_projection_;
   std::vector<Sample> history_;
   static constexpr double history_step_s = 0.02;
-  std::size_t frames_ = 0;
+  std::size_t frames_ = 0, projections_ = 0;
   double imaging_wall_s_ = 0.0, dynamics_wall_s_ = 0.0;
 };
 

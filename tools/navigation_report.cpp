@@ -50,6 +50,13 @@ const Eigen::Vector3d* nearest(const std::vector<Eigen::Vector3d>& detections, c
 
 const control::CycleRecord& cycle_of(const NavigationResult& r, const FrameRecord& f) { return r.run.cycles.at(f.cycle); }
 
+// The target's true place at a projection's echo (recorded by k-space centre time); null when not recorded.
+const Eigen::Vector3d* projection_truth(const NavigationResult& r, const control::ProjectionRecord& p) {
+  for (const auto& [t, truth] : r.projection_truth_m)
+    if (t == p.k_center_s) return &truth;
+  return nullptr;
+}
+
 // The two axes of the top view: the controlled plane in 2D, the horizontal plane in 3D.
 std::array<int, 2> view_axes(const Scenario& s) {
   std::vector<int> axes;
@@ -174,9 +181,14 @@ Plot timeline(const Scenario& s, const NavigationResult& r) {
   const PlotColour colours[] = {PlotColour::kRed, PlotColour::kGreen, PlotColour::kBlue};
   for (int a = 0; a < 3; ++a) {
     PlotSeries line{std::string("G") + axis_name(a), {}, {}, colours[a], false, false, 1.5};
-    for (const control::CycleRecord& c : r.run.cycles) {  // held over each cycle
+    for (const control::CycleRecord& c : r.run.cycles) {  // held over the frame, then over each projection
+      const double frame_end_s = c.projections.empty() ? c.end_s : c.projections.front().start_s;
       line.x.push_back(c.start_s), line.y.push_back(c.command_T_per_m[a] * kMm);
-      line.x.push_back(c.end_s), line.y.push_back(c.command_T_per_m[a] * kMm);
+      line.x.push_back(frame_end_s), line.y.push_back(c.command_T_per_m[a] * kMm);
+      for (const control::ProjectionRecord& p : c.projections) {
+        line.x.push_back(p.start_s), line.y.push_back(p.command_T_per_m[a] * kMm);
+        line.x.push_back(p.end_s), line.y.push_back(p.command_T_per_m[a] * kMm);
+      }
     }
     g.series.push_back(line);
   }
@@ -190,8 +202,10 @@ Plot timeline(const Scenario& s, const NavigationResult& r) {
   d.series.push_back({"budget", {0.0, t_end}, {s.navigator.limits.max_duty_cycle, s.navigator.limits.max_duty_cycle},
                       PlotColour::kGrey, false, true, 1.0});
   PlotPanel e{"localisation error of the target", "time (s)", "error (mm)", 0.0, t_end, 0.0, 1.0, false, {}, {}};
-  PlotSeries err{"detection", {}, {}, PlotColour::kRed, true, false, 1.5};
+  PlotSeries err{"frame detection", {}, {}, PlotColour::kRed, true, false, 1.5};
+  PlotSeries projection_err{"projection fit (along its axis)", {}, {}, PlotColour::kGreen, true, false, 1.0};
   PlotSeries est{"Kalman estimate", {}, {}, PlotColour::kBlue, false, false, 1.5};
+  std::vector<std::pair<double, double>> estimate_error;  // at frames and used projections, in time order
   double worst = 1.0;
   for (const FrameRecord& f : r.frames) {
     const control::CycleRecord& c = cycle_of(r, f);
@@ -200,13 +214,25 @@ Plot timeline(const Scenario& s, const NavigationResult& r) {
       err.x.push_back(f.k_center_s), err.y.push_back((*det - truth).norm() * kMm);
       worst = std::max(worst, err.y.back());
     }
-    if (s.navigator.target < c.tracks.size()) {
-      est.x.push_back(f.k_center_s), est.y.push_back((c.tracks[s.navigator.target].position_m() - truth).norm() * kMm);
-      worst = std::max(worst, est.y.back());
-    }
+    if (s.navigator.target < c.tracks.size())
+      estimate_error.emplace_back(f.k_center_s, (c.tracks[s.navigator.target].position_m() - truth).norm() * kMm);
   }
+  for (const control::CycleRecord& c : r.run.cycles)
+    for (const control::ProjectionRecord& p : c.projections) {
+      const Eigen::Vector3d* truth = projection_truth(r, p);
+      if (!truth) continue;
+      if (p.measurement) {
+        projection_err.x.push_back(p.k_center_s);
+        projection_err.y.push_back(std::abs(p.measurement->position_m - truth->dot(Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p.axis)))) * kMm);
+        worst = std::max(worst, projection_err.y.back());
+      }
+      if (p.used) estimate_error.emplace_back(p.k_center_s, (p.estimate_m - *truth).norm() * kMm);
+    }
+  std::sort(estimate_error.begin(), estimate_error.end());
+  for (const auto& [t, v] : estimate_error) est.x.push_back(t), est.y.push_back(v), worst = std::max(worst, v);
   e.y_max = std::min(worst * 1.1, 100.0);
   e.series.push_back(err);
+  if (!projection_err.x.empty()) e.series.push_back(projection_err);
   e.series.push_back(est);
   // When each waypoint was reached and when the watchdog acted, as vertical lines on every panel.
   std::vector<double> reached_s, event_s;
@@ -334,6 +360,32 @@ std::string report_html(const Scenario& s, const json::Json& run, const std::vec
   return h.str();
 }
 
+// Every projection of the run as data: when, along which axis, where aimed, what the fit found.
+json::Json projections_json(const NavigationResult& r) {
+  json::Json out = json::Json::array();
+  for (const control::CycleRecord& c : r.run.cycles)
+    for (const control::ProjectionRecord& p : c.projections) {
+      json::Json j = {{"cycle", c.cycle},
+                      {"k_center_s", p.k_center_s},
+                      {"axis", std::string(1, static_cast<char>('x' + p.axis))},
+                      {"center_mm", {p.center_m.x() * kMm, p.center_m.y() * kMm, p.center_m.z() * kMm}},
+                      {"used", p.used},
+                      {"command_mT_per_m", {p.command_T_per_m.x() * kMm, p.command_T_per_m.y() * kMm, p.command_T_per_m.z() * kMm}}};
+      if (p.measurement) {
+        j["measured_mm"] = p.measurement->position_m * kMm;
+        j["uncertainty_mm"] = p.measurement->uncertainty_m * kMm;
+        j["sigma_mm"] = p.sigma_m * kMm;
+        j["residual"] = p.measurement->residual;
+        j["explained"] = p.measurement->explained;
+        j["innovation_mm"] = p.innovation_m * kMm;
+      }
+      if (const Eigen::Vector3d* truth = projection_truth(r, p)) j["truth_mm"] = truth->dot(Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p.axis))) * kMm;
+      if (!p.failure.empty()) j["failure"] = p.failure;
+      out.push_back(std::move(j));
+    }
+  return out;
+}
+
 }  // namespace
 
 json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
@@ -360,6 +412,24 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
     if (target < c.tracks.size() && c.tracks[target].status != control::TrackStatus::kLost)
       estimate.add((c.tracks[target].position_m() - truth).norm());
   }
+  // Projections: the fit's error along its axis, the estimate's after it, the uncertainty and residual.
+  Stat projection_error, projection_sigma, projection_residual, projection_fit;
+  std::size_t projections = 0, measured = 0, used = 0;
+  for (const control::CycleRecord& c : r.run.cycles)
+    for (const control::ProjectionRecord& p : c.projections) {
+      ++projections;
+      const Eigen::Vector3d* truth = projection_truth(r, p);
+      if (p.used) {
+        ++used;
+        if (truth) estimate.add((p.estimate_m - *truth).norm());
+      }
+      if (!p.measurement) continue;
+      ++measured;
+      if (truth) projection_error.add(std::abs(p.measurement->position_m - truth->dot(Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p.axis)))));
+      projection_sigma.add(p.measurement->uncertainty_m);
+      projection_residual.add(p.measurement->residual);
+      projection_fit.add(p.fit_wall_s);
+    }
   Stat duty, acquire, localize, track, control_stage, age;
   for (const control::CycleRecord& c : r.run.cycles) {
     duty.add(c.duty_cycle);
@@ -387,9 +457,16 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
       {"localization_error_mm", stat_json(localization, kMm)},
       {"estimate_error_mm", stat_json(estimate, kMm)},
       {"detection_rate", r.frames.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(r.frames.size())},
-      // Position measurements (frames; projections are not played yet) per second of scanner time.
-      {"measurements", {{"frame", r.frames.size()}, {"projection", 0}}},
-      {"update_rate_hz", r.simulated_s > 0.0 ? static_cast<double>(r.frames.size()) / r.simulated_s : 0.0},
+      // Position measurements by kind: frames; projections played, fitted, and used by the tracker
+      // (gated, explained enough). The update rate: frames and used projections per second of scanner time.
+      {"measurements",
+       {{"frame", r.frames.size()}, {"projection", projections}, {"projection_fitted", measured}, {"projection_used", used}}},
+      {"update_rate_hz", r.simulated_s > 0.0 ? static_cast<double>(r.frames.size() + used) / r.simulated_s : 0.0},
+      // The projection fits: |measured - true| along the axis, the fit's 1-sigma uncertainty, its RMS residual
+      // over the fitted peak, and its wall time.
+      {"projection_error_mm", stat_json(projection_error, kMm)},
+      {"projection_uncertainty_mm", stat_json(projection_sigma, kMm)},
+      {"projection_residual", stat_json(projection_residual, 1.0)},
       // The model fit of the target's matched detections (localizer.method model): RMS residual over the
       // medium level, and the 1-sigma position uncertainty (length of the x, y, z sigmas).
       {"fit_residual", stat_json(residual, 1.0)},
@@ -400,6 +477,7 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
         {"localize_wall", stat_json(localize, 1e3)},
         {"track_wall", stat_json(track, 1e3)},
         {"control_wall", stat_json(control_stage, 1e3)},
+        {"projection_fit_wall", stat_json(projection_fit, 1e3)},
         {"image_age_at_command", stat_json(age, 1e3)}}}};
   return {{"outcome", outcome},
           {"metrics", metrics},
@@ -430,6 +508,7 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
   json::Json run = metrics;
   run["scenario"] = scenario_to_json(s);
   run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"}};
+  run["projections"] = projections_json(r);
   write_text(folder / "trajectory.csv", trajectory_csv(s, r));
   write_plot_png({{top_view(s, r)}, 1100, 850}, folder / "trajectory.png");  // the legend column right of the square view
   write_plot_png(timeline(s, r), folder / "timeline.png");

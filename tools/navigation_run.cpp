@@ -17,6 +17,7 @@
 #include "sim/artifact_fit.hpp"
 #include "sim/calibration_frames.hpp"
 #include "sim/field_model.hpp"
+#include "sim/projection_fit.hpp"
 #include "sim/world_scene.hpp"
 
 namespace mrnav::tools {
@@ -177,6 +178,28 @@ struct NavigationLocalizer::Impl {
   std::optional<mri::CapsuleLocalizer> localizer;
   std::optional<sim::ArtifactModel> model;  // method "model": the first capsule's, on the frame's grid
   std::optional<sim::FieldModel> phantom_field;  // the phantom's own field (its field map), for the model's readout shift
+  std::vector<std::pair<Eigen::Vector3d, sim::ProjectionTemplate>> projection_templates;  // per axis
+
+  const sim::FieldModel& field() {
+    if (!phantom_field) {
+      sim::Scene phantom = world->imager().scene();
+      phantom.objects.clear();
+      phantom_field.emplace(phantom);
+    }
+    return *phantom_field;
+  }
+
+  const sim::ProjectionTemplate& projection_template(const Eigen::Vector3d& axis) {
+    for (const auto& [a, t] : projection_templates)
+      if ((a - axis).norm() < 1e-9) return t;
+    sim::ProjectionAcquisition acq;
+    static_cast<mri::ProjectionProtocol&>(acq) = scenario.navigator.tracking.protocol;
+    acq.axis = axis;
+    const sim::Scene& scene = world->imager().scene();
+    const sim::Material& fluid = sim::find_material(sim::PhantomMaterials{}.fluid, "localizer");
+    projection_templates.emplace_back(axis, sim::ProjectionTemplate(scene.objects.at(scenario.navigator.target), fluid, scene.b0_T, acq));
+    return projection_templates.back().second;
+  }
 
   const Preprocessing& for_frame(const VolumeGeometry& g) {
     if (same_grid(g, preprocess.roi.geometry())) return preprocess;
@@ -214,9 +237,14 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
   if (s.localizer.method == "model") {
     impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
-    sim::Scene phantom = world_scanner.imager().scene();
-    phantom.objects.clear();
-    impl_->phantom_field.emplace(phantom);
+    impl_->field();
+  }
+  if (s.navigator.tracking.enabled()) {  // made here, so the loop's first projections pay no set-up
+    impl_->field();
+    std::vector<std::size_t> axes = s.navigator.tracking.axes;
+    for (std::size_t a = 0; a < 3 && axes.empty(); ++a)
+      if (s.navigator.controlled_axes[a]) axes.push_back(a);  // the loop's default
+    for (std::size_t a : axes) impl_->projection_template(Eigen::Vector3d::Unit(static_cast<Eigen::Index>(a)));
   }
   report_["method"] = s.localizer.method;
   calibration_wall_s_ = seconds_since(t0);
@@ -257,11 +285,27 @@ std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<
   return impl_->localizer->localize(seen);
 }
 
+std::optional<control::ProjectionMeasurement> NavigationLocalizer::locate_projection(const mri::AcquiredProjection& projection) const {
+  const control::ProjectionTracking& tracking = impl_->scenario.navigator.tracking;
+  const sim::ProjectionTemplate& t = impl_->projection_template(projection.axis);
+  std::vector<std::complex<double>> measured(projection.profile.begin(), projection.profile.end());
+  const double background_Hz = kGammaBarProton_Hz_per_T * impl_->field().background_dbz_T(projection.center_m);
+  const sim::ProjectionFix fix = t.fit(measured, background_Hz, tracking.search_m);
+  if (!(fix.amplitude > 0.0)) return std::nullopt;
+  control::ProjectionMeasurement m;
+  m.position_m = projection.center_m.dot(projection.axis) + fix.offset_m;
+  m.uncertainty_m = fix.uncertainty_m;
+  m.residual = fix.residual;
+  m.explained = fix.explained;
+  return m;
+}
+
 std::size_t NavigationLocalizer::moved_geometries() const { return impl_->moved_built; }
 
 NavigationResult run_navigation_on(const Scenario& s, mri::Scanner& scanner, const NavigationLocalizer& localizer,
                                    const std::function<std::vector<Eigen::Vector3d>()>& truth, bool keep_frames,
-                                   const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress) {
+                                   const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress,
+                                   const std::function<std::vector<Eigen::Vector3d>()>& projection_truth) {
   NavigationResult result;
   const control::Navigator navigator(s.navigator);
   result.localizer = localizer.report();
@@ -276,7 +320,11 @@ NavigationResult run_navigation_on(const Scenario& s, mri::Scanner& scanner, con
   };
   const double start_s = scanner.time_s();
   const auto t0 = std::chrono::steady_clock::now();
-  result.run = navigator.run(scanner, std::cref(localizer), observe);
+  const control::Navigator::LocateProjection locate = [&](const mri::AcquiredProjection& p) {
+    if (projection_truth) result.projection_truth_m.emplace_back(p.k_center_s, projection_truth().at(s.navigator.target));
+    return localizer.locate_projection(p);
+  };
+  result.run = navigator.run(scanner, std::cref(localizer), locate, observe);
   result.wall.loop_s = seconds_since(t0);
   result.simulated_s = scanner.time_s() - start_s;
   return result;
@@ -290,7 +338,7 @@ NavigationResult run_navigation(const Scenario& s, bool keep_frames,
   const double setup_s = seconds_since(t0) - localizer.calibration_wall_s();
 
   NavigationResult result = run_navigation_on(s, *scanner, localizer, [&] { return scanner->truth_at_last_k_center(); },
-                                              keep_frames, progress);
+                                              keep_frames, progress, [&] { return scanner->truth_at_last_projection(); });
   result.wall.setup_s = setup_s;
   result.wall.calibration_s = localizer.calibration_wall_s();
   result.wall.imaging_s = scanner->imaging_wall_s();

@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include "control/navigator.hpp"
@@ -30,6 +32,8 @@ struct FrameRecord {
 struct NavigationResult {
   control::RunRecord run;
   std::vector<FrameRecord> frames;            // one per cycle with a frame, in order
+  // The target at each projection's echo (k_center_s, position), for the projections that were acquired.
+  std::vector<std::pair<double, Eigen::Vector3d>> projection_truth_m;
   std::vector<sim::SimulatedScanner::Sample> history;  // true positions over the run
   std::vector<sim::ContactEvent> contacts;
   std::size_t collisions = 0;
@@ -60,6 +64,11 @@ class NavigationLocalizer {
  public:
   NavigationLocalizer(const Scenario& scenario, sim::SimulatedScanner& world_scanner);
   std::vector<mri::CapsuleDetection> operator()(const Volume<float>& frame) const;
+  // The target's place along a projection (scenario "tracking"): the capsule's projection template
+  // in the fluid (sim/projection_fit.hpp, one per axis, made on first use) fitted within
+  // tracking.search_mm of the projection's centre, the phantom's own field there taken off; nullopt
+  // when nothing lobe-like is found.
+  std::optional<control::ProjectionMeasurement> locate_projection(const mri::AcquiredProjection& projection) const;
   // Preprocessings built for frame geometries beyond the calibration's (one per distinct centre seen).
   std::size_t moved_geometries() const;
   const json::Json& report() const { return report_; }
@@ -78,9 +87,11 @@ class NavigationLocalizer {
 // The loop against any scanner: `truth()` gives every capsule at the last frame's k-space centre
 // (the frames' truth_m). Fills run, frames, localizer, simulated_s and wall.loop_s; the caller
 // fills what only it knows (history, contacts, collisions, the other wall times).
+// `projection_truth()`, where given, every capsule at the last projection's echo (projection_truth_m).
 NavigationResult run_navigation_on(const Scenario& scenario, mri::Scanner& scanner, const NavigationLocalizer& localizer,
                                    const std::function<std::vector<Eigen::Vector3d>()>& truth, bool keep_frames,
-                                   const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress = {});
+                                   const std::function<void(const control::CycleRecord&, const FrameRecord&)>& progress = {},
+                                   const std::function<std::vector<Eigen::Vector3d>()>& projection_truth = {});
 
 // `progress(cycle, frame)` is called after every cycle that has a frame. keep_frames: hold the
 // images for the outputs (frames/ and dicom/).

@@ -131,6 +131,16 @@ Scenario read_scenario(const json::Json& j, const std::string& where) {
     s.navigator.feedforward_T_per_m = gravity_feedforward(s.world, s.navigator);
     control::validate_navigator_config(s.navigator, where + ".navigator");  // the limit still applies
   }
+  if (r.has("tracking")) {
+    s.navigator.tracking = control::read_projection_tracking(r.child("tracking"), where + ".tracking");
+    if (s.navigator.tracking.enabled()) try {  // the projection's lobe against the navigator's duty and slew
+        control::Scheduler(s.navigator.imaging, control::parse_scheduling(s.navigator.scheduling), s.navigator.duty_cycle,
+                           s.navigator.limits)
+            .projection_timing(s.navigator.tracking.protocol);
+      } catch (const Error& e) {
+        throw Error(e.code(), where + "." + e.what());
+      }
+  }
   if (r.has("scanner")) s.scanner = read_scanner(r.child("scanner"), where + ".scanner");
   if (r.has("localizer")) s.localizer = read_localizer(r.child("localizer"), where + ".localizer");
   if (r.has("outputs")) s.outputs = read_outputs(r.child("outputs"), where + ".outputs");
@@ -158,6 +168,7 @@ json::Json scenario_to_json(const Scenario& s) {
           {"description", s.description},
           {"world", sim::world_to_json(s.world)},
           {"navigator", control::navigator_config_to_json(s.navigator)},
+          {"tracking", control::projection_tracking_to_json(s.navigator.tracking)},
           {"scanner",
            {{"b0_T", s.scanner.b0_T},
             {"snr", s.scanner.snr},

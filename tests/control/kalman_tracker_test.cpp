@@ -58,6 +58,35 @@ TEST(KalmanTracker, GatingRejectsAnOutlierAndCoasts) {
   EXPECT_LT(tracker.tracks()[0].position_m().norm(), 1e-3);
 }
 
+// A projection measures one axis: the track moves along it and only along it (with a diagonal
+// covariance), by the scalar Kalman gain P / (P + r); an innovation beyond the gate leaves it alone.
+TEST(KalmanTracker, AxisUpdateCorrectsAlongItsAxisAloneAndIsGated) {
+  MultiTracker tracker(options());
+  tracker.initialise({Eigen::Vector3d::Zero()}, 0.0);
+  const double p = tracker.tracks()[0].covariance(0, 0);  // kSigma_m^2: at t = 0 nothing is predicted
+  const double r = 1e-3 * 1e-3;
+  const MultiTracker::AxisUpdate u = tracker.update_along(0, 0.0, Eigen::Vector3d::UnitX(), 2e-3, 1e-3, 10.83);
+  ASSERT_TRUE(u.used);
+  EXPECT_NEAR(u.innovation_m, 2e-3, 1e-15);
+  EXPECT_NEAR(u.mahalanobis2, 4e-6 / (p + r), 1e-9);
+  const Track& t = tracker.tracks()[0];
+  EXPECT_NEAR(t.position_m().x(), 2e-3 * p / (p + r), 1e-12);
+  EXPECT_EQ(t.position_m().y(), 0.0);
+  EXPECT_EQ(t.position_m().z(), 0.0);
+  EXPECT_NEAR(t.covariance(0, 0), p * r / (p + r), 1e-15);  // the Joseph form keeps the scalar posterior
+  EXPECT_NEAR(t.covariance(2, 2), p, 1e-15);                 // z is not measured
+  // 20 sigma of the innovation along z: refused, the track unchanged.
+  const Track before = tracker.tracks()[0];
+  const MultiTracker::AxisUpdate far = tracker.update_along(0, 0.0, Eigen::Vector3d::UnitZ(), 0.05, 1e-3, 10.83);
+  EXPECT_FALSE(far.used);
+  EXPECT_GT(far.mahalanobis2, 10.83);
+  EXPECT_EQ(tracker.tracks()[0].state, before.state);
+  // A lost track is not moved by projections (only a frame's detection re-acquires it).
+  for (int k = 1; k <= 3; ++k) tracker.update(k * kFrame_s, {});
+  ASSERT_EQ(tracker.tracks()[0].status, TrackStatus::kLost);
+  EXPECT_FALSE(tracker.update_along(0, 4 * kFrame_s, Eigen::Vector3d::UnitX(), 0.0, 1e-3, 10.83).used);
+}
+
 TEST(KalmanTracker, AssociatesTwoSeparatedTargetsWhateverTheDetectionOrder) {
   MultiTracker tracker(options());
   const Eigen::Vector3d a0(-0.05, 0.0, 0.0), b0(0.05, 0.0, 0.0), va(4e-3, 0, 0), vb(-4e-3, 0, 0);

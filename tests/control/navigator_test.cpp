@@ -63,14 +63,39 @@ class PointMassScanner : public mri::Scanner {
   double time_s() const override { return time_s_; }
   const Eigen::Vector3d& position_m() const { return position_m_; }
 
-  Eigen::Vector3d truth_at_k_center_m = Eigen::Vector3d::Zero();
-  std::set<std::size_t> late_frames, missing_frames;
+  // A projection: the TR (the point at rest, seen at the echo), then the lobe.
+  bool plays_projections() const override { return projections; }
+  mri::AcquiredProjection acquire_projection(const mri::ProjectionRequest& r) override {
+    const std::size_t index = projection_index_++;
+    if (failing_projections.count(index)) throw std::runtime_error("projection lost");
+    mri::AcquiredProjection p;
+    p.index = index;
+    p.axis = r.axis;
+    p.center_m = r.center_m;
+    p.start_s = time_s_;
+    p.k_center_s = time_s_ + r.protocol.te_s;
+    p.arrival_s = p.k_center_s;
+    truth_at_echo_m = position_m_;
+    time_s_ += r.protocol.tr_s;
+    if (r.propulsion) {
+      position_m_ += mobility_ * integral(*r.propulsion);
+      time_s_ += r.propulsion->duration_s();
+      lobes_s.push_back(r.propulsion->duration_s());
+    }
+    p.end_s = time_s_;
+    return p;
+  }
+
+  Eigen::Vector3d truth_at_k_center_m = Eigen::Vector3d::Zero(), truth_at_echo_m = Eigen::Vector3d::Zero();
+  std::set<std::size_t> late_frames, missing_frames, failing_projections;
+  bool projections = false;
+  std::vector<double> lobes_s;  // of the projections
 
  private:
   Eigen::Vector3d position_m_;
   double mobility_;
   double time_s_ = 0.0;
-  std::size_t index_ = 0;
+  std::size_t index_ = 0, projection_index_ = 0;
 };
 
 // The true position plus noise, a background object to ignore; throws or sees nothing on chosen frames.
@@ -170,6 +195,106 @@ TEST(Navigator, ReachesItsWaypointsBlockwise) {
   EXPECT_TRUE(o.run.completed);
   EXPECT_EQ(o.run.waypoints_reached, 4u);
   expect_within_limits(o.run, c.limits);
+}
+
+// Projections between frames: the truth along the axis with 0.3 mm of noise.
+TEST(Navigator, ProjectionsBetweenFramesCorrectTheTrackAndSteerAtTheirRate) {
+  NavigatorConfig c = square_lap("interleaved");
+  c.tracking.projections_per_frame = 10;
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  scanner.projections = true;
+  FakeLocalizer localizer{&scanner};
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.3e-3);
+  std::vector<double> estimate_error_m;
+  const Navigator navigator(c);
+  const RunRecord run = navigator.run(
+      scanner, [&](const Volume<float>& v) { return localizer(v); },
+      [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
+        ProjectionMeasurement m;
+        m.position_m = scanner.truth_at_echo_m.dot(p.axis) + noise(rng);
+        m.uncertainty_m = 0.3e-3;
+        m.explained = 0.9;
+        return m;
+      });
+  ASSERT_TRUE(run.completed);
+  expect_within_limits(run, c.limits);
+  std::size_t projections = 0, used = 0;
+  for (std::size_t i = 0; i < run.cycles.size(); ++i) {
+    const CycleRecord& r = run.cycles[i];
+    if (i + 1 < run.cycles.size()) EXPECT_EQ(r.projections.size(), 10u);  // the last may end early: the route is done
+    for (const ProjectionRecord& p : r.projections) {
+      EXPECT_EQ(p.axis, projections % 2 == 0 ? 0u : 2u);  // the controlled axes x and z in turn
+      EXPECT_GE(p.start_s, r.start_s);
+      EXPECT_LE(p.end_s, r.end_s + 1e-12);
+      EXPECT_LE(p.command_T_per_m.norm(), c.limits.max_amplitude_T_per_m * (1.0 + 1e-12));
+      EXPECT_EQ(p.command_T_per_m.y(), 0.0);
+      EXPECT_NEAR(p.sigma_m, std::hypot(0.3e-3, c.tracking.sigma_floor_m), 1e-12);
+      ++projections;
+      used += p.used;
+    }
+  }
+  // Every fix within the gate (0.3 mm noise against 0.58 mm of sigma); its lobe as long as its TR at duty 0.5.
+  EXPECT_EQ(used, projections);
+  for (double lobe_s : scanner.lobes_s) EXPECT_NEAR(lobe_s, c.tracking.protocol.tr_s, 1e-12);
+  const double rate_Hz = static_cast<double>(run.cycles.size() + used) / scanner.time_s();
+  std::printf("projections: %zu, lap %.2f s, %.1f position updates per second\n", projections, run.lap_time_s, rate_Hz);
+  EXPECT_GT(rate_Hz, 10.0);
+  // The controller ran after every projection: the command changes within a cycle.
+  bool changed = false;
+  for (const CycleRecord& r : run.cycles)
+    for (std::size_t k = 1; k < r.projections.size(); ++k) changed |= r.projections[k].command_T_per_m != r.projections[0].command_T_per_m;
+  EXPECT_TRUE(changed);
+}
+
+TEST(Navigator, ProjectionTrackingNeedsAScannerAndAFitterThatPlayThem) {
+  NavigatorConfig c = square_lap("interleaved");
+  c.tracking.projections_per_frame = 4;
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  FakeLocalizer localizer{&scanner};
+  const Navigator navigator(c);
+  const auto localize = [&](const Volume<float>& v) { return localizer(v); };
+  const auto locate = [](const mri::AcquiredProjection&) { return std::optional<ProjectionMeasurement>(); };
+  for (bool plays : {false, true}) {
+    scanner.projections = plays;
+    try {
+      plays ? navigator.run(scanner, localize) : navigator.run(scanner, localize, locate);
+      ADD_FAILURE() << "ran without " << (plays ? "a fitter" : "a scanner that plays projections");
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+      EXPECT_NE(std::string(e.what()).find("tracking.projections_per_frame"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(scanner.time_s(), 0.0);  // nothing was played
+}
+
+TEST(Navigator, AFailedProjectionIsAnEventAndZeroesTheNextFrame) {
+  NavigatorConfig c = square_lap("interleaved");
+  c.tracking.projections_per_frame = 4;
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  scanner.projections = true;
+  scanner.failing_projections = {5};  // the second cycle's second projection
+  FakeLocalizer localizer{&scanner};
+  const Navigator navigator(c);
+  const RunRecord run = navigator.run(
+      scanner, [&](const Volume<float>& v) { return localizer(v); },
+      [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
+        ProjectionMeasurement m;
+        m.position_m = scanner.truth_at_echo_m.dot(p.axis);
+        m.uncertainty_m = 0.2e-3;
+        m.explained = 0.9;
+        return m;
+      });
+  ASSERT_GE(run.cycles.size(), 3u);
+  const CycleRecord& failed = run.cycles[1];
+  ASSERT_EQ(failed.projections.size(), 4u);
+  EXPECT_FALSE(failed.projections[1].measurement);
+  EXPECT_NE(failed.projections[1].failure.find("projection lost"), std::string::npos);
+  bool event = false;
+  for (const Event& e : failed.events) event |= e.kind == "projection_failed";
+  EXPECT_TRUE(event);
+  for (std::size_t k = 2; k < 4; ++k) EXPECT_EQ(failed.projections[k].command_T_per_m, Eigen::Vector3d::Zero());
+  EXPECT_EQ(run.cycles[2].command_T_per_m, Eigen::Vector3d::Zero());  // the next frame plays no propulsion
 }
 
 bool has_event(const CycleRecord& r, const std::string& kind) {

@@ -202,8 +202,52 @@ TEST(SimulateCli, RefusesBadScenarios) {
   s["world"]["capsules"][0]["position_mm"] = {-90, 17, -90};
   for (json& w : s["navigator"]["waypoints_mm"]) w[1] = 17;  // on the floor, where it lies
   expect_refused(s, "cannot");
+  s = base;  // projection tracking: strict keys, named ranges, and its lobe against the slew
+  s["tracking"] = {{"projections_per_frame", 4}, {"colour", 1}};
+  expect_refused(s, ".tracking: unknown key");
+  s["tracking"] = {{"projections_per_frame", 4}, {"offset_hz", 100}};
+  expect_refused(s, ".tracking.offset_hz (offset_Hz)");
+  s["tracking"] = {{"projections_per_frame", 4}, {"axes", {"x", "w"}}};
+  expect_refused(s, ".tracking.axes");
+  s["tracking"] = {{"projections_per_frame", 4}};
+  s["navigator"]["limits"]["max_slew_T_per_m_per_s"] = 1.5;  // 27 ms of ramps: the frames' lobe fits, a 10 ms one does not
+  s["navigator"]["imaging"]["tr_ms"] = 60;
+  expect_refused(s, ".tracking.tr_ms");
   const auto r = run_command(mrnav_cmd("simulate /nonexistent/s.json -q"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
+// Projections between frames (scenario "tracking"): played after every frame along the controlled
+// axes in turn, each fitted and recorded in run.json with its truth; the rates and counts agree.
+TEST(SimulateCli, ProjectionTrackingIsPlayedAndRecorded) {
+  json s = default_scenario();
+  s["tracking"] = {{"projections_per_frame", 6}};
+  s["navigator"]["max_time_s"] = 4;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "s.json") << s.dump(1);
+  const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 3) << r.err;  // stopped at max_time_s, the outputs written
+  std::ifstream in(dir / "out" / "run.json");
+  const json run = json::parse(in);
+  const json& m = run.at("metrics");
+  const std::size_t frames = m.at("measurements").at("frame").get<std::size_t>();
+  const std::size_t projections = m.at("measurements").at("projection").get<std::size_t>();
+  ASSERT_GE(frames, 2u);
+  EXPECT_EQ(projections, 6 * frames);  // the route is not done in 4 s: every frame is followed by its six
+  ASSERT_EQ(run.at("projections").size(), projections);
+  EXPECT_EQ(run.at("scenario").at("tracking").at("projections_per_frame"), 6);
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < projections; ++i) {
+    const json& p = run.at("projections")[i];
+    EXPECT_EQ(p.at("axis"), i % 2 == 0 ? "x" : "z");
+    EXPECT_TRUE(p.contains("truth_mm"));
+    used += p.at("used").get<bool>();
+  }
+  EXPECT_EQ(m.at("measurements").at("projection_used").get<std::size_t>(), used);
+  const double simulated_s = run.at("outcome").at("simulated_s").get<double>();
+  EXPECT_NEAR(m.at("update_rate_hz").get<double>(), static_cast<double>(frames + used) / simulated_s, 1e-9);
+  EXPECT_TRUE(is_png(dir / "out" / "timeline.png"));
 }
 
 }  // namespace

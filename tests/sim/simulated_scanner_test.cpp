@@ -150,6 +150,66 @@ TEST(SimulatedScanner, TheArtifactFollowsTheCapsule) {
   EXPECT_LT(change_near({0.09, -0.008, 0.09}), 0.01f * peak);
 }
 
+// A projection (mri::Scanner::acquire_projection): the TR, then its lobe on the clock and the capsule;
+// the profile is sim::SelectiveProjector's with the capsule where it was at the echo.
+TEST(SimulatedScanner, PlaysAProjectionAndItsLobe) {
+  SimulatedScanner scanner(small_world(), quick_options());
+  const Eigen::Vector3d start = small_world().start_positions_m[0];
+  mri::ProjectionRequest r;
+  r.axis = Eigen::Vector3d::UnitX();
+  r.center_m = start;
+  r.propulsion = mri::GradientWaveform::trapezoid({0.02, 0, 0}, 0.2e-3, 9.6e-3);
+  const mri::AcquiredProjection p = scanner.acquire_projection(r);
+  EXPECT_EQ(p.start_s, 0.0);
+  EXPECT_NEAR(p.k_center_s, r.protocol.te_s, 1e-12);
+  EXPECT_NEAR(p.end_s, r.protocol.tr_s + 10e-3, 1e-12);
+  EXPECT_NEAR(scanner.time_s(), p.end_s, 1e-12);
+  EXPECT_GT(scanner.dynamics().positions_m()[0].x(), start.x());  // pushed along +x by the lobe
+  ASSERT_EQ(p.profile.size(), r.protocol.samples);
+  ProjectionAcquisition acq;
+  static_cast<mri::ProjectionProtocol&>(acq) = r.protocol;
+  acq.axis = r.axis;
+  acq.center_m = r.center_m;
+  SelectiveProjector reference(world_scene(small_world(), 3.0, 4.0), acq);
+  reference.set_object_center(0, scanner.truth_at_last_projection()[0]);
+  const std::vector<std::complex<double>> expected = reference.project();
+  double peak = 0.0, worst = 0.0;
+  for (std::size_t n = 0; n < expected.size(); ++n) {
+    peak = std::max(peak, std::abs(expected[n]));
+    worst = std::max(worst, std::abs(std::complex<double>(p.profile[n]) - expected[n]));
+  }
+  EXPECT_GT(peak, 0.0);
+  EXPECT_LT(worst, 1e-5 * peak);  // float samples
+}
+
+// The projection's receiver noise is the frames' receiver scaled by volume and acquisition time;
+// far from the capsule the samples are that noise alone (400 values: the sigma within 15 %, 3 of its
+// standard errors).
+TEST(SimulatedScanner, ProjectionNoiseIsTheFramesReceiverScaled) {
+  SimulatedScannerOptions o = quick_options();
+  o.imaging.snr = 40.0;
+  SimulatedScanner scanner(small_world(), o);
+  mri::ProjectionRequest r;
+  r.center_m = small_world().start_positions_m[0];
+  EXPECT_THROW(scanner.projection_noise_sigma(r.protocol), Error);  // no frame, no receiver level yet
+  const mri::ImagingRequest frame = coronal_gre(32);
+  scanner.acquire(frame);
+  const mri::BuiltSequence& b = scanner.imager().played().built;
+  const double voxel_m3 = 0.22 / 32 * 0.22 / 32 * 0.01, h = r.protocol.sample_spacing_m();
+  const double expected = scanner.imager().noise_sigma() * voxel_m3 / (h * h * h) *
+                          std::sqrt(32.0 / b.bandwidth_Hz_per_px / r.protocol.readout_s());
+  EXPECT_NEAR(scanner.projection_noise_sigma(r.protocol), expected, 1e-12 * expected);
+  const mri::AcquiredProjection p = scanner.acquire_projection(r);
+  double sum2 = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < p.profile.size(); ++i)
+    if (std::abs(r.protocol.sample_position_m(i)) > 0.04) {
+      sum2 += std::norm(std::complex<double>(p.profile[i]));
+      n += 2;
+    }
+  EXPECT_NEAR(std::sqrt(sum2 / static_cast<double>(n)), expected, 0.15 * expected);
+}
+
 TEST(FrameImager, MaterialRoiLeavesOutTheWallsAndTheirMargin) {
   SimulatedScanner scanner(small_world(), quick_options());
   scanner.imager().prepare(coronal_gre(32));

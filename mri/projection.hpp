@@ -1,0 +1,47 @@
+#pragma once
+// A 1D projection as the navigation loop plays it between frames, the way
+// MS-SET tracks magnetic carriers (Felfoul, Martel et al.): a sinc pulse
+// without a slice gradient, centred `offset_Hz` off the water, excites only the
+// spins a magnetic object's field moves into its band; a readout along one
+// axis, without phase encoding, gives the object's field lobes along that axis
+// and no image of the phantom behind them. sim::SelectiveProjector images it;
+// sim::ProjectionTemplate fits it; mri::Scanner plays it (mri/scanner.hpp).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <string_view>
+
+namespace mrnav::mri {
+
+// What is played, wherever the projection points.
+struct ProjectionProtocol {
+  // 1.25 mm samples at 1000 Hz/px: a lobe across B0 is a few mm wide, and a phantom's own field of
+  // ~100 Hz moves it by 0.1 sample (bench/projection_localize_bench: 64 x 5 mm at 260 Hz/px gives 2-4 mm).
+  std::size_t samples = 256;
+  double fov_m = 0.32;
+  double bandwidth_Hz_per_px = 1000.0;
+  double offset_Hz = 2500.0;     // the band's centre above the water (negative: below)
+  double pulse_s = 4e-3;         // sinc duration; the band is time_bandwidth / pulse_s wide
+  double time_bandwidth = 4.0;
+  double flip_rad = 0.5235987755982988;  // 30 deg at the band's centre
+  double te_s = 4.5e-3;          // from the pulse centre to the k-space centre (>= half the pulse and half the readout)
+  double tr_s = 10e-3;
+
+  double band_Hz() const { return time_bandwidth / pulse_s; }
+  double sample_spacing_m() const { return fov_m / static_cast<double>(samples); }
+  // Where sample n lies along the axis, from the projection's centre.
+  double sample_position_m(std::size_t n) const {
+    return (static_cast<double>(n) - static_cast<double>(samples / 2)) * sample_spacing_m();
+  }
+  double readout_s() const { return 1.0 / bandwidth_Hz_per_px; }
+  bool operator==(const ProjectionProtocol&) const = default;
+};
+
+// Throws mrnav::Error(kInvalidInput) for a value that makes no acquisition, naming the field as
+// `name(field)` gives it (by default "projection.<field>", field being the member's name).
+void validate_projection_protocol(const ProjectionProtocol& protocol,
+                                  const std::function<std::string(std::string_view field)>& name = {});
+
+}  // namespace mrnav::mri
