@@ -3,7 +3,8 @@
 // (scanner time / wall time of set-up, localiser calibration and the loop;
 // target >= 10 with a frame imaged and localised every cycle), and the lap
 // time, path error and localisation error beside the thesis' 37 s lap (its
-// peer: the real scanner of thesis 6.3.4 ran in real time, factor 1).
+// peer: the real scanner of thesis 6.3.4 ran in real time, factor 1), the position update rate
+// (frames and used projections per second) and, with projection tracking, the projections' figures.
 //
 // usage: navigation_bench [RUNS=3] [SCENARIO.json]
 
@@ -32,7 +33,8 @@ int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
   const std::string scenario = argc > 2 ? std::string(" '") + argv[2] + "'" : "";
   const std::filesystem::path out = std::filesystem::temp_directory_path() / ("mrnav-navigation-bench-" + std::to_string(getpid()));
-  std::vector<double> factor, lap, path_rms, loc_mean, loop_s, imaging_s, calibration_s;
+  std::vector<double> factor, lap, path_rms, loc_mean, loop_s, imaging_s, calibration_s, rate, estimate_mean, projection_mean;
+  std::size_t projections = 0, projections_used = 0;
   bool completed = true;
   for (int r = 0; r < runs; ++r) {
     std::filesystem::remove_all(out);
@@ -51,6 +53,12 @@ int main(int argc, char** argv) {
     loop_s.push_back(run["wall_s"]["loop"].get<double>());
     imaging_s.push_back(run["wall_s"]["imaging"].get<double>());
     calibration_s.push_back(run["wall_s"]["localizer_calibration"].get<double>());
+    const nlohmann::json& m = run["metrics"];
+    rate.push_back(m["update_rate_hz"].get<double>());
+    estimate_mean.push_back(m["estimate_error_mm"]["mean"].get<double>());
+    projection_mean.push_back(m["projection_error_mm"]["mean"].get<double>());
+    projections += m["measurements"]["projection"].get<std::size_t>();
+    projections_used += m["measurements"]["projection_used"].get<std::size_t>();
   }
   std::filesystem::remove_all(out);
   std::printf("navigation_bench: %s, %d runs (medians)\n", scenario.empty() ? "built-in parcours" : scenario.c_str() + 1, runs);
@@ -59,5 +67,10 @@ int main(int argc, char** argv) {
   std::printf("  lap %.1f s vs thesis 37 s (ratio %.2f), %s; path error RMS %.1f mm; localisation error mean %.1f mm\n",
               median(lap), median(lap) / 37.0, completed ? "every run completed" : "NOT every run completed", median(path_rms),
               median(loc_mean));
+  std::printf("  update rate %.1f Hz (target >= 10); Kalman estimate error mean %.1f mm", median(rate), median(estimate_mean));
+  if (projections > 0)
+    std::printf("; projections: %zu played, %zu used, fit error along the axis mean %.1f mm", projections, projections_used,
+                median(projection_mean));
+  std::printf("\n");
   return completed ? 0 : 1;
 }

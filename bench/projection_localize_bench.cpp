@@ -45,6 +45,8 @@ struct Config {
   std::size_t samples;
   double bandwidth_Hz_per_px;
   bool body_field;
+  bool coherent = false;  // ProjectionTemplate::fit_coherent, else the magnitude fit
+  bool in_phantom = false;  // PhantomProjectionModel (coherent, the phantom's field and surface in the prediction)
 };
 
 void run_config(const World& world, const Config& config, int positions) {
@@ -67,6 +69,7 @@ void run_config(const World& world, const Config& config, int positions) {
     acq.bandwidth_Hz_per_px = config.bandwidth_Hz_per_px;
     SelectiveProjector projector(scene, acq);
     const ProjectionTemplate model(scene.objects[0], water, scene.b0_T, acq);
+    PhantomProjectionModel phantom_model(scene, 0, acq);
     for (double snr : {40.0, 20.0}) {
       double sum = 0.0, worst = 0.0, fit_s = 0.0, image_s = 0.0;
       for (int i = 0; i < positions; ++i) {
@@ -74,6 +77,9 @@ void run_config(const World& world, const Config& config, int positions) {
         at.x() = std::copysign(along(rng), sign(rng));
         at.z() = std::copysign(along(rng), sign(rng));
         projector.set_object_center(0, at);
+        // The loop's prediction: within a millimetre or two of the truth; the loop centres its projection there.
+        const Eigen::Vector3d predicted = at + Eigen::Vector3d(gauss(rng), 0.0, gauss(rng)) * 1e-3;
+        if (config.in_phantom) projector.aim(acq.axis, predicted);
         auto t0 = WallClock::now();
         std::vector<std::complex<double>> p = projector.project();
         image_s += seconds_since(t0);
@@ -82,7 +88,14 @@ void run_config(const World& world, const Config& config, int positions) {
         for (auto& v : p) v += std::complex<double>(gauss(rng), gauss(rng)) * (peak / snr);
         t0 = WallClock::now();
         // The field map at the capsule's place (the loop would take it at its track, within ~1 mm).
-        const ProjectionFix fix = model.fit(p, kGammaBarProton_Hz_per_T * field_map.background_dbz_T(at));
+        const double background_Hz = kGammaBarProton_Hz_per_T * field_map.background_dbz_T(at);
+        ProjectionFix fix;
+        if (config.in_phantom) {
+          fix = phantom_model.fit(p, acq.axis, predicted, 15e-3);
+          fix.offset_m += (predicted - acq.center_m).dot(acq.axis);  // from the acquisition's centre, as the others
+        } else {
+          fix = config.coherent ? model.fit_coherent(p, background_Hz) : model.fit(p, background_Hz);
+        }
         fit_s += seconds_since(t0);
         const double err = std::abs(fix.offset_m - (at - acq.center_m).dot(acq.axis));
         sum += err;
@@ -100,7 +113,11 @@ int run(int positions) {
               "spins");
   const Config configs[] = {{"64 x 5 mm, 260 Hz/px", 64, 260.0, true},
                             {"256 x 1.25 mm, 1000 Hz/px (default)", 256, 1000.0, true},
-                            {"256, 1000 Hz/px, no phantom field", 256, 1000.0, false}};
+                            {"256, 1000 Hz/px, no phantom field", 256, 1000.0, false},
+                            {"256, 1000 Hz/px, coherent fit", 256, 1000.0, true, true},
+                            {"256, 1000 Hz/px, in the phantom", 256, 1000.0, true, true, true},
+                            {"128 x 2.5 mm, 250 Hz/px, coherent", 128, 250.0, true, true},
+                            {"128, 250 Hz/px, in the phantom", 128, 250.0, true, true, true}};
   for (const Config& c : configs) run_config(world, c, positions);
   std::printf("fit target: < 5 ms per projection\n");
   return 0;

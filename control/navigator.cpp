@@ -257,7 +257,7 @@ class Loop {
       return;
     }
     p.fit_wall_s = seconds_since(t0);
-    if (!p.measurement || !(p.measurement->explained >= pt.min_explained)) return;
+    if (!p.measurement || !(p.measurement->significance >= pt.min_significance)) return;
     const ProjectionMeasurement& m = *p.measurement;
     p.sigma_m = std::hypot(m.uncertainty_m, pt.sigma_floor_m);
     const MultiTracker::AxisUpdate u = tracker_.update_along(c_.target, acquired.k_center_s, acquired.axis, m.position_m,

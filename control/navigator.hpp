@@ -32,6 +32,7 @@ struct ProjectionMeasurement {
   double uncertainty_m = 0.0;  // 1 sigma, the fit's own
   double residual = 0.0;       // RMS residual / peak of the fitted model
   double explained = 0.0;      // fraction of the projection's variance the model explains
+  double significance = 0.0;   // the fitted lobes' amplitude over its standard error
 };
 
 struct ProjectionRecord {

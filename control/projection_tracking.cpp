@@ -40,7 +40,7 @@ void validate_projection_tracking(const ProjectionTracking& t, const std::string
   });
   require_positive(t.sigma_floor_m, where + ".sigma_floor_mm");
   require_positive(t.gate_chi2, where + ".gate_chi2");
-  if (!(t.min_explained >= 0.0 && t.min_explained < 1.0)) bad_value(where + ".min_explained", "must lie in [0, 1)");
+  detail::require_non_negative(t.min_significance, where + ".min_significance");
   require_positive(t.search_m, where + ".search_mm");
   if (t.search_m >= 0.5 * t.protocol.fov_m) bad_value(where + ".search_mm", "must be less than half of fov_mm");
 }
@@ -71,7 +71,7 @@ ProjectionTracking read_projection_tracking(const json::Json& object, const std:
   r.optional("tr_ms", tr_ms);
   r.optional("sigma_floor_mm", floor_mm);
   r.optional("gate_chi2", t.gate_chi2);
-  r.optional("min_explained", t.min_explained);
+  r.optional("min_significance", t.min_significance);
   r.optional("search_mm", search_mm);
   r.finish();
   p.fov_m = units::mm_to_m(fov_mm);
@@ -97,12 +97,12 @@ json::Json projection_tracking_to_json(const ProjectionTracking& t) {
           {"offset_hz", p.offset_Hz},
           {"pulse_ms", units::s_to_ms(p.pulse_s)},
           {"time_bandwidth", p.time_bandwidth},
-          {"flip_deg", units::rad_to_deg(p.flip_rad)},
+          {"flip_deg", std::round(units::rad_to_deg(p.flip_rad) * 1e9) / 1e9},  // 30 deg, not 29.999999999999996
           {"te_ms", units::s_to_ms(p.te_s)},
           {"tr_ms", units::s_to_ms(p.tr_s)},
           {"sigma_floor_mm", units::m_to_mm(t.sigma_floor_m)},
           {"gate_chi2", t.gate_chi2},
-          {"min_explained", t.min_explained},
+          {"min_significance", t.min_significance},
           {"search_mm", units::m_to_mm(t.search_m)}};
 }
 

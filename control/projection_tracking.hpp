@@ -8,10 +8,10 @@
 // corrects the target's Kalman track along that axis alone, and the PI runs
 // again: the controller runs at the projection rate. The scenario's
 // "tracking" object (docs/navigation.md), SI inside, mm/ms/deg in JSON:
-//   {"projections_per_frame": 12, "axes": ["x", "z"], "samples": 256, "fov_mm": 320,
-//    "bandwidth_hz_per_px": 1000, "offset_hz": 2500, "pulse_ms": 4, "time_bandwidth": 4,
+//   {"projections_per_frame": 12, "axes": ["x", "z"], "samples": 128, "fov_mm": 320,
+//    "bandwidth_hz_per_px": 250, "offset_hz": 2500, "pulse_ms": 4, "time_bandwidth": 4,
 //    "flip_deg": 30, "te_ms": 4.5, "tr_ms": 10, "sigma_floor_mm": 0.5, "gate_chi2": 10.83,
-//    "min_explained": 0.5, "search_mm": 15}
+//    "min_significance": 6, "search_mm": 15}
 // projections_per_frame 0 (the default): frames only.
 
 #include <cstddef>
@@ -31,7 +31,10 @@ struct ProjectionTracking {
   // phantom's field between field-map points, the motion during the readout).
   double sigma_floor_m = 0.5e-3;
   double gate_chi2 = 10.83;     // Mahalanobis^2 of the 1D innovation: chi-square, 1 dof, p = 0.999
-  double min_explained = 0.5;   // a fit that explains less of the projection's variance measures nothing
+  // A fix whose lobes' amplitude is less than this many standard errors measures nothing. On noise
+  // alone the best of the shifts within +-15 mm reaches a median of 2.8; at 5, 1 % of the parcours'
+  // projections at SNR 40 passed (where the lobes are buried: mostly false, 4-27 mm off); at 6 none.
+  double min_significance = 6.0;
   double search_m = 15e-3;      // the fit looks this far either side of the predicted position
 
   bool enabled() const { return projections_per_frame > 0; }

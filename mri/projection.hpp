@@ -17,11 +17,12 @@ namespace mrnav::mri {
 
 // What is played, wherever the projection points.
 struct ProjectionProtocol {
-  // 1.25 mm samples at 1000 Hz/px: a lobe across B0 is a few mm wide, and a phantom's own field of
-  // ~100 Hz moves it by 0.1 sample (bench/projection_localize_bench: 64 x 5 mm at 260 Hz/px gives 2-4 mm).
-  std::size_t samples = 256;
+  // 2.5 mm samples at 250 Hz/px: a 4 ms readout, twice the SNR of 1.25 mm at 1000 Hz/px (noise falls
+  // as the square root of the readout, a lobe's matched SNR grows as the root of the sample size) at
+  // the same accuracy once the fit predicts the phantom's field (bench/projection_localize_bench).
+  std::size_t samples = 128;
   double fov_m = 0.32;
-  double bandwidth_Hz_per_px = 1000.0;
+  double bandwidth_Hz_per_px = 250.0;
   double offset_Hz = 2500.0;     // the band's centre above the water (negative: below)
   double pulse_s = 4e-3;         // sinc duration; the band is time_bandwidth / pulse_s wide
   double time_bandwidth = 4.0;

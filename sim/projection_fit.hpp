@@ -13,9 +13,11 @@
 // sigma sqrt([(J^T J)^-1]_ss) with J the model's derivatives in (s, a, c) and
 // sigma^2 the residual per degree of freedom: the fit's noise alone.
 
+#include <Eigen/Core>
 #include <complex>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "sim/material.hpp"
@@ -30,7 +32,8 @@ struct ProjectionFix {
   double amplitude = 0.0;        // a
   double floor = 0.0;            // c
   double residual = 0.0;         // RMS residual / peak of the fitted model
-  double explained = 0.0;        // 1 - RSS / sum (|m| - mean)^2
+  double explained = 0.0;        // 1 - RSS / sum (|m| - mean)^2 (coherent: 1 - RSS / sum |m|^2)
+  double significance = 0.0;     // the fitted amplitude over its standard error: how surely there are lobes
   std::size_t evaluations = 0;   // predictions computed
 };
 
@@ -38,6 +41,9 @@ class ProjectionTemplate {
  public:
   // Throws mrnav::Error(kInvalidInput) as SelectiveProjector does.
   ProjectionTemplate(const MagneticObject& object, const Material& medium, double b0_T, const ProjectionAcquisition& acquisition);
+  // A prediction made elsewhere (PhantomProjectionModel): the acquired samples with the object at the
+  // acquisition's centre.
+  ProjectionTemplate(const ProjectionAcquisition& acquisition, std::vector<std::complex<double>> kspace);
 
   // The predicted magnitude with the object `offset_m` along the axis from the acquisition's centre (a = 1, c = 0).
   std::vector<double> predicted(double offset_m) const;
@@ -49,11 +55,49 @@ class ProjectionTemplate {
   ProjectionFix fit(const std::vector<std::complex<double>>& measured, double background_Hz = 0.0,
                     double search_m = std::numeric_limits<double>::infinity()) const;
 
+  // The coherent fit: m_n = alpha T_n(s) with T the complex prediction and alpha complex (the
+  // amplitude and the receiver's phase), solved linearly at each s: the matched filter, and the
+  // maximum-likelihood place under white complex Gaussian noise. Where the lobes are near the noise
+  // the magnitude fit is biased by the noise floor and this is not (the lobes' phase across the
+  // object is part of the prediction); it needs a projection whose phase the model predicts up to
+  // one constant (no eddy-current or drift phase ramp along it). The uncertainty and significance
+  // come from the Jacobian in (s, Re alpha, Im alpha) with the residual's variance per real degree
+  // of freedom.
+  ProjectionFix fit_coherent(const std::vector<std::complex<double>>& measured, double background_Hz = 0.0,
+                             double search_m = std::numeric_limits<double>::infinity()) const;
+
   const ProjectionAcquisition& acquisition() const { return acq_; }
 
  private:
+  std::vector<std::complex<double>> predicted_complex(double offset_m) const;
+  // The best whole-sample shift within the search (by `rss_of_roll(j)`, j the roll of the centred
+  // prediction to sample i), refined by golden section on `rss(s)` within one sample; evaluations counted.
+  template <typename RollRss, typename Rss>
+  double locate(double shift_m, double search_m, const RollRss& rss_of_roll, const Rss& rss, std::size_t& evaluations) const;
   ProjectionAcquisition acq_;
   std::vector<std::complex<double>> kspace_;  // of the object at the centre
+};
+
+// The prediction made in the phantom itself: the object's projection at its predicted place with the
+// phantom's own field on every spin (its misregistration and its phase at TE, which differ between
+// the lobes along B0 by tens of Hz, most of a radian at TE 4.5 ms) and the phantom's walls and water
+// surface cutting the lobes (SelectiveProjector on the phantom's scene, steady state), moved rigidly
+// by the linear phase for the coherent fit, then made again at the fix when that lies more than a
+// sample from the prediction. Costs a prediction (about a millisecond) per fit and per re-prediction.
+class PhantomProjectionModel {
+ public:
+  // `scene`: the phantom with the object to track at index `object` (the others are left out: their
+  // lobes are not predicted); its background field is computed here, once.
+  PhantomProjectionModel(const Scene& scene, std::size_t object, const ProjectionAcquisition& protocol);
+  ~PhantomProjectionModel();
+
+  // `measured`: a projection along the unit `axis` centred at `center_m`, the object's predicted place.
+  // The fix's offset is from `center_m` along the axis.
+  ProjectionFix fit(const std::vector<std::complex<double>>& measured, const Eigen::Vector3d& axis, const Eigen::Vector3d& center_m,
+                    double search_m);
+
+ private:
+  std::unique_ptr<SelectiveProjector> projector_;
 };
 
 }  // namespace mrnav::sim

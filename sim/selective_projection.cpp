@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <iterator>
+#include <utility>
 #include <string>
 
 #include "core/constants.hpp"
@@ -164,7 +166,8 @@ void SelectiveProjector::for_each_candidate(
 
 double SelectiveProjector::spin_m0() const { return cell_m3_ / std::pow(acq_.sample_spacing_m(), 3); }
 
-std::vector<std::complex<double>> SelectiveProjector::kspace() const {
+std::vector<std::complex<double>> SelectiveProjector::samples(
+    const std::function<double(const Eigen::Vector3d&, const Material&, double)>& mz) const {
   const std::size_t n = acq_.samples;
   std::vector<std::complex<double>> k(n, 0.0);
   const double g_Hz_per_m = acq_.bandwidth_Hz_per_px * static_cast<double>(n) / acq_.fov_m;
@@ -176,8 +179,7 @@ std::vector<std::complex<double>> SelectiveProjector::kspace() const {
   for_each_candidate([&](const Eigen::Vector3d& p, const Material& m, double f) {
     const Rotation r = pulse_->tilde(f - acq_.offset_Hz);
     const std::complex<double> t_e(r[2], r[5]);
-    const double e1 = std::exp(-acq_.tr_s / m.t1_s), e2 = std::exp(-acq_.te_s / m.t2_s);
-    const std::complex<double> v = unit * m.pd * norm * t_e * ((1.0 - e1) / (1.0 - r[8] * e1) * e2) *
+    const std::complex<double> v = unit * m.pd * norm * t_e * (mz(p, m, r[8]) * std::exp(-acq_.te_s / m.t2_s)) *
                                    std::polar(1.0, -2.0 * kPi * f * acq_.te_s);
     const double x = (p - acq_.center_m).dot(acq_.axis) + f / g_Hz_per_m;
     // Sample i at k = (i - N/2) / FOV: a phasor stepped by exp(-i 2 pi x / FOV).
@@ -186,6 +188,45 @@ std::vector<std::complex<double>> SelectiveProjector::kspace() const {
     for (std::size_t i = 0; i < n; ++i, e *= step) k[i] += v * e;
   });
   return k;
+}
+
+std::vector<std::complex<double>> SelectiveProjector::kspace() const {
+  return samples([&](const Eigen::Vector3d&, const Material& m, double r_zz) {
+    const double e1 = std::exp(-acq_.tr_s / m.t1_s);
+    return (1.0 - e1) / (1.0 - r_zz * e1);
+  });
+}
+
+std::vector<std::complex<double>> SelectiveProjector::acquire(double t_s) {
+  if (t_s < last_acquire_s_)
+    throw Error(ErrorCode::kInvalidInput, "projection: excited at " + std::to_string(t_s) + " s, before the last one at " +
+                                              std::to_string(last_acquire_s_) + " s");
+  // The water's cell: the lattice's step on a grid fixed in the scanner, 21 bits per axis (+-1 km at 1 mm).
+  const double h = acq_.spin_spacing_m;
+  const auto cell = [h](const Eigen::Vector3d& p) {
+    std::uint64_t key = 0;
+    for (int a = 0; a < 3; ++a) key = (key << 21) | (static_cast<std::uint64_t>(std::llround(p[a] / h) + (1 << 20)) & 0x1FFFFF);
+    return key;
+  };
+  std::vector<std::pair<std::uint64_t, Saturation>> tipped;
+  std::vector<std::complex<double>> k = samples([&](const Eigen::Vector3d& p, const Material& m, double r_zz) {
+    const std::uint64_t key = cell(p);
+    double mz = 1.0;
+    if (const auto it = saturation_.find(key); it != saturation_.end())
+      mz = 1.0 - (1.0 - it->second.mz) * std::exp(-(t_s - it->second.t_s) / m.t1_s);
+    tipped.emplace_back(key, Saturation{static_cast<float>(mz * r_zz), t_s});
+    return mz;
+  });
+  for (const auto& [key, s] : tipped) saturation_[key] = s;  // after the sum: one pulse for every spin of a cell
+  // Water relaxed within 1e-3 of M0 is forgotten (bounded memory along a long path).
+  if (saturation_.size() > 4 * tipped.size() + 100000) {
+    double longest_t1_s = 0.0;
+    for (const Body& b : scene_.bodies) longest_t1_s = std::max(longest_t1_s, b.material.t1_s);
+    for (auto it = saturation_.begin(); it != saturation_.end();)
+      it = t_s - it->second.t_s > 7.0 * longest_t1_s ? saturation_.erase(it) : std::next(it);
+  }
+  last_acquire_s_ = t_s;
+  return projection_from_kspace(k);
 }
 
 SpinSet SelectiveProjector::spins() const {

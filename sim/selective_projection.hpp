@@ -15,19 +15,32 @@
 // field, in the object's frame, is computed once; at |f - offset| beyond one
 // band a windowed sinc excites less than 1e-3 of its flip). Each spin in signal-carrying tissue (the
 // scene's material where it lies now: walls and the water surface cut the
-// lobes) carries the ideally spoiled steady state at the flip the pulse gives
-// it (the pulse's rotation over df = f - offset, tabulated as sim/rf_table.hpp,
-// its precession taken off), its T2 decay and the phase exp(-i 2 pi f TE), f
-// its object field plus the scene's background field. The N acquired samples
-// are the sum of the spins' phasors (the exact band-limited response), and the
-// projection their inverse DFT (FFT). Not modelled: T2' within a spin's cell,
-// relaxation during the pulse and the readout, motion during the readout.
+// lobes) carries its longitudinal magnetisation times the transverse part the
+// pulse gives it (the pulse's rotation over df = f - offset, tabulated as
+// sim/rf_table.hpp, its precession taken off), its T2 decay and the phase
+// exp(-i 2 pi f TE), f its object field plus the scene's background field. The
+// longitudinal magnetisation is either the ideally spoiled steady state of an
+// endless train at TR (kspace(), project(): the fit's template), or the
+// tissue's own history (acquire(t)): every projection tips the spins it
+// excites, which then recover by T1 until the next one; the history belongs
+// to the water, on a grid of the lattice's step fixed in the scanner, so
+// water the object moves into is fresh. Between a loop's frames and
+// projections this is what the scanner sees: the first projections after a
+// frame see nearly relaxed spins, tens of times the steady state at TR 10 ms.
+// The N acquired samples are the sum of the spins' phasors (the exact
+// band-limited response), and the projection their inverse DFT (FFT). Not
+// modelled: T2' within a spin's cell, relaxation during the pulse and the
+// readout, motion during the readout, the frames' own pulses on these spins
+// (their slice lies elsewhere for spins kilohertz off the water).
 
 #include <Eigen/Core>
 #include <complex>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "mri/projection.hpp"
@@ -67,6 +80,9 @@ class SelectiveProjector {
   std::vector<std::complex<double>> project() const;
   // Its acquired samples (k = (n - N/2) / FOV), before the inverse transform.
   std::vector<std::complex<double>> kspace() const;
+  // The projection excited at scanner time t_s from the tissue's own history (every earlier
+  // acquire()'s pulses, T1 recovery since), which it then updates. t_s must not precede the last.
+  std::vector<std::complex<double>> acquire(double t_s);
 
   // The spins the pulse may excite now (within one band of the offset, in tissue), their m0 a spin's
   // share of a sample-sized cube of PD 1 and their off-resonance the objects' and background field: what
@@ -85,6 +101,18 @@ class SelectiveProjector {
 
   void for_each_candidate(const std::function<void(const Eigen::Vector3d& p_m, const Material& tissue, double f_Hz)>& visit) const;
   double spin_m0() const;
+  // The samples with each spin's longitudinal magnetisation before the pulse from `mz(p, tissue, r_zz)`,
+  // r_zz the pulse's z-to-z element there.
+  std::vector<std::complex<double>> samples(
+      const std::function<double(const Eigen::Vector3d& p_m, const Material& tissue, double r_zz)>& mz) const;
+
+  // The water's longitudinal magnetisation (of M0) after the last pulse that tipped it, and when.
+  struct Saturation {
+    float mz = 1.0f;
+    double t_s = 0.0;
+  };
+  std::unordered_map<std::uint64_t, Saturation> saturation_;
+  double last_acquire_s_ = -std::numeric_limits<double>::infinity();
 
   Scene scene_;
   ProjectionAcquisition acq_;

@@ -145,7 +145,8 @@ mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::Projecti
 
   const auto t2 = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < truth_at_projection_.size(); ++i) projector_->set_object_center(i, truth_at_projection_[i]);
-  std::vector<std::complex<double>> p = projector_->project();
+  // The pulse's centre; the tissue remembers the pulses of earlier projections (sim/selective_projection.hpp).
+  std::vector<std::complex<double>> p = projector_->acquire(clock_s_ + 0.5 * request.protocol.pulse_s);
   mri::AcquiredProjection out;
   out.index = projections_++;
   out.axis = request.axis;

@@ -34,7 +34,9 @@ class SimulatedScanner : public mri::Scanner {
   void apply(const mri::GradientWaveform& waveform) override;
   double time_s() const override { return clock_s_; }
   // The projection imaged by sim::SelectiveProjector with the capsules where they are at its echo,
-  // moving under its lobe, plus receiver noise of the frames' receiver (projection_noise_sigma()).
+  // moving under its lobe, from the water's own saturation history (SelectiveProjector::acquire: the
+  // earlier projections' pulses, recovered by T1; a new protocol starts from relaxed water), plus
+  // receiver noise of the frames' receiver (projection_noise_sigma()).
   bool plays_projections() const override { return true; }
   mri::AcquiredProjection acquire_projection(const mri::ProjectionRequest& request) override;
   // The receiver noise of a projection sample under `protocol` (sigma per real and imaginary part, in

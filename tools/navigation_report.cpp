@@ -377,6 +377,7 @@ json::Json projections_json(const NavigationResult& r) {
         j["sigma_mm"] = p.sigma_m * kMm;
         j["residual"] = p.measurement->residual;
         j["explained"] = p.measurement->explained;
+        j["significance"] = p.measurement->significance;
         j["innovation_mm"] = p.innovation_m * kMm;
       }
       if (const Eigen::Vector3d* truth = projection_truth(r, p)) j["truth_mm"] = truth->dot(Eigen::Vector3d::Unit(static_cast<Eigen::Index>(p.axis))) * kMm;

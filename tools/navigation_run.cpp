@@ -178,28 +178,7 @@ struct NavigationLocalizer::Impl {
   std::optional<mri::CapsuleLocalizer> localizer;
   std::optional<sim::ArtifactModel> model;  // method "model": the first capsule's, on the frame's grid
   std::optional<sim::FieldModel> phantom_field;  // the phantom's own field (its field map), for the model's readout shift
-  std::vector<std::pair<Eigen::Vector3d, sim::ProjectionTemplate>> projection_templates;  // per axis
-
-  const sim::FieldModel& field() {
-    if (!phantom_field) {
-      sim::Scene phantom = world->imager().scene();
-      phantom.objects.clear();
-      phantom_field.emplace(phantom);
-    }
-    return *phantom_field;
-  }
-
-  const sim::ProjectionTemplate& projection_template(const Eigen::Vector3d& axis) {
-    for (const auto& [a, t] : projection_templates)
-      if ((a - axis).norm() < 1e-9) return t;
-    sim::ProjectionAcquisition acq;
-    static_cast<mri::ProjectionProtocol&>(acq) = scenario.navigator.tracking.protocol;
-    acq.axis = axis;
-    const sim::Scene& scene = world->imager().scene();
-    const sim::Material& fluid = sim::find_material(sim::PhantomMaterials{}.fluid, "localizer");
-    projection_templates.emplace_back(axis, sim::ProjectionTemplate(scene.objects.at(scenario.navigator.target), fluid, scene.b0_T, acq));
-    return projection_templates.back().second;
-  }
+  std::unique_ptr<sim::PhantomProjectionModel> projection_model;  // scenario "tracking"
 
   const Preprocessing& for_frame(const VolumeGeometry& g) {
     if (same_grid(g, preprocess.roi.geometry())) return preprocess;
@@ -237,14 +216,14 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
   if (s.localizer.method == "model") {
     impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
-    impl_->field();
+    sim::Scene phantom = world_scanner.imager().scene();
+    phantom.objects.clear();
+    impl_->phantom_field.emplace(phantom);
   }
-  if (s.navigator.tracking.enabled()) {  // made here, so the loop's first projections pay no set-up
-    impl_->field();
-    std::vector<std::size_t> axes = s.navigator.tracking.axes;
-    for (std::size_t a = 0; a < 3 && axes.empty(); ++a)
-      if (s.navigator.controlled_axes[a]) axes.push_back(a);  // the loop's default
-    for (std::size_t a : axes) impl_->projection_template(Eigen::Vector3d::Unit(static_cast<Eigen::Index>(a)));
+  if (s.navigator.tracking.enabled()) {
+    sim::ProjectionAcquisition acq;
+    static_cast<mri::ProjectionProtocol&>(acq) = s.navigator.tracking.protocol;
+    impl_->projection_model = std::make_unique<sim::PhantomProjectionModel>(world_scanner.imager().scene(), s.navigator.target, acq);
   }
   report_["method"] = s.localizer.method;
   calibration_wall_s_ = seconds_since(t0);
@@ -286,17 +265,17 @@ std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<
 }
 
 std::optional<control::ProjectionMeasurement> NavigationLocalizer::locate_projection(const mri::AcquiredProjection& projection) const {
-  const control::ProjectionTracking& tracking = impl_->scenario.navigator.tracking;
-  const sim::ProjectionTemplate& t = impl_->projection_template(projection.axis);
-  std::vector<std::complex<double>> measured(projection.profile.begin(), projection.profile.end());
-  const double background_Hz = kGammaBarProton_Hz_per_T * impl_->field().background_dbz_T(projection.center_m);
-  const sim::ProjectionFix fix = t.fit(measured, background_Hz, tracking.search_m);
+  if (!impl_->projection_model) throw Error(ErrorCode::kInternal, "localiser: a projection without tracking set up");
+  const std::vector<std::complex<double>> measured(projection.profile.begin(), projection.profile.end());
+  const sim::ProjectionFix fix =
+      impl_->projection_model->fit(measured, projection.axis, projection.center_m, impl_->scenario.navigator.tracking.search_m);
   if (!(fix.amplitude > 0.0)) return std::nullopt;
   control::ProjectionMeasurement m;
   m.position_m = projection.center_m.dot(projection.axis) + fix.offset_m;
   m.uncertainty_m = fix.uncertainty_m;
   m.residual = fix.residual;
   m.explained = fix.explained;
+  m.significance = fix.significance;
   return m;
 }
 

@@ -64,10 +64,10 @@ class NavigationLocalizer {
  public:
   NavigationLocalizer(const Scenario& scenario, sim::SimulatedScanner& world_scanner);
   std::vector<mri::CapsuleDetection> operator()(const Volume<float>& frame) const;
-  // The target's place along a projection (scenario "tracking"): the capsule's projection template
-  // in the fluid (sim/projection_fit.hpp, one per axis, made on first use) fitted within
-  // tracking.search_mm of the projection's centre, the phantom's own field there taken off; nullopt
-  // when nothing lobe-like is found.
+  // The target's place along a projection (scenario "tracking"): the capsule's projection predicted
+  // in the world's phantom at the projection's centre (sim::PhantomProjectionModel: its field and
+  // surface on every spin) and fitted coherently within tracking.search_mm; nullopt when nothing
+  // lobe-like is found.
   std::optional<control::ProjectionMeasurement> locate_projection(const mri::AcquiredProjection& projection) const;
   // Preprocessings built for frame geometries beyond the calibration's (one per distinct centre seen).
   std::size_t moved_geometries() const;

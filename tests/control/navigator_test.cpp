@@ -214,7 +214,7 @@ TEST(Navigator, ProjectionsBetweenFramesCorrectTheTrackAndSteerAtTheirRate) {
         ProjectionMeasurement m;
         m.position_m = scanner.truth_at_echo_m.dot(p.axis) + noise(rng);
         m.uncertainty_m = 0.3e-3;
-        m.explained = 0.9;
+        m.significance = 20.0;
         return m;
       });
   ASSERT_TRUE(run.completed);
@@ -222,7 +222,9 @@ TEST(Navigator, ProjectionsBetweenFramesCorrectTheTrackAndSteerAtTheirRate) {
   std::size_t projections = 0, used = 0;
   for (std::size_t i = 0; i < run.cycles.size(); ++i) {
     const CycleRecord& r = run.cycles[i];
-    if (i + 1 < run.cycles.size()) EXPECT_EQ(r.projections.size(), 10u);  // the last may end early: the route is done
+    if (i + 1 < run.cycles.size()) {
+      EXPECT_EQ(r.projections.size(), 10u);  // the last may end early: the route is done
+    }
     for (const ProjectionRecord& p : r.projections) {
       EXPECT_EQ(p.axis, projections % 2 == 0 ? 0u : 2u);  // the controlled axes x and z in turn
       EXPECT_GE(p.start_s, r.start_s);
@@ -282,7 +284,7 @@ TEST(Navigator, AFailedProjectionIsAnEventAndZeroesTheNextFrame) {
         ProjectionMeasurement m;
         m.position_m = scanner.truth_at_echo_m.dot(p.axis);
         m.uncertainty_m = 0.2e-3;
-        m.explained = 0.9;
+        m.significance = 20.0;
         return m;
       });
   ASSERT_GE(run.cycles.size(), 3u);

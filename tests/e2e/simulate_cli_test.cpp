@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -218,11 +219,15 @@ TEST(SimulateCli, RefusesBadScenarios) {
 }
 
 // Projections between frames (scenario "tracking"): played after every frame along the controlled
-// axes in turn, each fitted and recorded in run.json with its truth; the rates and counts agree.
+// axes in turn, each fitted and recorded in run.json with its truth; the rates and counts agree. At
+// the parcours' own receiver (frames at SNR 40) this capsule's lobes lie below the projections' noise
+// (docs/navigation.md); at SNR 200 they are fitted to 0.24-0.31 mm along their axes over the whole
+// lap (bench/projection_tracking_table.sh) and used: here 8 s of it, bounds twice what it measured.
 TEST(SimulateCli, ProjectionTrackingIsPlayedAndRecorded) {
   json s = default_scenario();
   s["tracking"] = {{"projections_per_frame", 6}};
-  s["navigator"]["max_time_s"] = 4;
+  s["scanner"]["snr"] = 200;
+  s["navigator"]["max_time_s"] = 8;
   s["outputs"] = {{"frames", false}, {"dicom", false}};
   const auto dir = testing::scratch_dir();
   std::ofstream(dir / "s.json") << s.dump(1);
@@ -245,6 +250,10 @@ TEST(SimulateCli, ProjectionTrackingIsPlayedAndRecorded) {
     used += p.at("used").get<bool>();
   }
   EXPECT_EQ(m.at("measurements").at("projection_used").get<std::size_t>(), used);
+  std::printf("%zu of %zu projections used, fit error mean %.2f mm, estimate error mean %.2f mm\n", used, projections,
+              m.at("projection_error_mm").at("mean").get<double>(), m.at("estimate_error_mm").at("mean").get<double>());
+  EXPECT_GT(used, projections / 2);
+  EXPECT_LT(m.at("projection_error_mm").at("mean").get<double>(), 0.6);
   const double simulated_s = run.at("outcome").at("simulated_s").get<double>();
   EXPECT_NEAR(m.at("update_rate_hz").get<double>(), static_cast<double>(frames + used) / simulated_s, 1e-9);
   EXPECT_TRUE(is_png(dir / "out" / "timeline.png"));

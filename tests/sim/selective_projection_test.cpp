@@ -131,6 +131,62 @@ TEST(SelectiveProjection, AgreesWithTheExactBlochEngine) {
   }
 }
 
+// The tissue's own history (SelectiveProjector::acquire) against the exact engine from equilibrium:
+// four projections, ADC in each, the third after a 0.5 s pause (T1 recovery of the saturated spins).
+// The first sees relaxed water (Mz = 1), the next the pulses' saturation. Differences as above (the
+// tabulated pulse, no relaxation during pulse and readout); measured 1.3-1.7 % NRMSE per projection; bound 5 %.
+// Then the steady state is the transient's fixed point: 1500 projections at TR converge to kspace().
+TEST(SelectiveProjection, TissueHistoryAgreesWithTheExactBlochEngine) {
+  const double pause_s = 0.5;
+  for (const Eigen::Vector3d& axis : kAxes) {
+    ProjectionAcquisition acq = along(axis);
+    const mri::Sequence one = projection_sequence(acq, 0);  // excite, prephase, readout + ADC, rest
+    mri::Sequence seq;
+    std::vector<double> excited_s;
+    double t = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      for (const mri::Block& b : one.blocks) seq.blocks.push_back(b);
+      if (k == 1) seq.blocks.back().duration_s += pause_s;
+      excited_s.push_back(t + 0.5 * acq.pulse_s);
+      t += acq.tr_s + (k == 1 ? pause_s : 0.0);
+    }
+    Scene scene = phantom_with(kSteelSphere, false);
+    SelectiveProjector projector(scene, acq);
+    projector.set_object_center(0, Eigen::Vector3d(0.0031, -0.0017, 0.0024));
+    CompileOptions compile;
+    compile.ideal_spoiling = true;
+    const mri::RawData raw = simulate(compile_program(seq, compile), projector.spins());
+    ASSERT_EQ(raw.readouts.size(), 4u);
+    double first_peak = 0.0, last_peak = 0.0;
+    for (std::size_t k = 0; k < 4; ++k) {
+      const std::vector<std::complex<double>> exact = projection_from_kspace(raw.readouts[k].samples);
+      const std::vector<std::complex<double>> model = projector.acquire(excited_s[k]);
+      double se = 0.0, sr = 0.0, peak = 0.0;
+      for (std::size_t i = 0; i < model.size(); ++i) {
+        se += std::norm(model[i] - exact[i]);
+        sr += std::norm(exact[i]);
+        peak = std::max(peak, std::abs(exact[i]));
+      }
+      std::printf("axis %s, projection %zu: NRMSE %.4f, peak %.4f\n", axis.x() > 0 ? "x" : "z", k, std::sqrt(se / sr), peak);
+      EXPECT_LT(std::sqrt(se / sr), 0.05);
+      (k == 0 ? first_peak : last_peak) = peak;
+    }
+    EXPECT_GT(first_peak, 1.2 * last_peak);  // saturation is remembered
+    EXPECT_THROW(projector.acquire(0.0), Error);  // before the last
+  }
+  ProjectionAcquisition acq = along(Eigen::Vector3d::UnitX());
+  SelectiveProjector projector(phantom_with(kSteelSphere, false), acq);
+  std::vector<std::complex<double>> last;
+  for (int k = 0; k < 1500; ++k) last = projector.acquire(k * acq.tr_s);
+  const std::vector<std::complex<double>> steady = projector.project();
+  double worst = 0.0, peak = 0.0;
+  for (std::size_t i = 0; i < steady.size(); ++i) {
+    worst = std::max(worst, std::abs(last[i] - steady[i]));
+    peak = std::max(peak, std::abs(steady[i]));
+  }
+  EXPECT_LT(worst, 2e-3 * peak);  // 1500 TRs = 7.5 T1: exp(-7.5) left at the band's edges
+}
+
 TEST(SelectiveProjection, WaterAloneIsSilent) {
   // The phantom's own field (its faces in air, shimmed) stays far below the 2-3 kHz band: without an
   // object nothing is excited.

@@ -172,7 +172,7 @@ TEST(SimulatedScanner, PlaysAProjectionAndItsLobe) {
   acq.center_m = r.center_m;
   SelectiveProjector reference(world_scene(small_world(), 3.0, 4.0), acq);
   reference.set_object_center(0, scanner.truth_at_last_projection()[0]);
-  const std::vector<std::complex<double>> expected = reference.project();
+  const std::vector<std::complex<double>> expected = reference.acquire(0.0);  // relaxed water: the first projection
   double peak = 0.0, worst = 0.0;
   for (std::size_t n = 0; n < expected.size(); ++n) {
     peak = std::max(peak, std::abs(expected[n]));
