@@ -3,10 +3,13 @@
 // surface, the acrylic box and obstacle, the phantom's susceptibility field at 4 mm, 3 T), projections
 // along x and z (in the navigation plane, across and along B0) over 320 mm, the capsule at random
 // places in the fluid, receiver noise at SNR 20 and 40 of the projection's peak. Prints the mean and
-// largest error of the fit of the uniform-medium prediction (sim/projection_fit.hpp, with the
-// phantom's field map at the capsule), the fit's wall time per projection beside the target (< 5 ms)
-// and the simulator's time to image one projection, for 64 samples of 5 mm at 260 Hz/px (the frame's),
-// the default 256 of 1.25 mm at 1000 Hz/px, and the default without the phantom's own field.
+// largest error of the fits (sim/projection_fit.hpp): the uniform-medium prediction with the phantom's
+// field map at the capsule taken off, fitted to the magnitude or coherently, and the prediction in the
+// phantom itself (PhantomProjectionModel, what the loop uses, the projection centred on a prediction
+// within ~1 mm as the loop's), the fit's wall time per projection beside the target (< 5 ms) and the
+// simulator's time to image one projection, for 64 samples of 5 mm at 260 Hz/px (the frame's), 256 of
+// 1.25 mm at 1000 Hz/px, the same without the phantom's own field, and 128 of 2.5 mm at 250 Hz/px
+// (the loop's default).
 //
 // usage: projection_localize_bench [POSITIONS=40]
 
@@ -112,7 +115,7 @@ int run(int positions) {
   std::printf("%-34s %-4s %-5s %8s %8s %8s %9s %7s\n", "projection", "axis", "SNR", "mean mm", "max mm", "fit ms", "image ms",
               "spins");
   const Config configs[] = {{"64 x 5 mm, 260 Hz/px", 64, 260.0, true},
-                            {"256 x 1.25 mm, 1000 Hz/px (default)", 256, 1000.0, true},
+                            {"256 x 1.25 mm, 1000 Hz/px", 256, 1000.0, true},
                             {"256, 1000 Hz/px, no phantom field", 256, 1000.0, false},
                             {"256, 1000 Hz/px, coherent fit", 256, 1000.0, true, true},
                             {"256, 1000 Hz/px, in the phantom", 256, 1000.0, true, true, true},
