@@ -1,6 +1,7 @@
 #include "control/igtl_protocol.hpp"
 
 #include <cmath>
+#include <complex>
 
 #include "core/error.hpp"
 
@@ -55,6 +56,55 @@ mri::GradientWaveform waveform_from_json(const json::Json& j, const std::string&
     w.gradient_T_per_m.push_back(vec3_mT(g[i], where + ".gradient_mT_per_m[" + std::to_string(i) + "]"));
   }
   return w;
+}
+
+Eigen::Vector3d read_vec3(json::ObjectReader& r, const char* key, double scale, const std::string& where) {
+  const auto v = r.required<std::vector<double>>(key);
+  if (v.size() != 3) throw Error(ErrorCode::kInvalidInput, where + "." + key + ": expected [x, y, z]");
+  const Eigen::Vector3d out = Eigen::Vector3d(v[0], v[1], v[2]) * scale;
+  if (!out.allFinite()) throw Error(ErrorCode::kInvalidInput, where + "." + key + ": not finite");
+  return out;
+}
+
+json::Json projection_to_json(const mri::AcquiredProjection& p) {
+  json::Json re = json::Json::array(), im = json::Json::array();
+  for (const std::complex<float>& v : p.profile) re.push_back(v.real()), im.push_back(v.imag());
+  return {{"index", p.index},
+          {"start_s", p.start_s},
+          {"k_center_s", p.k_center_s},
+          {"end_s", p.end_s},
+          {"arrival_s", p.arrival_s},
+          {"axis", {p.axis.x(), p.axis.y(), p.axis.z()}},
+          {"center_mm", {p.center_m.x() * 1e3, p.center_m.y() * 1e3, p.center_m.z() * 1e3}},
+          {"re", re},
+          {"im", im}};
+}
+
+mri::AcquiredProjection projection_from_json(const json::Json& j, const std::string& where) {
+  if (!j.is_object()) throw Error(ErrorCode::kInvalidInput, where + ": expected an object");
+  json::ObjectReader r(j, where);
+  mri::AcquiredProjection p;
+  p.index = r.required<std::size_t>("index");
+  p.start_s = r.required<double>("start_s");
+  p.k_center_s = r.required<double>("k_center_s");
+  p.end_s = r.required<double>("end_s");
+  p.arrival_s = r.required<double>("arrival_s");
+  p.axis = read_vec3(r, "axis", 1.0, where);
+  if (std::abs(p.axis.norm() - 1.0) > 1e-6) throw Error(ErrorCode::kInvalidInput, where + ".axis: not a unit vector");
+  p.center_m = read_vec3(r, "center_mm", 1e-3, where);
+  r.array("re", kMaxProjectionSamples);
+  r.array("im", kMaxProjectionSamples);
+  const auto re = r.required<std::vector<float>>("re"), im = r.required<std::vector<float>>("im");
+  r.finish();
+  if (re.size() != im.size() || re.empty()) throw Error(ErrorCode::kInvalidInput, where + ": re and im differ in length or are empty");
+  for (std::size_t i = 0; i < re.size(); ++i) {
+    if (!std::isfinite(re[i]) || !std::isfinite(im[i]))
+      throw Error(ErrorCode::kInvalidInput, where + ": sample " + std::to_string(i) + " is not finite");
+    p.profile.emplace_back(re[i], im[i]);
+  }
+  for (double t : {p.start_s, p.k_center_s, p.end_s, p.arrival_s})
+    if (!std::isfinite(t)) throw Error(ErrorCode::kInvalidInput, where + ": a time is not finite");
+  return p;
 }
 
 json::Json frame_timing_to_json(const mri::AcquiredFrame& f) {

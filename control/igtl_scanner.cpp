@@ -48,6 +48,7 @@ bool IgtlScanner::ensure_connected() {
       link_ = Connection::connect(options_.host, options_.port, options_.connect_timeout_s);
       // A new session: the sequence, then the time the scanner stood idle while the link was down.
       const json::Json start = command("START", {{"imaging", imaging_json_}}, nullptr);
+      projections_ = start.value("projections", false);
       if (pending_idle_s_ > 0.0) {
         command("PROPULSION", {{"gradient_mT_per_m", {0.0, 0.0, 0.0}}, {"duration_ms", pending_idle_s_ * 1e3}}, nullptr);
         pending_idle_s_ = 0.0;
@@ -68,12 +69,13 @@ bool IgtlScanner::ensure_connected() {
   return false;
 }
 
-json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::AcquiredFrame* frame) {
+json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::AcquiredFrame* frame,
+                                mri::AcquiredProjection* projection) {
   const std::uint32_t id = next_id_++;
   body["id"] = id;
   link_.send(encode_message(MessageType::kString, name, encode_string(body.dump()), wall_clock_s()), options_.reply_timeout_s);
   const auto deadline = Clock::now() + std::chrono::duration<double>(options_.reply_timeout_s);
-  bool have_image = false;
+  bool have_image = false, have_projection = false;
   std::vector<Eigen::Vector3d> truth;
   for (std::size_t dropped = 0;;) {
     const double left_s = std::chrono::duration<double>(deadline - Clock::now()).count();
@@ -101,7 +103,10 @@ json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::A
         if (!ack.value("ok", false))
           throw Error(ErrorCode::kUnavailable, "igtl scanner: " + name + " refused: " + ack.value("error", std::string("no reason")));
         if (frame && !have_image) throw Error(ErrorCode::kUnavailable, "igtl scanner: ACQUIRE acknowledged without a frame");
+        if (projection && !have_projection)
+          throw Error(ErrorCode::kUnavailable, "igtl scanner: PROJECT acknowledged without a projection");
         if (frame) truth_m_ = truth;
+        if (projection) projection_truth_m_ = truth;
         return ack;
       }
       if (frame && type == MessageType::kString && dev == device::kFrameTiming) {
@@ -109,7 +114,10 @@ json::Json IgtlScanner::command(const std::string& name, json::Json body, mri::A
       } else if (frame && type == MessageType::kImage && dev == device::kFrame) {
         frame->image = decode_image(*m);
         have_image = true;
-      } else if (frame && type == MessageType::kPoint && dev == device::kGroundTruth) {
+      } else if (projection && type == MessageType::kString && dev == device::kProjection) {
+        *projection = projection_from_json(json::parse_text(decode_string(*m), "igtl Projection"), "igtl Projection");
+        have_projection = true;
+      } else if ((frame || projection) && type == MessageType::kPoint && dev == device::kGroundTruth) {
         for (const PointElement& p : decode_points(*m)) truth.push_back(p.position_m);
       } else if (++dropped > options_.max_unsolicited) {
         link_.close();
@@ -143,6 +151,26 @@ mri::AcquiredFrame IgtlScanner::acquire(const mri::ImagingRequest& request) {
   }
   round_trip_s_.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
   return frame;
+}
+
+mri::AcquiredProjection IgtlScanner::acquire_projection(const mri::ProjectionRequest& request) {
+  if (!ensure_connected()) throw Error(ErrorCode::kUnavailable, "igtl scanner: link down (" + events_.back().detail + ")");
+  if (!projections_) throw Error(ErrorCode::kUnavailable, "igtl scanner: the scanner does not play projections");
+  const Eigen::Vector3d& a = request.axis;
+  const Eigen::Vector3d c = request.center_m * 1e3;
+  json::Json body = {{"protocol", projection_protocol_to_json(request.protocol)},
+                     {"axis", {a.x(), a.y(), a.z()}},
+                     {"center_mm", {c.x(), c.y(), c.z()}},
+                     {"propulsion", nullptr}};
+  if (request.propulsion) body["propulsion"] = waveform_to_json(*request.propulsion);
+  mri::AcquiredProjection p;
+  try {
+    command("PROJECT", body, nullptr, &p);
+  } catch (const Error& e) {
+    event(link_.is_open() ? "command_failed" : "disconnected", e.what());
+    throw;
+  }
+  return p;
 }
 
 void IgtlScanner::apply(const mri::GradientWaveform& waveform) {

@@ -46,6 +46,9 @@ class IgtlScanner : public mri::Scanner {
   IgtlScanner(IgtlScannerOptions options, const mri::ImagingRequest& imaging);
 
   mri::AcquiredFrame acquire(const mri::ImagingRequest& request) override;
+  // PROJECT; played where the scanner said so in START's ACK ("projections": true).
+  bool plays_projections() const override { return projections_; }
+  mri::AcquiredProjection acquire_projection(const mri::ProjectionRequest& request) override;
   void apply(const mri::GradientWaveform& waveform) override;
   double time_s() const override { return clock_s_; }
   // Not empty once no link could be made for reconnect_budget_s (wall clock).
@@ -61,8 +64,10 @@ class IgtlScanner : public mri::Scanner {
   // STOP; the server's summary from its ACK ({} when the link is down).
   json::Json stop();
 
-  // Ground truth of the last frame (POINT "GroundTruth"; empty when the server sends none).
+  // Ground truth of the last frame and of the last projection (POINT "GroundTruth"; empty when the
+  // server sends none).
   const std::vector<Eigen::Vector3d>& ground_truth() const { return truth_m_; }
+  const std::vector<Eigen::Vector3d>& projection_ground_truth() const { return projection_truth_m_; }
   const std::vector<LinkEvent>& link_events() const { return events_; }
   // Wall seconds from sending ACQUIRE to the frame's ACK, per frame received.
   const std::vector<double>& frame_round_trip_s() const { return round_trip_s_; }
@@ -70,8 +75,10 @@ class IgtlScanner : public mri::Scanner {
 
  private:
   bool ensure_connected();
-  // Sends the command and reads until its ACK; throws kUnavailable when the link fails (then closed).
-  json::Json command(const std::string& name, json::Json body, mri::AcquiredFrame* frame);
+  // Sends the command and reads until its ACK (with `frame` or `projection`, what the command returns
+  // before it); throws kUnavailable when the link fails (then closed).
+  json::Json command(const std::string& name, json::Json body, mri::AcquiredFrame* frame,
+                     mri::AcquiredProjection* projection = nullptr);
   void event(const std::string& kind, const std::string& detail);
 
   IgtlScannerOptions options_;
@@ -81,7 +88,8 @@ class IgtlScanner : public mri::Scanner {
   double pending_idle_s_ = 0.0;  // played nowhere while the link was down
   double backoff_s_ = 0.0;
   std::uint32_t next_id_ = 1;
-  std::vector<Eigen::Vector3d> truth_m_;
+  std::vector<Eigen::Vector3d> truth_m_, projection_truth_m_;
+  bool projections_ = false;  // the scanner plays them (START's ACK)
   std::vector<LinkEvent> events_;
   std::vector<double> round_trip_s_;
   bool ever_connected_ = false;

@@ -1,6 +1,7 @@
 #include "control/igtl_scanner_server.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "control/igtl_protocol.hpp"
@@ -19,8 +20,13 @@ struct Disconnect {};  // the injected fault: drop the link now
 }  // namespace
 
 ScannerServer::ScannerServer(mri::Scanner& scanner, mri::ImagingRequest imaging, ScannerServerOptions options, Truth truth,
-                             Summary summary)
-    : scanner_(scanner), imaging_(std::move(imaging)), options_(std::move(options)), truth_(std::move(truth)), summary_(std::move(summary)) {
+                             Summary summary, Truth projection_truth)
+    : scanner_(scanner),
+      imaging_(std::move(imaging)),
+      options_(std::move(options)),
+      truth_(std::move(truth)),
+      summary_(std::move(summary)),
+      projection_truth_(std::move(projection_truth)) {
   imaging_.propulsion_per_tr.reset();
   listener_ = std::make_unique<Listener>(options_.bind_host, options_.port);
   port_ = listener_->port();
@@ -144,6 +150,19 @@ bool ScannerServer::session(Connection& link, const std::function<bool()>& keep_
   }
 }
 
+void ScannerServer::send_truth(const std::vector<Eigen::Vector3d>& truth, Connection& link, double t) const {
+  std::vector<PointElement> points;
+  for (const Eigen::Vector3d& p : truth) {
+    PointElement e;
+    e.name = "capsule " + std::to_string(points.size());
+    e.group = "GroundTruth";
+    e.owner = "emulator";
+    e.position_m = p;
+    points.push_back(e);
+  }
+  link.send(encode_message(MessageType::kPoint, device::kGroundTruth, encode_points(points), t), 5.0);
+}
+
 void ScannerServer::set_plane(const Message& m, std::size_t n) {
   const std::string what = "TRANSFORM " + m.header.device;
   PlaneSnap snap;
@@ -173,7 +192,7 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
     if (r.has("imaging")) imaging_ = read_imaging_request(r.child("imaging"), "igtl START.imaging");
     r.finish();
     planes_ = {};
-    return json::Json::object();
+    return {{"projections", scanner_.plays_projections()}};
   }
   if (name == "ACQUIRE") {
     json::ObjectReader r(body, "igtl ACQUIRE");
@@ -208,21 +227,28 @@ json::Json ScannerServer::handle(const std::string& name, const json::Json& body
     const double t = wall_clock_s();
     link.send(encode_message(MessageType::kString, device::kFrameTiming, encode_string(frame_timing_to_json(frame).dump()), t), 5.0);
     link.send(encode_message(MessageType::kImage, device::kFrame, encode_image(frame.image), t), 5.0);
-    if (truth_) {
-      std::vector<PointElement> points;
-      for (const Eigen::Vector3d& p : truth_()) {
-        PointElement e;
-        e.name = "capsule " + std::to_string(points.size());
-        e.group = "GroundTruth";
-        e.owner = "emulator";
-        e.position_m = p;
-        points.push_back(e);
-      }
-      link.send(encode_message(MessageType::kPoint, device::kGroundTruth, encode_points(points), t), 5.0);
-    }
+    if (truth_) send_truth(truth_(), link, t);
     json::Json ack = {{"frame", frame.index}};
     if (plane) ack["plane"] = *plane;
     return ack;
+  }
+  if (name == "PROJECT") {
+    json::ObjectReader r(body, "igtl PROJECT");
+    mri::ProjectionRequest request;
+    request.protocol = read_projection_protocol(r.child("protocol"), "igtl PROJECT.protocol");
+    request.axis = read_vec3(r, "axis", 1.0, "igtl PROJECT");
+    if (std::abs(request.axis.norm() - 1.0) > 1e-6) throw Error(ErrorCode::kInvalidInput, "igtl PROJECT.axis: not a unit vector");
+    request.center_m = read_vec3(r, "center_mm", 1e-3, "igtl PROJECT");
+    json::Json lobe;
+    r.optional("propulsion", lobe);
+    r.finish();
+    if (!lobe.is_null()) request.propulsion = waveform_from_json(lobe, "igtl PROJECT.propulsion");
+    const mri::AcquiredProjection p = scanner_.acquire_projection(request);  // kUnavailable where it plays none: refused
+    ++projections_;
+    const double t = wall_clock_s();
+    link.send(encode_message(MessageType::kString, device::kProjection, encode_string(projection_to_json(p).dump()), t), 5.0);
+    if (projection_truth_) send_truth(projection_truth_(), link, t);
+    return {{"projection", p.index}};
   }
   if (name == "PROPULSION") {
     scanner_.apply(waveform_from_json(body, "igtl PROPULSION"));

@@ -48,8 +48,9 @@ class ScannerServer {
  public:
   using Truth = std::function<std::vector<Eigen::Vector3d>()>;  // every capsule at the last frame's k-space centre
   using Summary = std::function<json::Json()>;                   // sent with STOP's ACK
+  // `projection_truth`: every capsule at the last projection's echo.
   ScannerServer(mri::Scanner& scanner, mri::ImagingRequest imaging, ScannerServerOptions options, Truth truth = {},
-                Summary summary = {});
+                Summary summary = {}, Truth projection_truth = {});
   ~ScannerServer();
   int port() const { return port_; }
   // Serves clients until a STOP (options.once) or until `keep_going` returns false (checked every
@@ -64,15 +65,17 @@ class ScannerServer {
   bool session(Connection& link, const std::function<bool()>& keep_going);  // true: STOP received
   json::Json handle(const std::string& name, const json::Json& body, Connection& link, bool& stop);
   void set_plane(const Message& m, std::size_t n);
+  void send_truth(const std::vector<Eigen::Vector3d>& truth, Connection& link, double t) const;
 
   mri::Scanner& scanner_;
   mri::ImagingRequest imaging_;
   ScannerServerOptions options_;
   Truth truth_;
   Summary summary_;
+  Truth projection_truth_;
   std::unique_ptr<Listener> listener_;
   int port_ = 0;
-  std::size_t frames_ = 0;
+  std::size_t frames_ = 0, projections_ = 0;
   bool disconnected_ = false, stalled_ = false;
   double duty_cycle_ = 0.0;
   std::array<std::optional<ScanPlane>, kScanPlanes> planes_;

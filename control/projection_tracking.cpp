@@ -25,19 +25,64 @@ constexpr std::array<std::pair<std::string_view, std::string_view>, 9> kKeys{{{"
                                                                              {"te_s", "te_ms"},
                                                                              {"tr_s", "tr_ms"}}};
 
+// The protocol's keys from an object that may hold others (the tracking keys).
+void read_protocol_keys(json::ObjectReader& r, mri::ProjectionProtocol& p) {
+  r.optional("samples", p.samples);
+  double fov_mm = units::m_to_mm(p.fov_m), pulse_ms = units::s_to_ms(p.pulse_s), te_ms = units::s_to_ms(p.te_s),
+         tr_ms = units::s_to_ms(p.tr_s), flip_deg = units::rad_to_deg(p.flip_rad);
+  r.optional("fov_mm", fov_mm);
+  r.optional("bandwidth_hz_per_px", p.bandwidth_Hz_per_px);
+  r.optional("offset_hz", p.offset_Hz);
+  r.optional("pulse_ms", pulse_ms);
+  r.optional("time_bandwidth", p.time_bandwidth);
+  r.optional("flip_deg", flip_deg);
+  r.optional("te_ms", te_ms);
+  r.optional("tr_ms", tr_ms);
+  p.fov_m = units::mm_to_m(fov_mm);
+  p.pulse_s = units::ms_to_s(pulse_ms);
+  p.te_s = units::ms_to_s(te_ms);
+  p.tr_s = units::ms_to_s(tr_ms);
+  p.flip_rad = units::deg_to_rad(flip_deg);
+}
+
 }  // namespace
+
+void validate_projection_protocol_keys(const mri::ProjectionProtocol& protocol, const std::string& where) {
+  // The member's name with its JSON key (the message's range is in the member's SI units).
+  mri::validate_projection_protocol(protocol, [&](std::string_view field) {
+    for (const auto& [member, key] : kKeys)
+      if (member == field) return where + "." + std::string(key) + " (" + std::string(member) + ")";
+    return where + "." + std::string(field);
+  });
+}
+
+mri::ProjectionProtocol read_projection_protocol(const json::Json& object, const std::string& where) {
+  json::ObjectReader r(object, where);
+  mri::ProjectionProtocol p;
+  read_protocol_keys(r, p);
+  r.finish();
+  validate_projection_protocol_keys(p, where);
+  return p;
+}
+
+json::Json projection_protocol_to_json(const mri::ProjectionProtocol& p) {
+  return {{"samples", p.samples},
+          {"fov_mm", units::m_to_mm(p.fov_m)},
+          {"bandwidth_hz_per_px", p.bandwidth_Hz_per_px},
+          {"offset_hz", p.offset_Hz},
+          {"pulse_ms", units::s_to_ms(p.pulse_s)},
+          {"time_bandwidth", p.time_bandwidth},
+          {"flip_deg", std::round(units::rad_to_deg(p.flip_rad) * 1e9) / 1e9},  // 30 deg, not 29.999999999999996
+          {"te_ms", units::s_to_ms(p.te_s)},
+          {"tr_ms", units::s_to_ms(p.tr_s)}};
+}
 
 void validate_projection_tracking(const ProjectionTracking& t, const std::string& where) {
   if (t.projections_per_frame > 1000) bad_value(where + ".projections_per_frame", "must lie in 0..1000");
   if (t.axes.size() > 3) bad_value(where + ".axes", "at most three of x, y, z");
   for (std::size_t a : t.axes)
     if (a > 2) bad_value(where + ".axes", "expected axis names x, y, z");
-  // The member's name with its JSON key (the message's range is in the member's SI units).
-  mri::validate_projection_protocol(t.protocol, [&](std::string_view field) {
-    for (const auto& [member, key] : kKeys)
-      if (member == field) return where + "." + std::string(key) + " (" + std::string(member) + ")";
-    return where + "." + std::string(field);
-  });
+  validate_projection_protocol_keys(t.protocol, where);
   require_positive(t.sigma_floor_m, where + ".sigma_floor_mm");
   require_positive(t.gate_chi2, where + ".gate_chi2");
   detail::require_non_negative(t.min_significance, where + ".min_significance");
@@ -48,7 +93,6 @@ void validate_projection_tracking(const ProjectionTracking& t, const std::string
 ProjectionTracking read_projection_tracking(const json::Json& object, const std::string& where) {
   json::ObjectReader r(object, where);
   ProjectionTracking t;
-  mri::ProjectionProtocol& p = t.protocol;
   r.optional("projections_per_frame", t.projections_per_frame);
   if (r.has("axes")) {
     r.array("axes", 3);
@@ -57,28 +101,13 @@ ProjectionTracking read_projection_tracking(const json::Json& object, const std:
       t.axes.push_back(static_cast<std::size_t>(n[0] - 'x'));
     }
   }
-  r.optional("samples", p.samples);
-  double fov_mm = units::m_to_mm(p.fov_m), pulse_ms = units::s_to_ms(p.pulse_s), te_ms = units::s_to_ms(p.te_s),
-         tr_ms = units::s_to_ms(p.tr_s), flip_deg = units::rad_to_deg(p.flip_rad), floor_mm = units::m_to_mm(t.sigma_floor_m),
-         search_mm = units::m_to_mm(t.search_m);
-  r.optional("fov_mm", fov_mm);
-  r.optional("bandwidth_hz_per_px", p.bandwidth_Hz_per_px);
-  r.optional("offset_hz", p.offset_Hz);
-  r.optional("pulse_ms", pulse_ms);
-  r.optional("time_bandwidth", p.time_bandwidth);
-  r.optional("flip_deg", flip_deg);
-  r.optional("te_ms", te_ms);
-  r.optional("tr_ms", tr_ms);
+  read_protocol_keys(r, t.protocol);
+  double floor_mm = units::m_to_mm(t.sigma_floor_m), search_mm = units::m_to_mm(t.search_m);
   r.optional("sigma_floor_mm", floor_mm);
   r.optional("gate_chi2", t.gate_chi2);
   r.optional("min_significance", t.min_significance);
   r.optional("search_mm", search_mm);
   r.finish();
-  p.fov_m = units::mm_to_m(fov_mm);
-  p.pulse_s = units::ms_to_s(pulse_ms);
-  p.te_s = units::ms_to_s(te_ms);
-  p.tr_s = units::ms_to_s(tr_ms);
-  p.flip_rad = units::deg_to_rad(flip_deg);
   t.sigma_floor_m = units::mm_to_m(floor_mm);
   t.search_m = units::mm_to_m(search_mm);
   validate_projection_tracking(t, where);
@@ -88,22 +117,14 @@ ProjectionTracking read_projection_tracking(const json::Json& object, const std:
 json::Json projection_tracking_to_json(const ProjectionTracking& t) {
   json::Json axes = json::Json::array();
   for (std::size_t a : t.axes) axes.push_back(std::string(1, static_cast<char>('x' + a)));
-  const mri::ProjectionProtocol& p = t.protocol;
-  return {{"projections_per_frame", t.projections_per_frame},
-          {"axes", axes},
-          {"samples", p.samples},
-          {"fov_mm", units::m_to_mm(p.fov_m)},
-          {"bandwidth_hz_per_px", p.bandwidth_Hz_per_px},
-          {"offset_hz", p.offset_Hz},
-          {"pulse_ms", units::s_to_ms(p.pulse_s)},
-          {"time_bandwidth", p.time_bandwidth},
-          {"flip_deg", std::round(units::rad_to_deg(p.flip_rad) * 1e9) / 1e9},  // 30 deg, not 29.999999999999996
-          {"te_ms", units::s_to_ms(p.te_s)},
-          {"tr_ms", units::s_to_ms(p.tr_s)},
-          {"sigma_floor_mm", units::m_to_mm(t.sigma_floor_m)},
-          {"gate_chi2", t.gate_chi2},
-          {"min_significance", t.min_significance},
-          {"search_mm", units::m_to_mm(t.search_m)}};
+  json::Json j = projection_protocol_to_json(t.protocol);
+  j["projections_per_frame"] = t.projections_per_frame;
+  j["axes"] = axes;
+  j["sigma_floor_mm"] = units::m_to_mm(t.sigma_floor_m);
+  j["gate_chi2"] = t.gate_chi2;
+  j["min_significance"] = t.min_significance;
+  j["search_mm"] = units::m_to_mm(t.search_m);
+  return j;
 }
 
 }  // namespace mrnav::control

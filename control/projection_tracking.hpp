@@ -42,6 +42,10 @@ struct ProjectionTracking {
 
 // Throws mrnav::Error(kInvalidInput) naming "<where>.<key>".
 void validate_projection_tracking(const ProjectionTracking& tracking, const std::string& where);
+void validate_projection_protocol_keys(const mri::ProjectionProtocol& protocol, const std::string& where);
+// The protocol alone, as its keys above (`samples` ... `tr_ms`): what OpenIGTLink's PROJECT carries.
+mri::ProjectionProtocol read_projection_protocol(const json::Json& object, const std::string& where);
+json::Json projection_protocol_to_json(const mri::ProjectionProtocol& protocol);
 ProjectionTracking read_projection_tracking(const json::Json& object, const std::string& where);
 json::Json projection_tracking_to_json(const ProjectionTracking& tracking);
 

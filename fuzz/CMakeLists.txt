@@ -11,7 +11,7 @@ set(MRNAV_IGTL_FUZZ_SOURCES
   ${PROJECT_SOURCE_DIR}/control/igtl_message.cpp ${PROJECT_SOURCE_DIR}/control/igtl_types.cpp
   ${PROJECT_SOURCE_DIR}/control/igtl_connection.cpp ${PROJECT_SOURCE_DIR}/control/igtl_protocol.cpp
   ${PROJECT_SOURCE_DIR}/core/error.cpp ${PROJECT_SOURCE_DIR}/core/json.cpp ${PROJECT_SOURCE_DIR}/core/volume.cpp
-  ${PROJECT_SOURCE_DIR}/mri/scanner.cpp)
+  ${PROJECT_SOURCE_DIR}/mri/scanner.cpp ${PROJECT_SOURCE_DIR}/mri/projection.cpp ${PROJECT_SOURCE_DIR}/control/projection_tracking.cpp)
 
 add_executable(igtl_decode_fuzzer igtl_decode_fuzzer.cpp ${MRNAV_IGTL_FUZZ_SOURCES})
 target_include_directories(igtl_decode_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})

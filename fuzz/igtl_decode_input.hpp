@@ -29,6 +29,7 @@
 #include "control/igtl_message.hpp"
 #include "control/igtl_protocol.hpp"
 #include "control/igtl_types.hpp"
+#include "control/projection_tracking.hpp"
 #include "core/error.hpp"
 #include "core/json.hpp"
 
@@ -77,6 +78,14 @@ inline bool decode_as_type(const control::igtl::Message& m) {
         } else if (t.name == igtl::device::kFrameTiming) {
           mri::AcquiredFrame f;
           igtl::frame_timing_from_json(body, f, "igtl FrameTiming");
+        } else if (t.name == igtl::device::kProjection) {
+          igtl::projection_from_json(body, "igtl Projection");
+        } else if (t.name == "PROJECT" && body.is_object()) {  // the parts the scanner server reads
+          json::ObjectReader r(body, "igtl PROJECT");
+          control::read_projection_protocol(r.child("protocol"), "igtl PROJECT.protocol");
+          igtl::read_vec3(r, "axis", 1.0, "igtl PROJECT");
+          igtl::read_vec3(r, "center_mm", 1e-3, "igtl PROJECT");
+          if (r.has("propulsion") && !r.child("propulsion").is_null()) igtl::waveform_from_json(r.child("propulsion"), "igtl PROJECT.propulsion");
         }
         break;
       }
@@ -182,6 +191,10 @@ inline std::vector<std::pair<std::string, std::vector<std::uint8_t>>> seed_messa
       igtl::encode_string(R"({"index": 3, "start_s": 1.0, "end_s": 1.2, "k_center_s": 1.1, "arrival_s": 1.3, "repetition_s": 0.01})"));
   add("string_acquire", "STRING", "ACQUIRE",
       igtl::encode_string(R"({"id": 8, "propulsion_per_tr": {"time_ms": [0, 1, 2], "gradient_mT_per_m": [[0, 0, 0], [10, 0, 0], [0, 0, 0]]}})"));
+  add("string_project", "STRING", "PROJECT",
+      igtl::encode_string(R"({"id": 12, "protocol": {"samples": 8, "te_ms": 4.5, "tr_ms": 10}, "axis": [1, 0, 0], "center_mm": [-90, -20, -90], "propulsion": {"gradient_mT_per_m": [20, 0, 0], "duration_ms": 10, "ramp_ms": 0.2}})"));
+  add("string_projection", "STRING", igtl::device::kProjection,
+      igtl::encode_string(R"({"index": 4, "start_s": 1.2, "k_center_s": 1.2045, "end_s": 1.22, "arrival_s": 1.2065, "axis": [0, 0, 1], "center_mm": [-90, -20, -90], "re": [0, 0.5, 1.5, 0.25], "im": [0, -0.5, 0.75, 0]})"));
   add("string_propulsion", "STRING", "PROPULSION",
       igtl::encode_string(R"({"id": 9, "gradient_mT_per_m": [0, 20, 0], "duration_ms": 50, "ramp_ms": 1})", igtl::kUsAscii));
   igtl::Command cmd;

@@ -58,6 +58,8 @@ class FrameGeometryLog : public mri::Scanner {
     return f;
   }
   void apply(const mri::GradientWaveform& w) override { inner_.apply(w); }
+  bool plays_projections() const override { return inner_.plays_projections(); }
+  mri::AcquiredProjection acquire_projection(const mri::ProjectionRequest& r) override { return inner_.acquire_projection(r); }
   double time_s() const override { return inner_.time_s(); }
   std::string gone() const override {
     // SIGTERM/SIGINT while the loop runs: it ends after the cycle, and the outputs are written.
@@ -136,7 +138,8 @@ int run_navigate(const NavigateOptions& o) {
   };
   catch_stop_signals();
   NavigationResult result = run_navigation_on(s, logged, localizer, [&] { return scanner.ground_truth(); },
-                                               s.outputs.frames || s.outputs.dicom, progress);
+                                               s.outputs.frames || s.outputs.dicom, progress,
+                                               [&] { return scanner.projection_ground_truth(); });
   restore_stop_signals();
   if (tty && !o.quiet) std::fprintf(stderr, "\n");
   if (stop_signal() != 0) result.run.ended_by = "interrupted";

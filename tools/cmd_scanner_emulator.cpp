@@ -64,7 +64,7 @@ int run_emulator(const EmulatorOptions& o) {
   so.faults = o.faults;
   so.faults.stall_s = o.stall_ms * 1e-3;
   control::igtl::ScannerServer server(*scanner, s.navigator.imaging, so, [&] { return scanner->truth_at_last_k_center(); },
-                                      [&] { return summary_of(*scanner); });
+                                      [&] { return summary_of(*scanner); }, [&] { return scanner->truth_at_last_projection(); });
   std::printf("scanner-emulator %s: listening on %s:%d\n", s.name.c_str(), o.bind.c_str(), server.port());
   std::fflush(stdout);
   if (!o.port_file.empty()) {  // written whole under a temporary name: a reader never sees half a number

@@ -300,7 +300,10 @@ NavigationResult run_navigation_on(const Scenario& s, mri::Scanner& scanner, con
   const double start_s = scanner.time_s();
   const auto t0 = std::chrono::steady_clock::now();
   const control::Navigator::LocateProjection locate = [&](const mri::AcquiredProjection& p) {
-    if (projection_truth) result.projection_truth_m.emplace_back(p.k_center_s, projection_truth().at(s.navigator.target));
+    if (projection_truth) {  // none from a real scanner
+      const std::vector<Eigen::Vector3d> at_echo = projection_truth();
+      if (s.navigator.target < at_echo.size()) result.projection_truth_m.emplace_back(p.k_center_s, at_echo[s.navigator.target]);
+    }
     return localizer.locate_projection(p);
   };
   result.run = navigator.run(scanner, std::cref(localizer), locate, observe);

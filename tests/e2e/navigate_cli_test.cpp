@@ -100,6 +100,31 @@ TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
   EXPECT_NE(emulator.log().find("session ended"), std::string::npos) << emulator.log();
 }
 
+// Projection tracking through the network: PROJECT and its Projection message, the ground truth at
+// each echo, the fits in navigate as in simulate (the emulator at SNR 200, where they are usable:
+// tests/e2e/simulate_cli_test.cpp).
+TEST(NavigateCli, ProjectionsTravelOverOpenIgtLink) {
+  const fs::path dir = testing::scratch_dir();
+  json s = json::parse(run_command(mrnav_cmd("simulate --print-default-scenario")).out);
+  s["tracking"] = {{"projections_per_frame", 6}};
+  s["scanner"]["snr"] = 200;
+  s["navigator"]["max_time_s"] = 6;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  std::ofstream(dir / "s.json") << s.dump(1);
+  Emulator emulator(dir, quoted(dir / "s.json"));
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const auto r = run_command(mrnav_cmd("navigate " + quoted(dir / "s.json") + " --scanner igtl://127.0.0.1:" +
+                                       std::to_string(emulator.port()) + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 3) << r.out << r.err << emulator.log();  // stopped at max_time_s
+  const json run = read_json(dir / "out" / "run.json");
+  const json& m = run.at("metrics").at("measurements");
+  EXPECT_EQ(m.at("projection").get<std::size_t>(), 6 * m.at("frame").get<std::size_t>());
+  EXPECT_GT(m.at("projection_used").get<std::size_t>(), m.at("projection").get<std::size_t>() / 2);
+  EXPECT_EQ(run.at("metrics").at("projection_error_mm").at("count"), m.at("projection_fitted"));  // every truth arrived
+  EXPECT_LT(run.at("metrics").at("projection_error_mm").at("mean").get<double>(), 0.6);
+  EXPECT_EQ(read_json(dir / "out" / "network.json").at("watchdog_events").size(), 0u);
+}
+
 TEST(NavigateCli, FaultsStaySafeAndResume) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "a whole faulty parcours run through the ASan binary takes minutes; the Release suite runs this test, the navigator's fault tests run under ASan";
