@@ -80,3 +80,12 @@ target_include_directories(projection_localize_bench PRIVATE ${PROJECT_SOURCE_DI
 target_compile_definitions(projection_localize_bench PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(projection_localize_bench PRIVATE mrnav::sim)
 mrnav_warnings(projection_localize_bench)
+
+# Issue 20: the time-optimal lap's lower bound (route through the acceptance balls, the steady speed
+# the duty budget allows) beside the loop's lap.
+add_executable(lap_bound_bench lap_bound_bench.cpp)
+target_include_directories(lap_bound_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(lap_bound_bench PRIVATE MRNAV_BINARY="$<TARGET_FILE:mrnav>" MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(lap_bound_bench PRIVATE mrnav::sim mrnav::control)
+add_dependencies(lap_bound_bench mrnav)
+mrnav_warnings(lap_bound_bench)
