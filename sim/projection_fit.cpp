@@ -32,6 +32,13 @@ Scene uniform_medium(const MagneticObject& object, const Material& medium, doubl
   return s;
 }
 
+std::size_t require_samples(const std::vector<std::complex<double>>& measured, const ProjectionAcquisition& acq) {
+  if (measured.size() != acq.samples)
+    throw Error(ErrorCode::kInvalidInput, "projection fit: " + std::to_string(measured.size()) + " samples, the acquisition has " +
+                                              std::to_string(acq.samples));
+  return acq.samples;
+}
+
 // a and c of |m| = a T + c by least squares, and the residual sum of squares.
 struct LinearFit {
   double a = 0.0, c = 0.0, rss = 0.0;
@@ -135,10 +142,7 @@ double ProjectionTemplate::locate(double shift_m, double search_m, const RollRss
 
 ProjectionFix ProjectionTemplate::fit(const std::vector<std::complex<double>>& measured, double background_Hz,
                                       double search_m) const {
-  const std::size_t n = acq_.samples;
-  if (measured.size() != n)
-    throw Error(ErrorCode::kInvalidInput, "projection fit: " + std::to_string(measured.size()) + " samples, the acquisition has " +
-                                              std::to_string(n));
+  const std::size_t n = require_samples(measured, acq_);
   std::vector<double> m(n);
   for (std::size_t i = 0; i < n; ++i) m[i] = std::abs(measured[i]);
   ProjectionFix fix;
@@ -190,10 +194,7 @@ ProjectionFix ProjectionTemplate::fit(const std::vector<std::complex<double>>& m
 
 ProjectionFix ProjectionTemplate::fit_coherent(const std::vector<std::complex<double>>& m, double background_Hz,
                                                double search_m) const {
-  const std::size_t n = acq_.samples;
-  if (m.size() != n)
-    throw Error(ErrorCode::kInvalidInput, "projection fit: " + std::to_string(m.size()) + " samples, the acquisition has " +
-                                              std::to_string(n));
+  const std::size_t n = require_samples(m, acq_);
   double energy = 0.0;
   for (const auto& v : m) energy += std::norm(v);
   // RSS of the best alpha for a prediction t: |m|^2 - |<t, m>|^2 / |t|^2.

@@ -124,6 +124,8 @@ SelectiveProjector::SelectiveProjector(const Scene& scene, const ProjectionAcqui
 }
 
 SelectiveProjector::~SelectiveProjector() = default;
+SelectiveProjector::SelectiveProjector(SelectiveProjector&&) noexcept = default;
+SelectiveProjector& SelectiveProjector::operator=(SelectiveProjector&&) noexcept = default;
 
 void SelectiveProjector::set_object_center(std::size_t index, const Eigen::Vector3d& c) {
   MagneticObject& o = scene_.objects.at(index);

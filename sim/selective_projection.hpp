@@ -72,6 +72,8 @@ class SelectiveProjector {
   // The scene's background field (its bodies' susceptibility) is computed here, once.
   SelectiveProjector(const Scene& scene, const ProjectionAcquisition& acquisition);
   ~SelectiveProjector();
+  SelectiveProjector(SelectiveProjector&&) noexcept;
+  SelectiveProjector& operator=(SelectiveProjector&&) noexcept;
 
   void set_object_center(std::size_t index, const Eigen::Vector3d& center_m);
   // Points the readout along another unit axis and centre (the lattices do not depend on them).

@@ -99,6 +99,20 @@ mri::Sequence projection_sequence(ProjectionAcquisition& acq, std::size_t dummie
   return seq;
 }
 
+// The steel sphere off the lattice's grid in the water box, without the box's own field.
+SelectiveProjector steel_sphere_projector(const ProjectionAcquisition& acq) {
+  SelectiveProjector projector(phantom_with(kSteelSphere, false), acq);
+  projector.set_object_center(0, Eigen::Vector3d(0.0031, -0.0017, 0.0024));
+  return projector;
+}
+
+// The sequence played by the exact engine on the projector's spins, ideally spoiled.
+mri::RawData exact_engine(const mri::Sequence& seq, const SelectiveProjector& projector) {
+  CompileOptions compile;
+  compile.ideal_spoiling = true;
+  return simulate(compile_program(seq, compile), projector.spins());
+}
+
 // Against the exact Bloch engine on the same spins (SelectiveProjector::spins()): the engine plays the
 // sinc sample by sample, precesses every spin through the prephaser and the readout (its
 // misregistration comes from that) and relaxes it throughout, from equilibrium through 1500 dummy TRs
@@ -110,12 +124,8 @@ TEST(SelectiveProjection, AgreesWithTheExactBlochEngine) {
   for (const Eigen::Vector3d& axis : kAxes) {
     ProjectionAcquisition acq = along(axis);
     const mri::Sequence seq = projection_sequence(acq, 1500);
-    Scene scene = phantom_with(kSteelSphere, false);
-    SelectiveProjector projector(scene, acq);
-    projector.set_object_center(0, Eigen::Vector3d(0.0031, -0.0017, 0.0024));
-    CompileOptions compile;
-    compile.ideal_spoiling = true;
-    const mri::RawData raw = simulate(compile_program(seq, compile), projector.spins());
+    SelectiveProjector projector = steel_sphere_projector(acq);
+    const mri::RawData raw = exact_engine(seq, projector);
     ASSERT_EQ(raw.readouts.size(), 1u);
     const std::vector<std::complex<double>> exact = raw.readouts[0].samples, model = projector.kspace();
     ASSERT_EQ(exact.size(), model.size());
@@ -150,12 +160,8 @@ TEST(SelectiveProjection, TissueHistoryAgreesWithTheExactBlochEngine) {
       excited_s.push_back(t + 0.5 * acq.pulse_s);
       t += acq.tr_s + (k == 1 ? pause_s : 0.0);
     }
-    Scene scene = phantom_with(kSteelSphere, false);
-    SelectiveProjector projector(scene, acq);
-    projector.set_object_center(0, Eigen::Vector3d(0.0031, -0.0017, 0.0024));
-    CompileOptions compile;
-    compile.ideal_spoiling = true;
-    const mri::RawData raw = simulate(compile_program(seq, compile), projector.spins());
+    SelectiveProjector projector = steel_sphere_projector(acq);
+    const mri::RawData raw = exact_engine(seq, projector);
     ASSERT_EQ(raw.readouts.size(), 4u);
     double first_peak = 0.0, last_peak = 0.0;
     for (std::size_t k = 0; k < 4; ++k) {
