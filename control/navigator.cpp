@@ -7,8 +7,8 @@
 #include <string>
 
 #include "control/scheduler.hpp"
-#include "core/error.hpp"
 #include "control/waypoint_follower.hpp"
+#include "core/error.hpp"
 #include "core/wall_clock.hpp"
 
 namespace mrnav::control {

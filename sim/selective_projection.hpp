@@ -55,6 +55,11 @@ class RfTable;
 
 // The protocol (mri/projection.hpp) aimed along a unit axis, with the simulation's spin lattice.
 struct ProjectionAcquisition : mri::ProjectionProtocol {
+  ProjectionAcquisition() = default;
+  explicit ProjectionAcquisition(const mri::ProjectionProtocol& protocol, const Eigen::Vector3d& axis_ = Eigen::Vector3d::UnitX(),
+                                 const Eigen::Vector3d& center = Eigen::Vector3d::Zero())
+      : mri::ProjectionProtocol(protocol), axis(axis_), center_m(center) {}
+
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   // readout direction, patient (unit)
   Eigen::Vector3d center_m = Eigen::Vector3d::Zero();  // where sample N/2 lies
   double spin_spacing_m = 1e-3;  // the moving lattice's step

@@ -91,10 +91,6 @@ void SimulatedScanner::apply(const mri::GradientWaveform& waveform) {
   dynamics_wall_s_ += seconds_since(t0);
 }
 
-}  // namespace mrnav::sim
-
-namespace mrnav::sim {
-
 double SimulatedScanner::projection_noise_sigma(const mri::ProjectionProtocol& protocol) const {
   if (options_.imaging.snr <= 0.0) return 0.0;
   const double sigma_frame = imager_.noise_sigma();
@@ -112,12 +108,8 @@ double SimulatedScanner::projection_noise_sigma(const mri::ProjectionProtocol& p
 mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::ProjectionRequest& request) {
   const auto t0 = std::chrono::steady_clock::now();
   const double sigma = projection_noise_sigma(request.protocol);
-  ProjectionAcquisition acq;
-  static_cast<mri::ProjectionProtocol&>(acq) = request.protocol;
-  acq.axis = request.axis;
-  acq.center_m = request.center_m;
   if (!projector_ || !(static_cast<const mri::ProjectionProtocol&>(projector_->acquisition()) == request.protocol))
-    projector_ = std::make_unique<SelectiveProjector>(imager_.scene(), acq);
+    projector_ = std::make_unique<SelectiveProjector>(imager_.scene(), ProjectionAcquisition(request.protocol));
   projector_->aim(request.axis, request.center_m);
   imaging_wall_s_ += seconds_since(t0);
 

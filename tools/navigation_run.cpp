@@ -220,11 +220,9 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
     phantom.objects.clear();
     impl_->phantom_field.emplace(phantom);
   }
-  if (s.navigator.tracking.enabled()) {
-    sim::ProjectionAcquisition acq;
-    static_cast<mri::ProjectionProtocol&>(acq) = s.navigator.tracking.protocol;
-    impl_->projection_model = std::make_unique<sim::PhantomProjectionModel>(world_scanner.imager().scene(), s.navigator.target, acq);
-  }
+  if (s.navigator.tracking.enabled())
+    impl_->projection_model = std::make_unique<sim::PhantomProjectionModel>(world_scanner.imager().scene(), s.navigator.target,
+                                                                           sim::ProjectionAcquisition(s.navigator.tracking.protocol));
   report_["method"] = s.localizer.method;
   calibration_wall_s_ = seconds_since(t0);
 }

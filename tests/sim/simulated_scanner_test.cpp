@@ -166,11 +166,7 @@ TEST(SimulatedScanner, PlaysAProjectionAndItsLobe) {
   EXPECT_NEAR(scanner.time_s(), p.end_s, 1e-12);
   EXPECT_GT(scanner.dynamics().positions_m()[0].x(), start.x());  // pushed along +x by the lobe
   ASSERT_EQ(p.profile.size(), r.protocol.samples);
-  ProjectionAcquisition acq;
-  static_cast<mri::ProjectionProtocol&>(acq) = r.protocol;
-  acq.axis = r.axis;
-  acq.center_m = r.center_m;
-  SelectiveProjector reference(world_scene(small_world(), 3.0, 4.0), acq);
+  SelectiveProjector reference(world_scene(small_world(), 3.0, 4.0), ProjectionAcquisition(r.protocol, r.axis, r.center_m));
   reference.set_object_center(0, scanner.truth_at_last_projection()[0]);
   const std::vector<std::complex<double>> expected = reference.acquire(0.0);  // relaxed water: the first projection
   double peak = 0.0, worst = 0.0;
