@@ -66,7 +66,7 @@ struct ProjectionRequest {
 };
 
 struct AcquiredProjection {
-  std::vector<std::complex<float>> profile;  // sample n at center_m + protocol.sample_position_m(n) axis
+  std::vector<std::complex<float>> profile;  // sample n at center_m + (n - N/2) (fov / N) axis
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
   Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
   std::size_t index = 0;     // 0, 1, ... in acquisition order

@@ -133,13 +133,14 @@ Scenario read_scenario(const json::Json& j, const std::string& where) {
   }
   if (r.has("tracking")) {
     s.navigator.tracking = control::read_projection_tracking(r.child("tracking"), where + ".tracking");
-    if (s.navigator.tracking.enabled()) try {  // the projection's lobe against the navigator's duty and slew
+    try {  // the projection's lobe against the navigator's duty and slew, named as this file's key
+      if (s.navigator.tracking.enabled())
         control::Scheduler(s.navigator.imaging, control::parse_scheduling(s.navigator.scheduling), s.navigator.duty_cycle,
                            s.navigator.limits)
             .projection_timing(s.navigator.tracking.protocol);
-      } catch (const Error& e) {
-        throw Error(e.code(), where + "." + e.what());
-      }
+    } catch (const Error& e) {
+      throw Error(e.code(), where + "." + e.what());
+    }
   }
   if (r.has("scanner")) s.scanner = read_scanner(r.child("scanner"), where + ".scanner");
   if (r.has("localizer")) s.localizer = read_localizer(r.child("localizer"), where + ".localizer");
