@@ -55,9 +55,7 @@ struct Config {
 void run_config(const World& world, const Config& config, int positions) {
   Scene scene = world_scene(world, 3.0, 4.0);
   scene.susceptibility_field = config.body_field;
-  Scene phantom = scene;
-  phantom.objects.clear();
-  const FieldModel field_map(phantom);  // the world model's field map, as the loop has it
+  const FieldModel field_map(without_objects(scene));  // the world model's field map, as the loop has it
   const Eigen::Vector3d start = scene.objects.at(0).magnetic_shape().center_m;
   const Material water = scene.material_at(start + Eigen::Vector3d(0.0, 0.01, 0.0));  // below the floating capsule
   std::mt19937_64 rng(11);

@@ -159,9 +159,7 @@ ArtifactModel::ArtifactModel(const MagneticObject& object, const Material& mediu
     scene.bodies.push_back(air);
   }
   MagneticObject o = object;
-  const Eigen::Vector3d to_origin = -o.magnetic_shape().center_m;
-  o.shape.center_m += to_origin;
-  if (o.core) o.core->center_m += to_origin;
+  o.move_magnetic_centre_to(Eigen::Vector3d::Zero());
   scene.objects.push_back(o);
   moment_A_m2_ = o.moment_A_m2(acq.b0_T);
   const SpinSampling sampling{3, acq.is_3d ? 3 : 4, 3.0, 0.0, 1};

@@ -50,12 +50,6 @@ double flip_of(const mri::RfPulse& rf) {
   return std::abs(2.0 * kPi * rf.amplitude_Hz * area * rf.raster_s);
 }
 
-Scene without_objects(const Scene& s) {
-  Scene e = s;
-  e.objects.clear();
-  return e;
-}
-
 Scene objects_only(const Scene& s) {
   Scene e = s;
   e.susceptibility_field = false;
@@ -714,9 +708,7 @@ double FastScanner::region_cutoff_Hz() const {
 
 void FastScanner::set_object_center(std::size_t index, const Eigen::Vector3d& c) {
   MagneticObject& o = scene_.objects.at(index);
-  const Eigen::Vector3d d = c - o.magnetic_shape().center_m;
-  o.shape.center_m += d;
-  if (o.core) o.core->center_m += d;
+  o.move_magnetic_centre_to(c);
   objects_field_.set_object_center(index, o.magnetic_shape().center_m);
   if (tables_[index]) tables_[index]->set_center(o.magnetic_shape().center_m);
   if (single_fields_[index]) single_fields_[index]->set_object_center(0, o.magnetic_shape().center_m);

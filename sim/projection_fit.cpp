@@ -25,9 +25,7 @@ Scene uniform_medium(const MagneticObject& object, const Material& medium, doubl
   body.material = medium;
   s.bodies.push_back(body);
   MagneticObject o = object;
-  const Eigen::Vector3d d = center_m - o.magnetic_shape().center_m;
-  o.shape.center_m += d;
-  if (o.core) o.core->center_m += d;
+  o.move_magnetic_centre_to(center_m);
   s.objects.push_back(o);
   return s;
 }

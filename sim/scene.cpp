@@ -82,6 +82,12 @@ Eigen::Vector3d Scene::max_corner_m() const {
   return hi;
 }
 
+Scene without_objects(const Scene& scene) {
+  Scene s = scene;
+  s.objects.clear();
+  return s;
+}
+
 Scene read_scene(const json::Json& j, const std::string& where) {
   if (!j.is_object()) throw Error(ErrorCode::kInvalidInput, where + ": a scene is a JSON object");
   json::ObjectReader r(j, where);

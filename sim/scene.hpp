@@ -30,6 +30,12 @@ struct MagneticObject {
   Material shell_material;
 
   const Shape& magnetic_shape() const { return core ? *core : shape; }
+  // Moves the object rigidly (shell and core) so that its magnetic part is centred at `center_m`.
+  void move_magnetic_centre_to(const Eigen::Vector3d& center_m) {
+    const Eigen::Vector3d d = center_m - magnetic_shape().center_m;
+    shape.center_m += d;
+    if (core) core->center_m += d;
+  }
   // Magnetisation along B0 [A/m]: Ms when saturated, chi B0 / mu0 when linear (weak chi).
   double magnetisation_A_per_m(double b0_T) const;
   double moment_A_m2(double b0_T) const { return magnetisation_A_per_m(b0_T) * magnetic_shape().volume_m3(); }
@@ -55,6 +61,9 @@ struct Scene {
   Eigen::Vector3d min_corner_m() const;  // of all bodies
   Eigen::Vector3d max_corner_m() const;
 };
+
+// The scene with its bodies and none of its objects: the phantom's own field and tissue.
+Scene without_objects(const Scene& scene);
 
 Scene read_scene(const json::Json& j, const std::string& where);
 // One entry of a scene's "objects" (shape, size, material or capsule core, magnetisation).

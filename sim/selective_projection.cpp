@@ -28,12 +28,6 @@ Scene single_object(const Scene& s, std::size_t index) {
   return e;
 }
 
-Scene without_objects(const Scene& s) {
-  Scene e = s;
-  e.objects.clear();
-  return e;
-}
-
 void require(bool ok, const std::string& field, const std::string& why) {
   if (!ok) throw Error(ErrorCode::kInvalidInput, "projection." + field + ": " + why);
 }
@@ -129,9 +123,7 @@ SelectiveProjector& SelectiveProjector::operator=(SelectiveProjector&&) noexcept
 
 void SelectiveProjector::set_object_center(std::size_t index, const Eigen::Vector3d& c) {
   MagneticObject& o = scene_.objects.at(index);
-  const Eigen::Vector3d d = c - o.magnetic_shape().center_m;
-  o.shape.center_m += d;
-  if (o.core) o.core->center_m += d;
+  o.move_magnetic_centre_to(c);
   objects_field_->set_object_center(index, o.magnetic_shape().center_m);
 }
 

@@ -16,12 +16,17 @@ SimulatedScanner::SimulatedScanner(World world, const SimulatedScannerOptions& o
 SimulatedScanner::~SimulatedScanner() = default;
 
 mri::GradientWaveform SimulatedScanner::frame_waveform(const PlayedSequence& played, const mri::GradientWaveform& lobe) {
+  return lobe_train(played.repetition_s, played.lobe_offset_s, played.duration_s, lobe);
+}
+
+mri::GradientWaveform SimulatedScanner::lobe_train(double repetition_s, double lobe_offset_s, double duration_s,
+                                                   const mri::GradientWaveform& lobe) {
   mri::GradientWaveform w;
-  const std::size_t trs = static_cast<std::size_t>(std::llround(played.duration_s / played.repetition_s));
+  const std::size_t trs = static_cast<std::size_t>(std::llround(duration_s / repetition_s));
   w.time_s.push_back(0.0);
   w.gradient_T_per_m.push_back(Eigen::Vector3d::Zero());
   for (std::size_t n = 0; n < trs; ++n) {
-    const double t0 = static_cast<double>(n) * played.repetition_s + played.lobe_offset_s;
+    const double t0 = static_cast<double>(n) * repetition_s + lobe_offset_s;
     for (std::size_t i = 0; i < lobe.time_s.size(); ++i) {
       const double t = t0 + lobe.time_s[i];
       if (t <= w.time_s.back()) {
@@ -36,8 +41,8 @@ mri::GradientWaveform SimulatedScanner::frame_waveform(const PlayedSequence& pla
       w.gradient_T_per_m.push_back(lobe.gradient_T_per_m[i]);
     }
   }
-  if (w.time_s.back() < played.duration_s) {
-    w.time_s.push_back(played.duration_s);
+  if (w.time_s.back() < duration_s) {
+    w.time_s.push_back(duration_s);
     w.gradient_T_per_m.push_back(Eigen::Vector3d::Zero());
   }
   return w;
@@ -117,19 +122,10 @@ mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::Projecti
   const auto t1 = std::chrono::steady_clock::now();
   const double tr_s = request.protocol.tr_s;
   const double start_dynamics_s = dynamics_.time_s();
-  mri::GradientWaveform w = mri::GradientWaveform::zero(tr_s);
-  if (request.propulsion && request.propulsion->duration_s() > 0.0) {
-    const mri::GradientWaveform& lobe = *request.propulsion;
-    for (std::size_t i = 0; i < lobe.time_s.size(); ++i) {
-      const double t = tr_s + lobe.time_s[i];
-      if (t <= w.time_s.back()) {
-        w.gradient_T_per_m.back() = lobe.gradient_T_per_m[i];
-        continue;
-      }
-      w.time_s.push_back(t);
-      w.gradient_T_per_m.push_back(lobe.gradient_T_per_m[i]);
-    }
-  }
+  const mri::GradientWaveform w = request.propulsion && request.propulsion->duration_s() > 0.0
+                                      ? lobe_train(tr_s + request.propulsion->duration_s(), tr_s,
+                                                   tr_s + request.propulsion->duration_s(), *request.propulsion)
+                                      : mri::GradientWaveform::zero(tr_s);
   dynamics_.advance(w);
   record_history();
   truth_at_projection_ = dynamics_.positions_at(start_dynamics_s + request.protocol.te_s);

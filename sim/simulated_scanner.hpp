@@ -53,6 +53,9 @@ class SimulatedScanner : public mri::Scanner {
   FrameImager& imager() { return imager_; }
   // The propulsion waveform of a whole frame: the lobe after each TR's imaging block.
   static mri::GradientWaveform frame_waveform(const PlayedSequence& played, const mri::GradientWaveform& lobe);
+  // `lobe` `lobe_offset_s` into every `repetition_s` over `duration_s`, zero in between.
+  static mri::GradientWaveform lobe_train(double repetition_s, double lobe_offset_s, double duration_s,
+                                          const mri::GradientWaveform& lobe);
   // Ground truth: the capsules at the last frame's k-space centre, and their path so far
   // (the dynamics' samples, at least every `history_step_s`).
   const std::vector<Eigen::Vector3d>& truth_at_last_k_center() const { return truth_at_k_center_; }

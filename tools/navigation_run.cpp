@@ -216,9 +216,7 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
   if (s.localizer.method == "model") {
     impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
-    sim::Scene phantom = world_scanner.imager().scene();
-    phantom.objects.clear();
-    impl_->phantom_field.emplace(phantom);
+    impl_->phantom_field.emplace(sim::without_objects(world_scanner.imager().scene()));
   }
   if (s.navigator.tracking.enabled())
     impl_->projection_model = std::make_unique<sim::PhantomProjectionModel>(world_scanner.imager().scene(), s.navigator.target,
