@@ -7,12 +7,8 @@
 #
 # usage: bench/projection_tracking_table.sh [MRNAV=build/release/tools/mrnav]
 set -euo pipefail
-cd "$(dirname "$(readlink -f "$0")")/.."
-mrnav=${1:-build/release/tools/mrnav}
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-echo "projection_tracking_table: $(hostname), $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg), $(date -u +%Y-%m-%d)"
-echo
+source "$(dirname "$(readlink -f "$0")")/table_lib.sh"
+table_start projection_tracking_table "${1:-}"
 echo "| frames' SNR | projections per frame | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | realtime factor |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for snr in 40 200; do
@@ -20,9 +16,7 @@ for snr in 40 200; do
     scenario=$work/parcours-$snr-$per_frame.json
     python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); d["scanner"]["snr"]=float(sys.argv[2]); d["tracking"]={"projections_per_frame": int(sys.argv[3])}; d["outputs"]={"frames": False, "dicom": False}; json.dump(d, open(sys.argv[4], "w"))' \
       examples/scenarios/parcours.json "$snr" "$per_frame" "$scenario"
-    rc=0
-    "$mrnav" simulate "$scenario" -q --out "$work/out-$snr-$per_frame" > /dev/null || rc=$?
-    ((rc == 0 || rc == 3)) || exit "$rc"  # 3: the run did not complete its route (its outputs are written)
+    simulate "$scenario" "$work/out-$snr-$per_frame"
     python3 - "$work/out-$snr-$per_frame/run.json" "$snr" "$per_frame" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))

@@ -5,12 +5,8 @@
 #
 # usage: bench/scenarios_table.sh [MRNAV=build/release/tools/mrnav]
 set -euo pipefail
-cd "$(dirname "$(readlink -f "$0")")/.."
-mrnav=${1:-build/release/tools/mrnav}
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-echo "scenarios_table: $(hostname), $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg), $(date -u +%Y-%m-%d)"
-echo
+source "$(dirname "$(readlink -f "$0")")/table_lib.sh"
+table_start scenarios_table "${1:-}"
 echo "| scenario | localiser | outcome | lap | path error RMS | localisation error mean / max | detection rate | collisions | realtime factor |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for name in parcours channel-flow bifurcation rise-3d two-capsules; do
@@ -21,9 +17,7 @@ for name in parcours channel-flow bifurcation rise-3d two-capsules; do
         "$scenario" "$work/$name-svm.json"
       scenario=$work/$name-svm.json
     fi
-    rc=0
-    "$mrnav" simulate "$scenario" -q --out "$work/$name-$method" > /dev/null || rc=$?
-    ((rc == 0 || rc == 3)) || exit "$rc"  # 3: the run did not complete its route (its outputs are written)
+    simulate "$scenario" "$work/$name-$method"
     python3 - "$work/$name-$method/run.json" "$name" "$method" <<'EOF'
 import json, sys
 d = json.load(open(sys.argv[1]))
