@@ -4,7 +4,7 @@ mrnav_module(control
   LINKS PUBLIC mrnav::mri mrnav::core)
 # OpenIGTLink (issue 7): the codec, the TCP link and the mri::Scanner adapter over it.
 target_sources(mrnav_control PRIVATE igtl_message.cpp igtl_types.cpp igtl_connection.cpp igtl_protocol.cpp igtl_scanner.cpp
-  igtl_scanner_server.cpp frame_allocator.cpp)
+  igtl_scanner_server.cpp frame_allocator.cpp waiting_clients.cpp)
 # The DICOM storage receiver (issue 7): DCMTK's DcmSCP behind mrnav's own listener.
 target_sources(mrnav_control PRIVATE dicom_receiver.cpp)
 target_link_libraries(mrnav_control PRIVATE mrnav::dcmtk DCMTK::dcmnet)

@@ -13,7 +13,7 @@
 #include <system_error>
 #include <utility>
 
-#include "control/igtl_connection.hpp"
+#include "control/waiting_clients.hpp"
 #include "core/error.hpp"
 #include "core/log.hpp"
 #include "core/utf8.hpp"
@@ -77,7 +77,7 @@ struct DicomReceiver::Impl {
 
   DicomReceiverOptions options;
   SeriesHandler on_series;
-  igtl::Listener listener;
+  igtl::WaitingClients listener;
   DicomReceiverStats stats;
   std::map<std::string, SeriesState> series;
   std::vector<std::pair<std::string, std::string>> ready;  // (series UID, completed by), handed on after the response
@@ -312,12 +312,16 @@ DicomReceiver::~DicomReceiver() = default;
 
 int DicomReceiver::port() const { return impl_->listener.port(); }
 
-DicomReceiverStats DicomReceiver::stats() const { return impl_->stats; }
+DicomReceiverStats DicomReceiver::stats() const {
+  DicomReceiverStats s = impl_->stats;
+  s.silent_closed = impl_->listener.stats().closed_silent + impl_->listener.stats().turned_away;
+  return s;
+}
 
 void DicomReceiver::serve() {
   Impl& r = *impl_;
   while (!stop_.load() && (r.options.max_associations == 0 || r.stats.associations < r.options.max_associations)) {
-    std::optional<igtl::Connection> c = r.listener.accept(0.2);
+    std::optional<igtl::Connection> c = r.listener.next(0.2);
     if (!c) continue;
     // DCMTK takes the socket as its external connection and closes it when the association ends.
     dcmExternalSocketHandle.set(c->release());

@@ -18,7 +18,9 @@
 //
 // DCMTK 3.6.7's DcmSCP listens on every interface; to bind 127.0.0.1 (the default)
 // mrnav listens itself and hands each accepted connection to DcmSCP as its external
-// socket (the inetd mode of dcmnet). Associations are served one at a time.
+// socket (the inetd mode of dcmnet). Associations are served one at a time, the
+// first client that speaks first: connections that stay silent are closed meanwhile
+// (control/waiting_clients.hpp), so idle ones cannot lock a real SCU out.
 
 #include <atomic>
 #include <cstdint>
@@ -59,6 +61,7 @@ struct ReceivedSeries {
 struct DicomReceiverStats {
   std::size_t associations = 0, stored = 0, rejected = 0, series_handed_on = 0;
   std::size_t associations_refused = 0;  // at negotiation: unknown AE title, no acceptable context, ...
+  std::size_t silent_closed = 0;         // connections that never spoke (control/waiting_clients.hpp)
 };
 
 class DicomReceiver {

@@ -175,7 +175,7 @@ Listener::Listener(const std::string& host, int port) {
     if (fd < 0) continue;
     const int one = 1;
     setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    if (::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, 4) == 0) {
+    if (::bind(fd, a->ai_addr, a->ai_addrlen) == 0 && ::listen(fd, SOMAXCONN) == 0) {
       sockaddr_storage addr{};
       socklen_t len = sizeof addr;
       getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);

@@ -29,6 +29,7 @@ class Connection {
 
   static Connection connect(const std::string& host, int port, double timeout_s);
   bool is_open() const { return fd_ >= 0; }
+  int native_handle() const { return fd_; }  // for poll(); the connection still owns it
   void close();
   // Hands the socket over (to DCMTK, say): the caller closes it from now on.
   int release() {
@@ -54,6 +55,7 @@ class Listener {
   Listener(const Listener&) = delete;
   Listener& operator=(const Listener&) = delete;
   int port() const { return port_; }
+  int native_handle() const { return fd_; }
   std::optional<Connection> accept(double timeout_s);
 
  private:

@@ -28,7 +28,7 @@ ScannerServer::ScannerServer(mri::Scanner& scanner, mri::ImagingRequest imaging,
       summary_(std::move(summary)),
       projection_truth_(std::move(projection_truth)) {
   imaging_.propulsion_per_tr.reset();
-  listener_ = std::make_unique<Listener>(options_.bind_host, options_.port);
+  listener_ = std::make_unique<WaitingClients>(options_.bind_host, options_.port, options_.waiting);
   port_ = listener_->port();
 }
 
@@ -37,7 +37,7 @@ ScannerServer::~ScannerServer() = default;
 void ScannerServer::serve(const std::function<bool()>& keep_going) {
   for (;;) {
     if (keep_going && !keep_going()) return;
-    std::optional<Connection> link = listener_->accept(0.2);
+    std::optional<Connection> link = listener_->next(0.2);
     if (!link) continue;
     log::info("scanner server: client connected");
     bool stop = false;
@@ -45,14 +45,19 @@ void ScannerServer::serve(const std::function<bool()>& keep_going) {
       stop = session(*link, keep_going);
     } catch (const Disconnect&) {
       link->close();
+      silent_closed_before_ = silent_closed();
       listener_.reset();  // nobody can connect during the outage
       log::info("scanner server: injected disconnect for ", options_.faults.disconnect_for_s, " s");
       sleep_s(options_.faults.disconnect_for_s);
-      listener_ = std::make_unique<Listener>(options_.bind_host, port_);
+      listener_ = std::make_unique<WaitingClients>(options_.bind_host, port_, options_.waiting);
       continue;
     }
     if (stop && options_.once) return;
   }
+}
+
+std::size_t ScannerServer::silent_closed() const {
+  return silent_closed_before_ + (listener_ ? listener_->stats().closed_silent + listener_->stats().turned_away : 0);
 }
 
 bool ScannerServer::session(Connection& link, const std::function<bool()>& keep_going) {

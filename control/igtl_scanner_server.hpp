@@ -1,7 +1,8 @@
 #pragma once
 // Any mri::Scanner served over OpenIGTLink (control/igtl_protocol.hpp): the
 // server side of `mrnav scanner-emulator` (a SimulatedScanner behind it) and a
-// template for a scanner bridge. One client at a time; messages are handled one
+// template for a scanner bridge. One client at a time (the first that speaks:
+// idle connections are closed meanwhile, control/waiting_clients.hpp); messages are handled one
 // by one as they arrive (memory bounded by the link's Limits), bad or unknown
 // messages are dropped and counted, bad commands are refused in their ACK.
 // Scan planes: TRANSFORM PLANE_0..2 sets plane n (snapped to the axial, coronal or sagittal
@@ -21,6 +22,7 @@
 
 #include "control/igtl_connection.hpp"
 #include "control/igtl_plane.hpp"
+#include "control/waiting_clients.hpp"
 #include "core/json.hpp"
 #include "mri/scanner.hpp"
 
@@ -38,7 +40,8 @@ struct ScannerServerOptions {
   std::string bind_host = "127.0.0.1";
   int port = 18944;  // 0: any free port (see port())
   Limits limits;
-  double idle_timeout_s = 60.0;  // a client silent this long is dropped
+  double idle_timeout_s = 60.0;  // a client silent this long in its session is dropped
+  WaitingOptions waiting;        // connections that have not spoken yet (control/waiting_clients.hpp)
   bool once = true;              // serve() returns after the first STOP
   ServerFaults faults;
   PlaneSnapOptions planes;  // what a PLANE_n TRANSFORM may be
@@ -60,6 +63,8 @@ class ScannerServer {
   // reason (a refused plane: "TRANSFORM PLANE_n: oblique", ...).
   const std::map<std::string, std::size_t>& received() const { return received_; }
   const std::map<std::string, std::size_t>& dropped() const { return dropped_; }
+  // Connections closed before they spoke: silent too long, or beyond WaitingOptions::max_waiting.
+  std::size_t silent_closed() const;
 
  private:
   bool session(Connection& link, const std::function<bool()>& keep_going);  // true: STOP received
@@ -73,9 +78,9 @@ class ScannerServer {
   Truth truth_;
   Summary summary_;
   Truth projection_truth_;
-  std::unique_ptr<Listener> listener_;
+  std::unique_ptr<WaitingClients> listener_;
   int port_ = 0;
-  std::size_t frames_ = 0, projections_ = 0;
+  std::size_t frames_ = 0, projections_ = 0, silent_closed_before_ = 0;  // the last: by listeners closed in an outage
   bool disconnected_ = false, stalled_ = false;
   double duty_cycle_ = 0.0;
   std::array<std::optional<ScanPlane>, kScanPlanes> planes_;

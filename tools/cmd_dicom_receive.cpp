@@ -102,8 +102,9 @@ int run_receive(ReceiveOptions o) {
   receiver.serve();
   g_receiver = nullptr;
   const control::DicomReceiverStats st = receiver.stats();
-  std::printf("dicom-receive: %zu association(s) (%zu refused), %zu instance(s) stored, %zu refused, %zu series handed on\n",
-              st.associations, st.associations_refused, st.stored, st.rejected, st.series_handed_on);
+  std::printf("dicom-receive: %zu association(s) (%zu refused), %zu instance(s) stored, %zu refused, %zu series handed on, %zu silent "
+              "connection(s) closed\n",
+              st.associations, st.associations_refused, st.stored, st.rejected, st.series_handed_on, st.silent_closed);
   return 0;
 }
 

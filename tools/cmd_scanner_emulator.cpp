@@ -80,6 +80,7 @@ int run_emulator(const EmulatorOptions& o) {
   for (const auto& [what, n] : server.received())
     if (what.rfind("TRANSFORM PLANE_", 0) == 0) std::printf("  received %zu: %s\n", n, what.c_str());
   for (const auto& [what, n] : server.dropped()) std::printf("  dropped %zu: %s\n", n, what.c_str());
+  if (server.silent_closed() > 0) std::printf("  closed %zu connection(s) that never spoke\n", server.silent_closed());
   return 0;
 }
 

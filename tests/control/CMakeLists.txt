@@ -6,6 +6,7 @@ mrnav_test(control_watchdog_test LABEL unit SOURCES watchdog_test.cpp LINKS mrna
 mrnav_test(control_navigator_test LABEL unit SOURCES navigator_test.cpp LINKS mrnav::control)
 mrnav_test(control_igtl_codec_test LABEL unit SOURCES igtl_codec_test.cpp LINKS mrnav::control)
 mrnav_test(control_igtl_link_test LABEL unit SOURCES igtl_link_test.cpp LINKS mrnav::control)
+mrnav_test(control_waiting_clients_test LABEL unit SOURCES waiting_clients_test.cpp LINKS mrnav::control)
 if(TARGET mrnav::openigtlink)
   mrnav_test(control_igtl_library_test LABEL unit SOURCES igtl_library_test.cpp LINKS mrnav::control mrnav::openigtlink)
 else()

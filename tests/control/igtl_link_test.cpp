@@ -113,6 +113,18 @@ TEST(IgtlLink, FramesTimingTruthAndPropulsionRoundTrip) {
   EXPECT_EQ(s.server->received().at("STRING DUTY_CYCLE"), 1u);
 }
 
+// Issue 25: 200 idle connections (backlog 4, one client at a time) once kept every real client
+// out until each idle one timed out; now the client that speaks is served while they wait.
+TEST(IgtlLink, IdleConnectionsDoNotLockOutTheClient) {
+  Served s;
+  std::vector<Connection> idle;
+  for (int i = 0; i < 200; ++i) idle.push_back(Connection::connect("127.0.0.1", s.server->port(), 1.0));
+  IgtlScanner scanner(s.client(), NavigatorConfig::default_imaging());
+  EXPECT_EQ(scanner.acquire(NavigatorConfig::default_imaging()).index, 0u);
+  EXPECT_EQ(scanner.stop(), (json::Json{{"frames", "all"}}));
+  EXPECT_GE(s.server->silent_closed(), 200u - ScannerServerOptions{}.waiting.max_waiting);
+}
+
 TEST(IgtlLink, NoScannerIsUnavailable) {
   int port = 0;
   { Listener l("127.0.0.1", 0); port = l.port(); }  // a port nobody listens on any more

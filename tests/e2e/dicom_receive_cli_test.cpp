@@ -23,6 +23,7 @@
 
 #include "classify/synthetic_capsule_scene.hpp"
 #include "mri/dicom_writer.hpp"
+#include "tests/testing/idle_connections.hpp"
 #include "tests/testing/test_paths.hpp"
 
 #include <dcmtk/config/osconfig.h>
@@ -70,6 +71,7 @@ class Receiver {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::string log() const { return read_text(dir_ / "receiver.log"); }
   std::string err() const { return read_text(dir_ / "receiver.err"); }
   fs::path out() const { return dir_ / "out"; }
@@ -384,6 +386,34 @@ TEST(DicomReceiveCli, AnswersEchoAndStoresEveryStorageClass) {
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err << rx.err();
   rx.stop();
   EXPECT_NE(rx.log().find("2 association(s) (0 refused), 5 instance(s) stored, 0 refused"), std::string::npos) << rx.log() << rx.err();
+}
+
+// Issue 25: the receiver served one association at a time with a listen backlog of 4, so 200
+// idle connections kept storescu out for 20 s and more. Now they wait beside it, the SCU that
+// speaks is served, the silent ones are closed, and the receiver's memory does not grow with them.
+TEST(DicomReceiveCli, IdleConnectionsDoNotLockOutARealScu) {
+  if (!have_storescu()) GTEST_SKIP() << "echoscu (Debian package dcmtk) is not installed";
+  const fs::path dir = testing::scratch_dir();
+  Receiver rx(dir, "");
+  ASSERT_GT(rx.port(), 0) << rx.err();
+  const long before_kib = testing::resident_kib(rx.pid());
+  std::size_t opened = 0;
+  {
+    testing::IdleConnections idle(rx.port(), 200);
+    opened = idle.size();
+    const auto echo = run_command("echoscu -to 10 -aec MRNAV 127.0.0.1 " + std::to_string(rx.port()));
+    EXPECT_EQ(echo.exit_code, 0) << echo.out << echo.err << rx.err();
+    const long during_kib = testing::resident_kib(rx.pid());
+    std::printf("dicom-receive resident memory: %ld KiB before, %ld KiB with %zu idle connections\n", before_kib, during_kib, opened);
+    EXPECT_LT(during_kib, before_kib + 8 * 1024) << "memory grew with idle connections";
+  }
+  EXPECT_EQ(opened, 200u);
+  rx.stop();
+  std::smatch m;
+  const std::string log = rx.log();
+  static const std::regex summary(R"re(1 association\(s\) \(0 refused\).* ([0-9]+) silent connection)re");
+  ASSERT_TRUE(std::regex_search(log, m, summary)) << log;
+  EXPECT_GE(std::stoul(m[1]), 200u - 64u) << log;  // 64: the receiver's bound on waiting connections
 }
 
 TEST(DicomReceiveCli, BadOptionsExit2NamingThem) {

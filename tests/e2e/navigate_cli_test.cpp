@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/testing/idle_connections.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav {
@@ -279,6 +280,34 @@ TEST(NavigateCli, ALostScannerEndsTheRunWithItsOutputs) {
   EXPECT_FALSE(run.at("outcome").at("completed").get<bool>());
   EXPECT_EQ(read_json(dir / "out" / "network.json").at("outcome"), "scanner lost");
   EXPECT_NE(err.find("the run ended: no scanner at 127.0.0.1:"), std::string::npos) << err;
+}
+
+// Issue 25: 200 idle connections once kept navigate out of the emulator (one client at a time,
+// backlog 4): navigate failed after 5 s. Now navigate is served beside them, the silent ones are
+// closed, and the emulator's memory does not grow with them.
+TEST(NavigateCli, IdleConnectionsDoNotLockOutNavigate) {
+  const fs::path dir = testing::scratch_dir();
+  json s = json::parse(run_command(mrnav_cmd("simulate --print-default-scenario")).out);
+  s["navigator"]["max_time_s"] = 3;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  std::ofstream(dir / "s.json") << s.dump(1);
+  Emulator emulator(dir, quoted(dir / "s.json"));
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const long before_kib = testing::resident_kib(emulator.pid());
+  testing::IdleConnections idle(emulator.port(), 200);
+  ASSERT_EQ(idle.size(), 200u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // taken in (the emulator polls every 0.2 s)
+  const long during_kib = testing::resident_kib(emulator.pid());
+  const auto r = run_command(mrnav_cmd("navigate " + quoted(dir / "s.json") + " --scanner igtl://127.0.0.1:" +
+                                       std::to_string(emulator.port()) + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 3) << r.out << r.err << emulator.log();  // stopped at max_time_s, having been served
+  EXPECT_GT(read_json(dir / "out" / "run.json").at("outcome").at("frames").get<int>(), 0);
+  std::printf("scanner-emulator resident memory: %ld KiB before, %ld KiB with %zu idle connections\n", before_kib, during_kib,
+              idle.size());
+  EXPECT_LT(during_kib, before_kib + 8 * 1024) << "memory grew with idle connections";
+  for (int i = 0; i < 100 && emulator.log().find("never spoke") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_NE(emulator.log().find("connection(s) that never spoke"), std::string::npos) << emulator.log();
 }
 
 TEST(NavigateCli, RefusesBadAddressesAndAbsentScanners) {
