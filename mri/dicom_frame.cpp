@@ -148,6 +148,8 @@ LoadStatus load(const fs::path& file, DcmFileFormat& ff, Uint32 max_read_length,
   return LoadStatus::kOk;
 }
 
+constexpr int kMaxFramesPerFile = 1 << 16;
+
 // A string value as valid UTF-8 without its padding spaces; `search_into_sub` also looks
 // inside sequences (functional groups).
 std::string string_value(DcmItem* item, const DcmTagKey& tag, bool search_into_sub) {
@@ -183,6 +185,18 @@ int integer(DcmItem* item, const DcmTagKey& tag, int fallback = 0) {
 unsigned ushort(DcmItem* item, const DcmTagKey& tag, unsigned fallback = 0) {
   Uint16 v = 0;
   return (item != nullptr && item->findAndGetUint16(tag, v).good()) ? v : fallback;
+}
+
+std::string implausible_frame_count(DcmDataset* ds, const DcmXfer& x, int frames, bool has_pixel_data) {
+  if (frames > kMaxFramesPerFile)
+    return "NumberOfFrames " + std::to_string(frames) + " is more than " + std::to_string(kMaxFramesPerFile) + " frames in one file";
+  DcmElement* pixels = nullptr;
+  if (frames == 1 || !has_pixel_data || x.isEncapsulated() || ds->findAndGetElement(DCM_PixelData, pixels).bad() || !pixels) return {};
+  const std::uint64_t frame_bytes = std::uint64_t{ushort(ds, DCM_Rows)} * ushort(ds, DCM_Columns) *
+                                    std::max(1u, ushort(ds, DCM_SamplesPerPixel, 1)) * std::max(1u, ushort(ds, DCM_BitsAllocated) / 8);
+  const std::uint64_t held = frame_bytes == 0 ? 0 : pixels->getLength() / frame_bytes;
+  if (held >= static_cast<std::uint64_t>(frames)) return {};
+  return "NumberOfFrames " + std::to_string(frames) + ", but the pixel data holds " + std::to_string(held) + " frame(s)";
 }
 
 double ms_or_unknown(std::optional<double> ms) { return ms ? units::ms_to_s(*ms) : kUnknown; }
@@ -322,6 +336,14 @@ DicomFileResult read_dicom_header(const fs::path& file) {
   const E_TransferSyntax xfer = ds->getOriginalXfer();
   const DcmXfer x(xfer);
   const int frames = std::max(1, integer(ds, DCM_NumberOfFrames, 1));
+  // NumberOfFrames is the file's word: a small file that claims 10^9 frames must not make 10^9
+  // records (it ran out of memory). Native pixel data holds rows * columns * samples * bytes a
+  // frame; compressed frames are bounded by kMaxFramesPerFile.
+  if (const std::string why = implausible_frame_count(ds, x, frames, has_pixel_data); !why.empty()) {
+    result.status = DicomFileResult::Status::kUnreadable;
+    result.reason = why;
+    return result;
+  }
   result.status = DicomFileResult::Status::kFrames;
   result.frames.reserve(static_cast<std::size_t>(frames));
   for (int k = 0; k < frames; ++k) {

@@ -241,6 +241,24 @@ TEST(DicomSeries, CorruptFilesAreSkippedAndNonDicomCounted) {
   EXPECT_TRUE(s.series[0].readable());
 }
 
+// Issue 25: a 7 KB file claiming NumberOfFrames 999999999 made 10^9 frame records (std::bad_alloc,
+// exit 1). The count is checked against the pixel data (native) and a bound, and the file skipped.
+TEST(DicomSeries, AFrameCountTheFileCannotHoldIsSkippedWithTheReason) {
+  const auto dir = testing::scratch_dir();
+  const WrittenSeries w = write_dicom_series(make_phantom_volume(centred_geometry({16, 16, 1}, {1e-3, 1e-3, 2e-3})), dir / "s");
+  for (const auto& [count, reason] : {std::pair{"999999999", "is more than 65536 frames in one file"},
+                                      std::pair{"3", "but the pixel data holds 1 frame(s)"}}) {
+    DcmFileFormat ff;
+    ASSERT_TRUE(ff.loadFile(w.files[0].c_str()).good());
+    ASSERT_TRUE(ff.getDataset()->putAndInsertString(DCM_NumberOfFrames, count).good());
+    ASSERT_TRUE(ff.saveFile(w.files[0].c_str()).good());
+    const DicomScan s = scan_dicom(dir);
+    ASSERT_EQ(s.skipped.size(), 1u) << count;
+    EXPECT_NE(s.skipped[0].find(reason), std::string::npos) << s.skipped[0];
+    EXPECT_TRUE(s.series.empty());
+  }
+}
+
 TEST(DicomSeries, TruncatedPixelDataFailsTheReadNamingTheFile) {
   const auto dir = testing::scratch_dir();
   const WrittenSeries w = write_dicom_series(make_phantom_volume(centred_geometry({64, 64, 3}, {1e-3, 1e-3, 2e-3})), dir / "s");
