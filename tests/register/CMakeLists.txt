@@ -13,5 +13,3 @@ mrnav_test(register_study_cli_test LABEL e2e SOURCES study_cli_test.cpp LINKS mr
 add_dependencies(register_study_cli_test mrnav)
 mrnav_test(register_fused_surface_test LABEL unit SOURCES fused_surface_test.cpp LINKS mrnav::register)
 # The file-parser fuzz targets' kept corpora replayed (issue 25; the libFuzzer build is fuzz/, ./run fuzz).
-mrnav_test(register_file_fuzz_corpus_test LABEL unit SOURCES file_fuzz_corpus_test.cpp LINKS mrnav::register mrnav::sim mrnav::mri)
-target_compile_definitions(register_file_fuzz_corpus_test PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,4 +1,4 @@
-// The file-parser fuzz targets' kept corpora (fuzz/corpus/{scene_json,pulseq,gwy,nanoscope})
+// The file-parser fuzz targets' kept corpora (fuzz/corpus/NAME, fuzz/file_parser_input.hpp)
 // replayed through the same parsing as the fuzzers (fuzz/file_parser_input.hpp), so CI -- which
 // does not build the libFuzzer targets -- runs every input they kept, under ASan too. Seeds
 // (seed_*: mrnav's own outputs, or hand-made files of the format) must be accepted; the
@@ -46,8 +46,7 @@ TEST_P(FileFuzzCorpus, EveryKeptInputIsAValueOrAClearRefusal) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Parsers, FileFuzzCorpus,
-                         ::testing::Values(fuzz::FileParser::kSceneJson, fuzz::FileParser::kPulseq, fuzz::FileParser::kGwy,
-                                           fuzz::FileParser::kNanoscope),
+                         ::testing::ValuesIn(fuzz::kFileParsers),
                          [](const ::testing::TestParamInfo<fuzz::FileParser>& p) { return std::string(fuzz::corpus_name(p.param)); });
 
 }  // namespace
