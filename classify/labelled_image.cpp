@@ -86,7 +86,7 @@ std::vector<LabelledImage> read_labelled_images(const fs::path& dir) {
   std::vector<LabelledImage> out;
   for (const fs::path& label_path : labels) {
     const fs::path png_path = fs::path(label_path).replace_extension(".png");
-    const cv::Mat png = cv::imread(png_path.string(), cv::IMREAD_UNCHANGED);
+    const cv::Mat png = read_image_file(png_path, cv::IMREAD_UNCHANGED);
     if (png.empty() || png.dims != 2) throw Error(ErrorCode::kInvalidInput, png_path.string() + ": not a readable 2D image");
     const json::Json meta = json::parse_file(label_path);
     const std::string where = label_path.string();

@@ -14,6 +14,7 @@
 
 #include "classify/labelled_image.hpp"
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 
 namespace mrnav::classify {
 namespace fs = std::filesystem;
@@ -170,7 +171,7 @@ bool is_image_file(const fs::path& p) {
 
 Volume<float> read_grey_image(const fs::path& path, double pixel_size_m) {
   if (!fs::exists(path)) throw Error(ErrorCode::kNotFound, path.string() + ": no such image");
-  return to_grey(cv::imread(path.string(), cv::IMREAD_UNCHANGED), pixel_size_m, path.string());
+  return to_grey(read_image_file(path, cv::IMREAD_UNCHANGED), pixel_size_m, path.string());
 }
 
 std::unique_ptr<FrameSource> open_reader_source(std::function<std::optional<Volume<float>>()> read, std::string description,
@@ -224,7 +225,7 @@ std::unique_ptr<FrameSource> open_image_sequence(const fs::path& folder, const V
   auto read = [files, at, pixel]() -> std::optional<Volume<float>> {
     if (*at >= files->size()) return std::nullopt;
     const fs::path& p = (*files)[(*at)++];
-    return to_grey(cv::imread(p.string(), cv::IMREAD_UNCHANGED), pixel, p.string());
+    return to_grey(read_image_file(p, cv::IMREAD_UNCHANGED), pixel, p.string());
   };
   return std::make_unique<ReaderSource>(std::move(read), folder.string(), options, options.fps);
 }

@@ -1,5 +1,15 @@
 #include "core/opencv_adapt.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.hpp"
+#include "core/staged_output.hpp"
+
 namespace mrnav {
 
 Image2D slice_image(const Volume<float>& volume, std::size_t k) {
@@ -15,18 +25,6 @@ cv::Mat window_to_u16(const cv::Mat& image_f32, double low, double high) {
   image_f32.convertTo(out, CV_16U, 65535.0 / span, -low * 65535.0 / span);  // saturating
   return out;
 }
-
-}  // namespace mrnav
-
-#include <opencv2/imgcodecs.hpp>
-
-#include <algorithm>
-#include <cstdio>
-
-#include "core/error.hpp"
-#include "core/staged_output.hpp"
-
-namespace mrnav {
 
 void write_png_slices(const Volume<float>& volume, const std::filesystem::path& folder) {
   const auto& v = volume.voxels();
@@ -46,6 +44,26 @@ void write_png_slices(const Volume<float>& volume, const std::filesystem::path& 
     if (!ok) throw Error(ErrorCode::kInvalidInput, (folder / name).string() + ": cannot write PNG");
   }
   staged.commit();
+}
+
+cv::Mat read_image_file(const std::filesystem::path& path, int imread_flags) {
+  // The decoders write to stderr themselves (OpenCV to std::cerr, libpng and libtiff with
+  // fprintf), so the descriptor itself points at /dev/null while one decodes.
+  std::fflush(stderr);
+  const int saved = ::dup(STDERR_FILENO);
+  const int sink = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+  if (saved >= 0 && sink >= 0) ::dup2(sink, STDERR_FILENO);
+  cv::Mat image;
+  try {
+    image = cv::imread(path.string(), imread_flags);
+  } catch (const cv::Exception&) {  // a size over OpenCV's own limits: unreadable, like a bad header
+    image.release();
+  }
+  std::fflush(stderr);
+  if (saved >= 0 && sink >= 0) ::dup2(saved, STDERR_FILENO);
+  if (saved >= 0) ::close(saved);
+  if (sink >= 0) ::close(sink);
+  return image;
 }
 
 }  // namespace mrnav

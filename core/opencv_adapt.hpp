@@ -23,6 +23,12 @@ struct Image2D {
 // Slice k of a volume as a CV_32F image (a copy), with its pixel size.
 Image2D slice_image(const Volume<float>& volume, std::size_t k);
 
+// cv::imread without the decoders' own complaints on stderr (OpenCV 4.6's "imread_('...'): can't
+// read header: ...", "libpng error: Read Error"): the caller says what was wrong in mrnav's words
+// (issue 25). stderr is closed to everyone while it decodes. An empty Mat when the file cannot be
+// decoded, as imread; never throws.
+cv::Mat read_image_file(const std::filesystem::path& path, int imread_flags);
+
 // Maps [low, high] linearly to 0..65535 (clamped) as CV_16U, for PNG output.
 cv::Mat window_to_u16(const cv::Mat& image_f32, double low, double high);
 

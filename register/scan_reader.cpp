@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 #include "core/text.hpp"
 #include "register/gwy_reader.hpp"
 #include "register/nanoscope_reader.hpp"
@@ -117,7 +118,7 @@ Scan read_scan(const std::filesystem::path& path, const ScanReadOptions& options
     if (sem_metadata(tags, static_cast<int>(width != nullptr ? width->first_uint().value_or(0) : 0)).vendor != SemVendor::kNone) {
       scan = read_sem_tiff(path);
     } else {
-      const cv::Mat raw = cv::imread(path.string(), deep ? cv::IMREAD_UNCHANGED : cv::IMREAD_GRAYSCALE);
+      const cv::Mat raw = read_image_file(path, deep ? cv::IMREAD_UNCHANGED : cv::IMREAD_GRAYSCALE);
       if (raw.empty()) throw Error(ErrorCode::kDataLoss, path.string() + ": cannot decode the TIFF image (truncated or unsupported)");
       if (raw.channels() != 1) throw Error(ErrorCode::kInvalidInput, path.string() + ": a height TIFF must have one channel, has " + std::to_string(raw.channels()));
       raw.convertTo(scan.image.pixels, CV_32F);
@@ -127,7 +128,7 @@ Scan read_scan(const std::filesystem::path& path, const ScanReadOptions& options
   } else if (lower(path.extension().string()) == ".csv" || looks_like_text_table(path)) {
     scan = read_height_csv(path, options.pixel_size_m);
   } else {
-    const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
+    const cv::Mat raw = read_image_file(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
     if (raw.empty()) throw Error(ErrorCode::kInvalidInput, path.string() + ": not a readable scan or image (gwy, NanoScope, TIFF, CSV, PNG, PPM, JPEG)");
     raw.convertTo(scan.image.pixels, CV_32F);
     scan.channel = "image";

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 
 namespace mrnav::reg {
 namespace {
@@ -161,7 +162,7 @@ SemMetadata sem_metadata(const TiffDirectory& tags, int columns) {
 
 Scan read_sem_tiff(const std::filesystem::path& path) {
   const TiffDirectory tags = read_tiff_directory(path);
-  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
+  const cv::Mat raw = read_image_file(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
   if (raw.empty()) throw Error(ErrorCode::kDataLoss, path.string() + ": cannot decode the TIFF image (truncated or unsupported)");
   Scan scan;
   scan.modality = Modality::kSem;

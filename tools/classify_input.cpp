@@ -6,6 +6,7 @@
 
 #include "classify/picture.hpp"
 #include "core/error.hpp"
+#include "core/opencv_adapt.hpp"
 #include "mri/capsule_localizer.hpp"
 #include "register/sem_tiff_reader.hpp"
 
@@ -55,7 +56,7 @@ ClassifyInput read_classify_input(const fs::path& path, double pixel_size_m) {
     }
   }
   in.pixel_size_m = pixel_size_m;
-  fill(in, cv::imread(path.string(), cv::IMREAD_UNCHANGED));
+  fill(in, read_image_file(path, cv::IMREAD_UNCHANGED));
   return in;
 }
 

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "core/error.hpp"
 #include "core/log.hpp"
@@ -17,9 +18,17 @@ int main(int argc, char** argv) {
   app.fallthrough();
   int verbosity = 0;
   app.add_flag("-v,--verbose", verbosity, "more log output on stderr (-v info, -vv debug)");
+  // OpenCV's decoders log their own complaints about a bad image on stderr ("[ERROR:0@0.006] ...
+  // OpenJPEG2000: JP2H box missing", "imread_(...): can't read header"); mrnav says what was wrong
+  // itself, in one line (issue 25). With -vv they are shown, for debugging.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   app.parse_complete_callback([&] {
-    if (verbosity >= 2) mrnav::log::set_level(mrnav::log::Level::kDebug);
-    else if (verbosity == 1) mrnav::log::set_level(mrnav::log::Level::kInfo);
+    if (verbosity >= 2) {
+      mrnav::log::set_level(mrnav::log::Level::kDebug);
+      cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_WARNING);
+    } else if (verbosity == 1) {
+      mrnav::log::set_level(mrnav::log::Level::kInfo);
+    }
   });
   mrnav::tools::add_dicom_command(app);
   mrnav::tools::add_demo_command(app);

@@ -139,6 +139,22 @@ TEST(HostileInput, GwyddionAndNanoscope) {
 
 // `dicom info --json` exited 1 on one string that was not UTF-8
 // ("[json.exception.type_error.316] invalid UTF-8 byte at index 6: 0xFF").
+// OpenCV's decoders wrote their own complaints on stderr ("imread_('...'): can't read header:
+// OpenCV(4.6.0) ... RGBE read error", "[ERROR:0@0.006] ... OpenJPEG2000: JP2H box missing") before
+// mrnav's refusal: found by the classify_image fuzz target.
+TEST(HostileInput, ImagesTheDecodersCannotRead) {
+  const fs::path dir = testing::scratch_dir();
+  const std::string jp2_signature("\x00\x00\x00\x0cjP  \r\n\x87\n", 12);
+  for (const auto& [name, bytes] : {std::pair<std::string, std::string>{"radiance.png", "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8 +X 8\n\x02\x02"},
+                                    {"jpeg2000.png", jp2_signature + std::string("\x00\x00\x00\x14", 4) + "ftypjp2 garbage"},
+                                    {"cut.png", std::string("\x89PNG\r\n\x1a\n\x00\x00\x00\x0dIHDR\x00\x00", 18)}}) {
+    write_file(dir / name, bytes);
+    expect_refusal("classify --preset cnt-sem --pixel-size-m 1e-7 --out " + quoted(dir / "out") + " " + quoted(dir / name), dir / name,
+                   "not a readable 2D image");
+    EXPECT_FALSE(fs::exists(dir / "out"));
+  }
+}
+
 TEST(HostileInput, DicomStringsThatAreNotUtf8) {
   const fs::path dir = testing::scratch_dir() / "series";
   mri::write_dicom_series(mri::make_phantom_volume(mri::centred_geometry({8, 8, 2}, {1e-3, 1e-3, 2e-3})), dir);
