@@ -314,7 +314,7 @@ int DicomReceiver::port() const { return impl_->listener.port(); }
 
 DicomReceiverStats DicomReceiver::stats() const {
   DicomReceiverStats s = impl_->stats;
-  s.silent_closed = impl_->listener.stats().closed_silent + impl_->listener.stats().turned_away;
+  s.silent_closed = impl_->listener.stats().never_spoke();
   return s;
 }
 

@@ -57,7 +57,7 @@ void ScannerServer::serve(const std::function<bool()>& keep_going) {
 }
 
 std::size_t ScannerServer::silent_closed() const {
-  return silent_closed_before_ + (listener_ ? listener_->stats().closed_silent + listener_->stats().turned_away : 0);
+  return silent_closed_before_ + (listener_ ? listener_->stats().never_spoke() : 0);
 }
 
 bool ScannerServer::session(Connection& link, const std::function<bool()>& keep_going) {

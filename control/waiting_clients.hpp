@@ -26,6 +26,7 @@ struct WaitingOptions {
 
 struct WaitingStats {
   std::size_t accepted = 0, handed_on = 0, closed_silent = 0, turned_away = 0, gone = 0;
+  std::size_t never_spoke() const { return closed_silent + turned_away; }  // closed by us before a byte came
 };
 
 class WaitingClients {
