@@ -326,14 +326,6 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
                                                      const Volume<float>& volume, const Volume<std::uint8_t>* mask,
                                                      const ModelLocalizeOptions& options) {
   std::vector<mri::CapsuleDetection> objects = segmentation.localize(volume);
-  if (objects.empty())
-    for (const Eigen::Vector3d& p : template_peaks(model, volume, mask, 4)) {
-      mri::CapsuleDetection d;
-      d.centroid_patient_m = p - segmentation.position_bias();  // the fits add the bias back
-      d.object_class = "anatomy";
-      d.score = -1.0;
-      objects.push_back(std::move(d));
-    }
   // Candidates by how well the object's artifact matches them on whole voxels (one prediction for
   // all): the fits go to the likeliest first.
   std::vector<double> m0;
@@ -341,10 +333,30 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
   std::vector<std::pair<double, std::size_t>> order;
   for (std::size_t i = 0; i < objects.size(); ++i)
     order.emplace_back(coarse_explained(model, volume, mask, objects[i].centroid_patient_m + segmentation.position_bias(), m0), i);
+  // When no segmented object even roughly matches the artifact, the segmentation has missed it: a
+  // noiseless frame defeats the EM fit (no object at all), and at SNR 400 and more the void merges
+  // with a large region whose centroid lies far from it. Where the volume looks most like the
+  // artifact is then a candidate too (reported only when its fit is the object: it was not segmented).
+  const std::size_t segmented = objects.size();
+  const double best_coarse = order.empty() ? -std::numeric_limits<double>::infinity()
+                                           : std::max_element(order.begin(), order.end())->first;
+  if (!(best_coarse >= options.fit.min_explained))
+    for (const Eigen::Vector3d& p : template_peaks(model, volume, mask, 4)) {
+      mri::CapsuleDetection d;
+      d.centroid_patient_m = p - segmentation.position_bias();  // the fits add the bias back
+      d.object_class = "anatomy";
+      d.score = -1.0;
+      order.emplace_back(coarse_explained(model, volume, mask, p, m0), objects.size());
+      objects.push_back(std::move(d));
+    }
   std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<bool> from_peaks;
   {
     std::vector<mri::CapsuleDetection> sorted;
-    for (const auto& [coarse, i] : order) sorted.push_back(objects[i]);
+    for (const auto& [coarse, i] : order) {
+      sorted.push_back(objects[i]);
+      from_peaks.push_back(i >= segmented);
+    }
     objects = std::move(sorted);
   }
   const VolumeGeometry& g = volume.geometry();
@@ -356,6 +368,7 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
     d.method = "model";
     const bool svm_capsule = d.object_class == "capsule";
     if (i >= options.max_candidates) {
+      if (from_peaks[i]) continue;
       d.object_class = d.touches_border ? "background" : "anatomy";
       d.score = -options.fit.min_explained;
       others.push_back(std::move(d));
@@ -369,6 +382,7 @@ std::vector<mri::CapsuleDetection> localize_by_model(const mri::CapsuleLocalizer
       d.fit = mri::CapsuleDetection::Fit{f.uncertainty_m, f.residual, f.explained, f.iterations, model.moment_A_m2()};
     }
     if (!capsule) {
+      if (from_peaks[i]) continue;
       if (svm_capsule || d.score > 0.0) d.object_class = d.touches_border ? "background" : "anatomy";
       d.score = std::min(d.score, -1e-9);
       others.push_back(std::move(d));

@@ -67,8 +67,9 @@ std::vector<Eigen::Vector3d> template_peaks(const ArtifactModel& model, const Vo
 // the object ("capsule", score = explained - min_explained > 0), fits that converge to the same place
 // (lobes of one artifact segmented apart) are one detection. Other objects keep their segmentation
 // centroid and a non-capsule class. At most `max_candidates` objects are fitted, those whose
-// whole-voxel match of the predicted artifact explains most first. When the segmentation finds no
-// object at all (a noiseless frame defeats its EM fit), template_peaks gives the candidates.
+// whole-voxel match of the predicted artifact explains most first. When no object's match explains
+// fit.min_explained (the segmentation found nothing, or merged the void into a large region, as at
+// SNR 400 and more), template_peaks gives candidates too.
 struct ModelLocalizeOptions {
   ArtifactFitOptions fit;
   std::size_t max_candidates = 32;

@@ -223,6 +223,28 @@ TEST(SimulateCli, RefusesBadScenarios) {
 // the parcours' own receiver (frames at SNR 40) this capsule's lobes lie below the projections' noise
 // (docs/navigation.md); at SNR 200 they are fitted to 0.24-0.31 mm along their axes over the whole
 // lap (bench/projection_tracking_table.sh) and used: here 8 s of it, bounds twice what it measured.
+// A noiseless scanner ("snr": 0) and a very clean one (SNR 1000) once lost the capsule on every
+// frame: the EM segmentation merged its void into a large region (or found no object at all), so
+// no candidate lay near it. The artifact's template match now gives candidates whenever no
+// segmented one matches.
+TEST(SimulateCli, ANoiselessOrVeryCleanScannerStillFindsTheCapsule) {
+  for (const double snr : {0.0, 1000.0}) {
+    SCOPED_TRACE("snr " + std::to_string(snr));
+    json s = default_scenario();
+    s["scanner"]["snr"] = snr;
+    s["navigator"]["max_time_s"] = 6;
+    s["outputs"] = {{"frames", false}, {"dicom", false}};
+    const auto dir = testing::scratch_dir();
+    std::ofstream(dir / "s.json") << s.dump(1);
+    const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
+    ASSERT_EQ(r.exit_code, 3) << r.err;  // stopped at max_time_s
+    std::ifstream in(dir / "out" / "run.json");
+    const json m = json::parse(in).at("metrics");
+    EXPECT_EQ(m.at("detection_rate").get<double>(), 1.0);
+    EXPECT_LT(m.at("localization_error_mm").at("max").get<double>(), 5.0);  // under the 5 mm pixel
+  }
+}
+
 TEST(SimulateCli, ProjectionTrackingIsPlayedAndRecorded) {
   json s = default_scenario();
   s["tracking"] = {{"projections_per_frame", 6}};
