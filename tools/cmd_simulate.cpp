@@ -4,9 +4,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/staged_output.hpp"
@@ -18,6 +22,17 @@
 namespace mrnav::tools {
 namespace fs = std::filesystem;
 namespace {
+
+// What a folder holds, as "{a,b/,c}": the outputs as written (frames/ and dicom/ only when they were).
+std::string listing(const fs::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(folder))
+    names.push_back(e.path().filename().string() + (e.is_directory() ? "/" : ""));
+  std::sort(names.begin(), names.end());
+  std::string out = "{";
+  for (const std::string& n : names) out += (out.size() > 1 ? "," : "") + n;
+  return out + "}";
+}
 
 struct SimulateOptions {
   fs::path scenario;  // empty: the built-in parcours
@@ -59,12 +74,12 @@ int run_simulate(const SimulateOptions& o) {
   const json::Json& out = metrics.at("outcome");
   const json::Json& m = metrics.at("metrics");
   std::printf("%s: %s, %d/%d waypoints, %s, path error RMS %.1f mm, localisation error mean %.1f mm, "
-              "detection rate %.0f %%, %d collisions, realtime factor %.1f; wrote %s/{run.json,trajectory.csv,trajectory.png,"
-              "timeline.png,frames/,dicom/,report.html}\n",
+              "detection rate %.0f %%, %d collisions, realtime factor %.1f; wrote %s/%s\n",
               s.name.c_str(), out.at("completed").get<bool>() ? "completed" : "NOT completed", out.at("waypoints_reached").get<int>(),
               out.at("waypoints").get<int>(), lap_summary(s, out).c_str(), m["path_error_mm"]["rms"].get<double>(),
               m["localization_error_mm"]["mean"].get<double>(), 100.0 * m["detection_rate"].get<double>(),
-              out.at("collisions").get<int>(), metrics.at("realtime_factor").get<double>(), o.out.string().c_str());
+              out.at("collisions").get<int>(), metrics.at("realtime_factor").get<double>(), o.out.string().c_str(),
+              listing(o.out).c_str());
   if (!out.at("completed").get<bool>()) return kExitNotCompleted;
   return 0;
 }
