@@ -34,7 +34,10 @@ cv::Mat annotated(const Volume<float>& grey, const classify::OocyteFrameResult& 
 fs::path calibration_path(const StreamInput& input) {
   if (!input.calibration.empty()) return input.calibration;
   if (fs::is_directory(input.source)) return input.source / "calibration.png";
-  throw Error(ErrorCode::kInvalidInput, input.source.string() + ": a video needs --calibration IMAGE (the empty scene)");
+  // A still image as much as a video (issue 22: this said "a video needs" of a PNG).
+  throw Error(ErrorCode::kInvalidInput, input.source.string() +
+                                            ": the pipeline subtracts the empty scene: pass --calibration IMAGE (a frame without "
+                                            "objects), or a folder of frames holding calibration.png");
 }
 
 std::vector<json::Json> classify_stream(const classify::Pipeline& pipeline, const classify::SvmClassifier& model,

@@ -282,6 +282,16 @@ TEST(ClassifyCli, OocyteStreamOneDecisionPerObject) {
   EXPECT_EQ(no_cal.exit_code, 2);
   EXPECT_NE(no_cal.err.find("calibration"), std::string::npos) << no_cal.err;
   EXPECT_FALSE(fs::exists(dir / "o2"));
+  // A still image is no video: the refusal says what to pass, not "a video needs" (issue 22).
+  fs::path still;
+  for (const auto& e : fs::directory_iterator(dir / "stream"))
+    if (e.path().extension() == ".png") still = e.path();
+  ASSERT_FALSE(still.empty());
+  const auto still_no_cal = run_command(mrnav_cmd("classify --preset oocyte-om " + quoted(still) + " --out " + quoted(dir / "o3")));
+  EXPECT_EQ(still_no_cal.exit_code, 2);
+  EXPECT_NE(still_no_cal.err.find("pass --calibration IMAGE"), std::string::npos) << still_no_cal.err;
+  EXPECT_EQ(still_no_cal.err.find("video"), std::string::npos) << still_no_cal.err;
+  EXPECT_FALSE(fs::exists(dir / "o3"));
 }
 
 TEST(ClassifyCli, BadInputExitsTwoNamingItAndWritesNothing) {
