@@ -6,23 +6,33 @@
 
 namespace mrnav {
 
+namespace {
+
+long long now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+// The first line after 0.5 s: work that ends sooner shows nothing.
 Progress::Progress(std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total), enabled_(isatty(STDERR_FILENO) == 1) {}
+    : label_(std::move(label)), total_(total), last_draw_ns_(now_ns() + 400'000'000), enabled_(isatty(STDERR_FILENO) == 1) {}
 
 Progress::~Progress() {
-  if (enabled_ && last_draw_ns_.load() != 0) std::fprintf(stderr, "\n");
+  if (!drawn_) return;
+  draw(done_.load());  // the final count
+  std::fprintf(stderr, "\n");
 }
 
 void Progress::advance(std::size_t n) {
   const std::size_t now_done = done_.fetch_add(n) + n;
   if (!enabled_) return;
-  // Redraw at most every 100 ms (and at the end) so progress costs nothing.
-  const long long now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                               std::chrono::steady_clock::now().time_since_epoch())
-                               .count();
+  // Redraw at most every 100 ms so progress costs nothing.
+  const long long now = now_ns();
   long long last = last_draw_ns_.load();
-  if (now_done < total_ && now_ns - last < 100'000'000) return;
-  if (!last_draw_ns_.compare_exchange_strong(last, now_ns)) return;
+  if (now - last < 100'000'000) return;
+  if (!last_draw_ns_.compare_exchange_strong(last, now)) return;
+  drawn_ = true;
   draw(now_done);
 }
 

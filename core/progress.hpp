@@ -1,6 +1,7 @@
 #pragma once
 // Progress of long work on stderr, shown only when stderr is a terminal, so
-// logs and CI output stay clean. Safe to advance from several threads.
+// logs and CI output stay clean, and only for work that lasts over half a
+// second. Safe to advance from several threads.
 
 #include <atomic>
 #include <chrono>
@@ -25,8 +26,9 @@ class Progress {
   std::string label_;
   std::size_t total_;
   std::atomic<std::size_t> done_{0};
-  std::atomic<long long> last_draw_ns_{0};
+  std::atomic<long long> last_draw_ns_;
   bool enabled_;
+  std::atomic<bool> drawn_{false};
 };
 
 }  // namespace mrnav

@@ -6,10 +6,12 @@
 #include <complex>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/constants.hpp"
 #include "core/parallel.hpp"
+#include "core/progress.hpp"
 #include "sim/rf_table.hpp"
 #include "sim/rotation.hpp"
 
@@ -267,6 +269,8 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
   // Chunk c goes to thread c mod threads, so each thread adds the same spins in the same order on
   // every run: the signal is the same bits for a given thread count (chunks handed out as threads
   // come free would reorder the additions from run to run).
+  std::optional<Progress> progress;
+  if (!options.progress_label.empty()) progress.emplace(options.progress_label, spins.size());
   run_workers(threads, [&](unsigned t) {
     std::complex<double>* acc = partial[t].data();
     std::vector<OpCache> cache(prog.ops.size());
@@ -277,8 +281,10 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
         load_lanes(spins, j, std::min(end, j + kLanes), lanes);
         run_lanes(prog, tables, lanes, acc, cache.data());
       }
+      if (progress) progress->advance(end - begin);
     }
   });
+  progress.reset();  // its line ends before the caller prints
 
   mri::RawData raw;
   raw.readouts.resize(prog.readout_blocks.size());

@@ -18,6 +18,7 @@ namespace mrnav::sim {
 struct EngineOptions {
   unsigned threads = 0;        // 0: all hardware threads
   bool mean_over_spins = false;  // divide by the spin count (JEMRIS normalisation)
+  std::string progress_label;    // not empty: the spins done so far on stderr (a terminal only; core/progress.hpp)
 };
 
 struct EngineStats {

@@ -168,6 +168,7 @@ int run_spins_scan(const ScanOptions& o) {
   sim::EngineOptions eo;
   eo.threads = o.threads;
   eo.mean_over_spins = true;  // the JEMRIS layout: mean over spins
+  eo.progress_label = "exact Bloch engine, spins";
   sim::EngineStats stats;
   const mri::RawData raw = sim::simulate(seq, spins, eo, &stats);
   mri::write_raw_csv(raw, o.raw_out);
@@ -296,6 +297,7 @@ int run_scan_command(const ScanOptions& o) {
   sampling.seed = o.seed;
   sim::EngineOptions eo;
   eo.threads = o.threads;
+  eo.progress_label = "exact Bloch engine, spins";  // a 256x256 GRE takes minutes
   const bool fast = use_fast_engine(o, co);
   const sim::ScanResult r = fast ? run_fast_scan(o, scene, p, sampling) : sim::run_scan(scene, p.sequence, p.encoding, sampling, eo, co);
 
