@@ -8,6 +8,7 @@
 
 #include "core/constants.hpp"
 #include "core/error.hpp"
+#include "core/progress.hpp"
 #include "core/text.hpp"
 #include "mri/sequence_kind.hpp"
 #include "sim/fast_model.hpp"
@@ -401,9 +402,17 @@ SimulatedVolume image_training_scene(const TrainingScene& ts, const std::string&
 }
 
 std::vector<SimulatedVolume> simulated_training_set(std::size_t count, std::uint64_t seed, const TrainingSetOptions& options) {
+  // The scenes first (cheap): a set without any object is refused before seconds of imaging.
+  std::vector<TrainingScene> scenes;
+  for (std::size_t n = 0; n < count; ++n) scenes.push_back(random_training_scene(seed, n, options));
+  if (std::all_of(scenes.begin(), scenes.end(), [](const TrainingScene& ts) { return ts.scene.objects.empty(); }))
+    throw Error(ErrorCode::kInvalidInput, "simulated training set: none of the " + std::to_string(count) + " scenes of seed " +
+                                              std::to_string(seed) +
+                                              " holds an object (each holds 0-2): nothing to learn a capsule from; use more volumes");
   std::vector<SimulatedVolume> out;
-  for (std::size_t n = 0; n < count; ++n) {
-    const TrainingScene ts = random_training_scene(seed, n, options);
+  Progress progress("simulating training volumes", count);  // about 1.5 s each
+  for (std::size_t n = 0; n < count; ++n, progress.advance()) {
+    const TrainingScene& ts = scenes[n];
     out.push_back(image_training_scene(ts, "sim_" + std::to_string(n) + "_" + acquisition_kind_name(ts.acquisition.kind),
                                        seed * 7919u + n));
   }

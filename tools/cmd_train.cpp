@@ -249,6 +249,11 @@ int run_train(TrainOptions o) {
     for (auto& v : synthetic) data.push_back(std::move(v));
   }
   if (!o.data.empty()) data = mri::read_training_folder(o.data);
+  // Said before the training's grid search, and in the words of the volumes (the SVM would say
+  // "the samples hold fewer than two classes").
+  if (std::none_of(data.begin(), data.end(), [](const mri::LabelledVolume& v) { return !v.capsule_centers_patient_m.empty(); }))
+    throw Error(ErrorCode::kInvalidInput, "train: none of the " + std::to_string(data.size()) +
+                                              " volumes holds a labelled capsule: nothing to learn a capsule from");
   mri::CapsuleTrainingOptions options;
   options.grid.folds = o.folds;
   options.kernel = classify::kernel_from_string(o.kernel);

@@ -131,6 +131,13 @@ TEST(LocalizeCli, TrainSimulatedKindsAreCheckedBeforeAnythingIsWritten) {
   const auto r = run_command(mrnav_cmd("train --synthetic 2 --kinds gre3d --out " + quoted(dir / "m.json")));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--kinds needs --simulated"), std::string::npos) << r.err;
+  // Seed 1's first two scenes hold no object: said before they are imaged (issue 22: the SVM said
+  // "fewer than two classes" after the simulation).
+  const auto empty = run_command(mrnav_cmd("train --simulated 2 --write-simulated " + quoted(dir / "vols") + " --out " + quoted(dir / "m.json")));
+  EXPECT_EQ(empty.exit_code, 2);
+  EXPECT_NE(empty.err.find("none of the 2 scenes of seed 1 holds an object"), std::string::npos) << empty.err;
+  EXPECT_FALSE(fs::exists(dir / "m.json"));
+  EXPECT_FALSE(fs::exists(dir / "vols"));
 }
 
 TEST(LocalizeCli, TrainCapsuleWeightAndReadoutBiasTypesAreChecked) {
