@@ -6,6 +6,7 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "core/progress.hpp"
 #include "core/log.hpp"
 #include "core/parallel.hpp"
 #include "core/text.hpp"
@@ -104,6 +105,7 @@ struct StudyRun {
     // 1. Features and repeatability, per pair in parallel.
     data.resize(pairs.size());
     std::vector<std::vector<double>> rep(pairs.size(), std::vector<double>(n_det)), density(pairs.size(), std::vector<double>(n_det));
+    Progress progress("register-study: features of every detector, pairs", pairs.size());
     for_each_pair(n_pairs, o, [&](int i) {
       const StudyPair& sp = pairs[static_cast<std::size_t>(i)];
       PairData& d = data[static_cast<std::size_t>(i)];
@@ -119,6 +121,7 @@ struct StudyRun {
             repeatability(d.base_features[k], d.target_features[k], sp.T_base_target, d.base_size, d.target_size).repeatability;
         density[static_cast<std::size_t>(i)][k] = 0.5 * (d.base_features[k].size() / mpx_b + d.target_features[k].size() / mpx_t);
       }
+      progress.advance();
     });
     for (std::size_t k = 0; k < n_det; ++k) {
       DetectorStudy ds;
@@ -194,6 +197,7 @@ struct StudyRun {
     candidates.push_back({ranked[0]});
     candidate_names.push_back({r.ranking[0]});
     std::vector<std::vector<MatchingScore>> scores(candidates.size(), std::vector<MatchingScore>(pairs.size()));
+    Progress progress("register-study: matching the best combinations, pairs", pairs.size());
     for_each_pair(n_pairs, o, [&](int i) {
       const PairData& d = data[static_cast<std::size_t>(i)];
       for (std::size_t c = 0; c < candidates.size(); ++c) {
@@ -201,6 +205,7 @@ struct StudyRun {
         scores[c][static_cast<std::size_t>(i)] = matching_score(m.matches, m.b.features, m.t.features, pairs[static_cast<std::size_t>(i)].T_base_target,
                                                                 d.base_size, d.target_size);
       }
+      progress.advance();
     });
     double best = -1;
     int best_total = -1;
