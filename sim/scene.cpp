@@ -179,14 +179,17 @@ std::vector<std::string> example_scene_names() {
 json::Json example_scene(const std::string& name) {
   using json::Json;
   if (name == "agarose-spheres") {
-    // Thesis 6.3.2: steel spheres of 1.0 to 3.0 mm in agarose containers in a water box.
+    // Thesis 6.3.2: each steel sphere in its own agarose container, so that its artifact stays
+    // inside the container (the thesis' 3 mm sphere fills a 20 cm field of view; spheres 28 mm
+    // apart merged into one void that hid every cylinder). Three spheres of 0.5, 1.0 and 1.5 mm in
+    // cylinders 80 mm apart, in a water bath.
     Json j = {{"b0_T", 3.0},
-              {"bodies", Json::array({{{"shape", "box"}, {"size_mm", {160, 160, 60}}, {"material", "water"}}})},
+              {"bodies", Json::array({{{"shape", "box"}, {"size_mm", {240, 100, 60}}, {"material", "water"}}})},
               {"objects", Json::array()}};
-    const double radii_mm[] = {0.5, 0.75, 1.0, 1.25, 1.5};
-    for (int i = 0; i < 5; ++i) {
-      const double x = -56.0 + 28.0 * i;
-      j["bodies"].push_back({{"shape", "cylinder"}, {"radius_mm", 12}, {"length_mm", 50},
+    const double radii_mm[] = {0.25, 0.5, 0.75};
+    for (int i = 0; i < 3; ++i) {
+      const double x = -80.0 + 80.0 * i;
+      j["bodies"].push_back({{"shape", "cylinder"}, {"radius_mm", 30}, {"length_mm", 50},
                              {"center_mm", {x, 0, 0}}, {"material", "agarose"}});
       j["objects"].push_back({{"shape", "sphere"}, {"radius_mm", radii_mm[i]}, {"center_mm", {x, 0, 0}},
                               {"material", "chrome_steel"}, {"name", "steel_d" + std::to_string(int(radii_mm[i] * 20)) }});

@@ -3,6 +3,7 @@
 // raw signal CSV of the JEMRIS reference layout).
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -155,6 +156,14 @@ void write_central_png(const Volume<float>& v, const fs::path& file) {
   cv::minMaxLoc(slice.pixels, &lo, &hi);
   cv::Mat u8;
   slice.pixels.convertTo(u8, CV_8U, hi > 0 ? 255.0 / hi : 1.0);
+  // Square pixels on screen, as the scanner console shows them: a 260 x 110 mm field on 128 x 128
+  // was drawn square (issue 22). The coarser axis is stretched, to at most 4096 pixels.
+  const double pw = slice.geometry.pixel_width_m, ph = slice.geometry.pixel_height_m;
+  if (pw > 0.0 && ph > 0.0 && std::abs(pw - ph) > 1e-3 * std::min(pw, ph)) {
+    const double s = 1.0 / std::min(pw, ph);
+    const cv::Size size(std::min(4096, static_cast<int>(std::lround(u8.cols * pw * s))), std::min(4096, static_cast<int>(std::lround(u8.rows * ph * s))));
+    cv::resize(u8, u8, size, 0, 0, cv::INTER_LINEAR);
+  }
   if (!cv::imwrite(file.string(), u8)) throw Error(ErrorCode::kUnavailable, file.string() + ": PNG write failed");
 }
 

@@ -28,9 +28,9 @@ TEST(Scene, AcceptsTheIssueExampleAsIs) {
 
 TEST(Scene, NestedBodiesReplaceOuterOnes) {
   const Scene s = read_scene(example_scene("agarose-spheres"), "example");
-  EXPECT_EQ(s.material_at({-56e-3, 5e-3, 0}).name, "agarose");
-  EXPECT_EQ(s.material_at({-42e-3, 5e-3, 0}).name, "water");
-  EXPECT_EQ(s.objects.size(), 5u);
+  EXPECT_EQ(s.material_at({-80e-3, 5e-3, 0}).name, "agarose");
+  EXPECT_EQ(s.material_at({-40e-3, 5e-3, 0}).name, "water");
+  EXPECT_EQ(s.objects.size(), 3u);
 }
 
 TEST(Scene, ExamplesRoundTripThroughJson) {
