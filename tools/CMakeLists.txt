@@ -19,7 +19,7 @@ target_include_directories(mrnav_tools_inputs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mrnav_tools_inputs PUBLIC mrnav::control mrnav::sim mrnav::mri mrnav::classify mrnav::register mrnav::core
                       PRIVATE mrnav::opencv)
 mrnav_warnings(mrnav_tools_inputs)
-target_sources(mrnav PRIVATE cmd_simulate.cpp navigation_run.cpp navigation_report.cpp plot.cpp)
+target_sources(mrnav PRIVATE cmd_simulate.cpp navigation_run.cpp navigation_report.cpp plot.cpp picture_orientation.cpp)
 target_link_libraries(mrnav PRIVATE mrnav::tools_inputs mrnav::control PkgConfig::PLPLOT)
 # mrnav scanner-emulator and mrnav navigate (issue 7): the loop over OpenIGTLink.
 target_sources(mrnav PRIVATE cmd_scanner_emulator.cpp cmd_navigate.cpp stop_signal.cpp)

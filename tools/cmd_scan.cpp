@@ -30,6 +30,7 @@
 #include "sim/scan.hpp"
 #include "sim/spin_set.hpp"
 #include "tools/commands.hpp"
+#include "tools/picture_orientation.hpp"
 
 namespace mrnav::tools {
 namespace fs = std::filesystem;
@@ -164,7 +165,16 @@ void write_central_png(const Volume<float>& v, const fs::path& file) {
     const cv::Size size(std::min(4096, static_cast<int>(std::lround(u8.cols * pw * s))), std::min(4096, static_cast<int>(std::lround(u8.rows * ph * s))));
     cv::resize(u8, u8, size, 0, 0, cv::INTER_LINEAR);
   }
-  if (!cv::imwrite(file.string(), u8)) throw Error(ErrorCode::kUnavailable, file.string() + ": PNG write failed");
+  // At least 512 pixels across (whole multiples), shown as a console shows the plane, with its
+  // edges' patient directions and a scale bar.
+  const int zoom = std::max(1, static_cast<int>(std::ceil(512.0 / std::max(u8.cols, u8.rows))));
+  cv::resize(u8, u8, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
+  cv::Mat picture;
+  cv::cvtColor(u8, picture, cv::COLOR_GRAY2BGR);
+  const PictureOrientation o = console_orientation(v.geometry());
+  orient(picture, o);
+  draw_orientation_and_scale(picture, o, std::min(pw > 0 ? pw : 1e-3, ph > 0 ? ph : 1e-3) * 1e3 / zoom);
+  if (!cv::imwrite(file.string(), picture)) throw Error(ErrorCode::kUnavailable, file.string() + ": PNG write failed");
 }
 
 int run_spins_scan(const ScanOptions& o) {

@@ -16,6 +16,7 @@
 #include "mri/acquisition_record.hpp"
 #include "mri/dicom_writer.hpp"
 #include "sim/frame_imager.hpp"
+#include "tools/picture_orientation.hpp"
 #include "tools/plot.hpp"
 
 namespace mrnav::tools {
@@ -289,12 +290,16 @@ cv::Mat overlay_frame(const Scenario& s, const FrameRecord& f, const control::Cy
     cv::drawMarker(out, p, cv::Scalar(180, 119, 31), cv::MARKER_TILTED_CROSS, 12, 2, cv::LINE_AA);
     cv::line(out, p, pixel(g, t.position_m() + t.velocity_m_per_s() * 1.0, scale), cv::Scalar(180, 119, 31), 1, cv::LINE_AA);
   }
+  // As a console shows the plane (coronal frames: superior up, as in trajectory.png), then the text.
+  const PictureOrientation orientation = console_orientation(g);
+  orient(out, orientation);
   char label[160];
   std::snprintf(label, sizeof label, "t %.2f s  cycle %zu  waypoint %zu  G (%.1f, %.1f, %.1f) mT/m", f.k_center_s, c.cycle,
                 c.waypoint_index, c.command_T_per_m.x() * kMm, c.command_T_per_m.y() * kMm, c.command_T_per_m.z() * kMm);
   cv::putText(out, label, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
   cv::putText(out, "green +: truth  red o: detection  blue x: track  orange: waypoints", {6, out.rows - 8},
               cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+  draw_orientation_and_scale(out, orientation, g.spacing_m[0] * 1e3 / scale, 20);
   return out;
 }
 
