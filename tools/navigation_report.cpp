@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "control/waypoint_follower.hpp"
@@ -132,32 +133,43 @@ std::string trajectory_csv(const Scenario& s, const NavigationResult& r) {
 
 // ---- plots --------------------------------------------------------------------------------------
 
-PlotPanel top_view(const Scenario& s, const NavigationResult& r) {
-  const auto [a, b] = view_axes(s);
+// The vertical axis of a 3D run (its world's up), or none for a run in a plane.
+std::optional<int> side_axis(const Scenario& s) {
+  if (std::count(s.navigator.controlled_axes.begin(), s.navigator.controlled_axes.end(), true) != 3) return std::nullopt;
+  int vertical = 0;
+  s.world.up().cwiseAbs().maxCoeff(&vertical);
+  return vertical;
+}
+
+// The run seen along the axis that is neither a nor b: the container, obstacles, the planned path,
+// waypoints, the true tracks, detections and the estimate.
+PlotPanel view(const Scenario& s, const NavigationResult& r, int a, int b, const std::string& title, double b_sign = 1.0) {
   const sim::World& w = s.world;
+  const auto vb = [b_sign](double m) { return b_sign * m * kMm; };  // the vertical plot axis: b, or -b where that is up
   PlotPanel p;
-  p.title = s.name + ": top view";
+  p.title = s.name + ": " + title;
   p.x_label = std::string(axis_name(a)) + " (mm)";
-  p.y_label = std::string(axis_name(b)) + " (mm)";
+  p.y_label = (b_sign < 0 ? "-" : "") + std::string(axis_name(b)) + (b_sign < 0 ? " (mm, up)" : " (mm)");
   const double pad = 10.0;
   p.x_min = w.container.min_m[a] * kMm - pad, p.x_max = w.container.max_m[a] * kMm + pad;
-  p.y_min = w.container.min_m[b] * kMm - pad, p.y_max = w.container.max_m[b] * kMm + pad;
+  p.y_min = std::min(vb(w.container.min_m[b]), vb(w.container.max_m[b])) - pad;
+  p.y_max = std::max(vb(w.container.min_m[b]), vb(w.container.max_m[b])) + pad;
   p.equal_aspect = true;
-  p.rects.push_back({w.container.min_m[a] * kMm, w.container.max_m[a] * kMm, w.container.min_m[b] * kMm,
-                     w.container.max_m[b] * kMm, PlotColour::kBlack, false});
+  p.rects.push_back({w.container.min_m[a] * kMm, w.container.max_m[a] * kMm, vb(w.container.min_m[b]),
+                     vb(w.container.max_m[b]), PlotColour::kBlack, false});
   for (const sim::Obstacle& o : w.obstacles)
-    p.rects.push_back({o.min_m[a] * kMm, o.max_m[a] * kMm, o.min_m[b] * kMm, o.max_m[b] * kMm, PlotColour::kLightGrey, true});
+    p.rects.push_back({o.min_m[a] * kMm, o.max_m[a] * kMm, vb(o.min_m[b]), vb(o.max_m[b]), PlotColour::kLightGrey, true});
   PlotSeries path{"planned path", {}, {}, PlotColour::kGrey, false, true, 1.5};
-  for (const Eigen::Vector3d& v : planned(s)) path.x.push_back(v[a] * kMm), path.y.push_back(v[b] * kMm);
+  for (const Eigen::Vector3d& v : planned(s)) path.x.push_back(v[a] * kMm), path.y.push_back(vb(v[b]));
   PlotSeries waypoints{"waypoints", {}, {}, PlotColour::kOrange, true, false, 2.0};
-  for (const Eigen::Vector3d& v : s.navigator.waypoints_m) waypoints.x.push_back(v[a] * kMm), waypoints.y.push_back(v[b] * kMm);
+  for (const Eigen::Vector3d& v : s.navigator.waypoints_m) waypoints.x.push_back(v[a] * kMm), waypoints.y.push_back(vb(v[b]));
   p.series.push_back(path);
   p.series.push_back(waypoints);
   const PlotColour truth_colours[] = {PlotColour::kGreen, PlotColour::kPurple};
   for (std::size_t c = 0; c < w.capsules.size(); ++c) {
     PlotSeries truth{c == s.navigator.target ? "true track" : "true track (" + w.capsules[c].name + ")", {}, {},
                      truth_colours[std::min<std::size_t>(c == s.navigator.target ? 0 : 1, 1)], false, false, 2.0};
-    for (const auto& [t, pos] : r.history) truth.x.push_back(pos[c][a] * kMm), truth.y.push_back(pos[c][b] * kMm);
+    for (const auto& [t, pos] : r.history) truth.x.push_back(pos[c][a] * kMm), truth.y.push_back(vb(pos[c][b]));
     p.series.push_back(truth);
   }
   PlotSeries estimate{"estimated (Kalman)", {}, {}, PlotColour::kBlue, true, false, 0.9};
@@ -165,9 +177,9 @@ PlotPanel top_view(const Scenario& s, const NavigationResult& r) {
   for (const control::CycleRecord& c : r.run.cycles) {
     if (s.navigator.target < c.tracks.size()) {
       const Eigen::Vector3d e = c.tracks[s.navigator.target].position_m();
-      estimate.x.push_back(e[a] * kMm), estimate.y.push_back(e[b] * kMm);
+      estimate.x.push_back(e[a] * kMm), estimate.y.push_back(vb(e[b]));
     }
-    for (const Eigen::Vector3d& d : c.detections_m) detections.x.push_back(d[a] * kMm), detections.y.push_back(d[b] * kMm);
+    for (const Eigen::Vector3d& d : c.detections_m) detections.x.push_back(d[a] * kMm), detections.y.push_back(vb(d[b]));
   }
   p.series.push_back(detections);
   p.series.push_back(estimate);
@@ -339,7 +351,7 @@ std::string report_html(const Scenario& s, const json::Json& run, const std::vec
   row("duty cycle", buf);
   std::snprintf(buf, sizeof buf, "%.1f", run.at("realtime_factor").get<double>());
   row("realtime factor (simulated / wall time)", buf);
-  h << "</table>\n<h2>Trajectory</h2>\n<img src=\"trajectory.png\" alt=\"top view\">\n";
+  h << "</table>\n<h2>Trajectory</h2>\n<img src=\"trajectory.png\" alt=\"the run from above (and from the side in 3D)\">\n";
   h << "<h2>Timeline</h2>\n<img src=\"timeline.png\" alt=\"commands and duty cycle\">\n";
   h << "<h2>Frames</h2>\n<p>The acquired frames with the detections (red), the truth (green), the track (blue) and the "
        "waypoints (orange); all frames are in frames/, the DICOM series in dicom/.</p>\n<div class=\"frames\">\n";
@@ -516,7 +528,13 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
   run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"}};
   run["projections"] = projections_json(r);
   write_text(folder / "trajectory.csv", trajectory_csv(s, r));
-  write_plot_png({{top_view(s, r)}, 1100, 850}, folder / "trajectory.png");  // the legend column right of the square view
+  // The legend column right of the square view; a 3D run also from the side (its climb).
+  const auto [a, b] = view_axes(s);
+  if (const std::optional<int> up = side_axis(s))
+    write_plot_png({{view(s, r, a, b, "top view"), view(s, r, a, *up, "side view", s.world.up()[*up] < 0 ? -1.0 : 1.0)}, 1100, 1500},
+                   folder / "trajectory.png");
+  else
+    write_plot_png({{view(s, r, a, b, "top view")}, 1100, 850}, folder / "trajectory.png");
   write_plot_png(timeline(s, r), folder / "timeline.png");
   std::vector<std::string> frame_files;
   if (s.outputs.frames) {

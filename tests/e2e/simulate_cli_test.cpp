@@ -34,6 +34,15 @@ bool is_png(const fs::path& p) {
   return in && std::string(sig + 1, 3) == "PNG";
 }
 
+// A PNG's width and height from its IHDR chunk.
+std::pair<int, int> png_size(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  unsigned char h[24] = {};
+  in.read(reinterpret_cast<char*>(h), sizeof h);
+  const auto be32 = [&](int at) { return (h[at] << 24) | (h[at + 1] << 16) | (h[at + 2] << 8) | h[at + 3]; };
+  return {be32(16), be32(20)};
+}
+
 std::size_t lines_of(const fs::path& p) {
   std::ifstream in(p);
   std::size_t n = 0;
@@ -243,6 +252,20 @@ TEST(SimulateCli, ANoiselessOrVeryCleanScannerStillFindsTheCapsule) {
     EXPECT_EQ(m.at("detection_rate").get<double>(), 1.0);
     EXPECT_LT(m.at("localization_error_mm").at("max").get<double>(), 5.0);  // under the 5 mm pixel
   }
+}
+
+// A 3D run's climb is seen from the side too (issue 22: rise-3d's trajectory.png showed only the
+// horizontal plane): a second panel below the top view.
+TEST(SimulateCli, A3dRunIsPlottedFromAboveAndFromTheSide) {
+  std::ifstream in(fs::path(MRNAV_SOURCE_DIR) / "examples" / "scenarios" / "rise-3d.json");
+  json s = json::parse(in);
+  s["navigator"]["max_time_s"] = 2;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "s.json") << s.dump(1);
+  const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_EQ(png_size(dir / "out" / "trajectory.png"), std::make_pair(1100, 1500));
 }
 
 TEST(SimulateCli, ProjectionTrackingIsPlayedAndRecorded) {
