@@ -137,7 +137,13 @@ RegistrationResult register_images(const cv::Mat& base_values, const cv::Mat& ta
   r.failure.clear();
   r.T_feature = r.T_base_target = best_fit.T_base_target;
   r.distinct_inliers = best_fit.distinct_inliers;
-  for (int i : best_fit.inliers) r.inliers.push_back({best_t[static_cast<std::size_t>(i)], best_b[static_cast<std::size_t>(i)]});
+  std::vector<bool> inlier(best_t.size(), false);
+  for (int i : best_fit.inliers) {
+    r.inliers.push_back({best_t[static_cast<std::size_t>(i)], best_b[static_cast<std::size_t>(i)]});
+    inlier[static_cast<std::size_t>(i)] = true;
+  }
+  for (std::size_t i = 0; i < best_t.size(); ++i)
+    if (!inlier[i]) r.rejected.push_back({best_t[i], best_b[i]});
 
   if (o.refine) {
     t0 = Clock::now();

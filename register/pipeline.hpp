@@ -50,6 +50,7 @@ struct RegistrationResult {
   Eigen::Matrix3d T_base_target = Eigen::Matrix3d::Identity();  // final: target pixels -> base pixels
   Eigen::Matrix3d T_feature = Eigen::Matrix3d::Identity();      // after the feature step
   std::vector<InlierPair> inliers;  // may repeat a position (a feature with several orientations)
+  std::vector<InlierPair> rejected;  // the other matches in the prior window: not consistent with the fit
   int distinct_inliers = 0;         // inliers at distinct positions
   double e_consistency_px = 0.0;  // rms |T(target) - base| of the inliers under the final T
   std::string profile;            // the detectors that succeeded, joined by '+'

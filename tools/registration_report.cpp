@@ -1,6 +1,7 @@
 #include "tools/registration_report.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
 #include "core/units.hpp"
@@ -55,6 +56,38 @@ std::vector<NamedFile> fused_pngs(const cv::Mat& base, const cv::Mat& target, co
     out.push_back(std::move(f));
   }
   return out;
+}
+
+NamedFile matches_png(const cv::Mat& base_f32, const cv::Mat& target_f32, const reg::RegistrationResult& r) {
+  cv::Mat b8, t8;
+  base_f32.convertTo(b8, CV_8U, 255.0);
+  target_f32.convertTo(t8, CV_8U, 255.0);
+  const int gap = 8;
+  cv::Mat canvas(std::max(b8.rows, t8.rows), b8.cols + gap + t8.cols, CV_8UC3, cv::Scalar::all(40));
+  cv::cvtColor(b8, canvas(cv::Rect(0, 0, b8.cols, b8.rows)), cv::COLOR_GRAY2BGR);
+  cv::cvtColor(t8, canvas(cv::Rect(b8.cols + gap, 0, t8.cols, t8.rows)), cv::COLOR_GRAY2BGR);
+  const double s = std::min(1.0, 2000.0 / canvas.cols);
+  if (s < 1.0) cv::resize(canvas, canvas, cv::Size(), s, s, cv::INTER_AREA);
+  const auto at = [&](const Eigen::Vector2d& px, bool target) {
+    return cv::Point2d((px.x() + (target ? b8.cols + gap : 0)) * s, px.y() * s);
+  };
+  // The rejected matches as their two ends only (there are often ten times more of them), the
+  // inliers joined across.
+  for (const reg::InlierPair& p : r.rejected)
+    for (const cv::Point2d& q : {at(p.base_px, false), at(p.target_px, true)}) cv::circle(canvas, q, 2, cv::Scalar(60, 60, 230), 1, cv::LINE_AA);
+  for (const reg::InlierPair& p : r.inliers) {
+    const cv::Point2d a = at(p.base_px, false), b = at(p.target_px, true);
+    cv::line(canvas, a, b, cv::Scalar(60, 200, 60), 1, cv::LINE_AA);
+    cv::circle(canvas, a, 3, cv::Scalar(60, 200, 60), 1, cv::LINE_AA);
+    cv::circle(canvas, b, 3, cv::Scalar(60, 200, 60), 1, cv::LINE_AA);
+  }
+  const std::string caption = "base (left), target (right): " + std::to_string(r.distinct_inliers) + " inliers (green lines), " +
+                              std::to_string(r.rejected.size()) + " rejected matches (red ends)";
+  cv::putText(canvas, caption, {8, canvas.rows - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+  cv::putText(canvas, caption, {8, canvas.rows - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
+  NamedFile f{"matches.png", {}};
+  if (!cv::imencode(".png", canvas, f.bytes)) throw Error(ErrorCode::kInternal, "matches.png: PNG encoding failed");
+  return f;
 }
 
 }  // namespace mrnav::tools

@@ -78,6 +78,11 @@ TEST(RegisterCli, RegistersASyntheticPairAndWritesItsOutputs) {
     EXPECT_EQ(img.cols, 512);
     EXPECT_EQ(img.rows, 512);
   }
+  // The matches beside each other: the base (512 x 512), an 8-pixel gap, the smaller target.
+  const cv::Mat matches = cv::imread((out / "matches.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(matches.empty());
+  EXPECT_GT(matches.cols, 512 + 8);
+  EXPECT_EQ(matches.rows, 512);
 }
 
 TEST(RegisterCli, NoRegistrationIsExitOneAndWritesNothing) {
