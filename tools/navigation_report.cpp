@@ -186,6 +186,32 @@ PlotPanel view(const Scenario& s, const NavigationResult& r, int a, int b, const
   return p;
 }
 
+// Each controlled axis over time: the target's true position, its detections (the one nearest
+// the truth in each frame) and the Kalman estimate at the end of each cycle.
+Plot axes_over_time(const Scenario& s, const NavigationResult& r) {
+  const std::size_t target = s.navigator.target;
+  const double t_end = std::max(1.0, r.simulated_s);
+  std::vector<PlotPanel> panels;
+  for (int a = 0; a < 3; ++a) {
+    if (!s.navigator.controlled_axes[a]) continue;
+    PlotPanel p{std::string(axis_name(a)) + ": estimate and detections against the truth", "time (s)",
+                std::string(axis_name(a)) + " (mm)", 0.0, t_end, s.world.container.min_m[a] * kMm, s.world.container.max_m[a] * kMm,
+                false, {}, {}};
+    PlotSeries truth{"truth", {}, {}, PlotColour::kGreen, false, false, 2.0};
+    for (const auto& [t, pos] : r.history) truth.x.push_back(t), truth.y.push_back(pos.at(target)[a] * kMm);
+    PlotSeries detections{"detection", {}, {}, PlotColour::kRed, true, false, 1.6};
+    for (const FrameRecord& f : r.frames)
+      if (const Eigen::Vector3d* d = nearest(cycle_of(r, f).detections_m, f.truth_m.at(target)))
+        detections.x.push_back(f.k_center_s), detections.y.push_back((*d)[a] * kMm);
+    PlotSeries estimate{"estimate (Kalman)", {}, {}, PlotColour::kBlue, true, false, 0.9};
+    for (const control::CycleRecord& c : r.run.cycles)
+      if (target < c.tracks.size()) estimate.x.push_back(c.end_s), estimate.y.push_back(c.tracks[target].position_m()[a] * kMm);
+    p.series = {truth, detections, estimate};
+    panels.push_back(std::move(p));
+  }
+  return {panels, 1000, static_cast<int>(420 * panels.size())};
+}
+
 Plot timeline(const Scenario& s, const NavigationResult& r) {
   const double t_end = std::max(1.0, r.simulated_s);
   PlotPanel g{"propulsion command (lobe amplitude)", "time (s)", "G (mT/m)", 0.0, t_end, 0, 0, false, {}, {}};
@@ -324,13 +350,65 @@ std::string html_escape(const std::string& s) {
 }
 
 // `run`: run.json's content (metrics, outcome, and the outputs written).
+// The parameters a reader of the run asks for first (sequence, gains, limits, scanner, localiser,
+// tracking), then the whole scenario as JSON.
+void scenario_section(std::ostringstream& h, const json::Json& sc) {
+  const json::Json& n = sc.at("navigator");
+  const json::Json& im = n.at("imaging");
+  const auto num = [](const json::Json& v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v.get<double>());
+    return std::string(b);
+  };
+  const auto vec = [&](const json::Json& v) {
+    std::string out;
+    for (const json::Json& x : v) out += (out.empty() ? "" : " x ") + num(x);
+    return out;
+  };
+  h << "<h2>Scenario</h2>\n<table>\n";
+  const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << html_escape(v) << "</td></tr>\n"; };
+  row("frames", im.at("sequence").get<std::string>() + " " + im.at("plane").get<std::string>() + ", matrix " + vec(im.at("matrix")) +
+                    ", FOV " + vec(im.at("fov_mm")) + " mm, TE " + num(im.at("te_ms")) + " ms, TR " + num(im.at("tr_ms")) + " ms, flip " +
+                    num(im.at("flip_deg")) + " deg, " + num(im.at("bandwidth_hz_per_px")) + " Hz/px");
+  row("scanner", "B0 " + num(sc.at("scanner").at("b0_T")) + " T, SNR " + num(sc.at("scanner").at("snr")));
+  row("gains", "kp " + num(n.at("gains").at("kp_mT_per_m_per_mm")) + " mT/m per mm, ki " + num(n.at("gains").at("ki_mT_per_m_per_mm_s")) +
+                   " mT/m per mm s");
+  const json::Json& l = n.at("limits");
+  row("limits", "gradient " + num(l.at("max_gradient_mT_per_m")) + " mT/m, slew " + num(l.at("max_slew_T_per_m_per_s")) +
+                    " T/m/s, duty cycle " + num(l.at("max_duty_cycle")) + " over " + num(l.at("duty_window_s")) + " s");
+  row("scheduling", n.at("scheduling").get<std::string>() + ", duty cycle " + num(n.at("duty_cycle")));
+  row("localiser", sc.at("localizer").at("method").get<std::string>() + " (model " + sc.at("localizer").at("model").get<std::string>() + ")");
+  if (sc.contains("tracking") && sc.at("tracking").value("projections_per_frame", 0) > 0)
+    row("projections per frame", num(sc.at("tracking").at("projections_per_frame")));
+  h << "</table>\n<details><summary>the whole scenario (JSON)</summary><pre>" << html_escape(sc.dump(1)) << "</pre></details>\n";
+}
+
+// The frames as a movie (one image, a slider and a play button; frames/ holds them all) at their
+// own size, so that the overlay text stays readable.
+void frames_section(std::ostringstream& h, const std::vector<std::string>& frame_files) {
+  if (frame_files.empty()) return;
+  h << "<h2>Frames</h2>\n<p>The acquired frames with the detections (red), the truth (green), the track (blue) and the "
+       "waypoints (orange), as a console shows the plane; all of them are in frames/.</p>\n"
+       "<div><button id=\"play\">play</button> <input id=\"at\" type=\"range\" min=\"0\" max=\""
+    << frame_files.size() - 1 << "\" value=\"0\" style=\"width:60%\"> <span id=\"name\"></span></div>\n"
+    << "<img id=\"frame\" src=\"frames/" << frame_files.front() << "\" alt=\"frame\" style=\"width:512px\">\n<script>\n{\n"
+    << "const files = [";
+  for (std::size_t i = 0; i < frame_files.size(); ++i) h << (i ? "," : "") << "\"" << frame_files[i] << "\"";
+  h << "];\nconst at = document.getElementById('at'), img = document.getElementById('frame'), label = document.getElementById('name');\n"
+       "const show = (i) => { at.value = i; img.src = 'frames/' + files[i]; label.textContent = files[i]; };\n"
+       "at.oninput = () => show(+at.value);\nlet timer = null;\n"
+       "document.getElementById('play').onclick = () => {\n"
+       "  if (timer) { clearInterval(timer); timer = null; return; }\n"
+       "  timer = setInterval(() => show((+at.value + 1) % files.length), 250);\n};\nshow(0);\n}\n</script>\n";
+}
+
 std::string report_html(const Scenario& s, const json::Json& run, const std::vector<std::string>& frame_files) {
   std::ostringstream h;
   const json::Json& o = run.at("outcome");
   const json::Json& m = run.at("metrics");
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>mrnav simulate: " << html_escape(s.name)
     << "</title>\n<style>body{font-family:sans-serif;max-width:1000px;margin:auto}td,th{padding:2px 10px;text-align:left}"
-       "img{max-width:100%}.frames img{width:240px;margin:2px}</style></head><body>\n";
+       "img{max-width:100%}</style></head><body>\n";
   h << "<h1>" << html_escape(s.name) << "</h1>\n<p>" << html_escape(s.description) << "</p>\n";
   h << "<h2>Outcome</h2>\n<table>\n";
   auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << html_escape(v) << "</td></tr>\n"; };
@@ -351,13 +429,13 @@ std::string report_html(const Scenario& s, const json::Json& run, const std::vec
   row("duty cycle", buf);
   std::snprintf(buf, sizeof buf, "%.1f", run.at("realtime_factor").get<double>());
   row("realtime factor (simulated / wall time)", buf);
-  h << "</table>\n<h2>Trajectory</h2>\n<img src=\"trajectory.png\" alt=\"the run from above (and from the side in 3D)\">\n";
+  h << "</table>\n";
+  scenario_section(h, run.at("scenario"));
+  h << "<h2>Trajectory</h2>\n<img src=\"trajectory.png\" alt=\"the run from above (and from the side in 3D)\">\n";
+  h << "<h2>Position over time</h2>\n<img src=\"axes.png\" alt=\"estimate and detections against the truth, per axis\">\n";
   h << "<h2>Timeline</h2>\n<img src=\"timeline.png\" alt=\"commands and duty cycle\">\n";
-  h << "<h2>Frames</h2>\n<p>The acquired frames with the detections (red), the truth (green), the track (blue) and the "
-       "waypoints (orange); all frames are in frames/, the DICOM series in dicom/.</p>\n<div class=\"frames\">\n";
-  const std::size_t step = std::max<std::size_t>(1, frame_files.size() / 12);
-  for (std::size_t i = 0; i < frame_files.size(); i += step) h << "<img src=\"frames/" << frame_files[i] << "\" alt=\"frame\">\n";
-  h << "</div>\n<h2>Events</h2>\n";
+  frames_section(h, frame_files);
+  h << "<h2>Events</h2>\n";
   const json::Json& events = run.at("outcome").at("events");
   if (events.empty()) {
     h << "<p>none: no watchdog or safety event in the run.</p>\n";
@@ -525,7 +603,8 @@ std::string lap_summary(const Scenario& s, const json::Json& outcome) {
 void write_navigation_outputs(const Scenario& s, const NavigationResult& r, const json::Json& metrics, const fs::path& folder) {
   json::Json run = metrics;
   run["scenario"] = scenario_to_json(s);
-  run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"}};
+  run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"},
+                    {"axes_png", "axes.png"}};
   run["projections"] = projections_json(r);
   write_text(folder / "trajectory.csv", trajectory_csv(s, r));
   // The legend column right of the square view; a 3D run also from the side (its climb).
@@ -536,6 +615,7 @@ void write_navigation_outputs(const Scenario& s, const NavigationResult& r, cons
   else
     write_plot_png({{view(s, r, a, b, "top view")}, 1100, 850}, folder / "trajectory.png");
   write_plot_png(timeline(s, r), folder / "timeline.png");
+  write_plot_png(axes_over_time(s, r), folder / "axes.png");
   std::vector<std::string> frame_files;
   if (s.outputs.frames) {
     fs::create_directories(folder / "frames");

@@ -111,6 +111,7 @@ TEST_F(SimulateParcours, WritesEveryOutput) {
     EXPECT_NE(header.find(col), std::string::npos) << col;
   EXPECT_TRUE(is_png(*out_ / "trajectory.png"));
   EXPECT_TRUE(is_png(*out_ / "timeline.png"));
+  EXPECT_EQ(png_size(*out_ / "axes.png"), std::make_pair(1000, 840));  // x and z, the parcours' controlled axes
   std::size_t pngs = 0;
   for (const auto& e : fs::directory_iterator(*out_ / "frames")) pngs += is_png(e.path());
   EXPECT_EQ(pngs, frames);
@@ -121,7 +122,8 @@ TEST_F(SimulateParcours, WritesEveryOutput) {
   std::ifstream html(*out_ / "report.html");
   std::stringstream text;
   text << html.rdbuf();
-  for (const char* ref : {"trajectory.png", "timeline.png", "frames/", "run.json"})
+  for (const char* ref : {"trajectory.png", "timeline.png", "axes.png", "frames/", "run.json", "<h2>Scenario</h2>", "kp 0.5 mT/m per mm",
+                          "id=\"play\"", "\"0000.png\""})
     EXPECT_NE(text.str().find(ref), std::string::npos) << ref;
 }
 
