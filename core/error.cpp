@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "core/single_line.hpp"
+
 namespace mrnav {
 
 std::string_view to_string(ErrorCode code) {
@@ -23,6 +25,22 @@ std::string quote_found(std::string_view found, std::size_t max_chars) {
     if (out.size() >= max_chars) return out + "...";
     const auto byte = static_cast<unsigned char>(c);
     if (byte >= 0x20 && byte < 0x7f) {
+      out += c;
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", byte);
+      out += hex;
+    }
+  }
+  return out;
+}
+
+std::string single_line(std::string_view message) {
+  std::string out;
+  out.reserve(message.size());
+  for (const char c : message) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte != 0x7f) {
       out += c;
     } else {
       char hex[8];

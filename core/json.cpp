@@ -156,11 +156,15 @@ const Json& ObjectReader::array(std::string_view key, std::size_t max_entries) {
 }
 
 void ObjectReader::finish() const {
+  // Keys as found (quote_found: a key may hold a newline), the first five of them.
   std::string unknown;
+  std::size_t count = 0;
   for (const auto& [key, value] : object_.items()) {
-    if (read_keys_.count(key) == 0) unknown += (unknown.empty() ? "\"" : ", \"") + key + "\"";
+    if (read_keys_.count(key) != 0) continue;
+    if (++count <= 5) unknown += (unknown.empty() ? "\"" : ", \"") + quote_found(key) + "\"";
   }
-  if (!unknown.empty()) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + unknown);
+  if (count > 5) unknown += " and " + std::to_string(count - 5) + " more";
+  if (count > 0) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + unknown);
 }
 
 std::string describe_found(const Json& value) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/single_line.hpp"
 #include "core/log.hpp"
 #include "core/parallel.hpp"
 #include "core/progress.hpp"
@@ -449,7 +450,7 @@ Volume<float> read_volume(const DicomSeries& series, const DicomReadOptions& opt
     std::string msg = "series " + series.name() + " refused:";
     for (const auto& p : series.problems) msg += " " + p + ";";
     msg.pop_back();
-    throw Error(ErrorCode::kInvalidInput, msg);
+    throw Error(ErrorCode::kInvalidInput, single_line(msg));  // the problems quote the files' own values
   }
   Volume<float> volume(series.geometry);
   const std::size_t slice_voxels = series.geometry.dims[0] * series.geometry.dims[1];
@@ -502,9 +503,9 @@ const DicomSeries& single_series(const DicomScan& scan, const fs::path& path, co
     if (found.empty())
       for (const auto& s : scan.series) all += (all.empty() ? "" : "; ") + s.name();
     throw Error(ErrorCode::kInvalidInput,
-                path.string() + ": expected exactly one readable series" + (series_uid.empty() ? "" : " " + series_uid) +
-                    ", found " + std::to_string(readable.size()) + (found.empty() ? "" : " among: " + found) +
-                    (all.empty() ? "" : "; the series there: " + all) + (readable.size() > 1 ? "; name one with --series UID" : ""));
+                single_line(path.string() + ": expected exactly one readable series" + (series_uid.empty() ? "" : " " + series_uid) +
+                            ", found " + std::to_string(readable.size()) + (found.empty() ? "" : " among: " + found) +
+                            (all.empty() ? "" : "; the series there: " + all) + (readable.size() > 1 ? "; name one with --series UID" : "")));
   }
   return *readable.front();
 }

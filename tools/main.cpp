@@ -7,6 +7,7 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #include "core/error.hpp"
+#include "core/single_line.hpp"
 #include "core/log.hpp"
 #include "tools/commands.hpp"
 
@@ -54,10 +55,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;  // help exits 0; a usage error prints the message and exits 2
   } catch (const mrnav::Error& e) {
-    std::cerr << "mrnav: error: " << e.what() << "\n";
+    std::cerr << "mrnav: error: " << mrnav::single_line(e.what()) << "\n";  // one line, whatever the input held
     return mrnav::exit_status(e.code());
   } catch (const std::exception& e) {
-    std::cerr << "mrnav: error: " << e.what() << "\n";
+    std::cerr << "mrnav: error: " << mrnav::single_line(e.what()) << "\n";
     return 1;
   }
   return 0;

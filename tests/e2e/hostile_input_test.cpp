@@ -100,6 +100,11 @@ TEST(HostileInput, ScenarioJson) {
   const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "string.json") + " --out " + quoted(dir / "o2") + " -q"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_LT(r.err.size(), 300u) << "the refusal echoes the input";
+  // An unknown key holding a newline (the scenario_json fuzz target's finding) is quoted as \x0A.
+  const auto waypoints = scenario.find("\"waypoints_mm\"");
+  write_file(dir / "newline_key.json", scenario.substr(0, waypoints) + "\"way\\npoints\": 1, " + scenario.substr(waypoints));
+  expect_refusal("simulate " + quoted(dir / "newline_key.json") + " --out " + quoted(dir / "o3") + " -q", dir / "newline_key.json",
+                 "unknown key(s) \"way\\x0Apoints\"");
 }
 
 // A .gwy whose root holds an object that holds an object ... 10^5 deep.
