@@ -9,6 +9,7 @@
 #include "classify/preset_cnt_sem.hpp"
 #include "classify/preset_oocyte_om.hpp"
 #include "core/error.hpp"
+#include "core/single_line.hpp"
 #include "core/text.hpp"
 
 namespace mrnav::classify {
@@ -32,17 +33,32 @@ struct Pipeline::Graph {
 namespace {
 
 // One entry of "nodes": its op by name, its inputs in the op's port order, its checked parameters.
+// Node names wire the graph and appear in every message about it: 1-64 characters, no control
+// character (the pipeline_json fuzz target found a name with a newline: a refusal on two lines).
+void check_name(const std::string& name, const std::string& where) {
+  if (name.empty() || name.size() > 64 || single_line(name) != name)
+    throw Error(ErrorCode::kInvalidInput, where + ": expected a name of 1-64 characters without control characters, got \"" +
+                                              quote_found(name) + "\"");
+}
+
 Node read_node(const json::Json& entry, const std::string& where, std::size_t index) {
-  json::ObjectReader nr(entry, where + ".nodes[" + std::to_string(index) + "]");
+  const std::string entry_where = where + ".nodes[" + std::to_string(index) + "]";
+  json::ObjectReader nr(entry, entry_where);
   Node n;
   n.name = nr.required<std::string>("name");
+  check_name(n.name, entry_where + ".name");
   const std::string op_name = nr.required<std::string>("op");
   const std::string node_where = where + ": node \"" + n.name + "\"";
   n.op = detail::find_node_op(op_name);
-  if (!n.op) throw Error(ErrorCode::kInvalidInput, node_where + ": unknown op \"" + op_name + "\" (known: " + node_kind_names() + ")");
+  if (!n.op)
+    throw Error(ErrorCode::kInvalidInput, node_where + ": unknown op \"" + quote_found(op_name) + "\" (known: " + node_kind_names() + ")");
   const NodeKind& kind = n.op->kind;
   std::map<std::string, std::string> given;
   nr.optional("inputs", given);
+  for (const auto& [port, source] : given) {
+    check_name(port, entry_where + ".inputs");
+    check_name(source, entry_where + ".inputs." + port);
+  }
   n.params_json = json::Json::object();
   nr.optional("params", n.params_json);
   nr.finish();
