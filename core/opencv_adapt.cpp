@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.hpp"
@@ -46,24 +47,50 @@ void write_png_slices(const Volume<float>& volume, const std::filesystem::path& 
   staged.commit();
 }
 
-cv::Mat read_image_file(const std::filesystem::path& path, int imread_flags) {
-  // The decoders write to stderr themselves (OpenCV to std::cerr, libpng and libtiff with
-  // fprintf), so the descriptor itself points at /dev/null while one decodes.
-  std::fflush(stderr);
-  const int saved = ::dup(STDERR_FILENO);
-  const int sink = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-  if (saved >= 0 && sink >= 0) ::dup2(sink, STDERR_FILENO);
-  cv::Mat image;
-  try {
-    image = cv::imread(path.string(), imread_flags);
-  } catch (const cv::Exception&) {  // a size over OpenCV's own limits: unreadable, like a bad header
-    image.release();
+namespace {
+
+// stderr pointed at /dev/null while any thread decodes (the decoders write to it themselves:
+// OpenCV to std::cerr, libpng and libtiff with fprintf); the first to enter redirects, the last
+// to leave restores, so threads decoding at once cannot leave it closed.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (users_++ > 0) return;
+    std::fflush(stderr);
+    saved_ = ::dup(STDERR_FILENO);
+    const int sink = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && sink >= 0) ::dup2(sink, STDERR_FILENO);
+    if (sink >= 0) ::close(sink);
   }
-  std::fflush(stderr);
-  if (saved >= 0 && sink >= 0) ::dup2(saved, STDERR_FILENO);
-  if (saved >= 0) ::close(saved);
-  if (sink >= 0) ::close(sink);
-  return image;
+  ~QuietStderr() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (--users_ > 0) return;
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDERR_FILENO);
+      ::close(saved_);
+    }
+    saved_ = -1;
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  static inline std::mutex mutex_;
+  static inline int users_ = 0;
+  static inline int saved_ = -1;
+};
+
+}  // namespace
+
+cv::Mat read_image_file(const std::filesystem::path& path, int imread_flags) {
+  const QuietStderr quiet;
+  try {
+    return cv::imread(path.string(), imread_flags);
+  } catch (const cv::Exception&) {  // a size over OpenCV's own limits: unreadable, like a bad header
+    return cv::Mat();
+  }
 }
 
 }  // namespace mrnav

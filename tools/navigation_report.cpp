@@ -355,7 +355,8 @@ std::string html_escape(const std::string& s) {
 void scenario_section(std::ostringstream& h, const json::Json& sc) {
   const json::Json& n = sc.at("navigator");
   const json::Json& im = n.at("imaging");
-  const auto num = [](const json::Json& v) {
+  const auto num = [](const json::Json& v) {  // a number as %g; anything else (null: the minimum) as written
+    if (!v.is_number()) return v.is_string() ? v.get<std::string>() : v.dump();
     char b[32];
     std::snprintf(b, sizeof b, "%g", v.get<double>());
     return std::string(b);
@@ -367,7 +368,7 @@ void scenario_section(std::ostringstream& h, const json::Json& sc) {
   };
   h << "<h2>Scenario</h2>\n<table>\n";
   const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << html_escape(v) << "</td></tr>\n"; };
-  row("frames", im.at("sequence").get<std::string>() + " " + im.at("plane").get<std::string>() + ", matrix " + vec(im.at("matrix")) +
+  row("frames", num(im.at("sequence")) + " " + num(im.at("plane")) + ", matrix " + vec(im.at("matrix")) +
                     ", FOV " + vec(im.at("fov_mm")) + " mm, TE " + num(im.at("te_ms")) + " ms, TR " + num(im.at("tr_ms")) + " ms, flip " +
                     num(im.at("flip_deg")) + " deg, " + num(im.at("bandwidth_hz_per_px")) + " Hz/px");
   row("scanner", "B0 " + num(sc.at("scanner").at("b0_T")) + " T, SNR " + num(sc.at("scanner").at("snr")));
@@ -376,8 +377,8 @@ void scenario_section(std::ostringstream& h, const json::Json& sc) {
   const json::Json& l = n.at("limits");
   row("limits", "gradient " + num(l.at("max_gradient_mT_per_m")) + " mT/m, slew " + num(l.at("max_slew_T_per_m_per_s")) +
                     " T/m/s, duty cycle " + num(l.at("max_duty_cycle")) + " over " + num(l.at("duty_window_s")) + " s");
-  row("scheduling", n.at("scheduling").get<std::string>() + ", duty cycle " + num(n.at("duty_cycle")));
-  row("localiser", sc.at("localizer").at("method").get<std::string>() + " (model " + sc.at("localizer").at("model").get<std::string>() + ")");
+  row("scheduling", num(n.at("scheduling")) + ", duty cycle " + num(n.at("duty_cycle")));
+  row("localiser", num(sc.at("localizer").at("method")) + " (model " + num(sc.at("localizer").at("model")) + ")");
   if (sc.contains("tracking") && sc.at("tracking").value("projections_per_frame", 0) > 0)
     row("projections per frame", num(sc.at("tracking").at("projections_per_frame")));
   h << "</table>\n<details><summary>the whole scenario (JSON)</summary><pre>" << html_escape(sc.dump(1)) << "</pre></details>\n";
