@@ -1,6 +1,8 @@
 #include "tools/picture_orientation.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 
 namespace mrnav::tools {
