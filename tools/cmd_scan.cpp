@@ -152,6 +152,9 @@ PreparedSequence prepare_sequence(const ScanOptions& o, const sim::Scene* scene)
   return p;
 }
 
+// What the exact engine's progress line counts (a 256 x 256 GRE takes minutes, a koma .seq one).
+constexpr const char* kExactEngineProgress = "exact Bloch engine, spins";
+
 void write_central_png(const Volume<float>& v, const fs::path& file) {
   const Image2D slice = slice_image(v, v.dims()[2] / 2);
   double lo = 0.0, hi = 0.0;
@@ -188,7 +191,7 @@ int run_spins_scan(const ScanOptions& o) {
   sim::EngineOptions eo;
   eo.threads = o.threads;
   eo.mean_over_spins = true;  // the JEMRIS layout: mean over spins
-  eo.progress_label = "exact Bloch engine, spins";
+  eo.progress_label = kExactEngineProgress;
   sim::EngineStats stats;
   const mri::RawData raw = sim::simulate(seq, spins, eo, &stats);
   mri::write_raw_csv(raw, o.raw_out);
@@ -317,7 +320,7 @@ int run_scan_command(const ScanOptions& o) {
   sampling.seed = o.seed;
   sim::EngineOptions eo;
   eo.threads = o.threads;
-  eo.progress_label = "exact Bloch engine, spins";  // a 256x256 GRE takes minutes
+  eo.progress_label = kExactEngineProgress;
   const bool fast = use_fast_engine(o, co);
   const sim::ScanResult r = fast ? run_fast_scan(o, scene, p, sampling) : sim::run_scan(scene, p.sequence, p.encoding, sampling, eo, co);
 
