@@ -41,6 +41,14 @@ std::optional<std::vector<Eigen::Vector3d>> starting_positions(const std::vector
   return start;
 }
 
+// The most the PI asks for: Gmax, or below it the amplitude whose lobes at the loop's duty cycle
+// keep the heating budget (G^2 d <= Gmax^2 d_max), so that a duty cycle above the budget propels
+// steadily rather than at Gmax until the limiter cuts whole frames to zero.
+double sustained_amplitude_T_per_m(const NavigatorConfig& c) {
+  const double gmax = c.limits.max_amplitude_T_per_m;
+  return c.duty_cycle <= c.limits.max_duty_cycle ? gmax : gmax * std::sqrt(c.limits.max_duty_cycle / c.duty_cycle);
+}
+
 std::vector<Eigen::Vector3d> route(const NavigatorConfig& c) {
   std::vector<Eigen::Vector3d> waypoints = c.waypoints_m;
   if (c.loop_back_to_start) waypoints.push_back(c.expected_start_m[c.target]);
@@ -62,8 +70,8 @@ class Loop {
         interleaved_(scheduler_.scheduling() == Scheduling::kInterleaved),
         limiter_(c.limits),
         tracker_(c.tracker),
-        follower_(route(c), c.acceptance_radius_m, c.controlled_axes),
-        pi_(c.gains, c.controlled_axes, c.limits.max_amplitude_T_per_m, c.feedforward_T_per_m),
+        follower_(route(c), c.acceptance_radius_m, c.controlled_axes, parse_waypoint_passing(c.waypoint_passing)),
+        pi_(c.gains, c.controlled_axes, sustained_amplitude_T_per_m(c), c.feedforward_T_per_m),
         watchdog_(c.watchdog, c.limits),
         run_start_s_(scanner.time_s()),
         last_control_s_(run_start_s_) {
@@ -140,7 +148,8 @@ class Loop {
   std::optional<mri::AcquiredFrame> acquire(CycleRecord& rec, std::string& missing) {
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     mri::ImagingRequest request = c_.imaging;
-    if (interleaved_) {
+    // Until the target is found there is nothing to steer: the frame is played without lobes, at the imaging TR.
+    if (interleaved_ && tracking_) {
       const LimitedGradient g = scheduler_.shape(limiter_, zero_next_ ? zero : command_, rec.start_s);
       request = scheduler_.request(g);
       rec.command_T_per_m = g.amplitude_T_per_m();
@@ -192,11 +201,20 @@ class Loop {
     return !tracking_ || tracker_.tracks()[c_.target].status == TrackStatus::kLost;
   }
 
-  // The PI on the target's estimate predicted to the middle of the next actuation.
+  // The PI on the target's estimate predicted to the middle of the next actuation. A fly-by gate
+  // that the course from the last fix to that prediction crosses is passed first; towards a gate the
+  // error is lengthened to where the proportional term alone saturates, so the capsule does not brake.
   void steer(double actuation_mid_s) {
     const double now_s = scanner_.time_s();
     const Eigen::Vector3d estimate = tracker_.predict(actuation_mid_s)[c_.target].position_m();
-    command_ = pi_.update(follower_.current() - estimate, now_s - last_control_s_);
+    const Eigen::Vector3d last_fix_m = tracker_.tracks()[c_.target].position_m();
+    while (follower_.pass_ahead(last_fix_m, estimate)) {
+    }
+    Eigen::Vector3d error = (follower_.aim_m(estimate) - estimate).cwiseProduct(pi_.axis_mask());
+    const double full_push_m = sustained_amplitude_T_per_m(c_) / c_.gains.kp_T_per_m_per_m;  // inf when kp is 0
+    if (follower_.flying_by() && std::isfinite(full_push_m) && error.norm() > 0.0 && error.norm() < full_push_m)
+      error *= full_push_m / error.norm();
+    command_ = pi_.update(error, now_s - last_control_s_);
     last_control_s_ = now_s;
   }
 

@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "control/scheduler.hpp"
+#include "control/waypoint_follower.hpp"
 #include "control/value_checks.hpp"
 #include "core/error.hpp"
 #include "core/units.hpp"
@@ -156,6 +157,11 @@ void validate_navigator_config(const NavigatorConfig& c, const std::string& wher
   for (std::size_t i = 0; i < c.waypoints_m.size(); ++i)
     if (!c.waypoints_m[i].allFinite()) bad_value(w + "waypoints_mm[" + std::to_string(i) + "]", "must be finite");
   require_positive(c.acceptance_radius_m, w + "acceptance_radius_mm");
+  try {
+    parse_waypoint_passing(c.waypoint_passing);
+  } catch (const Error& e) {
+    throw Error(e.code(), w + std::string(e.what()));
+  }
   if (c.expected_start_m.empty()) bad_value(w + "expected_start_mm", "one position per capsule is needed");
   if (c.target >= c.expected_start_m.size())
     bad_value(w + "target", std::to_string(c.target) + " has no entry in expected_start_mm (" +
@@ -212,6 +218,7 @@ NavigatorConfig read_navigator_config(const json::Json& object, const std::strin
   r.optional("acceptance_radius_mm", radius_mm);
   c.acceptance_radius_m = units::mm_to_m(radius_mm);
   r.optional("loop_back_to_start", c.loop_back_to_start);
+  r.optional("waypoint_passing", c.waypoint_passing);
   if (r.has("tracker")) {
     json::ObjectReader t(r.child("tracker"), r.child_where("tracker"));
     TrackerOptions& o = c.tracker;
@@ -269,6 +276,7 @@ json::Json navigator_config_to_json(const NavigatorConfig& c) {
           {"waypoints_mm", points_to_mm(c.waypoints_m)},
           {"acceptance_radius_mm", units::m_to_mm(c.acceptance_radius_m)},
           {"loop_back_to_start", c.loop_back_to_start},
+          {"waypoint_passing", c.waypoint_passing},
           {"tracker",
            {{"accel_sigma_mm_per_s2_per_rtHz", units::m_to_mm(t.accel_sigma_m_per_s2_per_rtHz)},
             {"measurement_sigma_mm", to_mm(t.measurement_sigma_m)},

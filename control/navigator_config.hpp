@@ -11,6 +11,7 @@
 //    "gains": {"kp_mT_per_m_per_mm": 0.5, "ki_mT_per_m_per_mm_s": 0.02},
 //    "controlled_axes": ["x", "z"], "feedforward_mT_per_m": [0, 0, 0],
 //    "waypoints_mm": [[x, y, z], ...], "acceptance_radius_mm": 10, "loop_back_to_start": false,
+//    "waypoint_passing": "stop" | "fly_by",
 //    "tracker": {"accel_sigma_mm_per_s2_per_rtHz": 2, "measurement_sigma_mm": 2 | [x, y, z],
 //                "initial_velocity_sigma_mm_per_s": 10, "gate_chi2": 16.27, "lost_after_misses": 5,
 //                "reacquire_radius_mm": 30},
@@ -45,6 +46,7 @@ struct NavigatorConfig {
   std::vector<Eigen::Vector3d> waypoints_m;
   double acceptance_radius_m = 0.01;
   bool loop_back_to_start = false;  // the target's expected start is appended as the last waypoint
+  std::string waypoint_passing = "stop";  // "stop" | "fly_by" (control/waypoint_follower.hpp)
   TrackerOptions tracker;
   ProjectionTracking tracking;  // projections between frames; its JSON is the scenario's "tracking" object
   WatchdogOptions watchdog;

@@ -8,10 +8,27 @@
 #include "core/error.hpp"
 
 namespace mrnav::control {
+namespace {
+
+// A fly-by gate is aimed at this fraction of the radius from its centre: near the boundary for a short
+// route, with a margin of 0.15 r (3 mm in the 20 mm balls of the parcours, twice the loop's mean
+// localisation error) so that an estimate off by that much still passes (measured over six noise
+// seeds of the parcours: 0.5 -> 30.0-32.3 s, 0.85 -> 30.0-31.1 s, 1.0 -> 30.0-31.1 s).
+constexpr double kGateAimFraction = 0.85;
+
+}  // namespace
+
+WaypointPassing parse_waypoint_passing(std::string_view name) {
+  if (name == "stop") return WaypointPassing::kStop;
+  if (name == "fly_by") return WaypointPassing::kFlyBy;
+  throw Error(ErrorCode::kInvalidInput, "waypoint_passing: \"" + std::string(name) + "\": expected stop or fly_by");
+}
+
+std::string_view to_string(WaypointPassing passing) { return passing == WaypointPassing::kStop ? "stop" : "fly_by"; }
 
 WaypointFollower::WaypointFollower(std::vector<Eigen::Vector3d> waypoints_m, double acceptance_radius_m,
-                                   std::array<bool, 3> controlled_axes)
-    : waypoints_m_(std::move(waypoints_m)), acceptance_radius_m_(acceptance_radius_m) {
+                                   std::array<bool, 3> controlled_axes, WaypointPassing passing)
+    : waypoints_m_(std::move(waypoints_m)), acceptance_radius_m_(acceptance_radius_m), passing_(passing) {
   if (waypoints_m_.empty()) throw Error(ErrorCode::kInvalidInput, "waypoints_m: at least one waypoint is needed");
   for (std::size_t i = 0; i < waypoints_m_.size(); ++i)
     if (!waypoints_m_[i].allFinite())
@@ -30,6 +47,33 @@ bool WaypointFollower::advance(const Eigen::Vector3d& position_m) {
   if (done() || distance_m(position_m, waypoints_m_[index_]) > acceptance_radius_m_) return false;
   ++index_;
   return true;
+}
+
+bool WaypointFollower::flying_by() const {
+  return passing_ == WaypointPassing::kFlyBy && index_ + 1 < waypoints_m_.size();
+}
+
+double WaypointFollower::distance_to_segment_m(const Eigen::Vector3d& point_m, const Eigen::Vector3d& from_m,
+                                               const Eigen::Vector3d& to_m) const {
+  const Eigen::Vector3d p = point_m.cwiseProduct(mask_);
+  return distance_to_polyline(p, {from_m.cwiseProduct(mask_), to_m.cwiseProduct(mask_)});
+}
+
+bool WaypointFollower::pass_ahead(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m) {
+  if (!flying_by() || distance_to_segment_m(waypoints_m_[index_], from_m, to_m) > acceptance_radius_m_) return false;
+  ++index_;
+  return true;
+}
+
+Eigen::Vector3d WaypointFollower::aim_m(const Eigen::Vector3d& position_m) const {
+  if (!flying_by()) return current();
+  const Eigen::Vector3d& centre = waypoints_m_[index_];
+  const Eigen::Vector3d from = (position_m - centre).cwiseProduct(mask_), to = (waypoints_m_[index_ + 1] - centre).cwiseProduct(mask_);
+  if (from.norm() == 0.0 || to.norm() == 0.0) return centre;
+  const Eigen::Vector3d bisector = from.normalized() + to.normalized();
+  // Opposed directions: the straight line runs through the centre already.
+  if (bisector.norm() < 1e-6) return centre;
+  return centre + kGateAimFraction * acceptance_radius_m_ * bisector.normalized();
 }
 
 const Eigen::Vector3d& WaypointFollower::current() const {

@@ -3,23 +3,47 @@
 // (distance over the controlled axes only: in 2D the uncontrolled axis cannot
 // be corrected), how many were reached, and the planned path as a polyline for
 // path-error metrics.
+//
+// Passing: `stop` aims at each waypoint itself, so the proportional term slows
+// the capsule on the way into every acceptance ball. `fly_by` (robotics'
+// fly-by waypoints) treats every waypoint but the last as a gate: the
+// controller aims inside the ball at the corner cut towards the next waypoint
+// (aim_m) at full push, and the waypoint counts as passed as soon as the
+// prediction for the next actuation lies in the ball (pass_ahead), so the
+// capsule turns without braking. The last waypoint is always a stop.
 
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
+#include <string_view>
 #include <vector>
 
 namespace mrnav::control {
+
+enum class WaypointPassing { kStop, kFlyBy };
+WaypointPassing parse_waypoint_passing(std::string_view name);  // "stop" | "fly_by"; throws kInvalidInput
+std::string_view to_string(WaypointPassing passing);
 
 class WaypointFollower {
  public:
   // Throws mrnav::Error(kInvalidInput): no waypoint, non-finite ones, radius <= 0, no controlled axis.
   WaypointFollower(std::vector<Eigen::Vector3d> waypoints_m, double acceptance_radius_m,
-                   std::array<bool, 3> controlled_axes = {true, true, true});
+                   std::array<bool, 3> controlled_axes = {true, true, true},
+                   WaypointPassing passing = WaypointPassing::kStop);
 
   // Accepts the current waypoint when position_m is within the radius (then the next one is
   // current). Returns true when a waypoint was reached by this call.
   bool advance(const Eigen::Vector3d& position_m);
+  // fly_by: accepts the current waypoint, unless it is the last, when the capsule's predicted
+  // course from from_m (its estimate now) to to_m (its prediction for the next actuation) comes
+  // within the radius: a fast capsule between two frames may cross the ball unseen.
+  bool pass_ahead(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m);
+  // True while the current waypoint is a fly-by gate (fly_by, and not the last).
+  bool flying_by() const;
+  // Where the controller steers from position_m: the current waypoint, or for a fly-by gate the
+  // point at 0.85 of the radius from its centre along the bisector between the directions to
+  // position_m and to the next waypoint (on the controlled axes; the centre when they are opposed).
+  Eigen::Vector3d aim_m(const Eigen::Vector3d& position_m) const;
 
   const Eigen::Vector3d& current() const;  // the last one once done()
   std::size_t index() const { return index_; }
@@ -28,11 +52,14 @@ class WaypointFollower {
   const std::vector<Eigen::Vector3d>& waypoints() const { return waypoints_m_; }
   // Distance over the controlled axes.
   double distance_m(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+  // Distance over the controlled axes from point_m to the segment [from_m, to_m].
+  double distance_to_segment_m(const Eigen::Vector3d& point_m, const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m) const;
 
  private:
   std::vector<Eigen::Vector3d> waypoints_m_;
   double acceptance_radius_m_;
   Eigen::Vector3d mask_;
+  WaypointPassing passing_;
   std::size_t index_ = 0;
 };
 

@@ -187,6 +187,41 @@ TEST(Navigator, ReachesItsWaypointsInterleaved) {
   }
 }
 
+TEST(Navigator, FlyByWaypointsLapFasterThanStopping) {
+  NavigatorConfig c = square_lap("interleaved");
+  PointMassScanner stop_scanner(Eigen::Vector3d::Zero(), 1.0);
+  FakeLocalizer stop_localizer{&stop_scanner};
+  const Outcome stopping = lap(c, stop_scanner, stop_localizer);
+  c.waypoint_passing = "fly_by";
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  FakeLocalizer localizer{&scanner};
+  const Outcome o = lap(c, scanner, localizer);
+  std::printf("laps: stopping %.2f s, flying by %.2f s\n", stopping.run.lap_time_s, o.run.lap_time_s);
+  EXPECT_TRUE(o.run.completed);
+  EXPECT_EQ(o.run.waypoints_reached, 4u);
+  // 120 mm at 20 mm/s half the time is 12 s, less at most 2 r = 6 mm for each of the four balls
+  // the route may cut: 9.6 s. The gates are not braked for, so it laps faster than stopping.
+  EXPECT_GT(o.run.lap_time_s, 9.6);
+  EXPECT_LT(o.run.lap_time_s, stopping.run.lap_time_s);
+  // The last waypoint is still a stop: the capsule ends within its radius plus one cycle's travel.
+  EXPECT_LT(o.final_position_m.norm(), 3e-3 + 20e-3 * o.run.cycles.back().end_s / o.run.cycles.size());
+  expect_within_limits(o.run, c.limits);
+}
+
+TEST(Navigator, ADutyCycleAboveTheBudgetPropelsAtTheSustainedAmplitude) {
+  NavigatorConfig c = square_lap("interleaved");
+  c.duty_cycle = 0.6;  // lobes of 1.5 TRs: 20 mT/m would spend the budget of 0.5 and then stop whole frames
+  PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+  FakeLocalizer localizer{&scanner};
+  const Outcome o = lap(c, scanner, localizer);
+  EXPECT_TRUE(o.run.completed) << o.run.waypoints_reached << " reached; " << o.run.events.size() << " events, first: "
+                               << (o.run.events.empty() ? "" : o.run.events.front().kind + " " + o.run.events.front().detail)
+                               << "; cycles " << o.run.cycles.size();
+  const double sustained = c.limits.max_amplitude_T_per_m * std::sqrt(c.limits.max_duty_cycle / c.duty_cycle);
+  for (const CycleRecord& r : o.run.cycles) EXPECT_LE(r.command_T_per_m.norm(), sustained * (1.0 + 1e-12));
+  expect_within_limits(o.run, c.limits);
+}
+
 TEST(Navigator, ReachesItsWaypointsBlockwise) {
   const NavigatorConfig c = square_lap("blockwise");
   PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);

@@ -122,6 +122,38 @@ TEST(WaypointFollower, AcceptsWithinTheRadiusOnTheControlledAxes) {
   EXPECT_THROW(WaypointFollower({Eigen::Vector3d::Zero()}, 0.0), Error);
 }
 
+TEST(WaypointFollower, FliesByEveryWaypointButTheLast) {
+  const Eigen::Vector3d a(0.1, 0, 0), b(0.1, 0, 0.1);
+  WaypointFollower f({a, b}, 0.01, {true, false, true}, WaypointPassing::kFlyBy);
+  EXPECT_TRUE(f.flying_by());
+  // Aimed inside the gate, 0.85 r from its centre, on the bisector of the way in (-x) and out (+z).
+  const Eigen::Vector3d aim = f.aim_m(Eigen::Vector3d(0.0, 0.02, 0));
+  EXPECT_NEAR((aim - a).norm(), 0.85 * 0.01, 1e-12);
+  EXPECT_NEAR(aim.x() - a.x(), -aim.z(), 1e-12);
+  EXPECT_LT(aim.x(), a.x());
+  EXPECT_EQ(aim.y(), 0.0);  // the uncontrolled axis stays the waypoint's
+  // A course that ends short of the ball does not pass; one that crosses it between its ends does.
+  EXPECT_FALSE(f.pass_ahead(Eigen::Vector3d(0.0, 0, 0), Eigen::Vector3d(0.085, 0, 0)));
+  EXPECT_TRUE(f.pass_ahead(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0.005)));
+  EXPECT_EQ(f.index(), 1u);
+  // The last waypoint is a stop: aimed at itself, never passed ahead, reached only from within.
+  EXPECT_FALSE(f.flying_by());
+  EXPECT_EQ(f.aim_m(Eigen::Vector3d(0.1, 0, 0.05)), b);
+  EXPECT_FALSE(f.pass_ahead(Eigen::Vector3d(0.1, 0, 0.05), Eigen::Vector3d(0.1, 0, 0.15)));
+  EXPECT_TRUE(f.advance(Eigen::Vector3d(0.1, 0, 0.095)));
+  EXPECT_TRUE(f.done());
+  // Straight through a gate: aimed at its centre.
+  WaypointFollower straight({a, Eigen::Vector3d(0.2, 0, 0)}, 0.01, {true, true, true}, WaypointPassing::kFlyBy);
+  EXPECT_EQ(straight.aim_m(Eigen::Vector3d::Zero()), a);
+  // Stop mode never passes ahead and aims at the waypoint.
+  WaypointFollower stop({a, b}, 0.01, {true, false, true});
+  EXPECT_FALSE(stop.pass_ahead(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0)));
+  EXPECT_EQ(stop.aim_m(Eigen::Vector3d::Zero()), a);
+  EXPECT_EQ(parse_waypoint_passing("fly_by"), WaypointPassing::kFlyBy);
+  EXPECT_EQ(to_string(WaypointPassing::kStop), "stop");
+  EXPECT_THROW(parse_waypoint_passing("flyby"), Error);
+}
+
 TEST(WaypointFollower, DistanceToThePlannedPolyline) {
   const std::vector<Eigen::Vector3d> path = planned_path(Eigen::Vector3d::Zero(), {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0.1, 0.1, 0)});
   EXPECT_NEAR(distance_to_polyline(Eigen::Vector3d(0.05, 0.01, 0), path), 0.01, 1e-12);

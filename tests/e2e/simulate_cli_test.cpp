@@ -78,17 +78,21 @@ TEST_F(SimulateParcours, CompletesTheLapLikeTheThesis) {
   const json& o = run.at("outcome");
   EXPECT_TRUE(o.at("completed").get<bool>());
   EXPECT_EQ(o.at("waypoints_reached").get<int>(), 4);
-  // The thesis lapped its parcours in 37 s; the scenario's capsule and duty cycle are sized for it.
-  // 20 % either way allows other seeds of the noise and a different localiser calibration draw.
-  EXPECT_GT(o.at("lap_time_s").get<double>(), 0.8 * 37.0);
-  EXPECT_LT(o.at("lap_time_s").get<double>(), 1.2 * 37.0);
+  // The thesis lapped its parcours in 37 s, stopping at each waypoint; flying by them the loop laps
+  // in 30.0-31.1 s over six noise seeds (docs/navigation.md). No controller beats the physical bound
+  // of bench/lap_bound_bench (21.7 s), and 10 % over the slowest seed allows a localiser calibration
+  // drawn differently.
+  EXPECT_GT(o.at("lap_time_s").get<double>(), 21.7);
+  EXPECT_LT(o.at("lap_time_s").get<double>(), 1.1 * 31.1);
   EXPECT_EQ(o.at("collisions").get<int>(), 0) << "the path keeps 60 mm from every wall";
   const json& m = run.at("metrics");
-  // The frames have 5 mm pixels: a mean localisation error below one pixel, a path within two
-  // pixels RMS (the PI controller corners with one frame of delay), every frame detected bar two.
+  // The frames have 5 mm pixels: a mean localisation error below one pixel, every frame detected
+  // bar two. The path error is measured from the polyline through the waypoints' centres, whose
+  // corners a fly-by cuts inside the 20 mm acceptance balls by design: RMS within that radius
+  // (10.5 mm measured), and no more than one frame's travel (25 mm) beyond it anywhere.
   EXPECT_LT(m.at("localization_error_mm").at("mean").get<double>(), 5.0);
-  EXPECT_LT(m.at("path_error_mm").at("rms").get<double>(), 10.0);
-  EXPECT_LT(m.at("path_error_mm").at("max").get<double>(), 30.0);
+  EXPECT_LT(m.at("path_error_mm").at("rms").get<double>(), 20.0);
+  EXPECT_LT(m.at("path_error_mm").at("max").get<double>(), 45.0);
   const double frames = o.at("frames").get<double>();
   EXPECT_GE(m.at("detection_rate").get<double>(), (frames - 2.0) / frames);
   EXPECT_LE(m.at("duty_cycle").at("max").get<double>(), m.at("duty_cycle").at("budget").get<double>() + 1e-9);
@@ -205,6 +209,9 @@ TEST(SimulateCli, RefusesBadScenarios) {
   s = base;
   s["navigator"]["duty_cycle"] = 1.5;
   expect_refused(s, "duty_cycle");
+  s = base;
+  s["navigator"]["waypoint_passing"] = "flyby";
+  expect_refused(s, "navigator.waypoint_passing: \"flyby\": expected stop or fly_by");
   s = base;  // contradictory limits: the ramps at this slew do not fit the lobe the duty cycle leaves
   s["navigator"]["limits"]["max_slew_T_per_m_per_s"] = 0.5;
   expect_refused(s, "navigator");
