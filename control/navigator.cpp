@@ -148,8 +148,7 @@ class Loop {
   std::optional<mri::AcquiredFrame> acquire(CycleRecord& rec, std::string& missing) {
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
     mri::ImagingRequest request = c_.imaging;
-    // Until the target is found there is nothing to steer: the frame is played without lobes, at the imaging TR.
-    if (interleaved_ && tracking_) {
+    if (interleaved_) {
       const LimitedGradient g = scheduler_.shape(limiter_, zero_next_ ? zero : command_, rec.start_s);
       request = scheduler_.request(g);
       rec.command_T_per_m = g.amplitude_T_per_m();
@@ -174,7 +173,10 @@ class Loop {
     rec.k_center_s = frame->k_center_s;
     rec.arrival_s = frame->arrival_s;
     try {
-      for (const mri::CapsuleDetection& d : localize_(frame->image))
+      FrameExpectation expected;
+      expected.tracking = tracking_;
+      if (tracking_) expected.target_velocity_m_per_s = tracker_.tracks()[c_.target].velocity_m_per_s();
+      for (const mri::CapsuleDetection& d : localize_(frame->image, expected))
         if (d.object_class == "capsule") {
           rec.detections_m.push_back(d.centroid_patient_m);
           rec.capsules.push_back(d);

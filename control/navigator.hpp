@@ -78,13 +78,20 @@ struct RunRecord {
   std::string ended_by = "max_time_s";
 };
 
+// What the loop knows of a frame before it is localised: the target's velocity from its track, for
+// a localiser that fits the motion during the frame (zero, and tracking false, until the tracks start).
+struct FrameExpectation {
+  bool tracking = false;
+  Eigen::Vector3d target_velocity_m_per_s = Eigen::Vector3d::Zero();
+};
+
 class Navigator {
  public:
   // Validates the configuration (validate_navigator_config, where "navigator"): nothing runs on bad input.
   explicit Navigator(NavigatorConfig config);
   const NavigatorConfig& config() const { return config_; }
 
-  using Localize = std::function<std::vector<mri::CapsuleDetection>(const Volume<float>&)>;
+  using Localize = std::function<std::vector<mri::CapsuleDetection>(const Volume<float>&, const FrameExpectation&)>;
   // The target's place along a projection (its axis and centre in the record); nullopt when not found.
   using LocateProjection = std::function<std::optional<ProjectionMeasurement>(const mri::AcquiredProjection&)>;
   using Observer = std::function<void(const CycleRecord&, const mri::AcquiredFrame&)>;

@@ -169,8 +169,11 @@ std::vector<Eigen::Vector3d> template_peaks(const ArtifactModel& model, const Vo
   return out;
 }
 
-ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
-                         const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options) {
+namespace {
+
+// One fit from a start position and a start motion (options.motion_prior_vox is not read here).
+ArtifactFit fit_from(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
+                     const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options, const Eigen::Vector3d& motion_start_vox) {
   ArtifactFit fit;
   const VolumeGeometry& g = volume.geometry();
   const int p = model.observable_axes();
@@ -180,7 +183,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
   // Whole-voxel shifts first: the prediction at the start's fraction, moved by +-2 voxels (the
   // prediction of a home voxel n further on is the same patch read n further on).
   const Eigen::Vector3d frac = start->fraction;
-  model.predict(frac, m);
+  model.predict(frac, m, motion_start_vox);
   std::array<long, 3> home = start->index;
   PatchSamples samples;
   double best = std::numeric_limits<double>::infinity();
@@ -199,6 +202,7 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
   const int np = p + motion_axes;
   Eigen::VectorXd delta = Eigen::VectorXd::Zero(np);
   for (int a = 0; a < p; ++a) delta[a] = frac[a];
+  for (int a = 0; a < motion_axes; ++a) delta[p + a] = motion_start_vox[a];
   auto evaluate = [&](const Eigen::VectorXd& d) {
     Eigen::Vector3d position = Eigen::Vector3d::Zero();
     for (int a = 0; a < p; ++a) position[a] = d[a];
@@ -319,6 +323,19 @@ ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume
     if (!acq.slice_offset_known) cov += thickness * thickness / 12.0 * g.slice_normal() * g.slice_normal().transpose();
   }
   fit.uncertainty_m = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+  return fit;
+}
+
+}  // namespace
+
+ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
+                         const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options) {
+  ArtifactFit fit = fit_from(model, volume, start_patient_m, mask, options, Eigen::Vector3d::Zero());
+  if (!options.fit_motion || !options.motion_prior_vox || options.motion_prior_vox->isZero()) return fit;
+  ArtifactFit moving = fit_from(model, volume, start_patient_m, mask, options, *options.motion_prior_vox);
+  moving.iterations += fit.iterations;
+  if (moving.valid && (!fit.valid || moving.explained > fit.explained)) return moving;
+  fit.iterations = moving.iterations;
   return fit;
 }
 

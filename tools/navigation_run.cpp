@@ -179,6 +179,7 @@ struct NavigationLocalizer::Impl {
   std::optional<sim::ArtifactModel> model;  // method "model": the first capsule's, on the frame's grid
   std::optional<sim::FieldModel> phantom_field;  // the phantom's own field (its field map), for the model's readout shift
   std::unique_ptr<sim::PhantomProjectionModel> projection_model;  // scenario "tracking"
+  double lines_s = 0.0;  // a frame's first k-space line to its last, as the loop plays it
 
   const Preprocessing& for_frame(const VolumeGeometry& g) {
     if (same_grid(g, preprocess.roi.geometry())) return preprocess;
@@ -216,6 +217,8 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   impl_->localizer.emplace(make_localizer(s, world_scanner, impl_->preprocess, report_));
   if (s.localizer.method == "model") {
     impl_->model.emplace(artifact_model(s, world_scanner, impl_->preprocess.roi.geometry()));
+    const sim::PlayedSequence& played = world_scanner.imager().prepare(loop_request(s));
+    impl_->lines_s = played.duration_s - played.repetition_s;
     impl_->phantom_field.emplace(sim::without_objects(world_scanner.imager().scene()));
   }
   if (s.navigator.tracking.enabled())
@@ -246,12 +249,20 @@ sim::ArtifactModel NavigationLocalizer::artifact_model(const Scenario& s, sim::S
   return sim::ArtifactModel(scene.objects.front(), sim::find_material(sim::PhantomMaterials{}.fluid, "localizer"), a, frame, surface);
 }
 
-std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<float>& frame) const {
+std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<float>& frame,
+                                                                   const control::FrameExpectation& expected) const {
   const Preprocessing& p = impl_->for_frame(frame.geometry());
   const Volume<float> seen = p(frame);
   if (impl_->model) {
     sim::ModelLocalizeOptions options;
     options.fit.fit_motion = true;  // the capsule moves during the frame: its position at the k-space centre
+    if (expected.tracking) {  // the track's velocity over the frame's lines, on the volume's axes
+      const VolumeGeometry& g = frame.geometry();
+      const Eigen::Vector3d moved_m = expected.target_velocity_m_per_s * impl_->lines_s;
+      Eigen::Vector3d prior;
+      for (int a = 0; a < 3; ++a) prior[a] = g.direction.col(a).dot(moved_m) / g.spacing_m[a];
+      options.fit.motion_prior_vox = prior;
+    }
     options.max_candidates = 8;     // the best-matching candidates: the lobes of one artifact and few capsules
     const sim::FieldModel& field = *impl_->phantom_field;
     options.background_Hz = [&field](const Eigen::Vector3d& at) { return kGammaBarProton_Hz_per_T * field.background_dbz_T(at); };

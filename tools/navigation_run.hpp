@@ -63,7 +63,8 @@ std::unique_ptr<sim::SimulatedScanner> make_simulated_scanner(const Scenario& sc
 class NavigationLocalizer {
  public:
   NavigationLocalizer(const Scenario& scenario, sim::SimulatedScanner& world_scanner);
-  std::vector<mri::CapsuleDetection> operator()(const Volume<float>& frame) const;
+  // `expected`: the track's velocity, from which the model's fit also starts its motion (the SVM ignores it).
+  std::vector<mri::CapsuleDetection> operator()(const Volume<float>& frame, const control::FrameExpectation& expected = {}) const;
   // The target's place along a projection (scenario "tracking"): the capsule's projection predicted
   // in the world's phantom at the projection's centre (sim::PhantomProjectionModel: its field and
   // surface on every spin) and fitted coherently within tracking.search_mm; nullopt when nothing

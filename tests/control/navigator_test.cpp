@@ -150,7 +150,7 @@ Outcome lap(const NavigatorConfig& c, PointMassScanner& scanner, FakeLocalizer& 
   const Navigator navigator(c);
   std::size_t observed = 0;
   RunRecord run = navigator.run(
-      scanner, [&](const Volume<float>& v) { return localizer(v); },
+      scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
       [&](const CycleRecord&, const mri::AcquiredFrame&) { ++observed; });
   EXPECT_EQ(observed, run.cycles.size() - scanner.missing_frames.size());
   return {run, scanner.position_m()};
@@ -244,7 +244,7 @@ TEST(Navigator, ProjectionsBetweenFramesCorrectTheTrackAndSteerAtTheirRate) {
   std::vector<double> estimate_error_m;
   const Navigator navigator(c);
   const RunRecord run = navigator.run(
-      scanner, [&](const Volume<float>& v) { return localizer(v); },
+      scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
       [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
         ProjectionMeasurement m;
         m.position_m = scanner.truth_at_echo_m.dot(p.axis) + noise(rng);
@@ -290,7 +290,7 @@ TEST(Navigator, ProjectionTrackingNeedsAScannerAndAFitterThatPlayThem) {
   PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
   FakeLocalizer localizer{&scanner};
   const Navigator navigator(c);
-  const auto localize = [&](const Volume<float>& v) { return localizer(v); };
+  const auto localize = [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); };
   const auto locate = [](const mri::AcquiredProjection&) { return std::optional<ProjectionMeasurement>(); };
   for (bool plays : {false, true}) {
     scanner.projections = plays;
@@ -314,7 +314,7 @@ TEST(Navigator, AFailedProjectionIsAnEventAndZeroesTheNextFrame) {
   FakeLocalizer localizer{&scanner};
   const Navigator navigator(c);
   const RunRecord run = navigator.run(
-      scanner, [&](const Volume<float>& v) { return localizer(v); },
+      scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
       [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
         ProjectionMeasurement m;
         m.position_m = scanner.truth_at_echo_m.dot(p.axis);

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "mri/dicom_series.hpp"
+#include "tests/testing/sanitizers.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav {
@@ -190,6 +191,25 @@ void expect_refused(const json& scenario, const std::string& message_part) {
   EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
   EXPECT_NE(r.err.find(message_part), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+// A capsule pushed along B0 (+z, the frames' phase axis) moves 5 voxels during each frame: fitted
+// from rest, the motion fell into a wrong minimum on half the frames (4-8 mm off, 2.66 mm mean over
+// the run); the localiser now also starts from the track's velocity (0.41 mm mean, measured).
+TEST(SimulateCli, ACapsuleMovingAlongB0IsFittedFromItsTracksMotion) {
+  MRNAV_SKIP_UNDER_ASAN("a 12 s navigation run");
+  json s = default_scenario();
+  s["world"]["capsules"][0]["position_mm"] = {-85, -20, -90};
+  s["navigator"]["waypoints_mm"] = {{-85, -20, 90}};
+  s["navigator"]["max_time_s"] = 12;
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "s.json") << s.dump(1);
+  const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  std::ifstream in(dir / "out" / "run.json");
+  const json m = json::parse(in).at("metrics");
+  EXPECT_LT(m.at("localization_error_mm").at("mean").get<double>(), 1.0);
+  EXPECT_LT(m.at("localization_error_mm").at("max").get<double>(), 3.0);
 }
 
 TEST(SimulateCli, RefusesBadScenarios) {
