@@ -25,6 +25,9 @@ add_dependencies(e2e_dicom_validity_test mrnav)
 mrnav_test(e2e_golden_outputs_test LABEL e2e SOURCES golden_outputs_test.cpp LINKS mrnav::mri)
 target_compile_definitions(e2e_golden_outputs_test PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(e2e_golden_outputs_test mrnav)
+# The documented scenarios table against the golden runs (issue 22: figures that cannot go stale).
+mrnav_test(e2e_documented_figures_test LABEL e2e SOURCES documented_figures_test.cpp)
+target_compile_definitions(e2e_documented_figures_test PRIVATE MRNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # kill -9 at random moments leaves no half-written output (issue 25).
 mrnav_test(e2e_atomic_outputs_test LABEL e2e SOURCES atomic_outputs_test.cpp)
 add_dependencies(e2e_atomic_outputs_test mrnav)
