@@ -169,11 +169,8 @@ std::vector<Eigen::Vector3d> template_peaks(const ArtifactModel& model, const Vo
   return out;
 }
 
-namespace {
-
-// One fit from a start position and a start motion (options.motion_prior_vox is not read here).
-ArtifactFit fit_from(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
-                     const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options, const Eigen::Vector3d& motion_start_vox) {
+ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
+                         const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options) {
   ArtifactFit fit;
   const VolumeGeometry& g = volume.geometry();
   const int p = model.observable_axes();
@@ -181,19 +178,27 @@ ArtifactFit fit_from(const ArtifactModel& model, const Volume<float>& volume, co
   if (!start) return fit;
   std::vector<double> m;
   // Whole-voxel shifts first: the prediction at the start's fraction, moved by +-2 voxels (the
-  // prediction of a home voxel n further on is the same patch read n further on).
+  // prediction of a home voxel n further on is the same patch read n further on), for each start
+  // motion (at rest, and the prior); LM starts from the best pair.
+  std::vector<Eigen::Vector3d> motion_starts_vox{Eigen::Vector3d::Zero()};
+  if (options.fit_motion && options.motion_prior_vox && !options.motion_prior_vox->isZero())
+    motion_starts_vox.push_back(*options.motion_prior_vox);
   const Eigen::Vector3d frac = start->fraction;
-  model.predict(frac, m, motion_start_vox);
   std::array<long, 3> home = start->index;
+  Eigen::Vector3d motion_start_vox = Eigen::Vector3d::Zero();
   PatchSamples samples;
   double best = std::numeric_limits<double>::infinity();
-  for (const std::array<long, 3>& h : nearby_homes(model, start->index)) {
-    PatchSamples s = gather(model, volume, mask, h);
-    if (s.y.size() < 16) continue;
-    const Evaluation e = project(s, m);
-    // Compare per voxel: patches near the edge hold fewer.
-    const double per_voxel = e.rss / static_cast<double>(s.y.size());
-    if (e.scale > 0.0 && per_voxel < best) best = per_voxel, home = h, samples = std::move(s);
+  const std::vector<std::array<long, 3>> homes = nearby_homes(model, start->index);
+  for (const Eigen::Vector3d& motion : motion_starts_vox) {
+    model.predict(frac, m, motion);
+    for (const std::array<long, 3>& h : homes) {
+      PatchSamples s = gather(model, volume, mask, h);
+      if (s.y.size() < 16) continue;
+      const Evaluation e = project(s, m);
+      // Compare per voxel: patches near the edge hold fewer.
+      const double per_voxel = e.rss / static_cast<double>(s.y.size());
+      if (e.scale > 0.0 && per_voxel < best) best = per_voxel, home = h, samples = std::move(s), motion_start_vox = motion;
+    }
   }
   if (samples.y.size() < 16) return fit;
 
@@ -323,19 +328,6 @@ ArtifactFit fit_from(const ArtifactModel& model, const Volume<float>& volume, co
     if (!acq.slice_offset_known) cov += thickness * thickness / 12.0 * g.slice_normal() * g.slice_normal().transpose();
   }
   fit.uncertainty_m = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
-  return fit;
-}
-
-}  // namespace
-
-ArtifactFit fit_artifact(const ArtifactModel& model, const Volume<float>& volume, const Eigen::Vector3d& start_patient_m,
-                         const Volume<std::uint8_t>* mask, const ArtifactFitOptions& options) {
-  ArtifactFit fit = fit_from(model, volume, start_patient_m, mask, options, Eigen::Vector3d::Zero());
-  if (!options.fit_motion || !options.motion_prior_vox || options.motion_prior_vox->isZero()) return fit;
-  ArtifactFit moving = fit_from(model, volume, start_patient_m, mask, options, *options.motion_prior_vox);
-  moving.iterations += fit.iterations;
-  if (moving.valid && (!fit.valid || moving.explained > fit.explained)) return moving;
-  fit.iterations = moving.iterations;
   return fit;
 }
 

@@ -36,9 +36,9 @@ struct ArtifactFitOptions {
   // capsule (the navigation loop).
   bool fit_motion = false;
   // With fit_motion: the motion expected over the frame (volume axes, first k-space line to last: a
-  // track's velocity times the lines' duration). The fit then also starts from it, whole-voxel search
-  // included, and keeps whichever start explains more: from rest alone, 5 voxels of motion along the
-  // phase axis fall into a wrong minimum (4-8 mm off on half the frames of a capsule moving along B0).
+  // track's velocity times the lines' duration). The whole-voxel search then runs from rest and from
+  // it, and LM starts from the better: from rest alone, 5 voxels of motion along the phase axis fall
+  // into a wrong minimum (4-8 mm off on half the frames of a capsule moving along B0).
   std::optional<Eigen::Vector3d> motion_prior_vox;
 };
 

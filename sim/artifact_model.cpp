@@ -227,29 +227,45 @@ void ArtifactModel::predict(const Eigen::Vector3d& delta, std::vector<double>& m
   // fraction of `motion` further on: each line its own shift.
   const Eigen::Vector3d move = planes ? Eigen::Vector3d(motion.x(), motion.y(), 0.0) : motion;
   const bool moving = move != Eigen::Vector3d::Zero();
-  const std::size_t q = static_cast<std::size_t>(phase_axis());
-  auto moved_ramp = [&](const std::size_t (&m)[3]) {
-    double f[3], phase = 0.0;
-    for (std::size_t a = 0; a < 3; ++a) f[a] = fdims[a] == 1 ? 0.0 : signed_frequency(m[a], fdims[a]) / static_cast<double>(fdims[a]);
-    const double along = planes ? f[q] : f[2] + f[q] / static_cast<double>(acquired_partitions_);
-    for (std::size_t a = 0; a < 3; ++a) phase += f[a] * (delta[static_cast<int>(a)] + along * move[static_cast<int>(a)]);
-    return std::polar(1.0, -2.0 * kPi * phase);
+  const std::size_t q = static_cast<std::size_t>(phase_axis()), r = static_cast<std::size_t>(acq_.read_axis);
+  const std::size_t stride[3] = {1, fdims[0], fdims[0] * fdims[1]};
+  // Along one readout line (the other axes' indices fixed) the moved phase is linear in the read
+  // frequency: the line's ramp is a geometric sequence, one sincos per line and not per sample.
+  auto apply_moved_ramps = [&](std::vector<std::complex<double>>& k) {
+    const std::size_t o1 = r == 0 ? 1 : 0, o2 = 2, nr = fdims[r];
+    for (std::size_t i2 = 0; i2 < fdims[o2]; ++i2)
+      for (std::size_t i1 = 0; i1 < fdims[o1]; ++i1) {
+        double f[3] = {0.0, 0.0, 0.0};
+        f[o1] = fdims[o1] == 1 ? 0.0 : signed_frequency(i1, fdims[o1]) / static_cast<double>(fdims[o1]);
+        f[o2] = fdims[o2] == 1 ? 0.0 : signed_frequency(i2, fdims[o2]) / static_cast<double>(fdims[o2]);
+        const double along = planes ? f[q] : f[2] + f[q] / static_cast<double>(acquired_partitions_);
+        auto shift = [&](std::size_t a) { return delta[static_cast<int>(a)] + along * move[static_cast<int>(a)]; };
+        const std::complex<double> base = std::polar(1.0, -2.0 * kPi * (f[o1] * shift(o1) + f[o2] * shift(o2)));
+        const std::complex<double> step = std::polar(1.0, -2.0 * kPi * shift(r) / static_cast<double>(nr));
+        std::complex<double>* line = &k[i1 * stride[o1] + i2 * stride[o2]];
+        std::complex<double> up = base, down = base;
+        const std::size_t positive = (nr + 1) / 2;  // read frequencies 0 .. positive - 1, then the negative ones
+        for (std::size_t m = 0; m < positive; ++m, up *= step) line[m * stride[r]] *= up;
+        for (std::size_t m = nr; m-- > positive;) line[m * stride[r]] *= (down *= std::conj(step));
+      }
   };
   const std::size_t plane_size = fdims[0] * fdims[1] * fdims[2];
   const double norm = 1.0 / static_cast<double>(plane_size);
   magnitude.assign(dims_[0] * dims_[1] * dims_[2], 0.0);
   std::vector<std::complex<double>> k(plane_size);
   auto finish = [&](std::size_t out_offset) {
-    for (std::size_t c = 0; c < fdims[2]; ++c)
-      for (std::size_t b = 0; b < fdims[1]; ++b) {
-        const std::complex<double> line = ramp[1][b] * ramp[2][c];
-        for (std::size_t a = 0; a < fdims[0]; ++a) {
-          const std::size_t m[3] = {a, b, c};
-          k[a + fdims[0] * (b + fdims[1] * c)] *= moving ? moved_ramp(m) : ramp[0][a] * line;
+    if (moving) {
+      apply_moved_ramps(k);
+    } else {
+      for (std::size_t c = 0; c < fdims[2]; ++c)
+        for (std::size_t b = 0; b < fdims[1]; ++b) {
+          const std::complex<double> line = ramp[1][b] * ramp[2][c];
+          for (std::size_t a = 0; a < fdims[0]; ++a) k[a + fdims[0] * (b + fdims[1] * c)] *= ramp[0][a] * line;
         }
-      }
+    }
     fft::transform(k, fdims, fft::Direction::kBackward);
-    for (std::size_t i = 0; i < plane_size; ++i) magnitude[out_offset + i] = std::abs(medium_level_ + k[i] * norm);
+    // sqrt of the squared modulus: std::abs's hypot guards an overflow these values never reach, at 3x the cost.
+    for (std::size_t i = 0; i < plane_size; ++i) magnitude[out_offset + i] = std::sqrt(std::norm(medium_level_ + k[i] * norm));
   };
   if (!planes) {
     k = kernels_.front();
