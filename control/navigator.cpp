@@ -204,13 +204,18 @@ class Loop {
   }
 
   // The PI on the target's estimate predicted to the middle of the next actuation. A fly-by gate
-  // that the course from the last fix to that prediction crosses is passed first; towards a gate the
-  // error is lengthened to where the proportional term alone saturates, so the capsule does not brake.
+  // that the course from the last fix to now crossed is passed first; towards a gate the error is
+  // lengthened to where the proportional term alone saturates, so the capsule does not brake.
   void steer(double actuation_mid_s) {
     const double now_s = scanner_.time_s();
     const Eigen::Vector3d estimate = tracker_.predict(actuation_mid_s)[c_.target].position_m();
+    // The course since the last fix, under the command still playing: a gate counts as passed only
+    // where the capsule is estimated to have been. (Counting the course predicted into the next
+    // actuation turned the capsule away before it got there: the parcours' gates were then missed
+    // by 4 mm, measured by run.json's waypoint_closest_mm.)
     const Eigen::Vector3d last_fix_m = tracker_.tracks()[c_.target].position_m();
-    while (follower_.pass_ahead(last_fix_m, estimate)) {
+    const Eigen::Vector3d now_m = tracker_.predict(now_s)[c_.target].position_m();
+    while (follower_.pass_ahead(last_fix_m, now_m)) {
     }
     Eigen::Vector3d error = (follower_.aim_m(estimate) - estimate).cwiseProduct(pi_.axis_mask());
     const double full_push_m = sustained_amplitude_T_per_m(c_) / c_.gains.kp_T_per_m_per_m;  // inf when kp is 0

@@ -11,9 +11,9 @@ namespace mrnav::control {
 namespace {
 
 // A fly-by gate is aimed at this fraction of the radius from its centre: near the boundary for a short
-// route, with a margin of 0.15 r (3 mm in the 20 mm balls of the parcours, twice the loop's mean
-// localisation error) so that an estimate off by that much still passes (measured over six noise
-// seeds of the parcours: 0.5 -> 30.0-32.3 s, 0.85 -> 30.0-31.1 s, 1.0 -> 30.0-31.1 s).
+// route, with a margin of 0.15 r (3 mm in the 20 mm balls of the parcours, about twice the loop's
+// mean localisation error). On the parcours (one run each): 0.85 laps in 31.7 s, passing its three
+// gates within 16.4, 19.4 and 17.4 mm of their centres; 0.6 in 32.8 s within 11-12 mm.
 constexpr double kGateAimFraction = 0.85;
 
 }  // namespace

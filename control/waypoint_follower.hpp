@@ -9,8 +9,8 @@
 // fly-by waypoints) treats every waypoint but the last as a gate: the
 // controller aims inside the ball at the corner cut towards the next waypoint
 // (aim_m) at full push, and the waypoint counts as passed as soon as the
-// prediction for the next actuation lies in the ball (pass_ahead), so the
-// capsule turns without braking. The last waypoint is always a stop.
+// estimated course since the last fix came within the radius (pass_ahead),
+// so the capsule turns without braking. The last waypoint is always a stop.
 
 #include <Eigen/Core>
 #include <array>
@@ -34,9 +34,9 @@ class WaypointFollower {
   // Accepts the current waypoint when position_m is within the radius (then the next one is
   // current). Returns true when a waypoint was reached by this call.
   bool advance(const Eigen::Vector3d& position_m);
-  // fly_by: accepts the current waypoint, unless it is the last, when the capsule's predicted
-  // course from from_m (its estimate now) to to_m (its prediction for the next actuation) comes
-  // within the radius: a fast capsule between two frames may cross the ball unseen.
+  // fly_by: accepts the current waypoint, unless it is the last, when the capsule's course from
+  // from_m to to_m (its last fix and its estimate now) came within the radius: a fast capsule may
+  // cross the ball between two frames.
   bool pass_ahead(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m);
   // True while the current waypoint is a fly-by gate (fly_by, and not the last).
   bool flying_by() const;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -491,8 +492,18 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
   // Distance of the true target from the planned path, up to the end of the lap (or the run).
   const double lap_end = r.run.completed ? r.run.lap_time_s : r.simulated_s;
   Stat path_error;
+  // How close the true target came to each waypoint (on the controlled axes, as the follower
+  // measures): within the acceptance radius for a stop by construction, the check of a fly-by.
+  const std::vector<Eigen::Vector3d> route(path.begin() + 1, path.end());
+  const control::WaypointFollower on_axes(route, s.navigator.acceptance_radius_m, s.navigator.controlled_axes);
+  std::vector<double> closest(route.size(), std::numeric_limits<double>::infinity());
   for (const auto& [t, pos] : r.history)
-    if (t <= lap_end + 1e-9) path_error.add(control::distance_to_polyline(pos.at(target), path));
+    if (t <= lap_end + 1e-9) {
+      path_error.add(control::distance_to_polyline(pos.at(target), path));
+      for (std::size_t w = 0; w < route.size(); ++w) closest[w] = std::min(closest[w], on_axes.distance_m(pos.at(target), route[w]));
+    }
+  json::Json closest_mm = json::Json::array();
+  for (const double d : closest) closest_mm.push_back(std::isfinite(d) ? json::Json(d * kMm) : json::Json(nullptr));
   Stat localization, estimate, residual, uncertainty;
   std::size_t detected = 0;
   for (const FrameRecord& f : r.frames) {
@@ -551,6 +562,7 @@ json::Json navigation_metrics(const Scenario& s, const NavigationResult& r) {
                         {"events", events}};
   json::Json metrics = {
       {"path_error_mm", {{"rms", path_error.rms() * kMm}, {"max", path_error.max * kMm}, {"samples", path_error.n}}},
+      {"waypoint_closest_mm", closest_mm},
       {"localization_error_mm", stat_json(localization, kMm)},
       {"estimate_error_mm", stat_json(estimate, kMm)},
       {"detection_rate", r.frames.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(r.frames.size())},

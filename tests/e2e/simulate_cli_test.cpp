@@ -80,11 +80,12 @@ TEST_F(SimulateParcours, CompletesTheLapLikeTheThesis) {
   EXPECT_TRUE(o.at("completed").get<bool>());
   EXPECT_EQ(o.at("waypoints_reached").get<int>(), 4);
   // The thesis lapped its parcours in 37 s, stopping at each waypoint; flying by them the loop laps
-  // in 30.0-31.1 s over six noise seeds (docs/navigation.md). No controller beats the physical bound
-  // of bench/lap_bound_bench (21.7 s), and 10 % over the slowest seed allows a localiser calibration
-  // drawn differently.
+  // in 31.7 s (bench/lap_table.sh, docs/navigation.md). No controller beats the physical bound of
+  // bench/lap_bound_bench (21.7 s); 10 % over allows other noise seeds and calibration draws.
   EXPECT_GT(o.at("lap_time_s").get<double>(), 21.7);
-  EXPECT_LT(o.at("lap_time_s").get<double>(), 1.1 * 31.1);
+  EXPECT_LT(o.at("lap_time_s").get<double>(), 1.1 * 31.7);
+  // Flown by or stopped at, the capsule itself came within the acceptance radius of every waypoint.
+  for (const json& d : run.at("metrics").at("waypoint_closest_mm")) EXPECT_LE(d.get<double>(), 20.0);
   EXPECT_EQ(o.at("collisions").get<int>(), 0) << "the path keeps 60 mm from every wall";
   const json& m = run.at("metrics");
   // The frames have 5 mm pixels: a mean localisation error below one pixel, every frame detected
