@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "control/waypoint_follower.hpp"
+#include "core/constants.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
 #include "mri/acquisition_record.hpp"
@@ -166,6 +167,19 @@ PlotPanel view(const Scenario& s, const NavigationResult& r, int a, int b, const
   for (const Eigen::Vector3d& v : s.navigator.waypoints_m) waypoints.x.push_back(v[a] * kMm), waypoints.y.push_back(vb(v[b]));
   p.series.push_back(path);
   p.series.push_back(waypoints);
+  // The acceptance radius (measured on the controlled axes: drawn where this view shows only those).
+  if (s.navigator.controlled_axes[static_cast<std::size_t>(a)] && s.navigator.controlled_axes[static_cast<std::size_t>(b)]) {
+    const std::vector<Eigen::Vector3d> route = planned(s);
+    for (std::size_t w = 1; w < route.size(); ++w) {
+      PlotSeries ball{w == 1 ? "acceptance radius" : "", {}, {}, PlotColour::kOrange, false, true, 1.0};
+      for (int k = 0; k <= 72; ++k) {
+        const double phi = 2.0 * kPi * k / 72.0, r_mm = s.navigator.acceptance_radius_m * kMm;
+        ball.x.push_back(route[w][a] * kMm + r_mm * std::cos(phi));
+        ball.y.push_back(vb(route[w][b]) + r_mm * std::sin(phi));
+      }
+      p.series.push_back(std::move(ball));
+    }
+  }
   const PlotColour truth_colours[] = {PlotColour::kGreen, PlotColour::kPurple};
   for (std::size_t c = 0; c < w.capsules.size(); ++c) {
     PlotSeries truth{c == s.navigator.target ? "true track" : "true track (" + w.capsules[c].name + ")", {}, {},
