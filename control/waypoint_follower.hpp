@@ -9,7 +9,7 @@
 // fly-by waypoints) treats every waypoint but the last as a gate: the
 // controller aims inside the ball at the corner cut towards the next waypoint
 // (aim_m) at full push, and the waypoint counts as passed as soon as the
-// estimated course since the last fix came within the radius (pass_ahead),
+// estimated course since the last fix came within the radius (pass_gate),
 // so the capsule turns without braking. The last waypoint is always a stop.
 
 #include <Eigen/Core>
@@ -37,7 +37,7 @@ class WaypointFollower {
   // fly_by: accepts the current waypoint, unless it is the last, when the capsule's course from
   // from_m to to_m (its last fix and its estimate now) came within the radius: a fast capsule may
   // cross the ball between two frames.
-  bool pass_ahead(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m);
+  bool pass_gate(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m);
   // True while the current waypoint is a fly-by gate (fly_by, and not the last).
   bool flying_by() const;
   // Where the controller steers from position_m: the current waypoint, or for a fly-by gate the

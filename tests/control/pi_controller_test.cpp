@@ -133,13 +133,13 @@ TEST(WaypointFollower, FliesByEveryWaypointButTheLast) {
   EXPECT_LT(aim.x(), a.x());
   EXPECT_EQ(aim.y(), 0.0);  // the uncontrolled axis stays the waypoint's
   // A course that ends short of the ball does not pass; one that crosses it between its ends does.
-  EXPECT_FALSE(f.pass_ahead(Eigen::Vector3d(0.0, 0, 0), Eigen::Vector3d(0.085, 0, 0)));
-  EXPECT_TRUE(f.pass_ahead(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0.005)));
+  EXPECT_FALSE(f.pass_gate(Eigen::Vector3d(0.0, 0, 0), Eigen::Vector3d(0.085, 0, 0)));
+  EXPECT_TRUE(f.pass_gate(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0.005)));
   EXPECT_EQ(f.index(), 1u);
   // The last waypoint is a stop: aimed at itself, never passed ahead, reached only from within.
   EXPECT_FALSE(f.flying_by());
   EXPECT_EQ(f.aim_m(Eigen::Vector3d(0.1, 0, 0.05)), b);
-  EXPECT_FALSE(f.pass_ahead(Eigen::Vector3d(0.1, 0, 0.05), Eigen::Vector3d(0.1, 0, 0.15)));
+  EXPECT_FALSE(f.pass_gate(Eigen::Vector3d(0.1, 0, 0.05), Eigen::Vector3d(0.1, 0, 0.15)));
   EXPECT_TRUE(f.advance(Eigen::Vector3d(0.1, 0, 0.095)));
   EXPECT_TRUE(f.done());
   // Straight through a gate: aimed at its centre.
@@ -147,7 +147,7 @@ TEST(WaypointFollower, FliesByEveryWaypointButTheLast) {
   EXPECT_EQ(straight.aim_m(Eigen::Vector3d::Zero()), a);
   // Stop mode never passes ahead and aims at the waypoint.
   WaypointFollower stop({a, b}, 0.01, {true, false, true});
-  EXPECT_FALSE(stop.pass_ahead(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0)));
+  EXPECT_FALSE(stop.pass_gate(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0)));
   EXPECT_EQ(stop.aim_m(Eigen::Vector3d::Zero()), a);
   EXPECT_EQ(parse_waypoint_passing("fly_by"), WaypointPassing::kFlyBy);
   EXPECT_EQ(to_string(WaypointPassing::kStop), "stop");
