@@ -7,6 +7,7 @@
 #include "classify/internal/pipeline_graph.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
+#include "core/unknown_keys.hpp"
 
 namespace mrnav::classify {
 
@@ -104,12 +105,12 @@ ParamReader::ParamReader(const json::Json& params, const NodeKind& kind, const s
     const std::string& key = it.key();
     const auto spec = std::find_if(kind_.params.begin(), kind_.params.end(), [&](const ParamSpec& s) { return s.name == key; });
     if (spec == kind_.params.end()) {
-      unknown.push_back("\"" + key + "\"");
+      unknown.push_back(key);
       continue;
     }
     check_value(it.value(), *spec, where_ + "." + key);
   }
-  if (!unknown.empty()) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + join(unknown, ", "));
+  if (!unknown.empty()) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + json::unknown_keys(unknown));
   for (const ParamSpec& s : kind_.params) {
     if (s.required && !given(s.name)) throw Error(ErrorCode::kInvalidInput, where_ + ": missing key \"" + s.name + "\"");
   }

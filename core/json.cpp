@@ -5,6 +5,8 @@
 #include <sstream>
 #include <vector>
 
+#include "core/unknown_keys.hpp"
+
 namespace mrnav::json {
 namespace {
 
@@ -155,16 +157,18 @@ const Json& ObjectReader::array(std::string_view key, std::size_t max_entries) {
   return a;
 }
 
+std::string unknown_keys(const std::vector<std::string>& keys) {
+  std::string named;
+  for (std::size_t i = 0; i < keys.size() && i < 5; ++i) named += (i == 0 ? "\"" : ", \"") + quote_found(keys[i]) + "\"";
+  if (keys.size() > 5) named += " and " + std::to_string(keys.size() - 5) + " more";
+  return named;
+}
+
 void ObjectReader::finish() const {
-  // Keys as found (quote_found: a key may hold a newline), the first five of them.
-  std::string unknown;
-  std::size_t count = 0;
-  for (const auto& [key, value] : object_.items()) {
-    if (read_keys_.count(key) != 0) continue;
-    if (++count <= 5) unknown += (unknown.empty() ? "\"" : ", \"") + quote_found(key) + "\"";
-  }
-  if (count > 5) unknown += " and " + std::to_string(count - 5) + " more";
-  if (count > 0) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + unknown);
+  std::vector<std::string> unknown;
+  for (const auto& [key, value] : object_.items())
+    if (read_keys_.count(key) == 0) unknown.push_back(key);
+  if (!unknown.empty()) throw Error(ErrorCode::kInvalidInput, where_ + ": unknown key(s) " + unknown_keys(unknown));
 }
 
 std::string describe_found(const Json& value) {
