@@ -136,7 +136,7 @@ TEST(WaypointFollower, FliesByEveryWaypointButTheLast) {
   EXPECT_FALSE(f.pass_gate(Eigen::Vector3d(0.0, 0, 0), Eigen::Vector3d(0.085, 0, 0)));
   EXPECT_TRUE(f.pass_gate(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0.005)));
   EXPECT_EQ(f.index(), 1u);
-  // The last waypoint is a stop: aimed at itself, never passed ahead, reached only from within.
+  // The last waypoint is a stop: aimed at itself, never passed as a gate, reached only from within.
   EXPECT_FALSE(f.flying_by());
   EXPECT_EQ(f.aim_m(Eigen::Vector3d(0.1, 0, 0.05)), b);
   EXPECT_FALSE(f.pass_gate(Eigen::Vector3d(0.1, 0, 0.05), Eigen::Vector3d(0.1, 0, 0.15)));
@@ -145,7 +145,7 @@ TEST(WaypointFollower, FliesByEveryWaypointButTheLast) {
   // Straight through a gate: aimed at its centre.
   WaypointFollower straight({a, Eigen::Vector3d(0.2, 0, 0)}, 0.01, {true, true, true}, WaypointPassing::kFlyBy);
   EXPECT_EQ(straight.aim_m(Eigen::Vector3d::Zero()), a);
-  // Stop mode never passes ahead and aims at the waypoint.
+  // Stop mode has no gates and aims at the waypoint.
   WaypointFollower stop({a, b}, 0.01, {true, false, true});
   EXPECT_FALSE(stop.pass_gate(Eigen::Vector3d(0.08, 0, 0), Eigen::Vector3d(0.13, 0, 0)));
   EXPECT_EQ(stop.aim_m(Eigen::Vector3d::Zero()), a);
