@@ -35,6 +35,7 @@ mrnav_warnings(fast_model_bench)
 
 # mrnav simulate on the thesis parcours: realtime factor, lap, path and localisation error.
 add_executable(navigation_bench navigation_bench.cpp)
+target_include_directories(navigation_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(navigation_bench PRIVATE MRNAV_BINARY="$<TARGET_FILE:mrnav>")
 target_link_libraries(navigation_bench PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(navigation_bench mrnav)

@@ -20,6 +20,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/machine_line.hpp"
+
 namespace {
 
 double median(std::vector<double> v) {
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
   const std::string scenario = argc > 2 ? std::string(" '") + argv[2] + "'" : "";
   const std::filesystem::path out = std::filesystem::temp_directory_path() / ("mrnav-navigation-bench-" + std::to_string(getpid()));
+  const std::string machine_line = mrnav::bench::machine_line();  // the load before the runs add theirs
   std::vector<double> factor, lap, path_rms, loc_mean, loop_s, imaging_s, calibration_s, rate, estimate_mean, projection_mean;
   std::size_t projections = 0, projections_used = 0;
   bool completed = true;
@@ -61,7 +64,7 @@ int main(int argc, char** argv) {
     projections_used += m["measurements"]["projection_used"].get<std::size_t>();
   }
   std::filesystem::remove_all(out);
-  std::printf("navigation_bench: %s, %d runs (medians)\n", scenario.empty() ? "built-in parcours" : scenario.c_str() + 1, runs);
+  std::printf("navigation_bench: %s, %s, %d runs (medians)\n", machine_line.c_str(), scenario.empty() ? "built-in parcours" : scenario.c_str() + 1, runs);
   std::printf("  realtime factor %.1f (target >= 10; the thesis' scanner: 1); wall: calibration %.2f s, loop %.2f s (imaging %.2f s)\n",
               median(factor), median(calibration_s), median(loop_s), median(imaging_s));
   std::printf("  lap %.1f s vs thesis 37 s (ratio %.2f), %s; path error RMS %.1f mm; localisation error mean %.1f mm\n",
