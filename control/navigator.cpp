@@ -213,9 +213,11 @@ class Loop {
     // where the capsule is estimated to have been. (Counting the course predicted into the next
     // actuation turned the capsule away before it got there: the parcours' gates were then missed
     // by 4 mm, measured by run.json's waypoint_closest_mm.)
-    const Eigen::Vector3d last_fix_m = tracker_.tracks()[c_.target].position_m();
-    const Eigen::Vector3d now_m = tracker_.predict(now_s)[c_.target].position_m();
-    while (follower_.pass_gate(last_fix_m, now_m)) {
+    if (follower_.flying_by()) {
+      const Eigen::Vector3d last_fix_m = tracker_.tracks()[c_.target].position_m();
+      const Eigen::Vector3d now_m = tracker_.predict(now_s)[c_.target].position_m();
+      while (follower_.pass_gate(last_fix_m, now_m)) {
+      }
     }
     Eigen::Vector3d error = (follower_.aim_m(estimate) - estimate).cwiseProduct(pi_.axis_mask());
     const double full_push_m = sustained_amplitude_T_per_m(c_) / c_.gains.kp_T_per_m_per_m;  // inf when kp is 0
