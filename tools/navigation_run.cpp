@@ -258,10 +258,7 @@ std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<
     options.fit.fit_motion = true;  // the capsule moves during the frame: its position at the k-space centre
     if (expected.tracking) {  // the track's velocity over the frame's lines, on the volume's axes
       const VolumeGeometry& g = frame.geometry();
-      const Eigen::Vector3d moved_m = expected.target_velocity_m_per_s * impl_->lines_s;
-      Eigen::Vector3d prior;
-      for (int a = 0; a < 3; ++a) prior[a] = g.direction.col(a).dot(moved_m) / g.spacing_m[a];
-      options.fit.motion_prior_vox = prior;
+      options.fit.motion_prior_vox = g.patient_to_index(g.origin_m + expected.target_velocity_m_per_s * impl_->lines_s);
     }
     options.max_candidates = 8;     // the best-matching candidates: the lobes of one artifact and few capsules
     const sim::FieldModel& field = *impl_->phantom_field;
