@@ -5,12 +5,15 @@
 // nlohmann_json.
 
 #include <array>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <string_view>
+#include <limits>
 #include <type_traits>
 #include <vector>
 
@@ -59,6 +62,42 @@ std::string expected_kind(bool plural = false) {
   }
 }
 
+// Whether a number in `value` (or in each element of an array of them) is one
+// T can hold: nlohmann's get<T>() casts without a check, so 3.3e58 read as an
+// unsigned is undefined behaviour, -64 wraps to 2^64 - 64 and 2.5 truncates.
+// Values of the wrong type pass: get<T>() then refuses them itself.
+template <typename T>
+bool number_fits(const Json& value) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return true;
+  } else if constexpr (std::is_integral_v<T>) {
+    using Limits = std::numeric_limits<T>;
+    if (value.is_number_unsigned()) return value.get<std::uint64_t>() <= static_cast<std::uint64_t>(Limits::max());
+    if (value.is_number_integer()) {
+      const std::int64_t v = value.get<std::int64_t>();
+      if (v < 0) return std::is_signed_v<T> && v >= static_cast<std::int64_t>(Limits::min());
+      return static_cast<std::uint64_t>(v) <= static_cast<std::uint64_t>(Limits::max());
+    }
+    if (value.is_number_float()) {
+      const double v = value.get<double>();
+      const double bound = std::ldexp(1.0, Limits::digits);  // max + 1, exact in a double
+      return std::isfinite(v) && v == std::floor(v) && v < bound && v >= (std::is_signed_v<T> ? -bound : 0.0);
+    }
+    return true;
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!value.is_number_float()) return true;
+    const double v = value.get<double>();
+    return !std::isfinite(v) || std::fabs(v) <= static_cast<double>(std::numeric_limits<T>::max());
+  } else if constexpr (requires { typename T::value_type; } && !std::is_same_v<T, std::string> && !std::is_same_v<T, Json>) {
+    if (!value.is_array()) return true;
+    for (const Json& element : value)
+      if (!number_fits<typename T::value_type>(element)) return false;
+    return true;
+  } else {
+    return true;
+  }
+}
+
 // The value as an error message shows it: its type and, cut short, its text.
 std::string describe_found(const Json& value);
 
@@ -101,11 +140,13 @@ class ObjectReader {
  private:
   template <typename T>
   T convert(const Json& value, const std::string& key) const {
-    try {
-      return value.get<T>();
-    } catch (const nlohmann::json::exception&) {  // its text names nlohmann's types, not the user's field
-      throw Error(ErrorCode::kInvalidInput, where_ + "." + key + ": expected " + expected_kind<T>() + ", got " + describe_found(value));
+    if (number_fits<T>(value)) {
+      try {
+        return value.get<T>();
+      } catch (const nlohmann::json::exception&) {  // its text names nlohmann's types, not the user's field
+      }
     }
+    throw Error(ErrorCode::kInvalidInput, where_ + "." + key + ": expected " + expected_kind<T>() + ", got " + describe_found(value));
   }
 
   const Json& object_;

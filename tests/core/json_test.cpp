@@ -129,5 +129,45 @@ TEST(ObjectReader, TypeMismatchSaysWhatWasExpectedAndFound) {
   }
 }
 
+// nlohmann's get<T>() casts numbers unchecked: a float too large for an
+// integer key is undefined behaviour (found by the scenario_json fuzzer), a
+// negative wraps around in an unsigned one. The reader refuses both, and a
+// fraction in a whole-number key, naming the key and the value found.
+TEST(ObjectReader, NumbersOutsideTheKeysTypeAreRefused) {
+  const auto read = [](const std::string& text, auto value) -> std::string {
+    const Json j = parse_text(text, "t");
+    ObjectReader r(j, "scenario.json: navigator.imaging");
+    try {
+      r.optional("matrix", value);
+      return "read";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kInvalidInput);
+      return e.what();
+    }
+  };
+  EXPECT_EQ(read(R"({"matrix": 64})", std::size_t{0}), "read");
+  EXPECT_EQ(read(R"({"matrix": 64.0})", std::size_t{0}), "read");
+  EXPECT_EQ(read(R"({"matrix": -3})", int{0}), "read");
+  EXPECT_EQ(read(R"({"matrix": 3.3e58})", std::size_t{0}),
+            "scenario.json: navigator.imaging.matrix: expected a whole number >= 0, got 3.3e+58");
+  EXPECT_EQ(read(R"({"matrix": -64})", std::size_t{0}),
+            "scenario.json: navigator.imaging.matrix: expected a whole number >= 0, got -64");
+  EXPECT_EQ(read(R"({"matrix": 2.5})", std::size_t{0}),
+            "scenario.json: navigator.imaging.matrix: expected a whole number >= 0, got 2.5");
+  EXPECT_EQ(read(R"({"matrix": 18446744073709551615})", std::size_t{0}), "read");
+  EXPECT_EQ(read(R"({"matrix": 18446744073709551616.0})", std::size_t{0}),
+            "scenario.json: navigator.imaging.matrix: expected a whole number >= 0, got 1.8446744073709552e+19");
+  EXPECT_EQ(read(R"({"matrix": 2147483648})", int{0}),
+            "scenario.json: navigator.imaging.matrix: expected a whole number, got 2147483648");
+  EXPECT_EQ(read(R"({"matrix": -2147483648})", int{0}), "read");
+  EXPECT_EQ(read(R"({"matrix": 1e300})", float{0}),
+            "scenario.json: navigator.imaging.matrix: expected a number, got 1e+300");
+  EXPECT_EQ(read(R"({"matrix": 1e300})", double{0}), "read");
+  EXPECT_EQ(read(R"({"matrix": [64, 64, -1]})", std::array<std::size_t, 3>{}),
+            "scenario.json: navigator.imaging.matrix: expected an array of 3 whole numbers >= 0, got an array of 3 ([64,64,-1])");
+  EXPECT_EQ(read(R"({"matrix": [[1, 2], [3, 1e40]]})", std::vector<std::vector<int>>{}),
+            "scenario.json: navigator.imaging.matrix: expected an array of arrays of whole numbers, got an array of 2 ([[1,2],[3,1e+40]])");
+}
+
 }  // namespace
 }  // namespace mrnav::json
