@@ -31,6 +31,7 @@ add_subdirectory(mri)
 add_subdirectory(sim)
 add_subdirectory(control)
 add_subdirectory(register)
+add_subdirectory(runs)
 add_subdirectory(tools)
 
 if(MRNAV_BUILD_TESTS)

@@ -11,6 +11,8 @@ find_package(DCMTK REQUIRED NO_MODULE)
 # SUNDIALS (CVODE/ARKODE) integrates the Bloch ODE cross-check and the capsule
 # dynamics of sim/; found here so a missing package fails at configure time.
 find_package(SUNDIALS 6.4 REQUIRED NO_MODULE)
+# Open MPI (runs/): sweeps across ranks; initialised only under mpirun (issue 21).
+find_package(MPI REQUIRED COMPONENTS C)
 
 # OpenCV ships variables, not a namespaced target: wrap it once.
 add_library(mrnav_opencv INTERFACE)

@@ -28,3 +28,6 @@ target_sources(mrnav PRIVATE cmd_classify.cpp classify_report.cpp classify_strea
 target_link_libraries(mrnav PRIVATE mrnav::opencv_video)  # classify_stream writes the annotated video
 # mrnav dicom-receive (issue 7): the DICOM storage receiver.
 target_sources(mrnav PRIVATE cmd_dicom_receive.cpp)
+# mrnav sweep (issue 21): many runs on worker processes or MPI ranks (runs/).
+target_sources(mrnav PRIVATE cmd_sweep.cpp sweep_report.cpp)
+target_link_libraries(mrnav PRIVATE mrnav::runs)

@@ -19,5 +19,6 @@ void add_register_learn_gloh_command(CLI::App& app);
 void add_register_study_command(CLI::App& app);
 void add_classify_command(CLI::App& app);
 void add_dicom_receive_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
 
 }  // namespace mrnav::tools

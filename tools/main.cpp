@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   mrnav::tools::add_scanner_emulator_command(app);
   mrnav::tools::add_navigate_command(app);
   mrnav::tools::add_dicom_receive_command(app);
+  mrnav::tools::add_sweep_command(app);
   if (argc == 1) {  // no command: show what there is
     std::cerr << app.help();
     return 2;

@@ -19,6 +19,7 @@
 #include "mri/acquisition_record.hpp"
 #include "mri/dicom_writer.hpp"
 #include "sim/frame_imager.hpp"
+#include "tools/html_text.hpp"
 #include "tools/picture_orientation.hpp"
 #include "tools/plot.hpp"
 
@@ -170,12 +171,12 @@ PlotPanel view(const Scenario& s, const NavigationResult& r, int a, int b, const
   // The acceptance radius (measured on the controlled axes: drawn where this view shows only those).
   if (s.navigator.controlled_axes[static_cast<std::size_t>(a)] && s.navigator.controlled_axes[static_cast<std::size_t>(b)]) {
     const std::vector<Eigen::Vector3d> route = planned(s);
-    for (std::size_t w = 1; w < route.size(); ++w) {
-      PlotSeries ball{w == 1 ? "acceptance radius" : "", {}, {}, PlotColour::kOrange, false, true, 1.0};
+    for (std::size_t i = 1; i < route.size(); ++i) {
+      PlotSeries ball{i == 1 ? "acceptance radius" : "", {}, {}, PlotColour::kOrange, false, true, 1.0};
       for (int k = 0; k <= 72; ++k) {
         const double phi = 2.0 * kPi * k / 72.0, r_mm = s.navigator.acceptance_radius_m * kMm;
-        ball.x.push_back(route[w][a] * kMm + r_mm * std::cos(phi));
-        ball.y.push_back(vb(route[w][b]) + r_mm * std::sin(phi));
+        ball.x.push_back(route[i][a] * kMm + r_mm * std::cos(phi));
+        ball.y.push_back(vb(route[i][b]) + r_mm * std::sin(phi));
       }
       p.series.push_back(std::move(ball));
     }
@@ -357,12 +358,6 @@ cv::Mat overlay_frame(const Scenario& s, const FrameRecord& f, const control::Cy
 }
 
 // ---- report.html ------------------------------------------------------------------------------
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char ch : s) out += ch == '<' ? "&lt;" : ch == '>' ? "&gt;" : ch == '&' ? "&amp;" : std::string(1, ch);
-  return out;
-}
 
 // `run`: run.json's content (metrics, outcome, and the outputs written).
 // The parameters a reader of the run asks for first (sequence, gains, limits, scanner, localiser,
@@ -627,12 +622,24 @@ std::string lap_summary(const Scenario& s, const json::Json& outcome) {
   return text;
 }
 
-void write_navigation_outputs(const Scenario& s, const NavigationResult& r, const json::Json& metrics, const fs::path& folder) {
+json::Json navigation_record(const Scenario& s, const NavigationResult& r, const json::Json& metrics) {
   json::Json run = metrics;
   run["scenario"] = scenario_to_json(s);
-  run["outputs"] = {{"trajectory_csv", "trajectory.csv"}, {"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"},
-                    {"axes_png", "axes.png"}};
+  run["outputs"] = {{"trajectory_csv", "trajectory.csv"}};
   run["projections"] = projections_json(r);
+  return run;
+}
+
+void write_navigation_record(const Scenario& s, const NavigationResult& r, const json::Json& run, const fs::path& folder) {
+  write_text(folder / "trajectory.csv", trajectory_csv(s, r));
+  write_text(folder / "run.json", run.dump(2) + "\n");
+}
+
+void write_navigation_outputs(const Scenario& s, const NavigationResult& r, const json::Json& metrics, const fs::path& folder,
+                              const json::Json& extra) {
+  json::Json run = navigation_record(s, r, metrics);
+  run["outputs"].update({{"trajectory_png", "trajectory.png"}, {"timeline_png", "timeline.png"}, {"axes_png", "axes.png"}});
+  run.update(extra);
   write_text(folder / "trajectory.csv", trajectory_csv(s, r));
   // The legend column right of the square view; a 3D run also from the side (its climb).
   const auto [a, b] = view_axes(s);

@@ -24,8 +24,15 @@ std::string lap_summary(const Scenario& scenario, const json::Json& outcome);
 // it stopped first (max_time_s, a lost scanner); its outputs are written either way.
 inline constexpr int kExitNotCompleted = 3;
 
-// Writes every output into `folder` (which must exist: the caller stages it).
+// Writes every output into `folder` (which must exist: the caller stages it); `extra`'s keys are
+// added to run.json's top level (a sweep's "sweep").
 void write_navigation_outputs(const Scenario& scenario, const NavigationResult& result, const json::Json& metrics,
-                              const std::filesystem::path& folder);
+                              const std::filesystem::path& folder, const json::Json& extra = json::Json::object());
+
+// The record alone, for runs that are many (a sweep): run.json's object (metrics, the scenario
+// echo, the projections; outputs: trajectory.csv) and its writing with trajectory.csv.
+json::Json navigation_record(const Scenario& scenario, const NavigationResult& result, const json::Json& metrics);
+void write_navigation_record(const Scenario& scenario, const NavigationResult& result, const json::Json& run,
+                             const std::filesystem::path& folder);
 
 }  // namespace mrnav::tools

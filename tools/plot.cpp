@@ -12,6 +12,9 @@
 namespace mrnav::tools {
 namespace {
 
+// The cmap0 entry a rectangle with a colour of its own is drawn in (after PlotColour's).
+constexpr PLINT kOwnColour = 9;
+
 // cmap0 entries by PlotColour (0 is the white background).
 void set_palette() {
   plscol0(0, 255, 255, 255);
@@ -58,22 +61,30 @@ void draw_panel(const PlotPanel& p) {
   std::vector<const PlotSeries*> legend;
   for (const PlotSeries& s : p.series)
     if (!s.label.empty() && !s.x.empty()) legend.push_back(&s);
-  // The axes leave the right quarter to the legend when there is one.
+  // The axes leave the right quarter to the legend when there is one, and room below for the
+  // tick labels and the axis label (at 0.12 the label ran into the panel below).
+  constexpr double kBottom = 0.17;
   const double right = legend.empty() ? 0.93 : 0.7;
   pladv(0);
   plcol0(1);
   plwidth(1.0);
   if (p.equal_aspect) {
-    plvpas(0.12, right, 0.12, 0.9, (p.y_max - p.y_min) / (p.x_max - p.x_min));
+    plvpas(0.12, right, kBottom, 0.9, (p.y_max - p.y_min) / (p.x_max - p.x_min));
   } else {
-    plvpor(0.12, right, 0.12, 0.9);
+    plvpor(0.12, right, kBottom, 0.9);
   }
   plwind(p.x_min, p.x_max, p.y_min, p.y_max);
-  plbox("bcnstg", 0.0, 0, "bcnstvg", 0.0, 0);  // as plenv's axis style 2: box, ticks, labels, a grid
+  // As plenv's axis style 2: box, ticks, labels, a grid.
+  plbox(p.grid ? "bcnstg" : "bcnst", p.x_tick, 0, p.grid ? "bcnstvg" : "bcnstv", p.y_tick, 0);
   pllab(p.x_label.c_str(), p.y_label.c_str(), p.title.c_str());
   for (const PlotRect& r : p.rects) {
     PLFLT x[5] = {r.x0, r.x1, r.x1, r.x0, r.x0}, y[5] = {r.y0, r.y0, r.y1, r.y1, r.y0};
-    plcol0(static_cast<PLINT>(r.colour));
+    if (r.rgb >= 0) {
+      plscol0(kOwnColour, (r.rgb >> 16) & 255, (r.rgb >> 8) & 255, r.rgb & 255);
+      plcol0(kOwnColour);
+    } else {
+      plcol0(static_cast<PLINT>(r.colour));
+    }
     if (r.filled) plfill(4, x, y);
     else plline(5, x, y);
   }
@@ -92,6 +103,11 @@ void draw_panel(const PlotPanel& p) {
     pllsty(1);
   }
   plwidth(1.0);
+  for (const PlotLabel& l : p.labels) {
+    plcol0(static_cast<PLINT>(l.colour));
+    plptex(l.x, l.y, 1.0, 0.0, 0.5, l.text.c_str());
+  }
+  plcol0(1);
   if (!legend.empty()) draw_legend(legend, right + 0.03);
 }
 

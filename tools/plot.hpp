@@ -9,7 +9,7 @@
 
 namespace mrnav::tools {
 
-enum class PlotColour { kBlack = 1, kBlue, kRed, kGreen, kGrey, kOrange, kPurple, kLightGrey };
+enum class PlotColour { kWhite = 0, kBlack = 1, kBlue, kRed, kGreen, kGrey, kOrange, kPurple, kLightGrey };
 
 struct PlotSeries {
   std::string label;  // empty: not in the legend
@@ -24,6 +24,12 @@ struct PlotRect {
   double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
   PlotColour colour = PlotColour::kLightGrey;
   bool filled = true;
+  int rgb = -1;  // >= 0: a fill colour of its own, 0xRRGGBB, instead of `colour` (a heat map's cell)
+};
+struct PlotLabel {  // text centred at (x, y) in the panel's data coordinates
+  double x = 0, y = 0;
+  std::string text;
+  PlotColour colour = PlotColour::kBlack;
 };
 
 struct PlotPanel {
@@ -32,6 +38,9 @@ struct PlotPanel {
   bool equal_aspect = false;  // the same scale on both axes (a top view in mm)
   std::vector<PlotRect> rects;
   std::vector<PlotSeries> series;
+  std::vector<PlotLabel> labels{};
+  double x_tick = 0.0, y_tick = 0.0;  // tick spacing (0: PLplot's choice)
+  bool grid = true;
 };
 
 struct Plot {

@@ -31,3 +31,5 @@ target_compile_definitions(e2e_documented_figures_test PRIVATE MRNAV_SOURCE_DIR=
 # kill -9 at random moments leaves no half-written output (issue 25).
 mrnav_test(e2e_atomic_outputs_test LABEL e2e SOURCES atomic_outputs_test.cpp)
 add_dependencies(e2e_atomic_outputs_test mrnav)
+mrnav_test(e2e_sweep_cli_test LABEL e2e SOURCES sweep_cli_test.cpp)
+add_dependencies(e2e_sweep_cli_test mrnav)
