@@ -54,6 +54,16 @@ std::vector<std::size_t> MpiWorld::broadcast(const std::vector<std::size_t>& val
   return {data.begin(), data.end()};
 }
 
+void MpiWorld::sum_to_root(std::vector<std::complex<double>>& values) const {
+  // As pairs of doubles: a complex sum is the sum of its parts, and MPI_DOUBLE is in every MPI.
+  const int count = static_cast<int>(2 * values.size());
+  auto* data = reinterpret_cast<double*>(values.data());
+  if (rank_ == 0)
+    check(MPI_Reduce(MPI_IN_PLACE, data, count, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD), "MPI_Reduce");
+  else
+    check(MPI_Reduce(data, nullptr, count, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD), "MPI_Reduce");
+}
+
 PoolReport run_mpi_pool(const MpiWorld& world, const std::vector<std::size_t>& jobs, const std::function<void(std::size_t)>& job,
                         const std::function<void(std::size_t, std::size_t)>& progress) {
   PoolReport report;

@@ -5,6 +5,7 @@
 // Jobs record their own outcome where every rank can write (the sweep's
 // output folder, shared between hosts); rank 0 counts them.
 
+#include <complex>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -32,6 +33,9 @@ class MpiWorld {
   // Rank 0's value (its argument) on every rank.
   int broadcast(int value) const;
   std::vector<std::size_t> broadcast(const std::vector<std::size_t>& values) const;
+  // The element-wise sum over every rank's `values` (the same size on each), left on rank 0; the
+  // other ranks' `values` are unchanged. Called by every rank.
+  void sum_to_root(std::vector<std::complex<double>>& values) const;
 
  private:
   int rank_ = 0, size_ = 1;

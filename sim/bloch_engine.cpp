@@ -7,9 +7,11 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "core/constants.hpp"
+#include "core/error.hpp"
 #include "core/parallel.hpp"
 #include "core/progress.hpp"
 #include "sim/rf_table.hpp"
@@ -263,20 +265,24 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
   const auto start = std::chrono::steady_clock::now();
   const auto tables = build_tables(prog, spins);
   const std::size_t n_samples = prog.samples.size();
+  if (options.parts == 0 || options.part >= options.parts)
+    throw Error(ErrorCode::kInternal, "engine: share " + std::to_string(options.part) + " of " + std::to_string(options.parts));
+  // This process's share of the spins: a contiguous block, the blocks of all shares tiling the set.
+  const std::size_t first = spins.size() * options.part / options.parts, last = spins.size() * (options.part + 1) / options.parts;
   constexpr std::size_t kChunk = 64;
-  const unsigned threads = worker_threads(options.threads, spins.size() / kChunk);
+  const unsigned threads = worker_threads(options.threads, (last - first) / kChunk);
   std::vector<std::vector<std::complex<double>>> partial(threads, std::vector<std::complex<double>>(n_samples));
   // Chunk c goes to thread c mod threads, so each thread adds the same spins in the same order on
   // every run: the signal is the same bits for a given thread count (chunks handed out as threads
   // come free would reorder the additions from run to run).
   std::optional<Progress> progress;
-  if (!options.progress_label.empty()) progress.emplace(options.progress_label, spins.size());
+  if (!options.progress_label.empty()) progress.emplace(options.progress_label, last - first);
   run_workers(threads, [&](unsigned t) {
     std::complex<double>* acc = partial[t].data();
     std::vector<OpCache> cache(prog.ops.size());
     Lanes lanes;
-    for (std::size_t begin = t * kChunk; begin < spins.size(); begin += threads * kChunk) {
-      const std::size_t end = std::min(spins.size(), begin + kChunk);
+    for (std::size_t begin = first + t * kChunk; begin < last; begin += threads * kChunk) {
+      const std::size_t end = std::min(last, begin + kChunk);
       for (std::size_t j = begin; j < end; j += kLanes) {
         load_lanes(spins, j, std::min(end, j + kLanes), lanes);
         run_lanes(prog, tables, lanes, acc, cache.data());
@@ -290,18 +296,20 @@ mri::RawData simulate(const SequenceProgram& prog, const SpinSet& spins, const E
   raw.readouts.resize(prog.readout_blocks.size());
   for (std::size_t r = 0; r < raw.readouts.size(); ++r) raw.readouts[r].block_index = prog.readout_blocks[r];
   const double scale = options.mean_over_spins && spins.size() ? 1.0 / static_cast<double>(spins.size()) : 1.0;
+  std::vector<std::complex<double>> sum(n_samples, 0.0);
+  for (std::size_t i = 0; i < n_samples; ++i)
+    for (unsigned t = 0; t < threads; ++t) sum[i] += partial[t][i];
+  if (options.combine) options.combine(sum);
   for (std::size_t i = 0; i < n_samples; ++i) {
-    std::complex<double> sum = 0.0;
-    for (unsigned t = 0; t < threads; ++t) sum += partial[t][i];
     const SampleSlot& slot = prog.samples[i];
     raw.readouts[slot.readout].time_s.push_back(slot.time_s);
-    raw.readouts[slot.readout].samples.push_back(sum * slot.demodulation * scale);
+    raw.readouts[slot.readout].samples.push_back(sum[i] * slot.demodulation * scale);
   }
   if (stats) {
     stats->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     double steps = 0.0;
     for (const ProgramOp& op : prog.ops) steps += op.kind == ProgramOp::Kind::kSampleRun ? double(op.count) : 1.0;
-    stats->spin_steps = steps * static_cast<double>(spins.size());
+    stats->spin_steps = steps * static_cast<double>(last - first);  // this share's
     stats->ops = prog.ops.size();
     stats->rf_table_entries = 0;
     for (const auto& t : tables) stats->rf_table_entries += t->entries();

@@ -5,8 +5,11 @@
 // locking in the inner loop). The signal is the sum over spins of
 // (Mx + i My) exp(-i phi_ADC), JEMRIS's convention up to its 1/N.
 
+#include <complex>
 #include <cstddef>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "mri/raw_data.hpp"
 #include "mri/sequence.hpp"
@@ -19,6 +22,12 @@ struct EngineOptions {
   unsigned threads = 0;        // 0: all hardware threads
   bool mean_over_spins = false;  // divide by the spin count (JEMRIS normalisation)
   std::string progress_label;    // not empty: the spins done so far on stderr (a terminal only; core/progress.hpp)
+  // One share of the spins among `parts` processes (MPI ranks, each with its threads): this one runs
+  // the contiguous block `part` of `parts`, and `combine`, when set, turns its signal, summed over
+  // its spins per sample, into the sum over every share (tools: MPI_Reduce to rank 0) before the
+  // demodulation and the scaling, which count every spin.
+  unsigned part = 0, parts = 1;
+  std::function<void(std::vector<std::complex<double>>&)> combine;
 };
 
 struct EngineStats {

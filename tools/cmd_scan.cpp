@@ -10,6 +10,7 @@
 #include <cmath>
 #include <iostream>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "core/constants.hpp"
@@ -26,6 +27,7 @@
 #include "mri/pulseq_writer.hpp"
 #include "mri/sequence_builders.hpp"
 #include "mri/sequence_kind.hpp"
+#include "runs/mpi_pool.hpp"
 #include "sim/bloch_engine.hpp"
 #include "sim/fast_model.hpp"
 #include "sim/scan.hpp"
@@ -181,7 +183,30 @@ void write_central_png(const Volume<float>& v, const fs::path& file) {
   if (!cv::imwrite(file.string(), picture)) throw Error(ErrorCode::kUnavailable, file.string() + ": PNG write failed");
 }
 
-int run_spins_scan(const ScanOptions& o) {
+// Under mpirun the exact engine's spins are shared among the ranks (each threads its share) and
+// their signals summed on rank 0, which alone reconstructs and writes (issue 21). Every rank builds
+// the same scene, field and spins first: they are deterministic, and cheaper than sending them.
+class RankShare {
+ public:
+  RankShare() {
+    if (runs::launched_by_mpi()) mpi_ = std::make_unique<runs::MpiWorld>();
+  }
+  bool active() const { return mpi_ != nullptr; }
+  int ranks() const { return mpi_ ? mpi_->size() : 1; }
+  bool writes() const { return !mpi_ || mpi_->rank() == 0; }
+  void apply(sim::EngineOptions& eo) const {
+    if (!mpi_) return;
+    eo.part = static_cast<unsigned>(mpi_->rank());
+    eo.parts = static_cast<unsigned>(mpi_->size());
+    eo.combine = [w = mpi_.get()](std::vector<std::complex<double>>& signal) { w->sum_to_root(signal); };
+    if (!writes()) eo.progress_label.clear();
+  }
+
+ private:
+  std::unique_ptr<runs::MpiWorld> mpi_;
+};
+
+int run_spins_scan(const ScanOptions& o, const RankShare& share) {
   if (!is_seq_file(o.sequence))
     throw Error(ErrorCode::kInvalidInput, "--spins needs --sequence FILE.seq (the builders need a scene for the FOV)");
   if (o.raw_out.empty()) throw Error(ErrorCode::kInvalidInput, "--spins needs --raw-out SIGNAL.csv");
@@ -192,8 +217,10 @@ int run_spins_scan(const ScanOptions& o) {
   eo.threads = o.threads;
   eo.mean_over_spins = true;  // the JEMRIS layout: mean over spins
   eo.progress_label = kExactEngineProgress;
+  share.apply(eo);
   sim::EngineStats stats;
   const mri::RawData raw = sim::simulate(seq, spins, eo, &stats);
+  if (!share.writes()) return 0;
   mri::write_raw_csv(raw, o.raw_out);
   std::cout << "simulated " << spins.size() << " spins, " << raw.sample_count() << " samples in " << stats.wall_s
             << " s; wrote " << o.raw_out.string() << "\n";
@@ -301,7 +328,8 @@ int run_scan_command(const ScanOptions& o) {
     std::cout << sim::scene_to_json(sim::read_scene(sim::example_scene("steel-in-tissue"), "default")).dump(2) << "\n";
     return 0;
   }
-  if (!o.spins_csv.empty()) return run_spins_scan(o);
+  const RankShare share;
+  if (!o.spins_csv.empty()) return run_spins_scan(o, share);
   if (o.scene_file.empty() == o.example.empty())
     throw Error(ErrorCode::kInvalidInput, "scan: give a SCENE.json or --example NAME (one of them)");
   const sim::Scene scene = o.example.empty() ? sim::read_scene_file(o.scene_file)
@@ -321,8 +349,13 @@ int run_scan_command(const ScanOptions& o) {
   sim::EngineOptions eo;
   eo.threads = o.threads;
   eo.progress_label = kExactEngineProgress;
+  share.apply(eo);
   const bool fast = use_fast_engine(o, co);
+  if (fast && share.active())
+    throw Error(ErrorCode::kInvalidInput, "--engine: the fast model (chosen by --engine " + o.engine +
+                                              ") runs in one process; under mpirun give --engine exact, whose spins the ranks share");
   const sim::ScanResult r = fast ? run_fast_scan(o, scene, p, sampling) : sim::run_scan(scene, p.sequence, p.encoding, sampling, eo, co);
+  if (!share.writes()) return 0;
 
   const Volume<float> magnitude = r.image.magnitude();
   StagedPath staged(o.out, StagedPath::Kind::kDirectory);
@@ -345,6 +378,7 @@ int run_scan_command(const ScanOptions& o) {
     report["spins"]["per_slice"] = o.spins_per_slice;
   } else {
     report["engine"]["name"] = "exact";
+    if (share.active()) report["engine"]["mpi_ranks"] = share.ranks();  // spin_steps are rank 0's share
   }
   if (!o.raw_out.empty()) {
     // The path as given (its own staging), before the folder's commit: an error leaves neither.
