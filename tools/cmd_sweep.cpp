@@ -35,13 +35,7 @@ struct SweepOptions {
   bool quiet = false;
 };
 
-std::string run_name(std::size_t index) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%05zu", index);
-  return buf;
-}
-
-fs::path run_record(const fs::path& out, std::size_t index) { return out / "runs" / run_name(index) / "run.json"; }
+fs::path run_record(const fs::path& out, std::size_t index) { return out / "runs" / sweep_run_name(index) / "run.json"; }
 
 void write_file(const fs::path& file, const std::string& text) {
   StagedPath staged(file, StagedPath::Kind::kFile);
@@ -100,7 +94,7 @@ void run_one(const runs::SweepPlan& plan, std::size_t index, const fs::path& out
   json::Json parameters = json::Json::object();
   for (const auto& [key, value] : run.parameters) parameters[key] = value;
   const json::Json sweep = {{"run", run.index}, {"point", run.point}, {"repeat", run.repeat}, {"seed", run.seed}, {"parameters", parameters}};
-  StagedPath staged(out / "runs" / run_name(index), StagedPath::Kind::kDirectory);
+  StagedPath staged(out / "runs" / sweep_run_name(index), StagedPath::Kind::kDirectory);
   std::string error;
   try {
     Scenario s = read_scenario(plan.scenario_of(run), "run " + std::to_string(index));

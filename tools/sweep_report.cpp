@@ -36,12 +36,6 @@ std::string csv_field(const std::string& text) {
 // A swept value as a table cell: strings as they are, everything else as JSON.
 std::string value_text(const json::Json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
-std::string run_folder_name(std::size_t index) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%05zu", index);
-  return buf;
-}
-
 // The distinct values one key takes over the plan, in the order of first appearance.
 std::vector<json::Json> distinct_values(const runs::SweepPlan& plan, std::size_t key) {
   std::vector<json::Json> values;
@@ -182,6 +176,12 @@ PlotPanel heat_map(const runs::SweepPlan& plan, const std::vector<SweepRow>& row
 }
 
 }  // namespace
+
+std::string sweep_run_name(std::size_t index) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%05zu", index);
+  return buf;
+}
 
 SweepRow sweep_row(const json::Json& run) {
   using P = json::Json::json_pointer;
@@ -327,7 +327,7 @@ std::string sweep_report_html(const runs::SweepPlan& plan, const json::Json& sum
     h << "<td>" << rate << "</td><td>" << mean_sd(p.at("lap_s")) << "</td><td>" << mean_sd(p.at("localization_error_mean_mm"))
       << "</td><td>" << mean_sd(p.at("path_error_rms_mm")) << "</td><td>";
     for (const json::Json& id : p.at("runs")) {
-      const std::string name = run_folder_name(id.get<std::size_t>());
+      const std::string name = sweep_run_name(id.get<std::size_t>());
       h << "<a href=\"runs/" << name << "/run.json\">" << name << "</a> ";
     }
     h << "</td></tr>\n";

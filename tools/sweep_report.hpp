@@ -15,6 +15,9 @@
 
 namespace mrnav::tools {
 
+// "00042": run 42's folder under DIR/runs/.
+std::string sweep_run_name(std::size_t index);
+
 // One run as the tables show it, read from its run.json.
 struct SweepRow {
   static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();

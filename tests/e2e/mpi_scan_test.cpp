@@ -16,7 +16,10 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string mpirun(int ranks) {
-  std::string cmd = "mpirun --oversubscribe -np " + std::to_string(ranks);
+  // Under ASan the ranks run without LeakSanitizer: Open MPI's plugins allocate and are unloaded
+  // by MPI_Finalize, so their blocks cannot even be attributed to a library (an unknown module)
+  // to suppress. mrnav's own code in these commands is leak-checked by the single-process runs.
+  std::string cmd = "ASAN_OPTIONS=detect_leaks=0 mpirun --oversubscribe -np " + std::to_string(ranks);
   if (geteuid() == 0) cmd += " --allow-run-as-root";
   return cmd + " ";
 }

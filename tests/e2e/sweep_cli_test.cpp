@@ -61,7 +61,10 @@ struct SweepFiles {
 constexpr const char* kGrid = R"({"scenario": "box.json", "grid": {"/navigator/gains/kp_mT_per_m_per_mm": [0.25, 1.0]}, "repeats": 2})";
 
 std::string mpirun() {
-  std::string cmd = "mpirun --oversubscribe -np 3";
+  // Under ASan the ranks run without LeakSanitizer: Open MPI's plugins allocate and are unloaded
+  // by MPI_Finalize, so their blocks cannot even be attributed to a library (an unknown module)
+  // to suppress. mrnav's own code in these commands is leak-checked by the single-process runs.
+  std::string cmd = "ASAN_OPTIONS=detect_leaks=0 mpirun --oversubscribe -np 3";
   if (geteuid() == 0) cmd += " --allow-run-as-root";
   return cmd;
 }
