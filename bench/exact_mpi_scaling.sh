@@ -10,7 +10,9 @@ set -euo pipefail
 source "$(dirname "$(readlink -f "$0")")/table_lib.sh"
 table_start exact_mpi_scaling "${1:-}"
 jemris=../shared/data/jemris/timing_gre64
-mpi=(mpirun --oversubscribe)
+# Unbound: on this 2-core VM, Open MPI's default binding of each rank to a core made 2 ranks no
+# faster than 1 (a 64x64 exact GRE: 1.35-1.82 s bound, 0.98-1.22 s unbound, 1.38-1.86 s on one rank).
+mpi=(mpirun --oversubscribe --bind-to none)
 [[ $(id -u) -eq 0 ]] && mpi+=(--allow-run-as-root)
 echo "| case | spins | ranks x threads | engine wall (rank 0) | speed-up | end to end | speed-up |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
