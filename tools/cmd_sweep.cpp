@@ -63,7 +63,7 @@ runs::SweepPlan read_plan(const fs::path& sweep_file) {
   const json::Json base = base_scenario(runs::sweep_scenario_name(sweep, where), sweep_file);
   runs::SweepPlan plan = runs::plan_sweep(sweep, where, base, {"/scanner/seed", ScannerSettings{}.seed});
   for (const runs::SweepRun& r : plan.runs)
-    read_scenario(plan.scenario_of(r), where + ": run " + std::to_string(r.index) + " (" + runs::describe_parameters(r.parameters) + ")");
+    read_scenario(plan.scenario_of(r), where + ": run " + std::to_string(r.index) + " (" + runs::describe_parameters(r.parameters) + "): scenario");
   return plan;
 }
 
