@@ -85,8 +85,9 @@ void Parser::read_rf(const Section& s) {
     if (phase.size() != rf.magnitude.size())
       fail(l.number, "RF phase shape has " + std::to_string(phase.size()) + " samples, magnitude shape " +
                          std::to_string(rf.magnitude.size()));
-    rf.phase_rad.resize(phase.size());
-    for (std::size_t i = 0; i < phase.size(); ++i) rf.phase_rad[i] = 2.0 * kPi * phase[i];
+    std::vector<double> phase_rad(phase.size());
+    for (std::size_t i = 0; i < phase.size(); ++i) phase_rad[i] = 2.0 * kPi * phase[i];
+    rf.phase_rad = std::move(phase_rad);
     rf.raster_s = seq_.raster.rf_s;
     SampleTimes times = sample_times(time_id, rf.magnitude.size(), rf.raster_s, l, "RF", "magnitude");
     rf.t_s = std::move(times.t_s);

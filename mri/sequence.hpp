@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "mri/shared_samples.hpp"
+
 namespace mrnav::mri {
 
 // RF pulse. The complex B1(t) = amplitude_Hz * magnitude[i] * exp(i (phase[i] + phase_offset_rad)),
@@ -23,9 +25,10 @@ namespace mrnav::mri {
 // phase in radians (Pulseq stores it in units of 2 pi).
 struct RfPulse {
   double amplitude_Hz = 0.0;
-  std::vector<double> magnitude;  // [1]
-  std::vector<double> phase_rad;  // same length as magnitude
-  std::vector<double> t_s;        // sample centres from the pulse start (uniform: (i + 0.5) * raster)
+  // Shared by the copies of a pulse (mri/shared_samples.hpp): a sequence's blocks hold one array.
+  SharedSamples magnitude;  // [1]
+  SharedSamples phase_rad;  // same length as magnitude
+  SharedSamples t_s;        // sample centres from the pulse start (uniform: (i + 0.5) * raster)
   double raster_s = 1e-6;         // dwell of one sample
   double shape_duration_s = 0.0;  // from the pulse start (after delay) to its end
   double delay_s = 0.0;

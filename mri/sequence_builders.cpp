@@ -170,14 +170,15 @@ Pulse make_pulse(double flip_rad, double duration_s, RfShape shape, double tbw, 
     sum += x;
   }
   rf.amplitude_Hz = flip_rad / (2 * kPi * sum * kRfRaster_s);
-  rf.magnitude.resize(n);
-  rf.phase_rad.resize(n);
-  rf.t_s.resize(n);
+  std::vector<double> magnitude(n), phase(n), t(n);
   for (std::size_t i = 0; i < n; ++i) {
-    rf.magnitude[i] = std::abs(u[i]);
-    rf.phase_rad[i] = u[i] < 0.0 ? kPi : 0.0;
-    rf.t_s[i] = (static_cast<double>(i) + 0.5) * kRfRaster_s;
+    magnitude[i] = std::abs(u[i]);
+    phase[i] = u[i] < 0.0 ? kPi : 0.0;
+    t[i] = (static_cast<double>(i) + 0.5) * kRfRaster_s;
   }
+  rf.magnitude = std::move(magnitude);
+  rf.phase_rad = std::move(phase);
+  rf.t_s = std::move(t);
   if (shape == RfShape::kHard) {
     p.block_s = d;
     p.center_in_block_s = d / 2;

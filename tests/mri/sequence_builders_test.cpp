@@ -229,6 +229,30 @@ TEST(GreBuilder, ThreeDimensionalWithPartitionLabels) {
   EXPECT_EQ(trace(b.sequence).excitations_s.size(), 24u * 8u + 3u);
 }
 
+// Issue 28: a 3D GRE plays one excitation in every TR, and a copy of its samples per block held
+// about 100 KB per TR. The blocks now share one array; a write to one pulse copies its own.
+TEST(GreBuilder, EveryTrSharesThePulsesSamplesAndAWriteCopiesOnlyItsOwn) {
+  SequenceParams p = base_params(Plane::kCoronal);
+  p.encoding.matrix = {32, 24, 8};
+  p.encoding.fov_m = {0.16, 0.12, 0.04};
+  BuiltSequence b = build_gre(p);
+  std::vector<RfPulse*> pulses;
+  for (Block& block : b.sequence.blocks)
+    if (block.rf) pulses.push_back(&*block.rf);
+  ASSERT_GT(pulses.size(), 100u);
+  ASSERT_GT(pulses.front()->magnitude.size(), 100u);
+  for (const RfPulse* rf : pulses) {
+    EXPECT_TRUE(rf->magnitude.shares_with(pulses.front()->magnitude));
+    EXPECT_TRUE(rf->t_s.shares_with(pulses.front()->t_s));
+  }
+  const std::vector<double> before = pulses[1]->magnitude;
+  pulses[0]->magnitude.set(0, 0.5);
+  EXPECT_EQ(pulses[0]->magnitude[0], 0.5);
+  EXPECT_EQ(pulses[1]->magnitude.values(), before);
+  EXPECT_FALSE(pulses[0]->magnitude.shares_with(pulses[1]->magnitude));
+  EXPECT_TRUE(pulses[2]->magnitude.shares_with(pulses[1]->magnitude));
+}
+
 TEST(SpinEchoBuilder, EchoAtTeWithTheRefocusingPulseHalfway) {
   for (RfShape shape : {RfShape::kSinc, RfShape::kHard}) {
     SequenceParams p = base_params(Plane::kSagittal);

@@ -234,7 +234,7 @@ TEST(ArtifactFit, MovingCapsuleAtTheKSpaceCentre) {
     // opposite prior ended 0.0025 lower in explained variance, measured, in another minimum as close).
     for (const double sign : {1.0, -1.0}) {
       Eigen::Vector3d prior;
-      for (int a = 0; a < 3; ++a) prior[a] = sign * g.direction.col(a).dot(v * (last - first)) / g.spacing_m[a];
+      for (int k = 0; k < 3; ++k) prior[k] = sign * g.direction.col(k).dot(v * (last - first)) / g.spacing_m[k];
       o.motion_prior_vox = prior;
       const ArtifactFit pf = fit_artifact(model, img.magnitude(), start + Eigen::Vector3d(4e-3, 0, -3e-3), nullptr, o);
       ASSERT_TRUE(pf.valid);
