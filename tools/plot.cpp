@@ -3,7 +3,10 @@
 #include <plplot/plplot.h>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "core/error.hpp"
@@ -57,7 +60,22 @@ void draw_legend(const std::vector<const PlotSeries*>& entries, double left) {
   plschr(0.0, 1.0);
 }
 
-void draw_panel(const PlotPanel& p) {
+// PLplot's tick placement does not end on a range at the limit of a double's precision (a
+// sweep's lap panel whose runs all lapped alike spanned 1e-15 s): such a range, or an empty or
+// non-finite one, is widened to one PLplot can label.
+std::pair<double, double> drawable_range(double lo, double hi) {
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return {0.0, 1.0};
+  if (lo > hi) std::swap(lo, hi);
+  const double scale = std::max({1.0, std::fabs(lo), std::fabs(hi)});
+  if (hi - lo > 1e-9 * scale) return {lo, hi};
+  const double pad = std::max(0.5, 0.1 * std::fabs(lo));
+  return {lo - pad, hi + pad};
+}
+
+void draw_panel(const PlotPanel& panel) {
+  PlotPanel p = panel;
+  std::tie(p.x_min, p.x_max) = drawable_range(p.x_min, p.x_max);
+  std::tie(p.y_min, p.y_max) = drawable_range(p.y_min, p.y_max);
   std::vector<const PlotSeries*> legend;
   for (const PlotSeries& s : p.series)
     if (!s.label.empty() && !s.x.empty()) legend.push_back(&s);

@@ -125,6 +125,7 @@ PlotPanel metric_panel(const runs::SweepPlan& plan, const std::vector<SweepRow>&
   if (completion) y_lo = std::min(y_lo, 0.0), y_hi = std::max(y_hi, 1.0);
   std::tie(p.x_min, p.x_max) = padded(x_lo, x_hi);
   std::tie(p.y_min, p.y_max) = padded(y_lo, y_hi);
+  if (!axis.numeric) p.x_tick = 1.0;  // one tick per value's index
   return p;
 }
 
