@@ -123,9 +123,13 @@ TEST(SweepCli, ABadKeyOrValueIsRefusedBeforeAnyRun) {
 TEST(SweepCli, ARunThatFailsIsARowWithItsError) {
   const SweepFiles f(R"({"scenario": "box.json",
                          "grid": {"/localizer/roi_margin_voxels": [2, 10], "/navigator/imaging/fov_mm": [[240, 240, 10]]}})");
-  const CommandResult r = f.run("out", "-j 2");
+  const CommandResult r = f.run("out", "-j 2 --keep frames");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("1 failed"), std::string::npos) << r.out;
+  for (const char* kept : {"frames", "dicom", "trajectory.png", "report.html"})  // --keep frames: all simulate writes
+    EXPECT_TRUE(fs::exists(f.dir / "out/runs/00000" / kept)) << kept;
+  EXPECT_EQ(json::parse_file(f.dir / "out/runs/00000/run.json").at("sweep").at("run"), 0);
+  EXPECT_FALSE(fs::exists(f.dir / "out/runs/00001/frames")) << "a failed run holds its record only";
   const std::string csv = read_text(f.dir / "out" / "sweep.csv");
   EXPECT_NE(csv.find("localizer.roi_margin_voxels: no voxel of the frame is left in the fluid"), std::string::npos) << csv;
   const json::Json summary = json::parse_file(f.dir / "out" / "sweep.json");
