@@ -1,5 +1,5 @@
 mrnav_module(sim
-  SOURCES bloch_engine.cpp field_model.cpp magnet_field.cpp material.cpp rf_table.cpp scan.cpp scene.cpp
+  SOURCES bloch_engine.cpp field_model.cpp background_field_cache.cpp magnet_field.cpp material.cpp rf_table.cpp scan.cpp scene.cpp
           bloch_ode.cpp sequence_program.cpp shape.cpp spin_sampler.cpp spin_set.cpp
           band_limited_grid.cpp fast_model.cpp image_noise.cpp frame_imager.cpp calibration_frames.cpp
           fluid_flow.cpp world.cpp capsule_dynamics.cpp world_scene.cpp simulated_scanner.cpp

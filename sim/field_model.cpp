@@ -8,6 +8,7 @@
 #include "core/constants.hpp"
 #include "core/fft.hpp"
 #include "core/log.hpp"
+#include "sim/background_field_cache.hpp"
 #include "sim/magnet_field.hpp"
 
 namespace mrnav::sim {
@@ -160,8 +161,8 @@ FieldModel::FieldModel(const Scene& scene) {
   for (int e = 0; e < 3; ++e) g.dims[e] = static_cast<std::size_t>(std::ceil((hi[e] - lo[e]) / h)) + 1;
   g.spacing_m = Eigen::Vector3d::Constant(h);
   g.origin_m = lo;
-  Volume<double> chi(g, 0.0);
-  std::vector<char> has_signal(g.voxel_count(), 0);
+  BackgroundFieldInputs in{Volume<double>(g, 0.0), std::vector<char>(g.voxel_count(), 0), scene.b0_T, scene.linear_shim};
+  Volume<double>& chi = in.chi;
   const double chi_air = find_material("air", "scene").chi;
   for (std::size_t k = 0; k < g.dims[2]; ++k)
     for (std::size_t j = 0; j < g.dims[1]; ++j)
@@ -173,11 +174,14 @@ FieldModel::FieldModel(const Scene& scene) {
           sum += scene.material_at(c + 0.5 * h * off).chi - chi_air;
         }
         chi(i, j, k) = sum / 8.0;
-        has_signal[chi.linear_index(i, j, k)] = scene.material_at(c).has_signal();
+        in.has_signal[chi.linear_index(i, j, k)] = scene.material_at(c).has_signal();
       }
-  Volume<double> field = susceptibility_dbz_T(chi, scene.b0_T, 2);
-  if (scene.linear_shim) remove_linear_part(field, has_signal);
-  background_ = std::move(field);
+  // The FFTs once per distinct chi map in this process (sim/background_field_cache.hpp).
+  background_ = background_field(std::move(in), [](const BackgroundFieldInputs& f) {
+    Volume<double> field = susceptibility_dbz_T(f.chi, f.b0_T, 2);
+    if (f.linear_shim) remove_linear_part(field, f.has_signal);
+    return field;
+  });
 }
 
 void FieldModel::set_object_center(std::size_t index, const Eigen::Vector3d& center_m) {

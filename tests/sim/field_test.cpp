@@ -6,8 +6,10 @@
 #include <cmath>
 
 #include "core/constants.hpp"
+#include "sim/background_field_cache.hpp"
 #include "sim/field_model.hpp"
 #include "sim/magnet_field.hpp"
+#include "sim/scene.hpp"
 
 namespace mrnav::sim {
 namespace {
@@ -147,6 +149,29 @@ TEST(SusceptibilityField, FftKernelMatchesSphereDipoleOutside) {
       }
   // The residual comes from the voxelised surface and the 2x padding's periodic images.
   EXPECT_LT(worst, 0.03);
+}
+
+// The background field is computed once per distinct chi map in a process (a navigation run built
+// it twice, for the scanner and the localiser): the second model of the same scene takes the kept
+// field, bit for bit the computed one; a changed scene (B0 here) computes again.
+TEST(SusceptibilityField, ASceneSeenBeforeReusesItsFieldExactly) {
+  const Scene scene = read_scene(example_scene("ferrofluid"), "ferrofluid");
+  ASSERT_TRUE(scene.susceptibility_field);
+  const std::size_t before = background_field_computations();
+  const FieldModel first(scene);
+  const std::size_t after_first = background_field_computations();
+  const FieldModel second(scene);
+  EXPECT_EQ(background_field_computations(), after_first) << "the same scene computed its field again";
+  EXPECT_LE(after_first, before + 1);
+  ASSERT_TRUE(first.background_map() && second.background_map());
+  EXPECT_EQ(first.background_map()->voxels(), second.background_map()->voxels());
+  EXPECT_GT(std::abs(first.background_map()->voxels()[first.background_map()->voxels().size() / 2]), 0.0);
+
+  Scene other = scene;
+  other.b0_T = 1.5;
+  const FieldModel third(other);
+  EXPECT_EQ(background_field_computations(), after_first + 1);
+  EXPECT_NE(third.background_map()->voxels(), first.background_map()->voxels());
 }
 
 }  // namespace
