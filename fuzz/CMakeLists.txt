@@ -34,13 +34,13 @@ set(MRNAV_FILE_FUZZ_SOURCES ${PROJECT_SOURCE_DIR}/core/error.cpp ${PROJECT_SOURC
     ${PROJECT_SOURCE_DIR}/tools/scenario.cpp ${PROJECT_SOURCE_DIR}/control/navigator_config.cpp ${PROJECT_SOURCE_DIR}/sim/world.cpp
     ${PROJECT_SOURCE_DIR}/classify/pipeline.cpp ${PROJECT_SOURCE_DIR}/mri/dicom_frame.cpp ${PROJECT_SOURCE_DIR}/mri/dicom_series.cpp
     ${PROJECT_SOURCE_DIR}/register/sem_tiff_reader.cpp ${PROJECT_SOURCE_DIR}/register/tiff_tags.cpp
-    ${PROJECT_SOURCE_DIR}/tools/classify_input.cpp)
+    ${PROJECT_SOURCE_DIR}/tools/classify_input.cpp ${PROJECT_SOURCE_DIR}/runs/sweep_plan.cpp)
 add_library(mrnav_file_fuzz_parsers OBJECT ${MRNAV_FILE_FUZZ_SOURCES})
 target_include_directories(mrnav_file_fuzz_parsers PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_options(mrnav_file_fuzz_parsers PRIVATE -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
-target_link_libraries(mrnav_file_fuzz_parsers PRIVATE mrnav::tools_inputs mrnav::opencv mrnav::dcmtk)
+target_link_libraries(mrnav_file_fuzz_parsers PRIVATE mrnav::tools_inputs mrnav::runs mrnav::opencv mrnav::dcmtk)
 foreach(parser scene_json:kSceneJson pulseq:kPulseq gwy:kGwy nanoscope:kNanoscope scenario_json:kScenarioJson
-               pipeline_json:kPipelineJson dicom:kDicom sem_tiff:kSemTiff classify_image:kClassifyImage)
+               pipeline_json:kPipelineJson dicom:kDicom sem_tiff:kSemTiff classify_image:kClassifyImage sweep_json:kSweepJson)
   string(REPLACE ":" ";" name_kind ${parser})
   list(GET name_kind 0 name)
   list(GET name_kind 1 kind)
@@ -49,5 +49,5 @@ foreach(parser scene_json:kSceneJson pulseq:kPulseq gwy:kGwy nanoscope:kNanoscop
   target_include_directories(${name}_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${name}_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
   target_link_options(${name}_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(${name}_fuzzer PRIVATE mrnav::tools_inputs mrnav::opencv mrnav::dcmtk)
+  target_link_libraries(${name}_fuzzer PRIVATE mrnav::tools_inputs mrnav::runs mrnav::opencv mrnav::dcmtk)
 endforeach()

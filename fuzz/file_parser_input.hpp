@@ -2,7 +2,7 @@
 // What the file-parser fuzz targets do with one input, shared with the gtest
 // that replays their kept corpora in CI (tests/fuzz/file_fuzz_corpus_test.cpp):
 // the bytes as a scene JSON, a Pulseq file, a Gwyddion .gwy, a NanoScope file, a
-// scenario JSON, a classification pipeline JSON, a DICOM file (read as a series,
+// scenario JSON, a classification pipeline JSON, a sweep JSON, a DICOM file (read as a series,
 // pixels included), an SEM TIFF or an image for classify, through the same parser
 // the CLI runs. The readers that take a path read the bytes from a scratch file. The contract (issue 25): a value
 // or mrnav::Error with a message on one line -- any other exception, a
@@ -27,17 +27,19 @@
 #include "register/gwy_reader.hpp"
 #include "register/nanoscope_reader.hpp"
 #include "register/sem_tiff_reader.hpp"
+#include "runs/sweep_plan.hpp"
 #include "sim/scene.hpp"
 #include "tools/classify_input.hpp"
 #include "tools/scenario.hpp"
 
 namespace mrnav::fuzz {
 
-enum class FileParser { kSceneJson, kPulseq, kGwy, kNanoscope, kScenarioJson, kPipelineJson, kDicom, kSemTiff, kClassifyImage };
+enum class FileParser { kSceneJson, kPulseq, kGwy, kNanoscope, kScenarioJson, kPipelineJson, kDicom, kSemTiff, kClassifyImage, kSweepJson };
 
 inline constexpr FileParser kFileParsers[] = {FileParser::kSceneJson,    FileParser::kPulseq,       FileParser::kGwy,
                                               FileParser::kNanoscope,    FileParser::kScenarioJson, FileParser::kPipelineJson,
-                                              FileParser::kDicom,        FileParser::kSemTiff,      FileParser::kClassifyImage};
+                                              FileParser::kDicom,        FileParser::kSemTiff,      FileParser::kClassifyImage,
+                                              FileParser::kSweepJson};
 
 inline const char* corpus_name(FileParser p) {
   switch (p) {
@@ -50,6 +52,7 @@ inline const char* corpus_name(FileParser p) {
     case FileParser::kDicom: return "dicom";
     case FileParser::kSemTiff: return "sem_tiff";
     case FileParser::kClassifyImage: return "classify_image";
+    case FileParser::kSweepJson: return "sweep_json";
   }
   return "";
 }
@@ -60,6 +63,15 @@ inline std::filesystem::path scratch_file(std::string_view data, const char* ext
       std::filesystem::temp_directory_path() / ("mrnav-fuzz-" + std::to_string(::getpid()) + extension);
   std::ofstream(p, std::ios::binary | std::ios::trunc).write(data.data(), static_cast<std::streamsize>(data.size()));
   return p;
+}
+
+// A sweep as `mrnav sweep` plans it, over the built-in parcours whatever its "scenario" names (a
+// file's resolution is the command's), at most 64 runs so that an input stays fast, each run's
+// scenario read as the command reads it.
+inline void parse_sweep(std::string_view text) {
+  static const json::Json base = json::parse_text(tools::default_scenario_text(), "parcours (built in)");
+  const runs::SweepPlan plan = runs::plan_sweep(json::parse_text(text, "fuzz.json"), "fuzz.json", base, {"/scanner/seed", 1}, {64});
+  for (const runs::SweepRun& r : plan.runs) tools::read_scenario(plan.scenario_of(r), "fuzz.json: run " + std::to_string(r.index));
 }
 
 // True when the parser accepted the input, false when it refused it with mrnav::Error.
@@ -76,6 +88,7 @@ inline bool parse_file_input(FileParser parser, std::span<const std::uint8_t> da
       case FileParser::kDicom: mri::read_single_volume(scratch_file(text, ".dcm")); break;
       case FileParser::kSemTiff: reg::read_sem_tiff(scratch_file(text, ".tif")); break;
       case FileParser::kClassifyImage: tools::read_classify_input(scratch_file(text, ".png")); break;
+      case FileParser::kSweepJson: parse_sweep(text); break;
     }
     return true;
   } catch (const Error& e) {
