@@ -17,10 +17,18 @@ std::string cell(const json::Json& v) {
     std::snprintf(text, sizeof text, "%.9g", v.get<double>());
     return text;
   }
+  return csv_quoted(v.get<std::string>());
+}
+
+}  // namespace
+
+std::string csv_quoted(const std::string& text) {
   std::string quoted = "\"";
-  for (const char c : v.get<std::string>()) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  for (const char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
   return quoted + "\"";
 }
+
+namespace {
 
 // (column, cell) of every scalar in `v`, depth first; a work list, not recursion.
 std::vector<std::pair<std::string, std::string>> flatten(const json::Json& record) {

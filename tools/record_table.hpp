@@ -14,4 +14,7 @@ namespace mrnav::tools {
 // column leaves its cell empty. Strings are quoted (RFC 4180).
 std::string records_csv(const std::vector<json::Json>& records);
 
+// `text` as one quoted CSV field (RFC 4180: quotes doubled).
+std::string csv_quoted(const std::string& text);
+
 }  // namespace mrnav::tools

@@ -10,6 +10,7 @@
 #include "runs/sweep_statistics.hpp"
 #include "tools/html_text.hpp"
 #include "tools/plot.hpp"
+#include "tools/record_table.hpp"
 
 namespace mrnav::tools {
 namespace {
@@ -25,38 +26,27 @@ std::string number_text(double v) {
   return buf;
 }
 
-// A CSV field (RFC 4180): quoted when it holds a comma, a quote or a line break.
+// A CSV field: quoted (tools/record_table.hpp) when it holds a comma, a quote or a line break.
 std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
-  std::string out = "\"";
-  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
+  return text.find_first_of(",\"\n\r") == std::string::npos ? text : csv_quoted(text);
 }
 
 // A swept value as a table cell: strings as they are, everything else as JSON.
 std::string value_text(const json::Json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); }
 
-// The distinct values one key takes over the plan, in the order of first appearance.
-std::vector<json::Json> distinct_values(const runs::SweepPlan& plan, std::size_t key) {
-  std::vector<json::Json> values;
-  for (const runs::SweepRun& r : plan.runs)
-    if (std::find(values.begin(), values.end(), r.parameters[key].second) == values.end()) values.push_back(r.parameters[key].second);
-  return values;
-}
-
 bool all_numbers(const std::vector<json::Json>& values) {
   return std::all_of(values.begin(), values.end(), [](const json::Json& v) { return v.is_number(); });
 }
 
-// A key's axis: its numeric values, or the index of each value with a legend in the label.
+// A key's axis: its distinct values in the order of first appearance, which of them each run
+// holds (found once per run: a drawn key has as many values as runs), and where a value is drawn:
+// at itself when every value is a number, else at its index, with a legend in the label.
 struct KeyAxis {
   std::vector<json::Json> values;
+  std::vector<std::size_t> value_of_run;
   bool numeric = true;
   std::string label;
-  double at(const json::Json& v) const {
-    if (numeric) return v.get<double>();
-    return static_cast<double>(std::find(values.begin(), values.end(), v) - values.begin());
-  }
+  double at(std::size_t value) const { return numeric ? values[value].get<double>() : static_cast<double>(value); }
 };
 
 // "/scanner/snr (0: 20, 1: 40)": a key whose values are drawn at 0, 1, ...
@@ -68,7 +58,12 @@ std::string indexed_label(const std::string& key, const std::vector<json::Json>&
 
 KeyAxis key_axis(const runs::SweepPlan& plan, std::size_t key) {
   KeyAxis a;
-  a.values = distinct_values(plan, key);
+  std::map<json::Json, std::size_t> index;
+  for (const runs::SweepRun& r : plan.runs) {
+    const auto [it, added] = index.emplace(r.parameters[key].second, a.values.size());
+    if (added) a.values.push_back(it->first);
+    a.value_of_run.push_back(it->second);
+  }
   a.numeric = all_numbers(a.values);
   a.label = a.numeric ? plan.keys[key] : indexed_label(plan.keys[key], a.values);
   return a;
@@ -97,7 +92,7 @@ PlotPanel metric_panel(const runs::SweepPlan& plan, const std::vector<SweepRow>&
     for (const runs::SweepRun& r : plan.runs) {
       const double y = m.value(rows[r.index]);
       if (std::isnan(y)) continue;
-      dots.x.push_back(axis.at(r.parameters[key].second));
+      dots.x.push_back(axis.at(axis.value_of_run[r.index]));
       dots.y.push_back(y);
       y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
       x_lo = std::min(x_lo, dots.x.back()), x_hi = std::max(x_hi, dots.x.back());
@@ -105,11 +100,10 @@ PlotPanel metric_panel(const runs::SweepPlan& plan, const std::vector<SweepRow>&
     p.series.push_back(dots);
   } else {
     PlotSeries means{completion ? "rate (bar: its s.e.)" : "mean (bar: sd)", {}, {}, PlotColour::kBlue, true, false, 2.0};
-    for (const json::Json& v : axis.values) {
-      std::vector<double> ys;
-      for (const runs::SweepRun& r : plan.runs)
-        if (r.parameters[key].second == v) ys.push_back(m.value(rows[r.index]));
-      const runs::Summary s = runs::summarize(ys);
+    std::vector<std::vector<double>> at_value(axis.values.size());
+    for (const runs::SweepRun& r : plan.runs) at_value[axis.value_of_run[r.index]].push_back(m.value(rows[r.index]));
+    for (std::size_t v = 0; v < axis.values.size(); ++v) {
+      const runs::Summary s = runs::summarize(at_value[v]);
       if (s.n == 0) continue;
       const double x = axis.at(v);
       double bar = std::isnan(s.sd) ? 0.0 : s.sd;
@@ -151,14 +145,13 @@ PlotPanel heat_map(const runs::SweepPlan& plan, const std::vector<SweepRow>& row
   p.y_min = -0.5, p.y_max = static_cast<double>(ay.values.size()) - 0.5;
   p.x_tick = p.y_tick = 1.0;
   p.grid = false;
+  std::vector<std::vector<std::vector<double>>> runs_at(ax.values.size(), std::vector<std::vector<double>>(ay.values.size()));
+  for (const runs::SweepRun& r : plan.runs) runs_at[ax.value_of_run[r.index]][ay.value_of_run[r.index]].push_back(m.value(rows[r.index]));
   std::vector<std::vector<double>> cell(ax.values.size(), std::vector<double>(ay.values.size(), SweepRow::kNone));
   double lo = INFINITY, hi = -INFINITY;
   for (std::size_t i = 0; i < ax.values.size(); ++i)
     for (std::size_t j = 0; j < ay.values.size(); ++j) {
-      std::vector<double> ys;
-      for (const runs::SweepRun& r : plan.runs)
-        if (r.parameters[0].second == ax.values[i] && r.parameters[1].second == ay.values[j]) ys.push_back(m.value(rows[r.index]));
-      cell[i][j] = runs::summarize(ys).mean;
+      cell[i][j] = runs::summarize(runs_at[i][j]).mean;
       if (!std::isnan(cell[i][j])) lo = std::min(lo, cell[i][j]), hi = std::max(hi, cell[i][j]);
     }
   for (std::size_t i = 0; i < ax.values.size(); ++i)
@@ -243,10 +236,9 @@ json::Json sweep_json(const runs::SweepPlan& plan, const std::vector<SweepRow>& 
     json::Json parameters = json::Json::object(), seeds = json::Json::array(), run_ids = json::Json::array();
     std::vector<const SweepRow*> at;
     std::size_t failed = 0;
-    for (const runs::SweepRun& r : plan.runs) {
-      if (r.point != p) continue;
-      if (parameters.empty())
-        for (const auto& [key, value] : r.parameters) parameters[key] = value;
+    for (const auto& [key, value] : plan.runs[p * plan.repeats].parameters) parameters[key] = value;
+    for (std::size_t k = p * plan.repeats; k < (p + 1) * plan.repeats; ++k) {  // point p's runs (runs/sweep_plan.hpp)
+      const runs::SweepRun& r = plan.runs[k];
       seeds.push_back(r.seed);
       run_ids.push_back(r.index);
       at.push_back(&rows[r.index]);
