@@ -78,7 +78,7 @@ std::vector<std::size_t> prepare_folder(const runs::SweepPlan& plan, const fs::p
   } else if (fs::exists(out) && !fs::is_empty(out)) {
     throw Error(ErrorCode::kInvalidInput, out.string() + " exists and is not a sweep's folder (no plan.json): choose another --out");
   } else {
-    fs::create_directories(out / "runs");
+    fs::create_directories(out);
     write_file(plan_file, identity.dump(1) + "\n");
   }
   fs::create_directories(out / "runs");

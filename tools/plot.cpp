@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -72,10 +71,9 @@ std::pair<double, double> drawable_range(double lo, double hi) {
   return {lo - pad, hi + pad};
 }
 
-void draw_panel(const PlotPanel& panel) {
-  PlotPanel p = panel;
-  std::tie(p.x_min, p.x_max) = drawable_range(p.x_min, p.x_max);
-  std::tie(p.y_min, p.y_max) = drawable_range(p.y_min, p.y_max);
+void draw_panel(const PlotPanel& p) {
+  const auto [x_min, x_max] = drawable_range(p.x_min, p.x_max);
+  const auto [y_min, y_max] = drawable_range(p.y_min, p.y_max);
   std::vector<const PlotSeries*> legend;
   for (const PlotSeries& s : p.series)
     if (!s.label.empty() && !s.x.empty()) legend.push_back(&s);
@@ -87,11 +85,11 @@ void draw_panel(const PlotPanel& panel) {
   plcol0(1);
   plwidth(1.0);
   if (p.equal_aspect) {
-    plvpas(0.12, right, kBottom, 0.9, (p.y_max - p.y_min) / (p.x_max - p.x_min));
+    plvpas(0.12, right, kBottom, 0.9, (y_max - y_min) / (x_max - x_min));
   } else {
     plvpor(0.12, right, kBottom, 0.9);
   }
-  plwind(p.x_min, p.x_max, p.y_min, p.y_max);
+  plwind(x_min, x_max, y_min, y_max);
   // As plenv's axis style 2: box, ticks, labels, a grid.
   plbox(p.grid ? "bcnstg" : "bcnst", p.x_tick, 0, p.grid ? "bcnstvg" : "bcnstv", p.y_tick, 0);
   pllab(p.x_label.c_str(), p.y_label.c_str(), p.title.c_str());
