@@ -8,15 +8,20 @@ namespace mrnav {
 
 namespace {
 
+std::atomic<bool> silenced_{false};
+
 long long now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace
 
+void Progress::silence() { silenced_ = true; }
+bool Progress::silenced() { return silenced_; }
+
 // The first line after 0.5 s: work that ends sooner shows nothing.
 Progress::Progress(std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total), last_draw_ns_(now_ns() + 400'000'000), enabled_(isatty(STDERR_FILENO) == 1) {}
+    : label_(std::move(label)), total_(total), last_draw_ns_(now_ns() + 400'000'000), enabled_(isatty(STDERR_FILENO) == 1 && !silenced_) {}
 
 Progress::~Progress() {
   if (!drawn_) return;

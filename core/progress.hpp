@@ -17,6 +17,10 @@ class Progress {
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 
+  // Process-wide: no progress from here on, wherever it would show (`mrnav -q`, any command).
+  static void silence();
+  static bool silenced();
+
   void advance(std::size_t n = 1);
   std::size_t done() const { return done_.load(); }
 

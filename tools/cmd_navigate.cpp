@@ -21,6 +21,7 @@
 #include "control/igtl_plane.hpp"
 #include "control/igtl_scanner.hpp"
 #include "core/error.hpp"
+#include "core/progress.hpp"
 #include "core/staged_output.hpp"
 #include "tools/commands.hpp"
 #include "tools/navigation_report.hpp"
@@ -80,7 +81,9 @@ json::Json stats_of(std::vector<double> v) {
           {"p95_ms", v[std::min(v.size() - 1, v.size() * 95 / 100)] * 1e3}, {"max_ms", v.back() * 1e3}};
 }
 
-int run_navigate(const NavigateOptions& o) {
+int run_navigate(const NavigateOptions& given) {
+  NavigateOptions o = given;
+  o.quiet = o.quiet || mrnav::Progress::silenced();  // `mrnav -q navigate` as `mrnav navigate -q`
   const auto [host, port] = control::igtl::parse_igtl_url(o.scanner, "--scanner");
   if (!std::isfinite(o.follow_recentre_mm)) throw Error(ErrorCode::kInvalidInput, "--follow-recentre-mm: not a number");
   control::keep_frame_buffers_on_heap();  // frames reuse heap pages instead of faulting in fresh ones

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/progress.hpp"
 #include "core/staged_output.hpp"
 #include "tools/commands.hpp"
 #include "tools/navigation_report.hpp"
@@ -42,7 +43,9 @@ struct SimulateOptions {
   double max_time_s = 0.0;  // > 0: overrides the scenario's
 };
 
-int run_simulate(const SimulateOptions& o) {
+int run_simulate(const SimulateOptions& given) {
+  SimulateOptions o = given;
+  o.quiet = o.quiet || mrnav::Progress::silenced();  // `mrnav -q simulate` as `mrnav simulate -q`
   if (o.print_default) {
     std::cout << default_scenario_text();
     return 0;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/progress.hpp"
 #include "core/staged_output.hpp"
 #include "runs/mpi_pool.hpp"
 #include "runs/process_pool.hpp"
@@ -174,7 +175,9 @@ void summarise(const runs::SweepPlan& plan, const fs::path& out, const runs::Poo
               summary.at("failed").get<std::size_t>(), out.string().c_str());
 }
 
-int run_sweep(const SweepOptions& o) {
+int run_sweep(const SweepOptions& given) {
+  SweepOptions o = given;
+  o.quiet = o.quiet || mrnav::Progress::silenced();  // `mrnav -q sweep` as `mrnav sweep -q`
   std::unique_ptr<runs::MpiWorld> mpi;
   if (runs::launched_by_mpi()) mpi = std::make_unique<runs::MpiWorld>();
   const bool root = !mpi || mpi->rank() == 0;

@@ -9,6 +9,7 @@
 #include "core/error.hpp"
 #include "core/single_line.hpp"
 #include "core/log.hpp"
+#include "core/progress.hpp"
 #include "tools/commands.hpp"
 
 int main(int argc, char** argv) {
@@ -19,11 +20,14 @@ int main(int argc, char** argv) {
   app.fallthrough();
   int verbosity = 0;
   app.add_flag("-v,--verbose", verbosity, "more log output on stderr (-v info, -vv debug)");
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "no progress on stderr, before or after the command");
   // OpenCV's decoders log their own complaints about a bad image on stderr ("[ERROR:0@0.006] ...
   // OpenJPEG2000: JP2H box missing", "imread_(...): can't read header"); mrnav says what was wrong
   // itself, in one line (issue 25). With -vv they are shown, for debugging.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   app.parse_complete_callback([&] {
+    if (quiet) mrnav::Progress::silence();
     if (verbosity >= 2) {
       mrnav::log::set_level(mrnav::log::Level::kDebug);
       cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_WARNING);

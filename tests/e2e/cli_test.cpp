@@ -37,6 +37,19 @@ TEST(Cli, VersionAndVerboseAnywhere) {
   EXPECT_EQ(after.err.find("not expected"), std::string::npos) << after.err;
 }
 
+TEST(Cli, QuietAnywhere) {
+  // -q before or after any subcommand (issue 22: `scan -q` was refused); before a command with its own -q
+  // it silences that command's progress too.
+  const auto dir = testing::scratch_dir();
+  const auto scan = run_command(mrnav_cmd("scan --example ferrofluid --matrix 16x16 --out '" + (dir / "scan").string() + "' -q"));
+  EXPECT_EQ(scan.exit_code, 0) << scan.err;
+  const auto simulate = run_command(mrnav_cmd("-q simulate --max-time-s 2 --out '" + (dir / "simulate").string() + "'"));
+  EXPECT_EQ(simulate.exit_code, 3) << simulate.err;  // stopped before the route was done
+  EXPECT_EQ(simulate.err.find("setting up"), std::string::npos) << simulate.err;
+  const auto loud = run_command(mrnav_cmd("simulate --max-time-s 2 --out '" + (dir / "loud").string() + "'"));
+  EXPECT_NE(loud.err.find("setting up"), std::string::npos) << loud.err;
+}
+
 TEST(Cli, BadArgumentsExitTwoNamingThem) {
   auto r = run_command(mrnav_cmd("dicom info /nonexistent/folder"));
   EXPECT_EQ(r.exit_code, 2);
