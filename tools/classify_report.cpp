@@ -5,7 +5,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "classify/color_space.hpp"
+#include "core/units.hpp"
 #include "mri/capsule_localizer.hpp"
+#include "tools/picture_orientation.hpp"
 
 namespace mrnav::tools {
 namespace {
@@ -124,6 +126,9 @@ cv::Mat overlay_image(const ClassifyInput& input, const classify::PipelineResult
     cv::putText(out, std::to_string(i), cv::Point(static_cast<int>(c[0].get<double>()) + 4, static_cast<int>(c[1].get<double>()) - 4),
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv::LINE_AA);
   }
+  // A scale bar where the pixel size is known (a 2D image's own or --pixel-size-m; a volume's voxels).
+  const double pixel_m = input.volume ? input.grey.geometry().spacing_m[0] : input.pixel_size_m;
+  draw_scale_bar(out, units::m_to_mm(pixel_m));
   return out;
 }
 

@@ -115,7 +115,7 @@ int run_register(const RegisterOptions& o) {
   const nlohmann::json j = transform_json(r, base, target, read_s);
   const cv::Mat base_f32 = reg::prepare_image(reg::levelled_values(base, ro.level_afm), o.base.string()).f32;
   const cv::Mat target_f32 = reg::prepare_image(reg::levelled_values(target, ro.level_afm), o.target.string()).f32;
-  std::vector<NamedFile> fused = fused_pngs(base_f32, target_f32, r.T_base_target);
+  std::vector<NamedFile> fused = fused_pngs(base_f32, target_f32, r.T_base_target, base.image.geometry.pixel_width_m);
   fused.push_back(matches_png(base_f32, target_f32, r));
   // Everything staged first, then renamed into place: no half set of outputs.
   std::vector<std::unique_ptr<StagedPath>> staged;

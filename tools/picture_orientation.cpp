@@ -80,7 +80,21 @@ void draw_orientation_and_scale(cv::Mat& bgr, const PictureOrientation& o, doubl
   put(o.bottom, {bgr.cols / 2, bgr.rows - 10 - margin_px});
   put(o.left, {10, bgr.rows / 2});
   put(o.right, {bgr.cols - 10, bgr.rows / 2});
-  if (!(mm_per_px > 0.0)) return;
+  draw_scale_bar(bgr, mm_per_px, margin_px);
+}
+
+std::string scale_bar_label(double bar_mm) {
+  char label[32];
+  if (bar_mm < 1e-3) std::snprintf(label, sizeof label, "%g nm", bar_mm * 1e6);
+  else if (bar_mm < 1.0) std::snprintf(label, sizeof label, "%g um", bar_mm * 1e3);
+  else std::snprintf(label, sizeof label, "%g mm", bar_mm);
+  return label;
+}
+
+void draw_scale_bar(cv::Mat& bgr, double mm_per_px, int margin_px) {
+  if (!(mm_per_px > 0.0) || !std::isfinite(mm_per_px)) return;
+  const cv::Scalar colour(0, 220, 255);
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
   // The longest of 1, 2, 5 x 10^n mm that fits in a fifth of the width.
   const double most_mm = 0.2 * bgr.cols * mm_per_px;
   double bar_mm = std::pow(10.0, std::floor(std::log10(most_mm)));
@@ -92,8 +106,7 @@ void draw_orientation_and_scale(cv::Mat& bgr, const PictureOrientation& o, doubl
   const int bar_px = static_cast<int>(std::lround(bar_mm / mm_per_px));
   const int y = bgr.rows - 12 - margin_px, x1 = bgr.cols - 14, x0 = x1 - bar_px;
   cv::line(bgr, {x0, y}, {x1, y}, colour, 2);
-  char label[32];
-  std::snprintf(label, sizeof label, "%g mm", bar_mm);
+  const std::string label = scale_bar_label(bar_mm);
   int base = 0;
   const cv::Size t = cv::getTextSize(label, font, 0.4, 1, &base);
   cv::putText(bgr, label, {x1 - t.width, y - 5}, font, 0.4, colour, 1, cv::LINE_AA);

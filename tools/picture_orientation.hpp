@@ -30,4 +30,10 @@ void orient(cv::Mat& picture, const PictureOrientation& o);
 // picture whose pixels are `mm_per_px` wide; `margin_px` keeps them clear of a caption line.
 void draw_orientation_and_scale(cv::Mat& bgr, const PictureOrientation& o, double mm_per_px, int margin_px = 0);
 
+// The scale bar alone (bottom right; nothing when the pixel size is unknown, <= 0): for pictures
+// without a patient orientation (microscope images, registrations).
+void draw_scale_bar(cv::Mat& bgr, double mm_per_px, int margin_px = 0);
+// A bar's length in the unit a microscope or a scanner shows it in: "50 nm", "500 um", "20 mm".
+std::string scale_bar_label(double bar_mm);
+
 }  // namespace mrnav::tools

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/units.hpp"
 #include "register/fusion.hpp"
+#include "tools/picture_orientation.hpp"
 
 namespace mrnav::tools {
 
@@ -43,14 +44,18 @@ nlohmann::json transform_json(const reg::RegistrationResult& r, const reg::Scan&
   return j;
 }
 
-std::vector<NamedFile> fused_pngs(const cv::Mat& base, const cv::Mat& target, const Eigen::Matrix3d& T) {
+std::vector<NamedFile> fused_pngs(const cv::Mat& base, const cv::Mat& target, const Eigen::Matrix3d& T, double base_pixel_m) {
   cv::Mat coverage;
   const cv::Mat warped = reg::warp_to_base(target, T, base.size(), &coverage);
-  const std::pair<const char*, cv::Mat> images[] = {{"fused_colour.png", reg::colour_fusion(base, warped, coverage)},
-                                                    {"checkerboard.png", reg::checkerboard(base, warped, coverage)},
-                                                    {"fused_pyramid.png", reg::pyramid_fusion(base, warped, coverage)}};
+  std::pair<const char*, cv::Mat> images[] = {{"fused_colour.png", reg::colour_fusion(base, warped, coverage)},
+                                              {"checkerboard.png", reg::checkerboard(base, warped, coverage)},
+                                              {"fused_pyramid.png", reg::pyramid_fusion(base, warped, coverage)}};
   std::vector<NamedFile> out;
-  for (const auto& [name, image] : images) {
+  for (auto& [name, image] : images) {
+    if (base_pixel_m > 0.0) {  // the scale bar, in colour on every picture (they lie on the base's grid)
+      if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+      draw_scale_bar(image, units::m_to_mm(base_pixel_m));
+    }
     NamedFile f{name, {}};
     if (!cv::imencode(".png", image, f.bytes)) throw Error(ErrorCode::kInternal, std::string(name) + ": PNG encoding failed");
     out.push_back(std::move(f));

@@ -23,8 +23,10 @@ struct NamedFile {
   std::string name;
   std::vector<unsigned char> bytes;
 };
-// fused_colour.png, checkerboard.png and fused_pyramid.png, encoded (the caller stages and writes them).
-std::vector<NamedFile> fused_pngs(const cv::Mat& base_f32, const cv::Mat& target_f32, const Eigen::Matrix3d& T_base_target);
+// fused_colour.png, checkerboard.png and fused_pyramid.png, encoded (the caller stages and writes them),
+// with a scale bar where the base's pixel size is known (> 0).
+std::vector<NamedFile> fused_pngs(const cv::Mat& base_f32, const cv::Mat& target_f32, const Eigen::Matrix3d& T_base_target,
+                                  double base_pixel_m);
 // matches.png: base (left) and target (right) side by side, the fit's inliers joined in green and the
 // ends of the matches it rejected in red, at most 2000 pixels wide.
 NamedFile matches_png(const cv::Mat& base_f32, const cv::Mat& target_f32, const reg::RegistrationResult& r);

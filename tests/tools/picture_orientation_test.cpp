@@ -75,5 +75,17 @@ TEST(PictureOrientation, LettersAndScaleBarAreDrawnInside) {
   EXPECT_GT(cv::countNonZero(bgr(cv::Rect(200, 180, 86, 12)).reshape(1)), 0);  // 20 mm = 40 px of the fifth (30 mm)
 }
 
+TEST(PictureOrientation, AScaleBarAloneOnlyWhereThePixelSizeIsKnownInTheImagesUnit) {
+  cv::Mat bgr(200, 300, CV_8UC3, cv::Scalar::all(0));
+  draw_scale_bar(bgr, 0.0);  // unknown: nothing
+  EXPECT_EQ(cv::countNonZero(bgr.reshape(1)), 0);
+  draw_scale_bar(bgr, 5e-5);  // 50 nm pixels: 15 um wide, a 2 um bar (40 px)
+  EXPECT_GT(cv::countNonZero(bgr(cv::Rect(200, 180, 86, 12)).reshape(1)), 0);
+  EXPECT_EQ(cv::countNonZero(bgr(cv::Rect(0, 0, 200, 150)).reshape(1)), 0);
+  EXPECT_EQ(scale_bar_label(2e-3), "2 um");
+  EXPECT_EQ(scale_bar_label(5e-5), "50 nm");
+  EXPECT_EQ(scale_bar_label(20.0), "20 mm");
+}
+
 }  // namespace
 }  // namespace mrnav::tools
