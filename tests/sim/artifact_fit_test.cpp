@@ -245,5 +245,48 @@ TEST(ArtifactFit, MovingCapsuleAtTheKSpaceCentre) {
   }
 }
 
+TEST(ArtifactFit, CapsuleBelowTheWaterSurfaceIn3d) {
+  MRNAV_SKIP_UNDER_ASAN("fast-model 3D images");
+  // rise-3d's frames: coronal 3D GRE 24 x 24 x 8 of 5 x 5 x 10 mm, 3 T, TE 3 ms, TR 12 ms, 15 deg,
+  // 400 Hz/px; the water surface at y = -30 mm (up is -y), air above; the capsule's core 35 to 16 mm
+  // below it. The model knows no surface, and the region of interest leaves the air out: the
+  // surface's cut of the artifact alone does not bias the fit (measured 0.12-0.24 mm along y, 0.8 mm
+  // at 13 mm below it), so rise-3d's larger errors near the surface (docs/navigation.md) come from
+  // what the loop adds.
+  mri::SequenceParams p;
+  p.encoding.plane = mri::Plane::kCoronal;
+  p.encoding.matrix = {24, 24, 8};
+  p.encoding.fov_m = {0.12, 0.12, 0.08};
+  p.encoding.slice_thickness_m = 0.01;
+  p.te_s = 0.003;
+  p.tr_s = 0.012;
+  p.flip_rad = 15.0 * kPi / 180.0;
+  p.bandwidth_Hz_per_px = 400.0;
+  const FastSequence fast = fast_sequence("gre", mri::build_gre(p));
+  const std::string text = R"({"b0_T": 3.0, "susceptibility_field": false,
+    "bodies": [{"shape": "box", "size_mm": [100, 70, 100], "center_mm": [0, 5, 0], "material": "water"}],
+    "objects": [{"shape": "sphere", "radius_mm": 1.8842, "center_mm": [0, 0, 0], "material": "ferrofluid"}]})";
+  const Scene scene = read_scene(json::Json::parse(text), "test");
+  FastScanner scanner(scene, fast, SpinSampling{2, 3, 2.0, 1.0, 3});
+  const VolumeGeometry g = scanner.tissue_image().complex.geometry();
+  const ArtifactModel model(scene.objects[0], find_material("water", "test"), acquisition_of(p), g);
+  Volume<std::uint8_t> roi(g);  // voxels whose centre lies in the water
+  for (std::size_t k = 0; k < g.dims[2]; ++k)
+    for (std::size_t j = 0; j < g.dims[1]; ++j)
+      for (std::size_t i = 0; i < g.dims[0]; ++i) {
+        const Eigen::Vector3d q = g.index_to_patient(Eigen::Vector3d(double(i), double(j), double(k)));
+        roi(i, j, k) = std::abs(q.x()) < 0.05 && std::abs(q.z()) < 0.05 && q.y() > -0.030 && q.y() < 0.040;
+      }
+  for (const double y_mm : {5.0, -8.1, -11.5, -14.1}) {
+    const Eigen::Vector3d truth(-9.5e-3, y_mm * 1e-3, -8.3e-3);
+    scanner.set_object_center(0, truth);
+    mri::Image img = scanner.full_image();
+    add_complex_noise(img, noise_sigma(std::abs(std::complex<double>(scanner.tissue_image().complex(4, 12, 4))), 40.0), 9);
+    const ArtifactFit f = fit_artifact(model, img.magnitude(), truth + Eigen::Vector3d(3e-3, 4e-3, -2e-3), &roi);
+    ASSERT_TRUE(f.valid);
+    EXPECT_LT((f.position_patient_m - truth).norm(), 0.5e-3) << "at y = " << y_mm << " mm";
+  }
+}
+
 }  // namespace
 }  // namespace mrnav::sim
