@@ -112,11 +112,24 @@ const PlayedSequence& FrameImager::played() const {
 Volume<std::uint8_t> FrameImager::material_roi(const std::string& material, int margin_voxels) const {
   if (!model_) throw Error(ErrorCode::kInvalidInput, "frame imager: material_roi() before prepare()");
   const VolumeGeometry g = model_->tissue_image().complex.geometry();
+  // A voxel is inside when its centre is and its whole extent across the slices is (a 2D slice's
+  // thickness, a 3D partition's): a slice or partition that the water surface or a wall cuts holds
+  // partial volume the model of a uniform medium does not predict. Its ends are taken a hair within
+  // its faces, so that a face on a wall counts as inside. Measured: on rise-3d, whose 10 mm
+  // partitions meet the surface, the fits were biased by up to 3.5 mm there (localisation mean 1.80
+  // -> 1.40 mm); the same rule in plane, where voxels are thinner and the data near walls help,
+  // raised channel-flow's mean from 0.38 to 0.45 mm and the parcours' worst of four seeds from 0.96
+  // to 1.00 mm.
   Volume<std::uint8_t> inside(g, 0);
+  constexpr double kWithin = 0.499;  // of a voxel from its centre
   for (std::size_t k = 0; k < g.dims[2]; ++k)
     for (std::size_t j = 0; j < g.dims[1]; ++j)
-      for (std::size_t i = 0; i < g.dims[0]; ++i)
-        inside(i, j, k) = scene_.material_at(g.index_to_patient(Eigen::Vector3d(double(i), double(j), double(k)))).name == material;
+      for (std::size_t i = 0; i < g.dims[0]; ++i) {
+        bool all = true;
+        for (const double dk : {0.0, -kWithin, kWithin})
+          all = all && scene_.material_at(g.index_to_patient(Eigen::Vector3d(double(i), double(j), double(k) + dk))).name == material;
+        inside(i, j, k) = all;
+      }
   // Erode: a voxel stays when every voxel within the margin (clamped at the edges) is inside.
   Volume<std::uint8_t> roi(g, 0);
   const long m = margin_voxels, mk = g.dims[2] > 1 ? m : 0;

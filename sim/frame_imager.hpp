@@ -64,8 +64,9 @@ class FrameImager {
 
   const Scene& scene() const { return scene_; }
   // The voxels of the last prepared frame whose neighbourhood of +-margin voxels in the image plane
-  // (and through partitions in 3D) lies in `material` at the voxel centres: the localiser's region of
-  // interest, with the walls and what lies beyond them left out.
+  // (and through partitions in 3D) lies in `material` at the voxel centres and across each voxel's
+  // whole slice or partition: the localiser's region of interest, with the walls, the slices and
+  // partitions they cut, and what lies beyond them left out.
   Volume<std::uint8_t> material_roi(const std::string& material, int margin_voxels) const;
   // The receiver noise of the last prepared frame (sigma per real and imaginary part of a voxel, in
   // the image's units: a voxel of PD 1, fully relaxed, is 1; 0 without noise) and its sequence.

@@ -225,6 +225,15 @@ TEST(FrameImager, MaterialRoiLeavesOutTheWallsAndTheirMargin) {
   for (auto v : roi0.voxels()) n0 += v;
   for (auto v : roi2.voxels()) n2 += v;
   EXPECT_LT(n2, n0);
+  // A slice whose centre lies 2 mm below the surface (y = -18 mm) but whose 10 mm reach above it is
+  // not in the water: its voxels hold air too, and none is in the region.
+  mri::ImagingRequest cut = coronal_gre(32);
+  cut.params.encoding.center_m.y() = -0.018;
+  scanner.imager().prepare(cut);
+  const Volume<std::uint8_t> roi_cut = scanner.imager().material_roi("water", 0);
+  std::size_t n_cut = 0;
+  for (auto v : roi_cut.voxels()) n_cut += v;
+  EXPECT_EQ(n_cut, 0u);
 }
 
 TEST(WorldScene, ImagesTheWorldsOwnPhantom) {
