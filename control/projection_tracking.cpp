@@ -26,7 +26,10 @@ constexpr std::array<std::pair<std::string_view, std::string_view>, 9> kKeys{{{"
                                                                              {"tr_s", "tr_ms"}}};
 
 // The protocol's keys from an object that may hold others (the tracking keys).
-void read_protocol_keys(json::ObjectReader& r, mri::ProjectionProtocol& p) {
+void read_protocol_keys(json::ObjectReader& r, mri::ProjectionProtocol& p, const std::string& where) {
+  std::string excitation(mri::to_string(p.excitation));
+  r.optional("excitation", excitation);
+  p.excitation = mri::parse_projection_excitation(excitation, where + ".excitation");
   r.optional("samples", p.samples);
   double fov_mm = units::m_to_mm(p.fov_m), pulse_ms = units::s_to_ms(p.pulse_s), te_ms = units::s_to_ms(p.te_s),
          tr_ms = units::s_to_ms(p.tr_s), flip_deg = units::rad_to_deg(p.flip_rad);
@@ -59,14 +62,15 @@ void validate_projection_protocol_keys(const mri::ProjectionProtocol& protocol, 
 mri::ProjectionProtocol read_projection_protocol(const json::Json& object, const std::string& where) {
   json::ObjectReader r(object, where);
   mri::ProjectionProtocol p;
-  read_protocol_keys(r, p);
+  read_protocol_keys(r, p, where);
   r.finish();
   validate_projection_protocol_keys(p, where);
   return p;
 }
 
 json::Json projection_protocol_to_json(const mri::ProjectionProtocol& p) {
-  return {{"samples", p.samples},
+  return {{"excitation", std::string(mri::to_string(p.excitation))},
+          {"samples", p.samples},
           {"fov_mm", units::m_to_mm(p.fov_m)},
           {"bandwidth_hz_per_px", p.bandwidth_Hz_per_px},
           {"offset_hz", p.offset_Hz},
@@ -101,7 +105,7 @@ ProjectionTracking read_projection_tracking(const json::Json& object, const std:
       t.axes.push_back(static_cast<std::size_t>(n[0] - 'x'));
     }
   }
-  read_protocol_keys(r, t.protocol);
+  read_protocol_keys(r, t.protocol, where);
   double floor_mm = units::m_to_mm(t.sigma_floor_m), search_mm = units::m_to_mm(t.search_m);
   r.optional("sigma_floor_mm", floor_mm);
   r.optional("gate_chi2", t.gate_chi2);

@@ -8,7 +8,7 @@
 // corrects the target's Kalman track along that axis alone, and the PI runs
 // again: the controller runs at the projection rate. The scenario's
 // "tracking" object (docs/navigation.md), SI inside, mm/ms/deg in JSON:
-//   {"projections_per_frame": 12, "axes": ["x", "z"], "samples": 128, "fov_mm": 320,
+//   {"projections_per_frame": 12, "axes": ["x", "z"], "excitation": "off_resonance", "samples": 128, "fov_mm": 320,
 //    "bandwidth_hz_per_px": 250, "offset_hz": 2500, "pulse_ms": 4, "time_bandwidth": 4,
 //    "flip_deg": 30, "te_ms": 4.5, "tr_ms": 10, "sigma_floor_mm": 0.5, "gate_chi2": 10.83,
 //    "min_significance": 6, "search_mm": 15}
@@ -43,7 +43,7 @@ struct ProjectionTracking {
 // Throws mrnav::Error(kInvalidInput) naming "<where>.<key>".
 void validate_projection_tracking(const ProjectionTracking& tracking, const std::string& where);
 void validate_projection_protocol_keys(const mri::ProjectionProtocol& protocol, const std::string& where);
-// The protocol alone, as its keys above (`samples` ... `tr_ms`): what OpenIGTLink's PROJECT carries.
+// The protocol alone, as its keys above (`excitation`, `samples` ... `tr_ms`): what OpenIGTLink's PROJECT carries.
 mri::ProjectionProtocol read_projection_protocol(const json::Json& object, const std::string& where);
 json::Json projection_protocol_to_json(const mri::ProjectionProtocol& protocol);
 ProjectionTracking read_projection_tracking(const json::Json& object, const std::string& where);

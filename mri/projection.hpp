@@ -15,8 +15,20 @@
 
 namespace mrnav::mri {
 
+// How a projection excites. kOffResonance: the MS-SET sinc above (`offset_Hz`, `pulse_s`,
+// `time_bandwidth`), only the spins the object's field moves into its band. kSlab: the frame's slice
+// (its plane, centre and thickness) excited on resonance by a slice-selective pulse, read along an
+// axis of the frame's plane: the slice's water summed across the other in-plane axis, with the
+// object's artifact (its void and its displaced signal) in it; `offset_Hz`, `pulse_s` and
+// `time_bandwidth` are not used.
+enum class ProjectionExcitation { kOffResonance, kSlab };
+// "off_resonance" | "slab"; throws mrnav::Error(kInvalidInput) naming `where`.
+ProjectionExcitation parse_projection_excitation(std::string_view name, const std::string& where);
+std::string_view to_string(ProjectionExcitation excitation);
+
 // What is played, wherever the projection points.
 struct ProjectionProtocol {
+  ProjectionExcitation excitation = ProjectionExcitation::kOffResonance;
   // 2.5 mm samples at 250 Hz/px: a 4 ms readout, twice the SNR of 1.25 mm at 1000 Hz/px (noise falls
   // as the square root of the readout, a lobe's matched SNR grows as the root of the sample size) at
   // the same accuracy once the fit predicts the phantom's field (bench/projection_localize_bench).

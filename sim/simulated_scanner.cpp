@@ -107,17 +107,39 @@ double SimulatedScanner::projection_noise_sigma(const mri::ProjectionProtocol& p
   const double lines = static_cast<double>(e.matrix[1] * e.matrix[2]);
   const double frame_adc_s = lines / b.bandwidth_Hz_per_px;
   const double h = protocol.sample_spacing_m();
-  return sigma_frame * voxel_m3 / (h * h * h) * std::sqrt(frame_adc_s / protocol.readout_s());
+  const double sample_m3 = protocol.excitation == mri::ProjectionExcitation::kSlab
+                               ? h * h * (e.is_3d() ? e.fov_m[2] : e.slice_thickness_m)
+                               : h * h * h;
+  return sigma_frame * voxel_m3 / sample_m3 * std::sqrt(frame_adc_s / protocol.readout_s());
 }
 
-mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::ProjectionRequest& request) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const double sigma = projection_noise_sigma(request.protocol);
+std::vector<std::complex<double>> SimulatedScanner::project_selective(const mri::ProjectionRequest& request, double& sigma) {
+  sigma = projection_noise_sigma(request.protocol);
   if (!projector_ || !(static_cast<const mri::ProjectionProtocol&>(projector_->acquisition()) == request.protocol))
     projector_ = std::make_unique<SelectiveProjector>(imager_.scene(), ProjectionAcquisition(request.protocol));
   projector_->aim(request.axis, request.center_m);
-  imaging_wall_s_ += seconds_since(t0);
+  for (std::size_t i = 0; i < truth_at_projection_.size(); ++i) projector_->set_object_center(i, truth_at_projection_[i]);
+  // The pulse's centre; the tissue remembers the pulses of earlier projections (sim/selective_projection.hpp).
+  return projector_->acquire(clock_s_ + 0.5 * request.protocol.pulse_s);
+}
 
+// The slab projections' spins: 4 x 4 x 6 per voxel on a lattice. At the frames' 2 x 2 x 3 the capsule's
+// dent depends on the lattice (a fit on another lattice of its own was 1.15 mm off along B0, median,
+// on the parcours at SNR 40); at this density the loop's fit on its jittered 2 x 2 x 3 is within
+// 0.23-0.25 mm (median; bench/projection_tracking_table.sh).
+const SpinSampling kSlabSampling{4, 6, 2.0, 0.0, 1};
+
+std::vector<std::complex<double>> SimulatedScanner::project_slab(const mri::ProjectionRequest& request, double& sigma) {
+  sigma = projection_noise_sigma(request.protocol);
+  const mri::Encoding& frame = imager_.played().built.encoding;
+  if (!slab_projector_ || !(slab_projector_->protocol() == request.protocol) || slab_projector_->frame().plane != frame.plane ||
+      slab_projector_->frame().center_m != frame.center_m || slab_projector_->frame().slice_thickness_m != frame.slice_thickness_m)
+    slab_projector_ = std::make_unique<SlabProjector>(imager_.scene(), request.protocol, frame, kSlabSampling);
+  for (std::size_t i = 0; i < truth_at_projection_.size(); ++i) slab_projector_->set_object_center(i, truth_at_projection_[i]);
+  return slab_projector_->project(request.axis, request.center_m);
+}
+
+mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::ProjectionRequest& request) {
   // The TR, then the lobe; the capsules as they are at the echo.
   const auto t1 = std::chrono::steady_clock::now();
   const double tr_s = request.protocol.tr_s;
@@ -132,9 +154,10 @@ mri::AcquiredProjection SimulatedScanner::acquire_projection(const mri::Projecti
   dynamics_wall_s_ += seconds_since(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < truth_at_projection_.size(); ++i) projector_->set_object_center(i, truth_at_projection_[i]);
-  // The pulse's centre; the tissue remembers the pulses of earlier projections (sim/selective_projection.hpp).
-  std::vector<std::complex<double>> p = projector_->acquire(clock_s_ + 0.5 * request.protocol.pulse_s);
+  double sigma = 0.0;
+  const std::vector<std::complex<double>> p = request.protocol.excitation == mri::ProjectionExcitation::kSlab
+                                                  ? project_slab(request, sigma)
+                                                  : project_selective(request, sigma);
   mri::AcquiredProjection out;
   out.index = projections_++;
   out.axis = request.axis;

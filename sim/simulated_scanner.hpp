@@ -15,6 +15,7 @@
 #include "sim/capsule_dynamics.hpp"
 #include "sim/frame_imager.hpp"
 #include "sim/selective_projection.hpp"
+#include "sim/slab_projection.hpp"
 
 namespace mrnav::sim {
 
@@ -33,18 +34,21 @@ class SimulatedScanner : public mri::Scanner {
   mri::AcquiredFrame acquire(const mri::ImagingRequest& request) override;
   void apply(const mri::GradientWaveform& waveform) override;
   double time_s() const override { return clock_s_; }
-  // The projection imaged by sim::SelectiveProjector with the capsules where they are at its echo,
-  // moving under its lobe, from the water's own saturation history (SelectiveProjector::acquire: the
-  // earlier projections' pulses, recovered by T1; a new protocol starts from relaxed water), plus
-  // receiver noise of the frames' receiver (projection_noise_sigma()).
+  // The projection with the capsules where they are at its echo, moving under its lobe, plus receiver
+  // noise of the frames' receiver (projection_noise_sigma()). Off-resonance: imaged by
+  // sim::SelectiveProjector from the water's own saturation history (SelectiveProjector::acquire: the
+  // earlier projections' pulses, recovered by T1; a new protocol starts from relaxed water). Slab: by
+  // sim::SlabProjector over the last frame's slice (its steady state at the protocol's TR and flip).
   bool plays_projections() const override { return true; }
   mri::AcquiredProjection acquire_projection(const mri::ProjectionRequest& request) override;
   // The receiver noise of a projection sample under `protocol` (sigma per real and imaginary part, in
   // the projection's units: a sample-sized cube of PD 1 is 1), from the last prepared frame's: noise
   // grows as 1/sqrt of the acquisition time and the signal with the volume, so
-  //   sigma_p = sigma_frame (V_voxel / h^3) sqrt(T_frame / T_projection),
-  // T the time the ADC was open (the frame's lines x its readout; one readout). 0 when the frames
-  // have no noise (snr 0); throws kInvalidInput before any frame was prepared otherwise.
+  //   sigma_p = sigma_frame (V_voxel / V_p) sqrt(T_frame / T_projection),
+  // T the time the ADC was open (the frame's lines x its readout; one readout), V_p a sample-sized
+  // cube h^3 (off-resonance) or the slab projection's voxel (h^2 x the slice: its samples are sums of
+  // such voxels' values). 0 when the frames have no noise (snr 0); throws kInvalidInput before any
+  // frame was prepared otherwise.
   double projection_noise_sigma(const mri::ProjectionProtocol& protocol) const;
 
   // Ground truth and the machinery, for recording and tests.
@@ -70,7 +74,11 @@ class SimulatedScanner : public mri::Scanner {
  private:
   CapsuleDynamics dynamics_;
   FrameImager imager_;
-  std::unique_ptr<SelectiveProjector> projector_;  // of the last protocol played
+  std::unique_ptr<SelectiveProjector> projector_;  // of the last off-resonance protocol played
+  std::unique_ptr<SlabProjector> slab_projector_;  // of the last slab protocol played, over its frame's slice
+  // The projection now (the capsules at `truth_at_projection_`) and its noise sigma, by its excitation.
+  std::vector<std::complex<double>> project_selective(const mri::ProjectionRequest& request, double& sigma);
+  std::vector<std::complex<double>> project_slab(const mri::ProjectionRequest& request, double& sigma);
   SimulatedScannerOptions options_;
   void record_history();
 

@@ -18,6 +18,7 @@
 #include "sim/calibration_frames.hpp"
 #include "sim/field_model.hpp"
 #include "sim/projection_fit.hpp"
+#include "sim/slab_projection.hpp"
 #include "sim/world_scene.hpp"
 
 namespace mrnav::tools {
@@ -178,7 +179,8 @@ struct NavigationLocalizer::Impl {
   std::optional<mri::CapsuleLocalizer> localizer;
   std::optional<sim::ArtifactModel> model;  // method "model": the first capsule's, on the frame's grid
   std::optional<sim::FieldModel> phantom_field;  // the phantom's own field (its field map), for the model's readout shift
-  std::unique_ptr<sim::PhantomProjectionModel> projection_model;  // scenario "tracking"
+  std::unique_ptr<sim::PhantomProjectionModel> projection_model;  // scenario "tracking", off-resonance
+  std::unique_ptr<sim::SlabProjectionModel> slab_model;             // scenario "tracking", slab
   double lines_s = 0.0;  // a frame's first k-space line to its last, as the loop plays it
 
   const Preprocessing& for_frame(const VolumeGeometry& g) {
@@ -221,9 +223,28 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
     impl_->lines_s = played.duration_s - played.repetition_s;
     impl_->phantom_field.emplace(sim::without_objects(world_scanner.imager().scene()));
   }
-  if (s.navigator.tracking.enabled())
+  const control::ProjectionTracking& tracking = s.navigator.tracking;
+  if (tracking.enabled() && tracking.protocol.excitation == mri::ProjectionExcitation::kSlab) {
+    // Its own spins (a jittered lattice, not the world's regular one): the prediction is made another way.
+    std::vector<std::size_t> axes = tracking.axes;
+    for (std::size_t a = 0; a < 3; ++a)
+      if (tracking.axes.empty() && s.navigator.controlled_axes[a]) axes.push_back(a);
+    for (std::size_t a : axes) {
+      try {
+        (void)sim::slab_image_axis(loop_request(s).params.encoding.plane, Eigen::Vector3d::Unit(static_cast<Eigen::Index>(a)));
+      } catch (const Error& e) {
+        throw Error(ErrorCode::kInvalidInput, "tracking.axes: " + std::string(e.what()));
+      }
+    }
+    // Its own spins, a jittered 2 x 2 x 3 lattice, not the world's (sim/simulated_scanner.cpp): the
+    // prediction is made another way.
+    const sim::SpinSampling sampling{2, 3, 2.0, 1.0, 7};
+    impl_->slab_model = std::make_unique<sim::SlabProjectionModel>(world_scanner.imager().scene(), s.navigator.target, tracking.protocol,
+                                                                   loop_request(s).params.encoding, sampling);
+  } else if (tracking.enabled()) {
     impl_->projection_model = std::make_unique<sim::PhantomProjectionModel>(world_scanner.imager().scene(), s.navigator.target,
-                                                                           sim::ProjectionAcquisition(s.navigator.tracking.protocol));
+                                                                           sim::ProjectionAcquisition(tracking.protocol));
+  }
   report_["method"] = s.localizer.method;
   calibration_wall_s_ = seconds_since(t0);
 }
@@ -269,10 +290,13 @@ std::vector<mri::CapsuleDetection> NavigationLocalizer::operator()(const Volume<
 }
 
 std::optional<control::ProjectionMeasurement> NavigationLocalizer::locate_projection(const mri::AcquiredProjection& projection) const {
-  if (!impl_->projection_model) throw Error(ErrorCode::kInternal, "localiser: a projection without tracking set up");
+  if (!impl_->projection_model && !impl_->slab_model) throw Error(ErrorCode::kInternal, "localiser: a projection without tracking set up");
   const std::vector<std::complex<double>> measured(projection.profile.begin(), projection.profile.end());
+  const double search_m = impl_->scenario.navigator.tracking.search_m;
+  // A slab projection is centred on the target's prediction, which its dent is predicted at.
   const sim::ProjectionFix fix =
-      impl_->projection_model->fit(measured, projection.axis, projection.center_m, impl_->scenario.navigator.tracking.search_m);
+      impl_->slab_model ? impl_->slab_model->fit(measured, projection.axis, projection.center_m, projection.center_m, search_m)
+                        : impl_->projection_model->fit(measured, projection.axis, projection.center_m, search_m);
   if (!(fix.amplitude > 0.0)) return std::nullopt;
   control::ProjectionMeasurement m;
   m.position_m = projection.center_m.dot(projection.axis) + fix.offset_m;

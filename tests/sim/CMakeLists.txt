@@ -28,6 +28,9 @@ mrnav_test(sim_echo_signal_test LABEL physics
 mrnav_test(sim_artifact_fit_test LABEL physics
   SOURCES artifact_fit_test.cpp
   LINKS mrnav::sim mrnav::mri)
+mrnav_test(sim_slab_projection_test LABEL physics
+  SOURCES slab_projection_test.cpp
+  LINKS mrnav::sim mrnav::mri)
 mrnav_test(sim_selective_projection_test LABEL physics
   SOURCES selective_projection_test.cpp
   LINKS mrnav::sim mrnav::mri)
