@@ -334,5 +334,39 @@ TEST(SimulateCli, ProjectionTrackingIsPlayedAndRecorded) {
   EXPECT_TRUE(is_png(dir / "out" / "timeline.png"));
 }
 
+TEST(SimulateCli, SlabProjectionsTrackAtTheFramesReceiver) {
+  MRNAV_SKIP_UNDER_ASAN("a navigation run with 4x4x6-spin projections");
+  // At SNR 40, where the off-resonance projections' lobes are below the noise (docs/navigation.md),
+  // the dent in a projection of the whole slice is 15-45 noise units deep.
+  json s = default_scenario();
+  s["tracking"] = {{"projections_per_frame", 16}, {"excitation", "slab"}, {"samples", 64}, {"fov_mm", 320},
+                   {"bandwidth_hz_per_px", 260}, {"te_ms", 5}, {"tr_ms", 9}, {"flip_deg", 20}};
+  s["navigator"]["max_time_s"] = 6;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  const auto dir = testing::scratch_dir();
+  std::ofstream(dir / "s.json") << s.dump(1);
+  const auto r = run_command(mrnav_cmd("simulate " + quoted(dir / "s.json") + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 3) << r.err;
+  std::ifstream in(dir / "out" / "run.json");
+  const json run = json::parse(in);
+  const json& m = run.at("metrics");
+  EXPECT_EQ(run.at("scenario").at("tracking").at("excitation"), "slab");
+  const std::size_t projections = m.at("measurements").at("projection").get<std::size_t>();
+  const std::size_t used = m.at("measurements").at("projection_used").get<std::size_t>();
+  // Measured: 80 of 80 used, fits 0.46 mm off on average, 11.8 Hz (the whole parcours: 352 of 352, 0.33 mm).
+  EXPECT_GE(projections, 48u);
+  EXPECT_GT(used, 9 * projections / 10);
+  EXPECT_LT(m.at("projection_error_mm").at("mean").get<double>(), 1.0);
+  EXPECT_GT(m.at("update_rate_hz").get<double>(), 8.0);
+
+  // A slab reads along the frame's own plane: y is the coronal frame's slice normal.
+  s["tracking"]["axes"] = {"x", "y"};
+  std::ofstream(dir / "bad.json") << s.dump(1);
+  const auto bad = run_command(mrnav_cmd("simulate " + quoted(dir / "bad.json") + " --out " + quoted(dir / "bad") + " -q"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("tracking.axes"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad" / "run.json"));
+}
+
 }  // namespace
 }  // namespace mrnav
