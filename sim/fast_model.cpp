@@ -873,8 +873,7 @@ void FastScanner::changed_cells(const Eigen::Vector3d& u, const Eigen::Vector3d&
       }
 }
 
-std::vector<std::complex<double>> FastScanner::kspace_region() {
-  stats_ = {};
+std::vector<std::size_t> FastScanner::region_candidates() const {
   std::vector<char> seen;  // cells already visited (objects with overlapping regions)
   seen.assign(cell_start_.size() - 1, 0);
   std::vector<std::size_t> candidates;
@@ -895,7 +894,12 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
           for (std::size_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) candidates.push_back(s);
         }
   }
-  deposit_object_change(candidates, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0);
+  return candidates;
+}
+
+std::vector<std::complex<double>> FastScanner::kspace_region() {
+  stats_ = {};
+  deposit_object_change(region_candidates(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1.0);
   std::vector<std::complex<double>> k = take_kspace(deposits_);
   for (std::size_t i = 0; i < k.size(); ++i) k[i] += tissue_k_[i];
   return k;
@@ -977,7 +981,25 @@ mri::Image FastScanner::full_image() {
   return grid_image(take_kspace(deposits_));
 }
 
-std::vector<std::complex<double>> FastScanner::projection(int axis) {
+struct FastScanner::ProjectionGrid {
+  BandLimitedGrid grid;
+  double g_Hz_per_m = 0.0;
+  int axis = 0;
+
+  // A spin at `u_axis` along the axis, `f_Hz` off resonance: its misregistered place.
+  void deposit(double u_axis, double f_Hz, const std::complex<double>& value) {
+    grid.deposit(Eigen::Vector3d(u_axis + f_Hz / g_Hz_per_m, 0.0, 0.0), value);
+  }
+  std::vector<std::complex<double>> samples() {
+    const mri::Image img = grid.image(grid.take_kspace());
+    std::vector<std::complex<double>> out(img.complex.dims()[0]);
+    for (std::size_t i = 0; i < out.size(); ++i)
+      out[i] = std::complex<double>(img.complex(i, 0, 0)) + std::complex<double>(img.complex(i, 1, 0));
+    return out;
+  }
+};
+
+FastScanner::ProjectionGrid FastScanner::projection_grid(int axis) const {
   const mri::Encoding& enc = seq_.encoding;
   const int dims = enc.is_3d() ? 3 : 2;
   if (axis < 0 || axis >= dims)
@@ -987,23 +1009,63 @@ std::vector<std::complex<double>> FastScanner::projection(int axis) {
   mri::Encoding e1;
   e1.matrix = {enc.matrix[axis], 2, 1};
   e1.fov_m = {enc.fov_m[axis], 1.0, enc.slice_thickness_m};
-  BandLimitedGrid grid(e1, opt_.grid);
   const double g_Hz_per_m = seq_.bandwidth_Hz_per_px * static_cast<double>(enc.matrix[axis]) / enc.fov_m[axis];
+  return ProjectionGrid{BandLimitedGrid(e1, opt_.grid), g_Hz_per_m, axis};
+}
+
+std::complex<double> FastScanner::projected_value(std::size_t s, double f) const {
+  std::complex<double> v = echo_value(s, f, u_[2][s]);
+  if (!class_of_.empty())  // SSFSE: the echo of the k-space centre line
+    v = std::abs(f) > direct_above_Hz_ ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
+                                       : v * class_line_echo_[class_of_[s]][seq_.encoding.matrix[1] / 2];
+  return v / spins_per_voxel_;
+}
+
+std::vector<std::complex<double>> FastScanner::projection(int axis) {
+  ProjectionGrid g = projection_grid(axis);
+  const mri::Encoding& enc = seq_.encoding;
   for (std::size_t s = 0; s < amplitude_.size(); ++s) {
     const Eigen::Vector3d p = enc.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
     if (scene_.inside_object(p)) continue;
     const double f = f_base_Hz_[s] + kGammaBarProton_Hz_per_T * object_dbz_T(p);
     if (outside_ideal_slice(u_[2][s], f)) continue;
-    std::complex<double> v = echo_value(s, f, u_[2][s]);
-    if (!class_of_.empty())  // SSFSE: the echo of the k-space centre line
-      v = std::abs(f) > direct_above_Hz_ ? double(m0_[s]) * echo_magnetisation(seq_, t1_s_[s], t2_s_[s], f)
-                                         : v * class_line_echo_[class_of_[s]][seq_.encoding.matrix[1] / 2];
-    grid.deposit(Eigen::Vector3d(u_[axis][s] + f / g_Hz_per_m, 0.0, 0.0), v / spins_per_voxel_);
+    g.deposit(u_[axis][s], f, projected_value(s, f));
   }
-  const mri::Image img = grid.image(grid.take_kspace());
-  std::vector<std::complex<double>> out(enc.matrix[axis]);
-  for (std::size_t i = 0; i < out.size(); ++i)
-    out[i] = std::complex<double>(img.complex(i, 0, 0)) + std::complex<double>(img.complex(i, 1, 0));
+  return g.samples();
+}
+
+std::vector<std::complex<double>> FastScanner::projection_now(int axis) {
+  ProjectionGrid change = projection_grid(axis);
+  std::optional<std::vector<std::complex<double>>>& tissue = tissue_projection_[static_cast<std::size_t>(axis)];
+  if (!tissue) {
+    ProjectionGrid g = projection_grid(axis);
+    for (std::size_t s = 0; s < amplitude_.size(); ++s)
+      if (!outside_ideal_slice(u_[2][s], f_base_Hz_[s])) g.deposit(u_[axis][s], f_base_Hz_[s], projected_value(s, f_base_Hz_[s]));
+    tissue = g.samples();
+  }
+  // The region's spins (as kspace_region re-simulates them): out with their tissue value, in with
+  // their value in the objects' field, unless inside an object.
+  const std::vector<std::size_t> candidates = region_candidates();
+  const double cut_Hz = region_cutoff_Hz();
+  std::vector<float> df(candidates.size());
+  in_ranges(candidates.size(), [&](std::size_t a, std::size_t b) {
+    for (std::size_t c = a; c < b; ++c) {
+      const std::size_t s = candidates[c];
+      const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
+      df[c] = scene_.inside_object(p) ? std::numeric_limits<float>::quiet_NaN()
+                                      : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
+    }
+  });
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const std::size_t s = candidates[c];
+    const bool inside = std::isnan(df[c]);
+    if (!inside && std::abs(df[c]) <= cut_Hz) continue;
+    if (!outside_ideal_slice(u_[2][s], f_base_Hz_[s])) change.deposit(u_[axis][s], f_base_Hz_[s], -projected_value(s, f_base_Hz_[s]));
+    const double f = f_base_Hz_[s] + df[c];
+    if (!inside && !outside_ideal_slice(u_[2][s], f)) change.deposit(u_[axis][s], f, projected_value(s, f));
+  }
+  std::vector<std::complex<double>> out = change.samples();
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] += (*tissue)[i];
   return out;
 }
 

@@ -157,6 +157,10 @@ class FastScanner {
   // the image's voxel positions along that axis, divided like the image (one voxel -> its value).
   // Every spin is recomputed (no cache). Along read it equals the image summed over the other axes.
   std::vector<std::complex<double>> projection(int axis);
+  // The same from the cached object-free projection along `axis` (made on the first call) plus the
+  // re-simulated region around the objects (region_cutoff_px, as image() does): what a train of
+  // projections costs per projection. SSFSE is not projected this way (kInvalidInput).
+  std::vector<std::complex<double>> projection_now(int axis);
 
   struct FrameStats {
     std::size_t region_spins = 0;   // spins re-simulated in the last image()
@@ -201,6 +205,8 @@ class FastScanner {
   void deposit_parallel(std::size_t n, const std::function<void(Deposits&, std::size_t, std::size_t)>& work);
   std::vector<std::complex<double>> kspace_now();  // tissue + re-simulated region (or the shifted kernel)
   std::vector<std::complex<double>> kspace_region();
+  // The spins of the spatial index's cells within each object's region radius.
+  std::vector<std::size_t> region_candidates() const;
   // Deposits, for each candidate spin where the objects' field exceeds the cut-off (or inside an object),
   // `sign` x its change: out with its tissue contribution, in with it in the field of the objects moved
   // by -offset_m (patient), deposited at its place + placed_m (read, phase, slice).
@@ -220,6 +226,12 @@ class FastScanner {
                                                  const Eigen::Vector3d& beyond);
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
+  // A readout along image axis `axis` without phase encoding: the grid of N x 2 it deposits into, and
+  // a spin's value there at off-resonance f (its place in the slice profile, SSFSE's centre echo).
+  struct ProjectionGrid;
+  ProjectionGrid projection_grid(int axis) const;
+  std::complex<double> projected_value(std::size_t spin, double f_Hz) const;
+  std::array<std::optional<std::vector<std::complex<double>>>, 3> tissue_projection_;  // per axis, object-free
 
   Scene scene_;  // its objects move with set_object_center
   FastSequence seq_;

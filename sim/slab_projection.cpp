@@ -41,12 +41,6 @@ std::vector<std::complex<double>> moved(const std::vector<std::complex<double>>&
   return k;
 }
 
-std::complex<double> dot(const std::vector<std::complex<double>>& a, const std::vector<std::complex<double>>& b) {
-  std::complex<double> s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += std::conj(a[i]) * b[i];
-  return s;
-}
-
 // m ~ a (T + D) by least squares, a complex (the receiver's gain and phase: the dent's size relative to
 // the tissue is the physics', not a free parameter): the residual and a.
 struct GainFit {
@@ -137,7 +131,7 @@ std::vector<std::complex<double>> SlabProjector::project(const Eigen::Vector3d& 
   const int a = image_axis(axis);
   const double from_frame_samples = (center_m - encoding_.center_m).dot(axis) / protocol_.sample_spacing_m();
   // The receiver centred on center_m: sample n then shows what sample n + offset of the frame-centred one did.
-  return shifted_projection(scanner_->projection(a), -from_frame_samples);
+  return shifted_projection(scanner_->projection_now(a), -from_frame_samples);
 }
 
 double SlabProjector::voxel_m3() const {

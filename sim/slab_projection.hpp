@@ -7,9 +7,10 @@
 // signal, and a projection at the frames' receiver is far above its noise (its sample sums as many
 // voxels as the frame has lines, its noise grows as their square root).
 //
-// The projection is the fast model's (sim/fast_model.hpp FastScanner::projection: the ideally
+// The projection is the fast model's (sim/fast_model.hpp FastScanner::projection_now: the ideally
 // spoiled steady state at the protocol's TR and flip, the slice profile, the readout's
-// misregistration, every spin in the objects' and the phantom's field) of a 2D GRE over the frame's
+// misregistration, the spins near the objects in their field, all in the phantom's; the object-free
+// projection made once) of a 2D GRE over the frame's
 // slice with the protocol's samples, FOV, pixel bandwidth, TE, TR and flip; the readout is centred
 // on any point along its axis by a receiver frequency offset (a circular shift of the projection,
 // exact for its band-limited samples). Not modelled: the transition between the frames' steady
