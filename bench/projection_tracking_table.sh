@@ -1,31 +1,44 @@
 #!/usr/bin/env bash
 # Projection tracking in the loop (docs/navigation.md, "Projection tracking"): the parcours with frames
-# only and with 16 or 24 projections after every frame (the default protocol), at the scenario's receiver
-# (frames at SNR 40) and at a five times quieter one (SNR 200), one run each: lap, position update
-# rate, projections played / used, the fits' error along their axes, the Kalman estimate's error,
-# path error and realtime factor; with machine, load and date.
+# only and with 16 or 24 projections after every frame (the default protocol: off-resonance), at the
+# scenario's receiver (frames at SNR 40) and at a five times quieter one (SNR 200), and with 16 slab
+# projections (the frame's slice on resonance, on the frame's grid, TE/TR/flip/bandwidth of the frame)
+# at SNR 40; one run each: lap, position update rate, projections played / used, the fits' error along
+# their axes, the Kalman estimate's error, path error and realtime factor; with machine, load and date.
 #
 # usage: bench/projection_tracking_table.sh [MRNAV=build/release/tools/mrnav]
 set -euo pipefail
 source "$(dirname "$(readlink -f "$0")")/table_lib.sh"
 table_start projection_tracking_table "${1:-}"
-echo "| frames' SNR | projections per frame | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | realtime factor |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
-for snr in 40 200; do
-  for per_frame in 0 16 24; do
-    scenario=$work/parcours-$snr-$per_frame.json
-    python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); d["scanner"]["snr"]=float(sys.argv[2]); d["tracking"]={"projections_per_frame": int(sys.argv[3])}; d["outputs"]={"frames": False, "dicom": False}; json.dump(d, open(sys.argv[4], "w"))' \
-      examples/scenarios/parcours.json "$snr" "$per_frame" "$scenario"
-    simulate "$scenario" "$work/out-$snr-$per_frame"
-    python3 - "$work/out-$snr-$per_frame/run.json" "$snr" "$per_frame" <<'PY'
+echo "| frames' SNR | projections per frame | excitation | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | realtime factor |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+row() {  # SNR, projections per frame, excitation
+  local scenario=$work/parcours-$1-$2-$3.json
+  python3 - examples/scenarios/parcours.json "$1" "$2" "$3" "$scenario" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["scanner"]["snr"] = float(sys.argv[2])
+d["tracking"] = {"projections_per_frame": int(sys.argv[3])}
+if sys.argv[4] == "slab":  # on the frame's grid, with the frame's TE, TR, flip and bandwidth
+    d["tracking"].update({"excitation": "slab", "samples": 64, "fov_mm": 320, "bandwidth_hz_per_px": 260,
+                          "te_ms": 5, "tr_ms": 9, "flip_deg": 20})
+d["outputs"] = {"frames": False, "dicom": False}
+json.dump(d, open(sys.argv[5], "w"))
+PY
+  simulate "$scenario" "$work/out-$1-$2-$3"
+  python3 - "$work/out-$1-$2-$3/run.json" "$1" "$2" "$3" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 o, m = d["outcome"], d["metrics"]
 n, e = m["measurements"], m["estimate_error_mm"]
 proj = f"{m['projection_error_mm']['mean']:.2f} mm" if n["projection"] else "-"
-print(f"| {sys.argv[2]} | {sys.argv[3]} | {o['waypoints_reached']}/{o['waypoints']}{'' if o['completed'] else ' (not completed)'} | "
+excitation = sys.argv[4].replace("_", "-") if int(sys.argv[3]) else "-"
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {excitation} | {o['waypoints_reached']}/{o['waypoints']}{'' if o['completed'] else ' (not completed)'} | "
       f"{o['lap_time_s']:.1f} s | {m['update_rate_hz']:.1f} Hz | {n['projection_used']} / {n['projection']} | {proj} | "
       f"{e['mean']:.2f} / {e['max']:.1f} mm | {m['path_error_mm']['rms']:.1f} mm | {d['realtime_factor']:.1f} |")
 PY
-  done
+}
+for snr in 40 200; do
+  for per_frame in 0 16 24; do row "$snr" "$per_frame" off_resonance; done
 done
+row 40 16 slab
