@@ -126,6 +126,30 @@ TEST(NavigateCli, ProjectionsTravelOverOpenIgtLink) {
   EXPECT_EQ(read_json(dir / "out" / "network.json").at("watchdog_events").size(), 0u);
 }
 
+TEST(NavigateCli, SlabProjectionsTravelOverOpenIgtLink) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "4x4x6-spin projections through the ASan binary take minutes; the Release suite runs this test";
+#endif
+  // PROJECT carries the protocol's excitation: the emulator plays slab projections of its frame's slice.
+  const fs::path dir = testing::scratch_dir();
+  json s = json::parse(run_command(mrnav_cmd("simulate --print-default-scenario")).out);
+  s["tracking"] = {{"projections_per_frame", 8}, {"excitation", "slab"}, {"samples", 64}, {"fov_mm", 320},
+                   {"bandwidth_hz_per_px", 260}, {"te_ms", 5}, {"tr_ms", 9}, {"flip_deg", 20}};
+  s["navigator"]["max_time_s"] = 4;
+  s["outputs"] = {{"frames", false}, {"dicom", false}};
+  std::ofstream(dir / "s.json") << s.dump(1);
+  Emulator emulator(dir, quoted(dir / "s.json"));
+  ASSERT_GT(emulator.port(), 0) << emulator.log();
+  const auto r = run_command(mrnav_cmd("navigate " + quoted(dir / "s.json") + " --scanner igtl://127.0.0.1:" +
+                                       std::to_string(emulator.port()) + " --out " + quoted(dir / "out") + " -q"));
+  ASSERT_EQ(r.exit_code, 3) << r.out << r.err << emulator.log();
+  const json run = read_json(dir / "out" / "run.json");
+  const json& m = run.at("metrics").at("measurements");
+  EXPECT_GE(m.at("projection").get<std::size_t>(), 16u);
+  EXPECT_GT(m.at("projection_used").get<std::size_t>(), 9 * m.at("projection").get<std::size_t>() / 10);
+  EXPECT_LT(run.at("metrics").at("projection_error_mm").at("mean").get<double>(), 1.0);
+}
+
 TEST(NavigateCli, FaultsStaySafeAndResume) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "a whole faulty parcours run through the ASan binary takes minutes; the Release suite runs this test, the navigator's fault tests run under ASan";
