@@ -133,7 +133,8 @@ std::vector<std::complex<double>> SimulatedScanner::project_slab(const mri::Proj
   sigma = projection_noise_sigma(request.protocol);
   const mri::Encoding& frame = imager_.played().built.encoding;
   if (!slab_projector_ || !(slab_projector_->protocol() == request.protocol) || slab_projector_->frame().plane != frame.plane ||
-      slab_projector_->frame().center_m != frame.center_m || slab_projector_->frame().slice_thickness_m != frame.slice_thickness_m)
+      slab_projector_->frame().center_m != frame.center_m || slab_projector_->frame().slice_thickness_m != frame.slice_thickness_m ||
+      slab_projector_->frame().fov_m != frame.fov_m)
     slab_projector_ = std::make_unique<SlabProjector>(imager_.scene(), request.protocol, frame, kSlabSampling);
   for (std::size_t i = 0; i < truth_at_projection_.size(); ++i) slab_projector_->set_object_center(i, truth_at_projection_[i]);
   return slab_projector_->project(request.axis, request.center_m);

@@ -134,11 +134,6 @@ std::vector<std::complex<double>> SlabProjector::project(const Eigen::Vector3d& 
   return shifted_projection(scanner_->projection_now(a), -from_frame_samples);
 }
 
-double SlabProjector::voxel_m3() const {
-  const double h = protocol_.sample_spacing_m();
-  return h * h * encoding_.slice_thickness_m;
-}
-
 SlabProjectionModel::SlabProjectionModel(const Scene& scene, std::size_t object, const mri::ProjectionProtocol& protocol,
                                          const mri::Encoding& frame, const SpinSampling& sampling)
     : projector_(scene, protocol, frame, sampling), object_(object), objects_(scene.objects.size()) {

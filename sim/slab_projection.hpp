@@ -62,8 +62,6 @@ class SlabProjector {
   // center_m + (n - N/2) h axis (h = fov / samples), divided like an image (a voxel of the slice
   // gives its value; a sample is the sum of its column's voxels).
   std::vector<std::complex<double>> project(const Eigen::Vector3d& axis, const Eigen::Vector3d& center_m);
-  // The projection sequence's voxel (h^2 times the slice thickness), for the noise.
-  double voxel_m3() const;
   const mri::ProjectionProtocol& protocol() const { return protocol_; }
   const mri::Encoding& frame() const { return frame_; }
 
