@@ -101,6 +101,12 @@ TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
   EXPECT_NE(emulator.log().find("session ended"), std::string::npos) << emulator.log();
 }
 
+// `mrnav navigate SCENARIO` against the emulator, quiet, into `out`.
+testing::CommandResult navigate_against(Emulator& emulator, const fs::path& scenario, const fs::path& out) {
+  return run_command(mrnav_cmd("navigate " + quoted(scenario) + " --scanner igtl://127.0.0.1:" + std::to_string(emulator.port()) +
+                               " --out " + quoted(out) + " -q"));
+}
+
 // Projection tracking through the network: PROJECT and its Projection message, the ground truth at
 // each echo, the fits in navigate as in simulate (the emulator at SNR 200, where they are usable:
 // tests/e2e/simulate_cli_test.cpp).
@@ -114,8 +120,7 @@ TEST(NavigateCli, ProjectionsTravelOverOpenIgtLink) {
   std::ofstream(dir / "s.json") << s.dump(1);
   Emulator emulator(dir, quoted(dir / "s.json"));
   ASSERT_GT(emulator.port(), 0) << emulator.log();
-  const auto r = run_command(mrnav_cmd("navigate " + quoted(dir / "s.json") + " --scanner igtl://127.0.0.1:" +
-                                       std::to_string(emulator.port()) + " --out " + quoted(dir / "out") + " -q"));
+  const auto r = navigate_against(emulator, dir / "s.json", dir / "out");
   ASSERT_EQ(r.exit_code, 3) << r.out << r.err << emulator.log();  // stopped at max_time_s
   const json run = read_json(dir / "out" / "run.json");
   const json& m = run.at("metrics").at("measurements");
@@ -140,8 +145,7 @@ TEST(NavigateCli, SlabProjectionsTravelOverOpenIgtLink) {
   std::ofstream(dir / "s.json") << s.dump(1);
   Emulator emulator(dir, quoted(dir / "s.json"));
   ASSERT_GT(emulator.port(), 0) << emulator.log();
-  const auto r = run_command(mrnav_cmd("navigate " + quoted(dir / "s.json") + " --scanner igtl://127.0.0.1:" +
-                                       std::to_string(emulator.port()) + " --out " + quoted(dir / "out") + " -q"));
+  const auto r = navigate_against(emulator, dir / "s.json", dir / "out");
   ASSERT_EQ(r.exit_code, 3) << r.out << r.err << emulator.log();
   const json run = read_json(dir / "out" / "run.json");
   const json& m = run.at("metrics").at("measurements");
