@@ -293,7 +293,9 @@ TEST(NavigateCli, ALostScannerEndsTheRunWithItsOutputs) {
   for (int i = 0; i < 600 && emulator.log().find("injected disconnect") == std::string::npos; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(::kill(emulator.pid(), SIGKILL), 0) << emulator.log();
-  for (int i = 0; i < 600 && !fs::exists(dir / "nav.rc"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The shell creates nav.rc before echo writes into it: wait for its status, not for the file.
+  auto status_written = [&] { return fs::exists(dir / "nav.rc") && fs::file_size(dir / "nav.rc") > 0; };
+  for (int i = 0; i < 600 && !status_written(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_TRUE(fs::exists(dir / "nav.rc")) << "navigate still runs after 60 s";
   int rc = -1;
