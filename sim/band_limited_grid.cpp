@@ -17,7 +17,8 @@ constexpr int kTable = 4096;  // kernel samples over half its width (linear inte
 BandLimitedGrid::BandLimitedGrid(const mri::Encoding& enc, const GridOptions& opt) : enc_(enc), opt_(opt) {
   if (!(opt.oversampling >= 1.25) || opt.kernel_width < 2 || opt.kernel_width > 12)
     throw Error(ErrorCode::kInvalidInput, "band-limited grid: oversampling >= 1.25 and kernel width 2..12");
-  dims_ = enc.is_3d() ? 3 : 2;
+  // A 2D encoding of one phase line is a 1D readout (the projections): no kernel along its unused axes.
+  dims_ = enc.is_3d() ? 3 : enc.matrix[1] == 1 ? 1 : 2;
   for (int a = 0; a < dims_; ++a) {
     n_[a] = enc.matrix[a];
     if (n_[a] < 2) throw Error(ErrorCode::kInvalidInput, "band-limited grid: at least 2 samples per encoded axis");
@@ -33,6 +34,7 @@ BandLimitedGrid::BandLimitedGrid(const mri::Encoding& enc, const GridOptions& op
     table_[i] = std::cyl_bessel_i(0.0, beta_ * std::sqrt(std::max(0.0, 1.0 - x * x)));
   }
   // Kernel transform Phi(xi) = integral phi(t) exp(-i 2 pi xi t) dt by Simpson's rule (phi is even).
+  for (int a = dims_; a < 3; ++a) deapod_[a].assign(1, 1.0);
   for (int a = 0; a < dims_; ++a) {
     deapod_[a].resize(n_[a]);
     const long h = static_cast<long>(n_[a] / 2);
@@ -69,8 +71,8 @@ void BandLimitedGrid::deposit(const Eigen::Vector3d& u_m, std::complex<double> v
   std::size_t index[3][13];
   double weight[3][13];
   int count[3] = {1, 1, 1};
-  index[2][0] = 0;
-  weight[2][0] = 1.0;
+  index[1][0] = index[2][0] = 0;
+  weight[1][0] = weight[2][0] = 1.0;
   for (int a = 0; a < dims_; ++a) {
     const long m = static_cast<long>(m_[a]);
     const double t = u_m[a] / enc_.fov_m[a] * static_cast<double>(m);  // grid points from the centre (index 0)
@@ -166,7 +168,7 @@ mri::Image BandLimitedGrid::image(const std::vector<std::complex<double>>& kspac
   dir << ax.read, ax.phase, ax.slice;
   geo.direction = dir;
   for (int a = 0; a < 3; ++a)
-    geo.spacing_m[a] = a < dims_ ? enc_.fov_m[a] / static_cast<double>(n_[a]) : enc_.slice_thickness_m;
+    geo.spacing_m[a] = a < dims_ || a == 1 ? enc_.fov_m[a] / static_cast<double>(n_[a]) : enc_.slice_thickness_m;
   geo.origin_m = enc_.center_m;
   for (int a = 0; a < dims_; ++a) geo.origin_m -= static_cast<double>(n_[a] / 2) * geo.spacing_m[a] * axis[a];
   mri::Image image;

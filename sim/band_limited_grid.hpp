@@ -7,7 +7,8 @@
 // of `kernel_width` grid points, FFT, keep the acquired k-space, divide by the
 // kernel's transform, then the reconstruction's inverse transform and phase
 // conventions (mri/cartesian_recon.hpp: same geometry, voxel for voxel).
-// Positions wrap around the FOV as aliasing does on a scanner.
+// Positions wrap around the FOV as aliasing does on a scanner. A 2D encoding of
+// one phase line (matrix N x 1) is a 1D readout: the kernel spreads along it only.
 // Accuracy (tests/sim/fast_model_test.cpp, against the direct Dirichlet sum):
 // width 4 at 2x oversampling ~1e-3 of the peak, width 6 ~1e-5.
 

@@ -981,36 +981,32 @@ mri::Image FastScanner::full_image() {
   return grid_image(take_kspace(deposits_));
 }
 
-struct FastScanner::ProjectionGrid {
-  BandLimitedGrid grid;
-  double g_Hz_per_m = 0.0;
-  int axis = 0;
+void FastScanner::ProjectionGrid::deposit(double u_axis, double f_Hz, const std::complex<double>& value) {
+  grid.deposit(Eigen::Vector3d(u_axis + f_Hz / g_Hz_per_m, 0.0, 0.0), value);
+}
 
-  // A spin at `u_axis` along the axis, `f_Hz` off resonance: its misregistered place.
-  void deposit(double u_axis, double f_Hz, const std::complex<double>& value) {
-    grid.deposit(Eigen::Vector3d(u_axis + f_Hz / g_Hz_per_m, 0.0, 0.0), value);
-  }
-  std::vector<std::complex<double>> samples() {
-    const mri::Image img = grid.image(grid.take_kspace());
-    std::vector<std::complex<double>> out(img.complex.dims()[0]);
-    for (std::size_t i = 0; i < out.size(); ++i)
-      out[i] = std::complex<double>(img.complex(i, 0, 0)) + std::complex<double>(img.complex(i, 1, 0));
-    return out;
-  }
-};
+std::vector<std::complex<double>> FastScanner::ProjectionGrid::samples() {
+  const mri::Image img = grid.image(grid.take_kspace());
+  std::vector<std::complex<double>> out(img.complex.dims()[0]);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = std::complex<double>(img.complex(i, 0, 0));
+  return out;
+}
 
-FastScanner::ProjectionGrid FastScanner::projection_grid(int axis) const {
+FastScanner::ProjectionGrid& FastScanner::projection_grid(int axis) {
   const mri::Encoding& enc = seq_.encoding;
   const int dims = enc.is_3d() ? 3 : 2;
   if (axis < 0 || axis >= dims)
     throw Error(ErrorCode::kInvalidInput, "projection: axis " + std::to_string(axis) + " is not encoded");
-  // A 1D readout along `axis`: a grid of N x 2 (a second, unused axis at u = 0, whose ky = 0 line is
-  // recovered by summing the image over it), read gradient BW_px N / FOV along `axis`.
-  mri::Encoding e1;
-  e1.matrix = {enc.matrix[axis], 2, 1};
-  e1.fov_m = {enc.fov_m[axis], 1.0, enc.slice_thickness_m};
-  const double g_Hz_per_m = seq_.bandwidth_Hz_per_px * static_cast<double>(enc.matrix[axis]) / enc.fov_m[axis];
-  return ProjectionGrid{BandLimitedGrid(e1, opt_.grid), g_Hz_per_m, axis};
+  std::optional<ProjectionGrid>& kept = projection_grids_[static_cast<std::size_t>(axis)];
+  if (!kept) {
+    // A 1D readout along `axis` (one phase line), read gradient BW_px N / FOV along `axis`.
+    mri::Encoding e1;
+    e1.matrix = {enc.matrix[axis], 1, 1};
+    e1.fov_m = {enc.fov_m[axis], 1.0, enc.slice_thickness_m};
+    const double g_Hz_per_m = seq_.bandwidth_Hz_per_px * static_cast<double>(enc.matrix[axis]) / enc.fov_m[axis];
+    kept = ProjectionGrid{BandLimitedGrid(e1, opt_.grid), g_Hz_per_m};
+  }
+  return *kept;
 }
 
 std::complex<double> FastScanner::projected_value(std::size_t s, double f) const {
@@ -1022,7 +1018,7 @@ std::complex<double> FastScanner::projected_value(std::size_t s, double f) const
 }
 
 std::vector<std::complex<double>> FastScanner::projection(int axis) {
-  ProjectionGrid g = projection_grid(axis);
+  ProjectionGrid& g = projection_grid(axis);
   const mri::Encoding& enc = seq_.encoding;
   for (std::size_t s = 0; s < amplitude_.size(); ++s) {
     const Eigen::Vector3d p = enc.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
@@ -1035,36 +1031,46 @@ std::vector<std::complex<double>> FastScanner::projection(int axis) {
 }
 
 std::vector<std::complex<double>> FastScanner::projection_now(int axis) {
-  ProjectionGrid change = projection_grid(axis);
+  ProjectionGrid& g = projection_grid(axis);
+  // Every spin's object-free value, once (it is the same along every axis): NaN outside the slice.
+  if (tissue_value_.empty()) {
+    tissue_value_.assign(amplitude_.size(), std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0));
+    in_ranges(amplitude_.size(), [&](std::size_t a, std::size_t b) {
+      for (std::size_t s = a; s < b; ++s)
+        if (!outside_ideal_slice(u_[2][s], f_base_Hz_[s])) tissue_value_[s] = projected_value(s, f_base_Hz_[s]);
+    });
+  }
   std::optional<std::vector<std::complex<double>>>& tissue = tissue_projection_[static_cast<std::size_t>(axis)];
   if (!tissue) {
-    ProjectionGrid g = projection_grid(axis);
     for (std::size_t s = 0; s < amplitude_.size(); ++s)
-      if (!outside_ideal_slice(u_[2][s], f_base_Hz_[s])) g.deposit(u_[axis][s], f_base_Hz_[s], projected_value(s, f_base_Hz_[s]));
+      if (!std::isnan(tissue_value_[s].real())) g.deposit(u_[axis][s], f_base_Hz_[s], tissue_value_[s]);
     tissue = g.samples();
   }
   // The region's spins (as kspace_region re-simulates them): out with their tissue value, in with
-  // their value in the objects' field, unless inside an object.
+  // their value in the objects' field, unless inside an object. Fields and values in parallel (the
+  // costly part), the deposits in order.
   const std::vector<std::size_t> candidates = region_candidates();
   const double cut_Hz = region_cutoff_Hz();
   std::vector<float> df(candidates.size());
+  std::vector<std::complex<double>> in_field(candidates.size(), std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0));
   in_ranges(candidates.size(), [&](std::size_t a, std::size_t b) {
     for (std::size_t c = a; c < b; ++c) {
       const std::size_t s = candidates[c];
       const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
-      df[c] = scene_.inside_object(p) ? std::numeric_limits<float>::quiet_NaN()
-                                      : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
+      const bool inside = scene_.inside_object(p);
+      df[c] = inside ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
+      const double f = f_base_Hz_[s] + df[c];
+      if (!inside && std::abs(df[c]) > cut_Hz && !outside_ideal_slice(u_[2][s], f)) in_field[c] = projected_value(s, f);
     }
   });
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     const std::size_t s = candidates[c];
     const bool inside = std::isnan(df[c]);
     if (!inside && std::abs(df[c]) <= cut_Hz) continue;
-    if (!outside_ideal_slice(u_[2][s], f_base_Hz_[s])) change.deposit(u_[axis][s], f_base_Hz_[s], -projected_value(s, f_base_Hz_[s]));
-    const double f = f_base_Hz_[s] + df[c];
-    if (!inside && !outside_ideal_slice(u_[2][s], f)) change.deposit(u_[axis][s], f, projected_value(s, f));
+    if (!std::isnan(tissue_value_[s].real())) g.deposit(u_[axis][s], f_base_Hz_[s], -tissue_value_[s]);
+    if (!std::isnan(in_field[c].real())) g.deposit(u_[axis][s], f_base_Hz_[s] + df[c], in_field[c]);
   }
-  std::vector<std::complex<double>> out = change.samples();
+  std::vector<std::complex<double>> out = g.samples();
   for (std::size_t i = 0; i < out.size(); ++i) out[i] += (*tissue)[i];
   return out;
 }

@@ -226,12 +226,21 @@ class FastScanner {
                                                  const Eigen::Vector3d& beyond);
   double object_dbz_T(const Eigen::Vector3d& p) const;
   mri::Image grid_image(const std::vector<std::complex<double>>& k) const;
-  // A readout along image axis `axis` without phase encoding: the grid of N x 2 it deposits into, and
-  // a spin's value there at off-resonance f (its place in the slice profile, SSFSE's centre echo).
-  struct ProjectionGrid;
-  ProjectionGrid projection_grid(int axis) const;
+  // A readout along image axis `axis` without phase encoding: the 1D grid it deposits into (made once
+  // per axis: its kernel table and deapodisation cost more than a projection's deposits), and a spin's
+  // value there at off-resonance f (its place in the slice profile, SSFSE's centre echo).
+  struct ProjectionGrid {
+    BandLimitedGrid grid;
+    double g_Hz_per_m = 0.0;  // the read gradient
+    // A spin at `u_axis` along the axis, `f_Hz` off resonance: deposited at its misregistered place.
+    void deposit(double u_axis, double f_Hz, const std::complex<double>& value);
+    std::vector<std::complex<double>> samples();  // the readout of the deposits; leaves the grid empty
+  };
+  ProjectionGrid& projection_grid(int axis);
   std::complex<double> projected_value(std::size_t spin, double f_Hz) const;
+  std::array<std::optional<ProjectionGrid>, 3> projection_grids_;
   std::array<std::optional<std::vector<std::complex<double>>>, 3> tissue_projection_;  // per axis, object-free
+  std::vector<std::complex<double>> tissue_value_;  // per spin, its projected value without the objects
 
   Scene scene_;  // its objects move with set_object_center
   FastSequence seq_;

@@ -30,10 +30,10 @@ namespace mrnav::sim {
 namespace {
 
 TEST(BandLimitedGrid, EqualsTheDirichletResponseOfTheAcquiredSamples) {
-  for (int dims : {2, 3}) {
+  for (int dims : {1, 2, 3}) {  // 1: one phase line, the projections' readout
     mri::Encoding enc;
     enc.plane = mri::Plane::kCoronal;
-    enc.matrix = {16, 12, dims == 3 ? std::size_t(6) : std::size_t(1)};
+    enc.matrix = {16, dims == 1 ? std::size_t(1) : std::size_t(12), dims == 3 ? std::size_t(6) : std::size_t(1)};
     enc.fov_m = {0.032, 0.024, 0.012};
     enc.center_m = {0.001, -0.002, 0.003};
     enc.slice_thickness_m = dims == 3 ? 0.002 : 0.004;
