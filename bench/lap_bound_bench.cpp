@@ -31,7 +31,9 @@
 #include <vector>
 
 #include "bench/machine_line.hpp"
+#include "control/gradient_limiter.hpp"
 #include "control/navigator_config.hpp"
+#include "control/scheduler.hpp"
 #include "core/constants.hpp"
 #include "core/json.hpp"
 #include "sim/capsule_dynamics.hpp"
@@ -110,6 +112,49 @@ double steady_speed_m_s(const sim::World& world, std::size_t target, const Eigen
   return speed;
 }
 
+// The bound of the loop's own scheme (interleaved scheduling, frames only): no command before its
+// first frame is imaged, propulsion only in the lobes after each imaging TR at full amplitude (as
+// far as the limiter lets), and the lap read at a frame's k-space centre (linear order: TR
+// repetitions / 2, at TE). Straight along `direction` from rest with the world's dynamics, until the
+// velocity over a cycle repeats: the distance then grows by v_s per cycle, s(t) = v_s (t - t_lag)
+// (t from the first lobe); the bound is the first k-space centre with s >= L. Returns 0 for block-wise.
+struct SchemeBound {
+  double mean_speed_m_s = 0.0, lag_s = 0.0, lap_s = 0.0;
+};
+SchemeBound scheme_bound(const sim::World& world, std::size_t target, const Eigen::Vector3d& direction,
+                         const control::NavigatorConfig& c, double route_m) {
+  const control::Scheduler scheduler(c.imaging, control::parse_scheduling(c.scheduling), c.duty_cycle, c.limits);
+  if (scheduler.scheduling() != control::Scheduling::kInterleaved) return {};
+  const control::CycleTiming& t = scheduler.timing();
+  control::GradientLimiter limiter(c.limits);
+  sim::CapsuleDynamics d(world);
+  const Eigen::Vector3d start = d.positions_m()[target];
+  SchemeBound b;
+  double previous_cycle_m = 0.0;
+  for (std::size_t k = 1; k < 40; ++k) {  // frame k; frame 0 images the capsule at rest
+    const double frame_start_s = static_cast<double>(k) * t.cycle_s;
+    const control::LimitedGradient g = scheduler.shape(limiter, direction * c.limits.max_amplitude_T_per_m, frame_start_s);
+    const double before_m = (d.positions_m()[target] - start).dot(direction);
+    for (std::size_t r = 0; r < t.repetitions; ++r) {
+      d.advance_zero(t.imaging_tr_s);
+      d.advance(g.lobe());
+    }
+    const double travelled_m = (d.positions_m()[target] - start).dot(direction), cycle_m = travelled_m - before_m;
+    if (k > 2 && std::abs(cycle_m - previous_cycle_m) < 1e-6 * cycle_m) {
+      b.mean_speed_m_s = cycle_m / t.cycle_s;
+      b.lag_s = static_cast<double>(k) * t.cycle_s - travelled_m / b.mean_speed_m_s;
+      break;
+    }
+    previous_cycle_m = cycle_m;
+  }
+  if (b.mean_speed_m_s <= 0.0) return b;
+  const double k_centre_s = static_cast<double>(t.repetitions / 2) * t.played_tr_s + c.imaging.params.te_s;
+  for (std::size_t k = 1;; ++k) {
+    b.lap_s = static_cast<double>(k) * t.cycle_s + k_centre_s;
+    if (b.mean_speed_m_s * (b.lap_s - t.cycle_s - b.lag_s) >= route_m) return b;
+  }
+}
+
 int run(const std::string& scenario_path, bool run_loop) {
   std::ifstream in(scenario_path);
   if (!in) {
@@ -154,6 +199,12 @@ int run(const std::string& scenario_path, bool run_loop) {
   std::printf("  shortest route through the %.0f mm acceptance balls %.1f mm; steady speed %.2f mm/s at %.2f mT/m "
               "(%.0f mT/m, duty %.2f over %.0f s); bound %.1f s\n",
               c.acceptance_radius_m * 1e3, route_m * 1e3, speed * 1e3, gradient * 1e3, gmax * 1e3, d, window_s, lap_s);
+  const SchemeBound scheme = scheme_bound(world, c.target, direction, c, route_m);
+  if (scheme.lap_s > 0.0)
+    std::printf("  the loop's scheme (interleaved at duty %.2f, frames only, %.3f s apart): %.2f mm/s on average after a lag "
+                "of %.2f s, first command after the first frame, the lap read at a k-space centre: bound %.2f s\n",
+                c.duty_cycle, control::Scheduler(c.imaging, control::parse_scheduling(c.scheduling), c.duty_cycle, c.limits).timing().cycle_s,
+                scheme.mean_speed_m_s * 1e3, scheme.lag_s, scheme.lap_s);
   if (!run_loop) return 0;
   const std::filesystem::path out = std::filesystem::temp_directory_path() / ("mrnav-lap-bound-" + std::to_string(getpid()));
   const std::string cmd = std::string("'") + MRNAV_BINARY + "' simulate '" + scenario_path + "' -q --out '" + out.string() + "' > /dev/null";
@@ -168,8 +219,10 @@ int run(const std::string& scenario_path, bool run_loop) {
   const json::Json r = json::Json::parse(run_text.str());
   std::filesystem::remove_all(out);
   const double loop_lap_s = r["outcome"]["lap_time_s"].get<double>();
-  std::printf("  the loop: %s, lap %.1f s = %.2f x the bound\n", r["outcome"]["completed"].get<bool>() ? "completed" : "NOT completed",
+  std::printf("  the loop: %s, lap %.1f s = %.2f x the bound", r["outcome"]["completed"].get<bool>() ? "completed" : "NOT completed",
               loop_lap_s, loop_lap_s / lap_s);
+  if (scheme.lap_s > 0.0) std::printf(", %.2f x its scheme's", loop_lap_s / scheme.lap_s);
+  std::printf("\n");
   return 0;
 }
 

@@ -4,14 +4,14 @@
 # scenario's receiver (frames at SNR 40) and at a five times quieter one (SNR 200), and with 16 slab
 # projections (the frame's slice on resonance, on the frame's grid, TE/TR/flip/bandwidth of the frame)
 # at SNR 40; one run each: lap, position update rate, projections played / used, the fits' error along
-# their axes, the Kalman estimate's error, path error and realtime factor; with machine, load and date.
+# their axes, the Kalman estimate's error, path error, the fits' wall time and realtime factor; with machine, load and date.
 #
 # usage: bench/projection_tracking_table.sh [MRNAV=build/release/tools/mrnav]
 set -euo pipefail
 source "$(dirname "$(readlink -f "$0")")/table_lib.sh"
 table_start projection_tracking_table "${1:-}"
-echo "| frames' SNR | projections per frame | excitation | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | realtime factor |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+echo "| frames' SNR | projections per frame | excitation | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | fit (mean) | realtime factor |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 row() {  # SNR, projections per frame, excitation
   local scenario=$work/parcours-$1-$2-$3.json
   python3 - examples/scenarios/parcours.json "$1" "$2" "$3" "$scenario" <<'PY'
@@ -32,10 +32,11 @@ d = json.load(open(sys.argv[1]))
 o, m = d["outcome"], d["metrics"]
 n, e = m["measurements"], m["estimate_error_mm"]
 proj = f"{m['projection_error_mm']['mean']:.2f} mm" if n["projection"] else "-"
+fit = f"{m['latency_ms']['projection_fit_wall']['mean']:.1f} ms" if n["projection"] else "-"
 excitation = sys.argv[4].replace("_", "-") if int(sys.argv[3]) else "-"
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {excitation} | {o['waypoints_reached']}/{o['waypoints']}{'' if o['completed'] else ' (not completed)'} | "
       f"{o['lap_time_s']:.1f} s | {m['update_rate_hz']:.1f} Hz | {n['projection_used']} / {n['projection']} | {proj} | "
-      f"{e['mean']:.2f} / {e['max']:.1f} mm | {m['path_error_mm']['rms']:.1f} mm | {d['realtime_factor']:.1f} |")
+      f"{e['mean']:.2f} / {e['max']:.1f} mm | {m['path_error_mm']['rms']:.1f} mm | {fit} | {d['realtime_factor']:.1f} |")
 PY
 }
 for snr in 40 200; do
