@@ -3,21 +3,23 @@
 # only and with 16 or 24 projections after every frame (the default protocol: off-resonance), at the
 # scenario's receiver (frames at SNR 40) and at a five times quieter one (SNR 200), and with 16 slab
 # projections (the frame's slice on resonance, on the frame's grid, TE/TR/flip/bandwidth of the frame)
-# at SNR 40; one run each: lap, position update rate, projections played / used, the fits' error along
-# their axes, the Kalman estimate's error, path error, the fits' wall time and realtime factor; with machine, load and date.
+# at SNR 40, at the parcours' duty cycle 0.5 and at 0.55; one run each: lap, position update rate,
+# projections played / used, the fits' error along their axes, the Kalman estimate's error, path
+# error, the fits' wall time and realtime factor; with machine, load and date.
 #
 # usage: bench/projection_tracking_table.sh [MRNAV=build/release/tools/mrnav]
 set -euo pipefail
 source "$(dirname "$(readlink -f "$0")")/table_lib.sh"
 table_start projection_tracking_table "${1:-}"
-echo "| frames' SNR | projections per frame | excitation | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | fit (mean) | realtime factor |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
-row() {  # SNR, projections per frame, excitation
-  local scenario=$work/parcours-$1-$2-$3.json
-  python3 - examples/scenarios/parcours.json "$1" "$2" "$3" "$scenario" <<'PY'
+echo "| frames' SNR | projections per frame | excitation | duty cycle | outcome | lap | update rate | projections used / played | projection error mean | estimate error mean / max | path error RMS | fit (mean) | realtime factor |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+row() {  # SNR, projections per frame, excitation[, duty cycle]
+  local duty=${4:-0.5} scenario=$work/parcours-$1-$2-$3-${4:-0.5}.json out=$work/out-$1-$2-$3-${4:-0.5}
+  python3 - examples/scenarios/parcours.json "$1" "$2" "$3" "$scenario" "$duty" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 d["scanner"]["snr"] = float(sys.argv[2])
+d["navigator"]["duty_cycle"] = float(sys.argv[6])
 d["tracking"] = {"projections_per_frame": int(sys.argv[3])}
 if sys.argv[4] == "slab":  # on the frame's grid, with the frame's TE, TR, flip and bandwidth
     d["tracking"].update({"excitation": "slab", "samples": 64, "fov_mm": 320, "bandwidth_hz_per_px": 260,
@@ -25,8 +27,8 @@ if sys.argv[4] == "slab":  # on the frame's grid, with the frame's TE, TR, flip 
 d["outputs"] = {"frames": False, "dicom": False}
 json.dump(d, open(sys.argv[5], "w"))
 PY
-  simulate "$scenario" "$work/out-$1-$2-$3"
-  python3 - "$work/out-$1-$2-$3/run.json" "$1" "$2" "$3" <<'PY'
+  simulate "$scenario" "$out"
+  python3 - "$out/run.json" "$1" "$2" "$3" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 o, m = d["outcome"], d["metrics"]
@@ -34,7 +36,7 @@ n, e = m["measurements"], m["estimate_error_mm"]
 proj = f"{m['projection_error_mm']['mean']:.2f} mm" if n["projection"] else "-"
 fit = f"{m['latency_ms']['projection_fit_wall']['mean']:.1f} ms" if n["projection"] else "-"
 excitation = sys.argv[4].replace("_", "-") if int(sys.argv[3]) else "-"
-print(f"| {sys.argv[2]} | {sys.argv[3]} | {excitation} | {o['waypoints_reached']}/{o['waypoints']}{'' if o['completed'] else ' (not completed)'} | "
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {excitation} | {d['scenario']['navigator']['duty_cycle']:g} | {o['waypoints_reached']}/{o['waypoints']}{'' if o['completed'] else ' (not completed)'} | "
       f"{o['lap_time_s']:.1f} s | {m['update_rate_hz']:.1f} Hz | {n['projection_used']} / {n['projection']} | {proj} | "
       f"{e['mean']:.2f} / {e['max']:.1f} mm | {m['path_error_mm']['rms']:.1f} mm | {fit} | {d['realtime_factor']:.1f} |")
 PY
@@ -43,3 +45,4 @@ for snr in 40 200; do
   for per_frame in 0 16 24; do row "$snr" "$per_frame" off_resonance; done
 done
 row 40 16 slab
+row 40 16 slab 0.55
