@@ -213,12 +213,16 @@ class Loop {
     // where the capsule is estimated to have been. (Counting the course predicted into the next
     // actuation turned the capsule away before it got there: the parcours' gates were then missed
     // by 4 mm, measured by run.json's waypoint_closest_mm.)
+    // The course runs from where the previous steering estimated the capsule through the last fix:
+    // a gate crossed between the two (before a frame's k-space centre) counts too.
+    const Eigen::Vector3d now_m = tracker_.predict(now_s)[c_.target].position_m();
     if (follower_.flying_by()) {
       const Eigen::Vector3d last_fix_m = tracker_.tracks()[c_.target].position_m();
-      const Eigen::Vector3d now_m = tracker_.predict(now_s)[c_.target].position_m();
-      while (follower_.pass_gate(last_fix_m, now_m)) {
+      const Eigen::Vector3d from_m = course_from_m_.value_or(last_fix_m);
+      while (follower_.pass_gate(from_m, last_fix_m) || follower_.pass_gate(last_fix_m, now_m)) {
       }
     }
+    course_from_m_ = now_m;
     Eigen::Vector3d error = (follower_.aim_m(estimate) - estimate).cwiseProduct(pi_.axis_mask());
     const double full_push_m = sustained_amplitude_T_per_m(c_) / c_.gains.kp_T_per_m_per_m;  // inf when kp is 0
     if (follower_.flying_by() && std::isfinite(full_push_m) && error.norm() > 0.0 && error.norm() < full_push_m)
@@ -234,7 +238,9 @@ class Loop {
     const ProjectionTiming& timing = *projection_timing_;
     const std::vector<std::size_t>& axes = pt.axes.empty() ? controlled_ : pt.axes;
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-    for (std::size_t k = 0; k < pt.projections_per_frame && !follower_.done(); ++k) {
+    const std::size_t most = pt.projections_per_frame + pt.projections_at_gates;
+    bool another = pt.projections_per_frame > 0;
+    for (std::size_t k = 0; another && !follower_.done(); ++k) {
       ProjectionRecord p;
       p.index = projections_++;
       p.axis = axes[p.index % axes.size()];
@@ -263,13 +269,22 @@ class Loop {
       p.estimate_m = target.position_m();
       if (p.used && target.status == TrackStatus::kTracking)
         while (!follower_.done() && follower_.advance(target.position_m())) run_.lap_time_s = p.k_center_s - run_start_s_;
-      const double next_mid_s = k + 1 < pt.projections_per_frame ? p.end_s + timing.tr_s + timing.lobe_s / 2.0
-                                : interleaved_                   ? p.end_s + timing_.frame_s / 2.0
-                                                                 : p.end_s + timing_.frame_s + timing_.propulsion_block_s / 2.0;
+      another = k + 1 < pt.projections_per_frame || (k + 1 < most && gate_ahead(p.end_s));
+      const double next_mid_s = another      ? p.end_s + timing.tr_s + timing.lobe_s / 2.0
+                                : interleaved_ ? p.end_s + timing_.frame_s / 2.0
+                                               : p.end_s + timing_.frame_s + timing_.propulsion_block_s / 2.0;
       if (!zero_next_ && !follower_.done()) steer(next_mid_s);
       rec.projections.push_back(std::move(p));
     }
     rec.waypoint_index = follower_.index();
+  }
+
+  // A fly-by gate on the course the target's track predicts from now over the next frame: turned at
+  // the projection rate, the corner does not wait for that frame's end (tracking.projections_at_gates).
+  bool gate_ahead(double now_s) const {
+    if (!follower_.flying_by() || tracker_.tracks()[c_.target].status != TrackStatus::kTracking) return false;
+    const std::vector<Track> now = tracker_.predict(now_s), later = tracker_.predict(now_s + timing_.cycle_s);
+    return follower_.course_reaches_gate(now[c_.target].position_m(), later[c_.target].position_m());
   }
 
   // The fit of one projection and the target's 1D correction.
@@ -352,6 +367,7 @@ class Loop {
   std::optional<ProjectionTiming> projection_timing_;  // with projection tracking
   std::vector<std::size_t> controlled_;                // the controlled axes, x y z order
   std::size_t projections_ = 0;
+  std::optional<Eigen::Vector3d> course_from_m_;  // the target's estimate at the last steering
 };
 
 }  // namespace

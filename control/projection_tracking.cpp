@@ -83,6 +83,9 @@ json::Json projection_protocol_to_json(const mri::ProjectionProtocol& p) {
 
 void validate_projection_tracking(const ProjectionTracking& t, const std::string& where) {
   if (t.projections_per_frame > 1000) bad_value(where + ".projections_per_frame", "must lie in 0..1000");
+  if (t.projections_at_gates > 1000) bad_value(where + ".projections_at_gates", "must lie in 0..1000");
+  if (t.projections_at_gates > 0 && t.projections_per_frame == 0)
+    bad_value(where + ".projections_at_gates", "needs projections_per_frame > 0 (frames only play no projection)");
   if (t.axes.size() > 3) bad_value(where + ".axes", "at most three of x, y, z");
   for (std::size_t a : t.axes)
     if (a > 2) bad_value(where + ".axes", "expected axis names x, y, z");
@@ -111,6 +114,7 @@ ProjectionTracking read_projection_tracking(const json::Json& object, const std:
   r.optional("gate_chi2", t.gate_chi2);
   r.optional("min_significance", t.min_significance);
   r.optional("search_mm", search_mm);
+  r.optional("projections_at_gates", t.projections_at_gates);
   r.finish();
   t.sigma_floor_m = units::mm_to_m(floor_mm);
   t.search_m = units::mm_to_m(search_mm);
@@ -128,6 +132,7 @@ json::Json projection_tracking_to_json(const ProjectionTracking& t) {
   j["gate_chi2"] = t.gate_chi2;
   j["min_significance"] = t.min_significance;
   j["search_mm"] = units::m_to_mm(t.search_m);
+  j["projections_at_gates"] = t.projections_at_gates;
   return j;
 }
 

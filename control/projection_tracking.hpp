@@ -11,8 +11,10 @@
 //   {"projections_per_frame": 12, "axes": ["x", "z"], "excitation": "off_resonance", "samples": 128, "fov_mm": 320,
 //    "bandwidth_hz_per_px": 250, "offset_hz": 2500, "pulse_ms": 4, "time_bandwidth": 4,
 //    "flip_deg": 30, "te_ms": 4.5, "tr_ms": 10, "sigma_floor_mm": 0.5, "gate_chi2": 10.83,
-//    "min_significance": 6, "search_mm": 15}
-// projections_per_frame 0 (the default): frames only.
+//    "min_significance": 6, "search_mm": 15, "projections_at_gates": 0}
+// projections_per_frame 0 (the default): frames only. projections_at_gates N: up to N more after a
+// frame while a fly-by gate lies on the course the next frame would carry the capsule (the corner
+// is then turned at the projection rate, not at the frame's end).
 
 #include <cstddef>
 #include <string>
@@ -36,6 +38,7 @@ struct ProjectionTracking {
   // projections at SNR 40 passed (where the lobes are buried: mostly false, 4-27 mm off); at 6 none.
   double min_significance = 6.0;
   double search_m = 15e-3;      // the fit looks this far either side of the predicted position
+  std::size_t projections_at_gates = 0;  // more projections while a fly-by gate is within the next frame's course
 
   bool enabled() const { return projections_per_frame > 0; }
 };

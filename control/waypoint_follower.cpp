@@ -59,8 +59,12 @@ double WaypointFollower::distance_to_segment_m(const Eigen::Vector3d& point_m, c
   return distance_to_polyline(p, {from_m.cwiseProduct(mask_), to_m.cwiseProduct(mask_)});
 }
 
+bool WaypointFollower::course_reaches_gate(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m) const {
+  return flying_by() && distance_to_segment_m(waypoints_m_[index_], from_m, to_m) <= acceptance_radius_m_;
+}
+
 bool WaypointFollower::pass_gate(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m) {
-  if (!flying_by() || distance_to_segment_m(waypoints_m_[index_], from_m, to_m) > acceptance_radius_m_) return false;
+  if (!course_reaches_gate(from_m, to_m)) return false;
   ++index_;
   return true;
 }

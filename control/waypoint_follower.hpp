@@ -38,6 +38,8 @@ class WaypointFollower {
   // from_m to to_m (its last fix and its estimate now) came within the radius: a fast capsule may
   // cross the ball between two frames.
   bool pass_gate(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m);
+  // fly_by: whether the course from from_m to to_m comes within the current gate's radius.
+  bool course_reaches_gate(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m) const;
   // True while the current waypoint is a fly-by gate (fly_by, and not the last).
   bool flying_by() const;
   // Where the controller steers from position_m: the current waypoint, or for a fly-by gate the

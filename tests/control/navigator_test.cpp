@@ -284,6 +284,54 @@ TEST(Navigator, ProjectionsBetweenFramesCorrectTheTrackAndSteerAtTheirRate) {
   EXPECT_TRUE(changed);
 }
 
+// Fly-by with projections_at_gates: after a frame whose successor would carry the capsule through a
+// gate, projections go on (up to the cap) until the gate is passed, so the corner is turned at their rate.
+TEST(Navigator, ProjectionsAtGatesTurnTheCornersAtTheProjectionRate) {
+  auto lap_with = [](std::size_t at_gates) {
+    NavigatorConfig c = square_lap("interleaved");
+    c.waypoint_passing = "fly_by";
+    c.tracking.projections_per_frame = 2;
+    c.tracking.projections_at_gates = at_gates;
+    // The point mass turns at once: a track that expects the capsule's inertia (the default 2 mm/s^2
+    // per rtHz) gates the 1D fixes after a corner out and loses the capsule.
+    c.tracker.accel_sigma_m_per_s2_per_rtHz = 50e-3;
+    PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
+    scanner.projections = true;
+    FakeLocalizer localizer{&scanner};
+    const Navigator navigator(c);
+    RunRecord run = navigator.run(
+        scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
+        [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
+          ProjectionMeasurement m;
+          m.position_m = scanner.truth_at_echo_m.dot(p.axis);
+          m.uncertainty_m = 0.3e-3;
+          m.significance = 20.0;
+          return m;
+        });
+    expect_within_limits(run, c.limits);
+    return run;
+  };
+  const RunRecord plain = lap_with(0), extended = lap_with(500);
+  ASSERT_TRUE(plain.completed) << plain.waypoints_reached << " reached, " << plain.events.size() << " events";
+  ASSERT_TRUE(extended.completed) << extended.waypoints_reached << " reached, " << extended.events.size() << " events";
+  std::size_t longest = 0, extended_cycles = 0;
+  for (const CycleRecord& r : plain.cycles) EXPECT_LE(r.projections.size(), 2u);
+  for (std::size_t i = 1; i < extended.cycles.size(); ++i) {
+    const CycleRecord& r = extended.cycles[i];
+    EXPECT_LE(r.projections.size(), 502u);
+    longest = std::max(longest, r.projections.size());
+    if (r.projections.size() <= 2) continue;
+    ++extended_cycles;
+    // Projections went on until the gate was passed.
+    EXPECT_GT(r.waypoint_index, extended.cycles[i - 1].waypoint_index) << "cycle " << i;
+  }
+  std::printf("laps: %.2f s with 2 projections per frame, %.2f s with up to 500 more at gates (%zu cycles extended, "
+              "the longest %zu projections)\n", plain.lap_time_s, extended.lap_time_s, extended_cycles, longest);
+  EXPECT_GE(extended_cycles, 1u);
+  EXPECT_LT(extended_cycles, extended.cycles.size());  // not every cycle: only those before a gate
+  EXPECT_LE(extended.lap_time_s, plain.lap_time_s);
+}
+
 TEST(Navigator, ProjectionTrackingNeedsAScannerAndAFitterThatPlayThem) {
   NavigatorConfig c = square_lap("interleaved");
   c.tracking.projections_per_frame = 4;
@@ -433,6 +481,24 @@ TEST(NavigatorConfig, JsonRoundTripAndStrictKeys) {
     EXPECT_NE(std::string(e.what()).find("n.gains.ki_mT_per_m_per_mm_s"), std::string::npos);
   }
   EXPECT_THROW(read_navigator_config(json::Json{{"expected_start_mm", {{0, 0, 0}}}}, "n"), Error);
+}
+
+TEST(ProjectionTracking, ProjectionsAtGatesAreReadBoundedAndNeedProjections) {
+  const json::Json j = {{"projections_per_frame", 4}, {"projections_at_gates", 64}};
+  EXPECT_EQ(read_projection_tracking(j, "tracking").projections_at_gates, 64u);
+  EXPECT_EQ(projection_tracking_to_json(read_projection_tracking(j, "tracking"))["projections_at_gates"].get<std::size_t>(), 64u);
+  EXPECT_EQ(read_projection_tracking(json::Json::object(), "tracking").projections_at_gates, 0u);
+  auto refusal = [](const json::Json& bad) {
+    try {
+      read_projection_tracking(bad, "scenario.json: tracking");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(refusal({{"projections_at_gates", 8}}).find("scenario.json: tracking.projections_at_gates"), std::string::npos);
+  EXPECT_NE(refusal({{"projections_per_frame", 4}, {"projections_at_gates", 1001}}).find("tracking.projections_at_gates"),
+            std::string::npos);
 }
 
 }  // namespace
