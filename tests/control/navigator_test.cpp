@@ -284,6 +284,21 @@ TEST(Navigator, ProjectionsBetweenFramesCorrectTheTrackAndSteerAtTheirRate) {
   EXPECT_TRUE(changed);
 }
 
+// A run whose projection fixes are the truth along their axis, with the given 1-sigma.
+RunRecord run_with_true_projections(const NavigatorConfig& c, PointMassScanner& scanner, double uncertainty_m) {
+  FakeLocalizer localizer{&scanner};
+  const Navigator navigator(c);
+  return navigator.run(
+      scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
+      [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
+        ProjectionMeasurement m;
+        m.position_m = scanner.truth_at_echo_m.dot(p.axis);
+        m.uncertainty_m = uncertainty_m;
+        m.significance = 20.0;
+        return m;
+      });
+}
+
 // Fly-by with projections_at_gates: after a frame whose successor would carry the capsule through a
 // gate, projections go on (up to the cap) until the gate is passed, so the corner is turned at their rate.
 TEST(Navigator, ProjectionsAtGatesTurnTheCornersAtTheProjectionRate) {
@@ -297,17 +312,7 @@ TEST(Navigator, ProjectionsAtGatesTurnTheCornersAtTheProjectionRate) {
     c.tracker.accel_sigma_m_per_s2_per_rtHz = 50e-3;
     PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
     scanner.projections = true;
-    FakeLocalizer localizer{&scanner};
-    const Navigator navigator(c);
-    RunRecord run = navigator.run(
-        scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
-        [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
-          ProjectionMeasurement m;
-          m.position_m = scanner.truth_at_echo_m.dot(p.axis);
-          m.uncertainty_m = 0.3e-3;
-          m.significance = 20.0;
-          return m;
-        });
+    RunRecord run = run_with_true_projections(c, scanner, 0.3e-3);
     expect_within_limits(run, c.limits);
     return run;
   };
@@ -359,17 +364,7 @@ TEST(Navigator, AFailedProjectionIsAnEventAndZeroesTheNextFrame) {
   PointMassScanner scanner(Eigen::Vector3d::Zero(), 1.0);
   scanner.projections = true;
   scanner.failing_projections = {5};  // the second cycle's second projection
-  FakeLocalizer localizer{&scanner};
-  const Navigator navigator(c);
-  const RunRecord run = navigator.run(
-      scanner, [&](const Volume<float>& v, const FrameExpectation&) { return localizer(v); },
-      [&](const mri::AcquiredProjection& p) -> std::optional<ProjectionMeasurement> {
-        ProjectionMeasurement m;
-        m.position_m = scanner.truth_at_echo_m.dot(p.axis);
-        m.uncertainty_m = 0.2e-3;
-        m.significance = 20.0;
-        return m;
-      });
+  const RunRecord run = run_with_true_projections(c, scanner, 0.2e-3);
   ASSERT_GE(run.cycles.size(), 3u);
   const CycleRecord& failed = run.cycles[1];
   ASSERT_EQ(failed.projections.size(), 4u);
