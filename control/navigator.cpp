@@ -209,12 +209,11 @@ class Loop {
   void steer(double actuation_mid_s) {
     const double now_s = scanner_.time_s();
     const Eigen::Vector3d estimate = tracker_.predict(actuation_mid_s)[c_.target].position_m();
-    // The course since the last fix, under the command still playing: a gate counts as passed only
-    // where the capsule is estimated to have been. (Counting the course predicted into the next
-    // actuation turned the capsule away before it got there: the parcours' gates were then missed
-    // by 4 mm, measured by run.json's waypoint_closest_mm.)
-    // The course runs from where the previous steering estimated the capsule through the last fix:
-    // a gate crossed between the two (before a frame's k-space centre) counts too.
+    // The course from where the previous steering estimated the capsule, through the last fix, to
+    // now under the command still playing: a gate counts as passed only where the capsule is
+    // estimated to have been, also one crossed before a frame's k-space centre. (Counting the course
+    // predicted into the next actuation turned the capsule away before it got there: the parcours'
+    // gates were then missed by 4 mm, measured by run.json's waypoint_closest_mm.)
     const Eigen::Vector3d now_m = tracker_.predict(now_s)[c_.target].position_m();
     if (follower_.flying_by()) {
       const Eigen::Vector3d last_fix_m = tracker_.tracks()[c_.target].position_m();
