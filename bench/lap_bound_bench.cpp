@@ -119,7 +119,7 @@ double steady_speed_m_s(const sim::World& world, std::size_t target, const Eigen
 // velocity over a cycle repeats: the distance then grows by v_s per cycle, s(t) = v_s (t - t_lag)
 // (t from the first lobe); the bound is the first k-space centre with s >= L. Returns 0 for block-wise.
 struct SchemeBound {
-  double mean_speed_m_s = 0.0, lag_s = 0.0, lap_s = 0.0;
+  double cycle_s = 0.0, mean_speed_m_s = 0.0, lag_s = 0.0, lap_s = 0.0;
 };
 SchemeBound scheme_bound(const sim::World& world, std::size_t target, const Eigen::Vector3d& direction,
                          const control::NavigatorConfig& c, double route_m) {
@@ -130,6 +130,7 @@ SchemeBound scheme_bound(const sim::World& world, std::size_t target, const Eige
   sim::CapsuleDynamics d(world);
   const Eigen::Vector3d start = d.positions_m()[target];
   SchemeBound b;
+  b.cycle_s = t.cycle_s;
   double previous_cycle_m = 0.0;
   for (std::size_t k = 1; k < 40; ++k) {  // frame k; frame 0 images the capsule at rest
     const double frame_start_s = static_cast<double>(k) * t.cycle_s;
@@ -203,8 +204,7 @@ int run(const std::string& scenario_path, bool run_loop) {
   if (scheme.lap_s > 0.0)
     std::printf("  the loop's scheme (interleaved at duty %.2f, frames only, %.3f s apart): %.2f mm/s on average after a lag "
                 "of %.2f s, first command after the first frame, the lap read at a k-space centre: bound %.2f s\n",
-                c.duty_cycle, control::Scheduler(c.imaging, control::parse_scheduling(c.scheduling), c.duty_cycle, c.limits).timing().cycle_s,
-                scheme.mean_speed_m_s * 1e3, scheme.lag_s, scheme.lap_s);
+                c.duty_cycle, scheme.cycle_s, scheme.mean_speed_m_s * 1e3, scheme.lag_s, scheme.lap_s);
   if (!run_loop) return 0;
   const std::filesystem::path out = std::filesystem::temp_directory_path() / ("mrnav-lap-bound-" + std::to_string(getpid()));
   const std::string cmd = std::string("'") + MRNAV_BINARY + "' simulate '" + scenario_path + "' -q --out '" + out.string() + "' > /dev/null";

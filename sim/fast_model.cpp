@@ -905,10 +905,7 @@ std::vector<std::complex<double>> FastScanner::kspace_region() {
   return k;
 }
 
-void FastScanner::deposit_object_change(const std::vector<std::size_t>& candidates, const Eigen::Vector3d& offset_m,
-                                        const Eigen::Vector3d& placed_m, double sign) {
-  const double cut_Hz = region_cutoff_Hz();
-  // The objects' field at the candidates in parallel (the costly part), then the deposits in order.
+std::vector<float> FastScanner::region_field_Hz(const std::vector<std::size_t>& candidates, const Eigen::Vector3d& offset_m) const {
   std::vector<float> df(candidates.size());
   in_ranges(candidates.size(), [&](std::size_t a, std::size_t b) {
     for (std::size_t c = a; c < b; ++c) {
@@ -919,6 +916,14 @@ void FastScanner::deposit_object_change(const std::vector<std::size_t>& candidat
                                       : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
     }
   });
+  return df;
+}
+
+void FastScanner::deposit_object_change(const std::vector<std::size_t>& candidates, const Eigen::Vector3d& offset_m,
+                                        const Eigen::Vector3d& placed_m, double sign) {
+  const double cut_Hz = region_cutoff_Hz();
+  // The objects' field at the candidates in parallel (the costly part), then the deposits in order.
+  const std::vector<float> df = region_field_Hz(candidates, offset_m);
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     const bool inside = std::isnan(df[c]);
     if (!inside && std::abs(df[c]) <= cut_Hz) continue;
@@ -1051,16 +1056,13 @@ std::vector<std::complex<double>> FastScanner::projection_now(int axis) {
   // costly part), the deposits in order.
   const std::vector<std::size_t> candidates = region_candidates();
   const double cut_Hz = region_cutoff_Hz();
-  std::vector<float> df(candidates.size());
+  const std::vector<float> df = region_field_Hz(candidates, Eigen::Vector3d::Zero());
   std::vector<std::complex<double>> in_field(candidates.size(), std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0));
   in_ranges(candidates.size(), [&](std::size_t a, std::size_t b) {
     for (std::size_t c = a; c < b; ++c) {
       const std::size_t s = candidates[c];
-      const Eigen::Vector3d p = seq_.encoding.center_m + u_[0][s] * axis_[0] + u_[1][s] * axis_[1] + u_[2][s] * axis_[2];
-      const bool inside = scene_.inside_object(p);
-      df[c] = inside ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(kGammaBarProton_Hz_per_T * object_dbz_T(p));
       const double f = f_base_Hz_[s] + df[c];
-      if (!inside && std::abs(df[c]) > cut_Hz && !outside_ideal_slice(u_[2][s], f)) in_field[c] = projected_value(s, f);
+      if (!std::isnan(df[c]) && std::abs(df[c]) > cut_Hz && !outside_ideal_slice(u_[2][s], f)) in_field[c] = projected_value(s, f);
     }
   });
   for (std::size_t c = 0; c < candidates.size(); ++c) {

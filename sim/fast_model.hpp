@@ -207,6 +207,9 @@ class FastScanner {
   std::vector<std::complex<double>> kspace_region();
   // The spins of the spatial index's cells within each object's region radius.
   std::vector<std::size_t> region_candidates() const;
+  // The objects' field [Hz] at each candidate spin, the objects moved by -offset_m (patient); NaN
+  // inside an object. In parallel: it is the region's costly part.
+  std::vector<float> region_field_Hz(const std::vector<std::size_t>& candidates, const Eigen::Vector3d& offset_m) const;
   // Deposits, for each candidate spin where the objects' field exceeds the cut-off (or inside an object),
   // `sign` x its change: out with its tissue contribution, in with it in the field of the objects moved
   // by -offset_m (patient), deposited at its place + placed_m (read, phase, slice).

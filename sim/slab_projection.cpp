@@ -151,9 +151,8 @@ ProjectionFix SlabProjectionModel::fit(const std::vector<std::complex<double>>& 
   const int a = projector_.image_axis(axis);
   for (std::size_t o = 0; o < objects_; ++o) projector_.set_object_center(o, kOutOfTheWay);
   std::optional<std::vector<std::complex<double>>>& tissue_at_frame = tissue_[static_cast<std::size_t>(a)];
-  if (!tissue_at_frame) tissue_at_frame = projector_.project(axis, projector_.frame().center_m);
-  const std::vector<std::complex<double>> tissue =
-      shifted_projection(*tissue_at_frame, -(center_m - projector_.frame().center_m).dot(axis) / h);
+  if (!tissue_at_frame) tissue_at_frame = spectrum(projector_.project(axis, projector_.frame().center_m));
+  const std::vector<std::complex<double>> tissue = moved(*tissue_at_frame, -(center_m - projector_.frame().center_m).dot(axis) / h);
 
   ProjectionFix fix;
   const double reach = std::min(search_m / h, 0.5 * static_cast<double>(n) - 1.0);  // samples either side of the centre

@@ -88,7 +88,8 @@ class SlabProjectionModel {
   SlabProjector projector_;
   std::size_t object_;
   std::size_t objects_;
-  std::array<std::optional<std::vector<std::complex<double>>>, 2> tissue_;  // per image axis, at the frame's centre
+  // Per image axis, the spectrum of the object-free projection at the frame's centre (moved to each fit's centre).
+  std::array<std::optional<std::vector<std::complex<double>>>, 2> tissue_;
 };
 
 // The projection moved by `samples` towards higher sample indices (a receiver frequency offset): the

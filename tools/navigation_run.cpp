@@ -225,7 +225,6 @@ NavigationLocalizer::NavigationLocalizer(const Scenario& s, sim::SimulatedScanne
   }
   const control::ProjectionTracking& tracking = s.navigator.tracking;
   if (tracking.enabled() && tracking.protocol.excitation == mri::ProjectionExcitation::kSlab) {
-    // Its own spins (a jittered lattice, not the world's regular one): the prediction is made another way.
     std::vector<std::size_t> axes = tracking.axes;
     for (std::size_t a = 0; a < 3; ++a)
       if (tracking.axes.empty() && s.navigator.controlled_axes[a]) axes.push_back(a);
