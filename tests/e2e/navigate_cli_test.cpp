@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "tests/testing/idle_connections.hpp"
+#include "tests/testing/sanitizers.hpp"
 #include "tests/testing/test_paths.hpp"
 
 namespace mrnav {
@@ -73,9 +74,7 @@ double simulate_lap_s() {
 }
 
 TEST(NavigateCli, ParcoursThroughTheEmulatorMatchesSimulate) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "two whole parcours runs (emulator and simulate) through the ASan binary take minutes; the Release suite runs this test, the codec and link tests run under ASan";
-#endif
+  MRNAV_SKIP_UNDER_ASAN("two whole parcours runs (emulator and simulate); the codec and link tests run under ASan");
   const fs::path dir = testing::scratch_dir();
   const double sim_lap_s = simulate_lap_s();
   Emulator emulator(dir, "");
@@ -132,9 +131,7 @@ TEST(NavigateCli, ProjectionsTravelOverOpenIgtLink) {
 }
 
 TEST(NavigateCli, SlabProjectionsTravelOverOpenIgtLink) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "4x4x6-spin projections through the ASan binary take minutes; the Release suite runs this test";
-#endif
+  MRNAV_SKIP_UNDER_ASAN("a navigation run with 4x4x6-spin projections through the emulator");
   // PROJECT carries the protocol's excitation: the emulator plays slab projections of its frame's slice.
   const fs::path dir = testing::scratch_dir();
   json s = json::parse(run_command(mrnav_cmd("simulate --print-default-scenario")).out);
@@ -155,9 +152,7 @@ TEST(NavigateCli, SlabProjectionsTravelOverOpenIgtLink) {
 }
 
 TEST(NavigateCli, FaultsStaySafeAndResume) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "a whole faulty parcours run through the ASan binary takes minutes; the Release suite runs this test, the navigator's fault tests run under ASan";
-#endif
+  MRNAV_SKIP_UNDER_ASAN("a whole faulty parcours run; the navigator's fault tests run under ASan");
   const fs::path dir = testing::scratch_dir();
   Emulator emulator(dir, "--fault-disconnect-at-s 12 --fault-disconnect-s 1.5 --fault-stall-at-s 20 --fault-stall-ms 500 --fault-drop-every 9");
   ASSERT_GT(emulator.port(), 0) << emulator.log();
@@ -205,9 +200,7 @@ TEST(NavigateCli, FaultsStaySafeAndResume) {
 // the moved plane, the frames arrive with that geometry, the localiser preprocesses them on it and the
 // parcours completes with the capsule near the centre of every frame.
 TEST(NavigateCli, FollowPlaneMovesTheFramesWithTheCapsule) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "a whole parcours run with model rebuilds per plane through the ASan binary takes minutes; the plane codec and server tests run under ASan";
-#endif
+  MRNAV_SKIP_UNDER_ASAN("a whole parcours run with model rebuilds per plane; the plane codec and server tests run under ASan");
   const fs::path dir = testing::scratch_dir();
   Emulator emulator(dir, "");
   ASSERT_GT(emulator.port(), 0) << emulator.log();
@@ -275,9 +268,7 @@ TEST(NavigateCli, FollowPlaneMovesTheFramesWithTheCapsule) {
 // scanner unreachable past --reconnect-budget-s ends the run: one line saying so, the outputs up
 // to then with the outcome "scanner lost", exit 3.
 TEST(NavigateCli, ALostScannerEndsTheRunWithItsOutputs) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "the calibration and frames through the ASan binary take minutes; the Release suite runs this test";
-#endif
+  MRNAV_SKIP_UNDER_ASAN("the calibration and frames");
   const fs::path dir = testing::scratch_dir();
   // The link drops at scanner time 10 s and nobody can connect for 10 min; once it has, the
   // emulator is killed (-9) as well: gone for good, at a moment the test knows.
